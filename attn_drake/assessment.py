@@ -1,0 +1,97 @@
+"""The situation assessment: the "poster" the spatial reasoning publishes every 10 ms cycle.
+
+It holds every sensory input sigma of every behaviour (paper Section 2.2.2) for every human,
+hand and object. A value that is not known (human untracked, NaN, out of the workspace) is
+`None`, never a number: behaviours treat an unknown input as "releaser off".
+
+Units: metres, seconds, costs in [0, 1]. Names follow the paper: c_dist_rp = c_dist(r, p)
+(human pelvis to robot base), c_dist_hr = c_dist(h, r) (minimal robot-human body distance),
+c_visib_hr = c_visib(h, r) (visibility of the robot tool in the human's view), c_dist_rt =
+c_dist(r, t) (robot tool to a hand), c_reach_ht = c_reach(h, t) (the human's reachability
+cost of the tool, for that hand), d_go (tool to object), c_reach_ro = c_reach(r, o),
+d_gt and c_reach_rt for the place target.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+FAR, INTERACTION, PROXIMITY, OUTSIDE = "far", "interaction", "proximity", "outside"
+
+# Space bounds of the paper's Section 3.1.1, metres from the robot base (pelvis distance).
+SPACE_BOUNDS = {PROXIMITY: (0.1, 1.0), INTERACTION: (1.0, 3.0), FAR: (3.0, 5.0)}
+
+
+def space_of(c_dist_rp: float | None) -> str | None:
+    """Which space a human stands in: proximity [0.1, 1], interaction (1, 3], far (3, 5]."""
+    if c_dist_rp is None:
+        return None
+    if c_dist_rp > 5.0:
+        return OUTSIDE
+    if c_dist_rp > 3.0:
+        return FAR
+    if c_dist_rp > 1.0:
+        return INTERACTION
+    return PROXIMITY
+
+
+@dataclass(frozen=True)
+class HandAssessment:
+    """One hand of one human."""
+
+    name: str  # "left" or "right"
+    position: tuple[float, float, float] | None = None  # world frame
+    c_dist_rt: float | None = None
+    c_reach_ht: float | None = None
+    speed: float | None = None  # m/s, world frame
+    holding: str | None = None  # name of the object this hand holds
+    offering: bool = False  # the hand is held out with an object, or open to take one
+
+
+@dataclass(frozen=True)
+class HumanAssessment:
+    """One human as the robot perceives them."""
+
+    name: str
+    tracked: bool = False
+    c_dist_rp: float | None = None
+    c_dist_hr: float | None = None
+    c_visib_hr: float | None = None
+    space: str | None = None
+    hands: tuple[HandAssessment, ...] = ()
+
+    def hand(self, name: str) -> HandAssessment | None:
+        return next((h for h in self.hands if h.name == name), None)
+
+
+@dataclass(frozen=True)
+class ObjectAssessment:
+    """One graspable object."""
+
+    name: str
+    position: tuple[float, float, float] | None = None
+    velocity: tuple[float, float, float] | None = None
+    d_go: float | None = None
+    c_reach_ro: float | None = None
+    held_by: str | None = None  # "robot", "<human>/<hand>" or None
+    placed: bool = False  # lies in the place target (basket)
+
+
+@dataclass(frozen=True)
+class Assessment:
+    """Everything the behaviours may sense at one cycle."""
+
+    time: float = 0.0
+    humans: tuple[HumanAssessment, ...] = ()
+    objects: tuple[ObjectAssessment, ...] = ()
+    gripper_closed: bool = False
+    holding: str | None = None  # object held by the robot
+    d_gt: float | None = None  # tool to place target
+    c_reach_rt: float | None = None  # robot reachability of the place target
+    tool_position: tuple[float, float, float] | None = None
+
+    def human(self, name: str) -> HumanAssessment | None:
+        return next((h for h in self.humans if h.name == name), None)
+
+    def object(self, name: str) -> ObjectAssessment | None:
+        return next((o for o in self.objects if o.name == name), None)

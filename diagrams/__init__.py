@@ -1,0 +1,1 @@
+"""Diagram builders: wire the systems into one Diagram from a scenario."""

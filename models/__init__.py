@@ -1,0 +1,1 @@
+"""SDFormat/URDF models, resolvable as package://attn_drake/..."""

@@ -1,0 +1,1 @@
+"""Scenarios, the command-line interface, experiment and benchmark runners."""
