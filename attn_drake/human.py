@@ -41,3 +41,35 @@ class HumanState:
     hand_velocities: dict = field(default_factory=dict)
     intents: dict = field(default_factory=dict)  # side -> INTENT_*
     height: float = 1.75
+
+
+# Winter's anthropometric fractions: segment lengths of the height H, masses of the body mass.
+LENGTH_FRACTIONS = {
+    "upper_arm": 0.186,
+    "forearm": 0.146,
+    "hand": 0.108,
+    "trunk": 0.520,
+    "head": 0.130,
+}
+MASS_FRACTIONS = {"upper_arm": 0.028, "forearm": 0.016, "hand": 0.006}
+# Joint ranges of the arm model, degrees (shoulder flexion, abduction, rotation; elbow flexion).
+ARM_RANGES_DEG = {
+    "shoulder_flexion": (-100.0, 90.0),
+    "shoulder_abduction": (-30.0, 30.0),
+    "shoulder_rotation": (-90.0, 120.0),
+    "elbow_flexion": (0.0, 140.0),
+}
+
+
+def segment_lengths(height: float) -> dict[str, float]:
+    """Segment lengths (metres) of a human of the given height, from Winter's fractions."""
+    if not height > 0.0:
+        raise ValueError(f"human height must be positive, got {height}")
+    return {name: fraction * height for name, fraction in LENGTH_FRACTIONS.items()}
+
+
+def segment_masses(body_mass: float) -> dict[str, float]:
+    """Segment masses (kg) from the body mass, from Winter's fractions."""
+    if not body_mass > 0.0:
+        raise ValueError(f"human body mass must be positive, got {body_mass}")
+    return {name: fraction * body_mass for name, fraction in MASS_FRACTIONS.items()}

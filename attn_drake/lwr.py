@@ -14,9 +14,7 @@ NUM_JOINTS = 7
 
 # Parent-to-child offsets along the chain: base->J1, J1->J2, ..., J6->J7, J7->flange.
 LINK_OFFSETS_Z = np.array([0.11, 0.20, 0.20, 0.20, 0.20, 0.19, 0.04, 0.038])
-JOINT_ORIGINS = np.stack(
-    [np.array([0.0, 0.0, z]) for z in np.cumsum(LINK_OFFSETS_Z)[:NUM_JOINTS]]
-)
+JOINT_ORIGINS = np.stack([np.array([0.0, 0.0, z]) for z in np.cumsum(LINK_OFFSETS_Z)[:NUM_JOINTS]])
 FLANGE_Z = float(np.sum(LINK_OFFSETS_Z))  # 1.178 m at q = 0
 FLANGE_TO_TOOL = 0.10  # flange to the point between the closed fingers, metres
 
