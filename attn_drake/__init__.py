@@ -1,1 +1,1 @@
-"""attn-drake: the attentional HRI manipulation architecture of Broquere et al. (2014), Drake-free core."""
+"""attn-drake: the attentional HRI manipulation architecture (Broquere et al. 2014), pure core."""

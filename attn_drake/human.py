@@ -20,9 +20,9 @@ class HumanState:
     """One human's posture at one instant.
 
     `gaze` is a unit vector from `eye`. `feet` is the floor point under the pelvis (the p2 of
-    the paper's eq. 1, `head` its p1). Per-side dicts are keyed by `SIDES`. Who holds which object is
-    the Holder's business, not the driver's. `tracked` False means the
-    sensor lost the human: every other field is then meaningless and must not be used.
+    the paper's eq. 1, `head` its p1). Per-side dicts are keyed by `SIDES`. Who holds
+    which object is the Holder's business, not the driver's. `tracked` False means the sensor
+    lost the human: every other field is then meaningless and must not be used.
     """
 
     name: str

@@ -1,1 +1,1 @@
-"""Human-aware motion planning, Drake-free: T-RRT on costmaps, smoothing, timing (paper Section 2.3)."""
+"""Human-aware motion planning, Drake-free: T-RRT on costmaps, smoothing, timing (Section 2.3)."""
