@@ -1,0 +1,83 @@
+"""Time-optimal timing of a via-point path under velocity and acceleration bounds (toppra).
+
+The paper (Section 2.3.3) uses the Soft Motion planner (cubic segments, bounded jerk). Here:
+the geometric path is a natural cubic spline through the via points, parametrised by
+cumulative chord length (a 2-point path stays a straight segment); toppra computes the
+time-optimal speed profile under per-joint |q̇| ≤ v_max, |q̈| ≤ a_max, and its spline output
+(a C² piecewise cubic in time) becomes a `JointTrajectory`. Toppra has no jerk bound and its
+spline fit may overshoot the bounds slightly between grid points, so the result is uniformly
+slowed down (q(t/k)) until the exact peaks respect v_max, a_max and, when given, j_max.
+The peak jerk is reported by `JointTrajectory.peak_jerk()`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import toppra
+import toppra.algorithm
+import toppra.constraint
+
+from attn_drake.planning.trajectory import JointTrajectory
+
+toppra.setup_logging("WARNING")
+
+
+class TimingError(RuntimeError):
+    """Toppra could not parametrise the path."""
+
+
+def _dedup(path: np.ndarray, tol: float = 1e-9) -> np.ndarray:
+    keep = np.concatenate([[True], np.linalg.norm(np.diff(path, axis=0), axis=1) > tol])
+    return path[keep]
+
+
+def slowdown_factor(
+    traj: JointTrajectory, v_max: np.ndarray, a_max: np.ndarray, j_max: np.ndarray | None = None
+) -> float:
+    """Smallest k ≥ 1 such that `traj.time_scaled(k)` respects the bounds exactly."""
+    k = max(1.0, np.max(traj.peak(1) / v_max), np.sqrt(np.max(traj.peak(2) / a_max)))
+    if j_max is not None:
+        k = max(k, np.cbrt(np.max(traj.peak(3) / j_max)))
+    return float(k)
+
+
+def time_parametrize(
+    path: np.ndarray,
+    v_max: np.ndarray,
+    a_max: np.ndarray,
+    *,
+    j_max: np.ndarray | None = None,
+    grid_points: int | None = None,
+) -> JointTrajectory:
+    """Rest-to-rest trajectory through the via points `path` (K, n), K ≥ 2.
+
+    `grid_points` defaults to 40 per via-point segment (between 50 and 400). Raises
+    `TimingError` when toppra fails and `ValueError` for a malformed path or bounds.
+    """
+    path = np.asarray(path, dtype=float)
+    if path.ndim != 2 or path.shape[0] < 2:
+        raise ValueError(f"path must be (K, n) with K >= 2, got shape {path.shape}")
+    v_max = np.broadcast_to(np.asarray(v_max, dtype=float), path.shape[1:])
+    a_max = np.broadcast_to(np.asarray(a_max, dtype=float), path.shape[1:])
+    if np.any(v_max <= 0.0) or np.any(a_max <= 0.0):
+        raise ValueError(f"bounds must be positive, got v_max={v_max}, a_max={a_max}")
+    pts = _dedup(path)
+    if pts.shape[0] < 2:
+        return JointTrajectory.hold(path[0])
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+    geom = toppra.SplineInterpolator(s, pts, bc_type="natural")
+    n_grid = grid_points or int(np.clip(40 * (pts.shape[0] - 1), 50, 400))
+    constraints = [
+        toppra.constraint.JointVelocityConstraint(np.stack([-v_max, v_max], axis=1)),
+        toppra.constraint.JointAccelerationConstraint(np.stack([-a_max, a_max], axis=1)),
+    ]
+    algo = toppra.algorithm.TOPPRA(
+        constraints, geom, gridpoints=np.linspace(0.0, s[-1], n_grid), solver_wrapper="seidel"
+    )
+    out = algo.compute_trajectory(0.0, 0.0)
+    if out is None:
+        raise TimingError(f"toppra failed on a {pts.shape[0]}-point path")
+    cspl = out.cspl
+    traj = JointTrajectory(np.asarray(cspl.x) - cspl.x[0], np.asarray(cspl.c))
+    k = slowdown_factor(traj, v_max, a_max, j_max)
+    return traj.time_scaled(k) if k > 1.0 else traj

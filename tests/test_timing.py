@@ -1,0 +1,91 @@
+"""Trajectory type and toppra timing: limits hold densely, ends at rest, exact peaks."""
+
+import pickle
+
+import numpy as np
+import pytest
+
+from attn_drake import lwr
+from attn_drake.planning.timing import time_parametrize
+from attn_drake.planning.trajectory import JointTrajectory
+
+V, A, J = lwr.PLAN_VELOCITY, lwr.PLAN_ACCELERATION, lwr.PLAN_JERK
+PATH = np.array([np.zeros(7), np.full(7, 0.5), [1.0, 0.0, 0.3, 0.2, 0.1, 0.0, 0.0]])
+
+
+def _dense(traj, order):
+    return traj.sample(np.linspace(0.0, traj.duration, 20001), order)
+
+
+def test_cubic_peaks_are_exact():
+    # q(t) = t³ − 3t on [0, 2]: v = 3t² − 3 (|v| max 9 at t=2, vertex 3 at t=0), a = 6t, j = 6.
+    c = np.zeros((4, 1, 1))
+    c[:, 0, 0] = [1.0, 0.0, -3.0, 0.0]
+    traj = JointTrajectory(np.array([0.0, 2.0]), c)
+    assert traj.peak(1)[0] == pytest.approx(9.0)
+    assert traj.peak(2)[0] == pytest.approx(12.0)
+    assert traj.peak_jerk() == pytest.approx(6.0)
+    c[:, 0, 0] = [0.0, 1.0, -2.0, 0.0]  # v = 2t − 2 on [0, 2]: |v| 2 at both ends
+    assert JointTrajectory(np.array([0.0, 2.0]), c).peak(1)[0] == pytest.approx(2.0)
+    c[:, 0, 0] = [-1.0, 3.0, 0.0, 0.0]  # v = −3t² + 6t: vertex 3 at t = 1
+    assert JointTrajectory(np.array([0.0, 2.0]), c).peak(1)[0] == pytest.approx(3.0)
+
+
+def test_time_scaled_divides_derivatives():
+    traj = time_parametrize(PATH, V, A)
+    slow = traj.time_scaled(2.0)
+    assert slow.duration == pytest.approx(2.0 * traj.duration)
+    np.testing.assert_allclose(slow.value(1.0), traj.value(0.5), atol=1e-12)
+    np.testing.assert_allclose(slow.derivative(1.0, 1), traj.derivative(0.5, 1) / 2, atol=1e-12)
+    assert slow.peak_jerk() == pytest.approx(traj.peak_jerk() / 8.0)
+
+
+@pytest.mark.parametrize("path", [PATH, PATH[:2]])
+def test_limits_hold_densely_and_ends_at_rest(path):
+    traj = time_parametrize(path, V, A)
+    assert np.all(np.abs(_dense(traj, 1)).max(0) <= V * (1 + 1e-9))
+    assert np.all(np.abs(_dense(traj, 2)).max(0) <= A * (1 + 1e-9))
+    np.testing.assert_allclose(traj.start, path[0], atol=1e-9)
+    np.testing.assert_allclose(traj.end, path[-1], atol=1e-9)
+    np.testing.assert_allclose(traj.derivative(0.0, 1), 0.0, atol=1e-9)
+    np.testing.assert_allclose(traj.derivative(traj.duration, 1), 0.0, atol=1e-6)
+    # Some joint saturates (time-optimal), and the jerk is finite and reported.
+    assert np.max(traj.peak(1) / V) > 0.9 or np.max(traj.peak(2) / A) > 0.9
+    jerk = np.abs(_dense(traj, 3)).max()
+    assert jerk <= traj.peak_jerk() * (1 + 1e-9)
+    assert 0.0 < traj.peak_jerk() < np.inf
+
+
+def test_straight_path_stays_straight_and_is_near_bang_bang():
+    # 2 points, 0.6 rad on every joint: v ≤ 0.475, a ≤ 0.95 -> bang-coast-bang time
+    # T = d/v + v/a = 0.6/0.475 + 0.5 ≈ 1.763 s (J5 is faster, the others bind).
+    path = np.array([np.zeros(7), np.full(7, 0.6)])
+    traj = time_parametrize(path, V, A)
+    assert traj.duration == pytest.approx(0.6 / 0.475 + 0.475 / 0.95, rel=0.03)
+    q = _dense(traj, 0)
+    np.testing.assert_allclose(q, q[:, :1].repeat(7, axis=1), atol=1e-9)
+
+
+def test_jerk_bound_optional():
+    traj = time_parametrize(PATH, V, A, j_max=J)
+    assert np.all(traj.peak(3) <= J * (1 + 1e-9))
+    assert traj.duration > time_parametrize(PATH, V, A).duration
+
+
+def test_pickle_and_immutability():
+    traj = time_parametrize(PATH, V, A)
+    back = pickle.loads(pickle.dumps(traj))
+    np.testing.assert_array_equal(back.sample([0.3, 1.0]), traj.sample([0.3, 1.0]))
+    with pytest.raises(ValueError):
+        traj.coeffs[0, 0, 0] = 1.0
+
+
+def test_coincident_points_give_a_hold():
+    traj = time_parametrize(np.zeros((3, 7)), V, A)
+    np.testing.assert_allclose(traj.value(5.0), 0.0)
+    assert traj.peak_jerk() == 0.0
+
+
+def test_malformed_path_rejected():
+    with pytest.raises(ValueError, match="path"):
+        time_parametrize(np.zeros((1, 7)), V, A)
