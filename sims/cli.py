@@ -1,0 +1,137 @@
+"""The `attn-drake` command line: simulate, diagram, scenarios, costmaps, plan, bench."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from attn_drake.sims.config_io import ScenarioError
+from attn_drake.sims.scenario import DEFAULT_SCENARIO, list_scenarios, load_scenario
+
+
+def _add_scenario_args(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "scenario",
+        nargs="?",
+        default=DEFAULT_SCENARIO,
+        help=f"scenario name (see `attn-drake scenarios`) or YAML path; default {DEFAULT_SCENARIO}",
+    )
+    parser.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="PATH=VALUE",
+        help="override a scenario field, e.g. --set duration=5 (repeatable)",
+    )
+
+
+def _positive(text: str) -> float:
+    value = float(text)
+    if not value > 0.0:
+        raise argparse.ArgumentTypeError(f"must be positive, got {text}")
+    return value
+
+
+def make_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="attn-drake",
+        description="Attentional human-robot interactive manipulation in Drake (Broquere 2014).",
+    )
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    sim = sub.add_parser("simulate", help="run a scenario (live in Meshcat unless --no-meshcat)")
+    _add_scenario_args(sim)
+    sim.add_argument("--duration", type=_positive, help="simulated seconds (default: scenario)")
+    sim.add_argument("--out", type=Path, help="output folder (default out/<scenario>/)")
+    sim.add_argument("--no-meshcat", action="store_true", help="no live browser view")
+    sim.add_argument(
+        "--realtime", type=_positive, default=None, help="target real-time rate (e.g. 1)"
+    )
+
+    dia = sub.add_parser("diagram", help="draw the scenario's diagram (SVG)")
+    _add_scenario_args(dia)
+    dia.add_argument("--out", type=Path, help="output file (default out/<scenario>/diagram.svg)")
+
+    sub.add_parser("scenarios", help="list the shipped scenarios")
+
+    cost = sub.add_parser("costmaps", help="prebuild or plot the costmap grids")
+    cost.add_argument("action", choices=["build", "plot"])
+    cost.add_argument("--out", type=Path, default=Path("out/costmaps"), help="PNG folder")
+
+    plan = sub.add_parser("plan", help="plan one request of a scenario and show it")
+    _add_scenario_args(plan)
+    plan.add_argument(
+        "--goal",
+        default="grasp",
+        choices=["grasp", "handover", "place"],
+        help="what to plan for: grasp the first object, hand over to the first human, place",
+    )
+    plan.add_argument("--no-meshcat", action="store_true")
+
+    bench = sub.add_parser("bench", help="benchmarks")
+    bench.add_argument("what", choices=["planning"])
+    bench.add_argument("rest", nargs=argparse.REMAINDER, help="arguments of the benchmark")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = make_parser().parse_args(argv)
+    try:
+        return _dispatch(args)
+    except ScenarioError as error:
+        print(f"attn-drake: error: {error}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("attn-drake: interrupted", file=sys.stderr)
+        return 130
+
+
+def _dispatch(args) -> int:
+    if args.command == "scenarios":
+        for name, description in list_scenarios():
+            print(f"{name:24s} {description}")
+        return 0
+    if args.command == "costmaps":
+        from attn_drake.sims import costmaps_cli
+
+        if args.action == "build":
+            for name, seconds in costmaps_cli.build_costmaps().items():
+                print(f"{name:32s} {seconds:8.2f} s")
+        else:
+            for path in costmaps_cli.plot_costmaps(args.out):
+                print(path)
+        return 0
+    if args.command == "bench":
+        from attn_drake.sims import bench_planning
+
+        return bench_planning.main(args.rest)
+
+    name, scenario = load_scenario(args.scenario, args.overrides)
+    if args.command == "diagram":
+        from attn_drake.sims.run import write_diagram
+
+        out = args.out or Path("out") / name / "diagram.svg"
+        print(write_diagram(scenario, out))
+        return 0
+    if args.command == "plan":
+        from attn_drake.sims.plan_once import plan_once
+
+        return plan_once(scenario, args.goal, meshcat=not args.no_meshcat)
+    from attn_drake.sims.run import simulate
+
+    if args.duration is not None:
+        scenario.duration = args.duration
+    summary = simulate(
+        scenario,
+        name,
+        out_dir=args.out or Path("out") / name,
+        live_meshcat=not args.no_meshcat,
+        realtime=args.realtime,
+    )
+    return 0 if summary.get("success", True) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

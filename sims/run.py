@@ -1,0 +1,126 @@
+"""Run a scenario: simulate the diagram, record Meshcat, write the replay, signals and summary."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from pydrake.geometry import Meshcat
+from pydrake.systems.analysis import Simulator
+
+from attn_drake.diagrams.build import build_diagram
+from attn_drake.sims.scenario import Scenario
+
+CHUNK_S = 0.1  # simulated seconds between progress updates
+
+
+def write_diagram(scenario: Scenario, out: Path) -> Path:
+    """Draw the scenario's diagram: SVG through Graphviz's `dot`, else the .dot source."""
+    built = build_diagram(scenario)
+    return _write_graph(built.diagram, Path(out))
+
+
+def _write_graph(diagram, out: Path) -> Path:
+    out.parent.mkdir(parents=True, exist_ok=True)
+    dot_text = diagram.GetGraphvizString(max_depth=1)
+    dot = shutil.which("dot")
+    if dot is None:
+        fallback = out.with_suffix(".dot")
+        fallback.write_text(dot_text)
+        print("attn-drake: Graphviz `dot` not found; wrote the .dot source", file=sys.stderr)
+        return fallback
+    subprocess.run([dot, "-Tsvg", "-o", str(out)], input=dot_text.encode(), check=True)
+    return out
+
+
+def make_meshcat(live: bool) -> Meshcat:
+    """A Meshcat server; when `live`, tell the user where to look."""
+    meshcat = Meshcat()
+    if live:
+        print(f"attn-drake: Meshcat is live at {meshcat.web_url()}", flush=True)
+    return meshcat
+
+
+def simulate(
+    scenario: Scenario,
+    name: str,
+    out_dir: Path,
+    live_meshcat: bool = True,
+    realtime: float | None = None,
+    progress: bool | None = None,
+) -> dict:
+    """Simulate `scenario` for its duration and write everything into `out_dir`.
+
+    Always records the Meshcat scene (for `replay.html`), even without a live view.
+    """
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    meshcat = make_meshcat(live_meshcat)
+    built = build_diagram(scenario, meshcat=meshcat)
+    _write_graph(built.diagram, out_dir / "diagram.svg")
+
+    simulator = Simulator(built.diagram)
+    simulator.set_target_realtime_rate(realtime or 0.0)
+    built.initialize(simulator.get_mutable_context())
+    simulator.Initialize()
+    built.visualizer.StartRecording(set_transforms_while_recording=False)
+
+    show_bar = (not live_meshcat) if progress is None else progress
+    bar = _progress_bar(scenario.duration, show_bar)
+    start = time.perf_counter()
+    t = 0.0
+    while t < scenario.duration - 1e-9:
+        t = min(t + CHUNK_S, scenario.duration)
+        simulator.AdvanceTo(t)
+        bar(t)
+        if built.finished(simulator.get_context()):
+            break
+    wall = time.perf_counter() - start
+    bar(None)
+    sim_time = simulator.get_context().get_time()
+
+    built.visualizer.StopRecording()
+    built.visualizer.PublishRecording()
+    (out_dir / "replay.html").write_text(meshcat.StaticHtml())
+
+    signals = built.signals(simulator.get_context())
+    np.savez_compressed(out_dir / "signals.npz", **signals)
+    summary = {
+        "scenario": name,
+        "description": scenario.description,
+        "sim_time_s": round(sim_time, 6),
+        "wall_time_s": round(wall, 4),
+        "real_time_factor": round(sim_time / wall, 3) if wall > 0 else None,
+    }
+    summary.update(built.evaluate(simulator.get_context(), signals))
+    (out_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    built.write_report(out_dir, summary, signals)
+    print(
+        f"attn-drake: {name}: {sim_time:.2f} s simulated in {wall:.2f} s "
+        f"(x{summary['real_time_factor']}); wrote {out_dir}/",
+        flush=True,
+    )
+    return summary
+
+
+def _progress_bar(total: float, enabled: bool):
+    """A tqdm bar over simulated seconds, or a no-op."""
+    if not enabled:
+        return lambda t: None
+    from tqdm import tqdm
+
+    bar = tqdm(total=round(total, 2), unit="sim s", file=sys.stderr, leave=False)
+
+    def update(t):
+        if t is None:
+            bar.close()
+        else:
+            bar.n = round(t, 2)
+            bar.refresh()
+
+    return update

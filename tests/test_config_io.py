@@ -1,0 +1,77 @@
+"""Scenario loading and overrides: typed, and every user mistake is a ScenarioError."""
+
+from dataclasses import dataclass, field
+
+import pytest
+
+from attn_drake.sims.config_io import ScenarioError, apply_override, load_typed
+
+
+@dataclass
+class Leaf:
+    x: float = 1.0
+    name: str = "a"
+
+
+@dataclass
+class Root:
+    leaf: Leaf = field(default_factory=Leaf)
+    items: list[Leaf] = field(default_factory=lambda: [Leaf(), Leaf(x=2.0)])
+    count: int = 3
+
+
+def test_load_file(tmp_path):
+    path = tmp_path / "s.yaml"
+    path.write_text("leaf: {x: 2.5}\ncount: 4\n")
+    root = load_typed(Root, path)
+    assert root.leaf.x == 2.5 and root.count == 4 and root.leaf.name == "a"
+
+
+@pytest.mark.parametrize(
+    "text, words",
+    [
+        ("leaf: {z: 2}\n", ["z", "unknown"]),
+        ("count: hello\n", ["hello"]),
+        ("count: 2.5\n", ["count"]),
+        ("leaf: [1, 2\n", ["s.yaml"]),
+    ],
+)
+def test_bad_file_names_file_and_field(tmp_path, text, words):
+    path = tmp_path / "s.yaml"
+    path.write_text(text)
+    with pytest.raises(ScenarioError) as info:
+        load_typed(Root, path)
+    message = str(info.value)
+    assert str(path) in message
+    for word in words:
+        assert word in message
+
+
+def test_missing_file(tmp_path):
+    with pytest.raises(ScenarioError, match="no such scenario file"):
+        load_typed(Root, tmp_path / "nope.yaml")
+
+
+def test_override_nested_and_list_element():
+    root = Root()
+    new = apply_override(root, "leaf.x=7")
+    new = apply_override(new, "items.1.name=b")
+    assert new.leaf.x == 7.0 and new.items[1].name == "b" and new.items[1].x == 2.0
+    assert root.leaf.x == 1.0 and root.items[1].name == "a", "the original is untouched"
+
+
+@pytest.mark.parametrize(
+    "assignment, words",
+    [
+        ("leaf.y=1", ["unknown field 'y'", "x, name"]),
+        ("count=abc", ["count"]),
+        ("items.5.x=1", ["index"]),
+        ("noequals", ["path.to.field=value"]),
+        ("count.deeper=1", ["no fields"]),
+    ],
+)
+def test_bad_override(assignment, words):
+    with pytest.raises(ScenarioError) as info:
+        apply_override(Root(), assignment)
+    for word in words:
+        assert word in str(info.value)
