@@ -1,0 +1,58 @@
+"""Run metrics of the paper's Tables 3 and 4, and safety figures, from logged signals.
+
+Activation rate (Table 3) = cycles of the phase in which the behaviour's perceptual schema ran
+÷ all cycles of the phase (DESIGN.md). Velocity attenuation cost(t) = 1 − α(t), averaged over
+the phase; α is the executive's output. Signals are sampled once per 10 ms cycle on `t`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def phase_metrics(phases: list[dict], signals: dict) -> list[dict]:
+    """Per phase: duration, dominant and AVOID activation rates, mean velocity attenuation."""
+    t = signals.get("t")
+    rows = []
+    for phase in phases:
+        task = phase["task"]
+        row = {
+            "task": task,
+            "duration_s": phase["end_s"] - phase["start_s"],
+            "dominant_activation_rate": float("nan"),
+            "avoid_activation_rate": float("nan"),
+            "mean_cost": float("nan"),
+        }
+        if t is not None and len(t):
+            inside = (t >= phase["start_s"]) & (t < phase["end_s"])
+            if inside.any():
+                row["dominant_activation_rate"] = _rate(
+                    signals, task, inside
+                )  # a task's dominant behaviour has its name
+                row["avoid_activation_rate"] = _rate(signals, "AVOID", inside)
+                if "executive" in signals:
+                    alpha = signals["executive"][inside, 1]
+                    row["mean_cost"] = float(np.mean(1.0 - np.clip(alpha, -1.0, 1.0)))
+        rows.append(row)
+    return rows
+
+
+def _rate(signals: dict, behavior: str, inside: np.ndarray) -> float:
+    key = f"behavior.{behavior}"
+    if key not in signals:
+        return float("nan")
+    return float(np.mean(signals[key][inside, 1] > 0.5))
+
+
+def separation(distances: np.ndarray) -> tuple[int, float]:
+    """Contacts (entries into distance ≤ 0) and the minimum separation of a distance series.
+
+    Unknown samples (NaN: human untracked) are skipped.
+    """
+    d = np.asarray(distances, dtype=float)
+    d = d[np.isfinite(d)]
+    if d.size == 0:
+        return 0, float("nan")
+    touching = d <= 0.0
+    entries = int(touching[0]) + int(np.count_nonzero(touching[1:] & ~touching[:-1]))
+    return entries, float(d.min())

@@ -1,0 +1,31 @@
+"""Table 3/4 metrics and separation figures on hand-made signals."""
+
+import numpy as np
+import pytest
+
+from attn_drake.metrics import phase_metrics, separation
+
+
+def test_phase_metrics_hand_counted():
+    t = np.arange(10) * 0.01
+    pick = np.zeros((10, 4))
+    pick[[0, 2, 4, 6, 8], 1] = 1.0  # PICK fires every other cycle
+    avoid = np.zeros((10, 4))
+    avoid[[1, 6], 1] = 1.0
+    executive = np.zeros((10, 2))
+    executive[:, 1] = 0.75
+    signals = {"t": t, "behavior.PICK": pick, "behavior.AVOID": avoid, "executive": executive}
+    phases = [{"task": "PICK", "start_s": 0.0, "end_s": 0.05, "success": True, "reason": ""}]
+    (row,) = phase_metrics(phases, signals)
+    assert row["duration_s"] == pytest.approx(0.05)
+    assert row["dominant_activation_rate"] == pytest.approx(3 / 5)  # cycles 0, 2, 4 of 0..4
+    assert row["avoid_activation_rate"] == pytest.approx(1 / 5)
+    assert row["mean_cost"] == pytest.approx(0.25)
+
+
+def test_separation_counts_entries_and_skips_unknown():
+    d = np.array([0.5, 0.2, 0.0, -0.01, 0.1, np.nan, -0.02, 0.3])
+    contacts, minimum = separation(d)
+    assert contacts == 2
+    assert minimum == pytest.approx(-0.02)
+    assert separation(np.array([np.nan]))[0] == 0
