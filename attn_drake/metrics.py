@@ -38,6 +38,7 @@ def phase_metrics(phases: list[dict], signals: dict) -> list[dict]:
 
 
 def _rate(signals: dict, behavior: str, inside: np.ndarray) -> float:
+    """Activation rate; a task's dominant behaviour bears the task's name."""
     key = f"behavior.{behavior}"
     if key not in signals:
         return float("nan")
