@@ -1,5 +1,7 @@
 """The attentional clock: eqs. (8)-(10) with Algorithm 1's cycle semantics."""
 
+import itertools
+
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
@@ -62,7 +64,7 @@ def test_fixed_period_rejects_bad_p():
 @given(st.lists(st.floats(-50, 50, allow_nan=False), min_size=1, max_size=60))
 def test_period_always_in_range_and_fires_at_period(values):
     state = ClockState()
-    feed = iter(values * 200)
+    feed = itertools.cycle(values)
     for _ in range(300):
         before = state
         state, level = advance(AttentionalClock(), state, lambda s: phi(next(feed), 1, 10))
