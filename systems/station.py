@@ -1,0 +1,273 @@
+"""The LWR-IV workcell: plant, scene graph, arm + gripper under PD, table, basket, objects.
+
+`add_station(builder, config)` adds a `MultibodyPlant` (SAP, hydroelastic with point-contact
+fallback) and its `SceneGraph` and returns a `Station` with the handles the rest of the diagram
+needs. Decisions (measured with `sims/bench_station.py` and `tests/test_station.py`):
+
+- Holding a configuration: each arm joint has the plant's implicit PD (desired-state input
+  port of the `lwr` instance) *plus* gravity compensation of arm and gripper fed into the
+  plant's actuation input (Drake `InverseDynamics` in gravity-compensation mode, rows picked
+  by the transposed actuation matrix). The PD then only fights dynamics, so moderate gains
+  hold the tool still to well under 1 mm. The station owns the plant's actuation input.
+- Contact: table top, basket, finger pads and graspable objects carry compliant hydroelastic
+  properties, so a small box rests on the table with the 10 ms plant step the rest of the
+  diagram uses (point contact at 10 ms lets it sink through). Arm links are point-contact.
+- Graspable bodies have their frame at the geometric centre; `ObjectConfig.xyz` is that centre
+  (tape box on the table: z = 0.75 + 0.05). Obstacles are boxes welded to the world.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from importlib import resources
+
+import numpy as np
+from pydrake.geometry import Box, SceneGraph
+from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import (
+    AddMultibodyPlant,
+    CoulombFriction,
+    MultibodyPlant,
+    MultibodyPlantConfig,
+)
+from pydrake.multibody.tree import Body, Frame, ModelInstanceIndex, PdControllerGains
+from pydrake.systems.controllers import InverseDynamics
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import MatrixGain
+
+from attn_drake import lwr
+
+TABLE_TOP_Z = 0.75
+CONTACT_MODELS = ("hydroelastic_with_fallback", "hydroelastic", "point")
+APPROXIMATIONS = ("sap", "lagged", "similar")
+
+
+def models_dir() -> str:
+    """Folder of the SDFormat models (the one holding `package.xml`)."""
+    return str(resources.files("attn_drake.models"))
+
+
+def make_parser(plant: MultibodyPlant) -> Parser:
+    """A parser that resolves `package://attn_drake/<file>` to `models/`."""
+    parser = Parser(plant)
+    parser.package_map().AddPackageXml(f"{models_dir()}/package.xml")
+    return parser
+
+
+def _check_len(name: str, value: list, n: int) -> None:
+    if len(value) != n:
+        raise ValueError(f"{name} needs {n} values, got {value!r}")
+
+
+@dataclass
+class ObjectConfig:
+    """A graspable object: model file in `models/`, centre position (world) and yaw."""
+
+    name: str = "tape_box"
+    model: str = "tape_box.sdf"
+    xyz: list[float] = field(default_factory=lambda: [0.60, 0.10, TABLE_TOP_Z + 0.05])
+    yaw: float = 0.0
+
+    def validate(self) -> None:
+        if not self.name:
+            raise ValueError(f"ObjectConfig.name must be non-empty, got {self.name!r}")
+        if not self.model.endswith((".sdf", ".urdf")):
+            raise ValueError(f"ObjectConfig.model must be an .sdf/.urdf file, got {self.model!r}")
+        _check_len("ObjectConfig.xyz", self.xyz, 3)
+
+    def pose(self) -> RigidTransform:
+        return RigidTransform(RollPitchYaw(0.0, 0.0, self.yaw), self.xyz)
+
+
+@dataclass
+class ObstacleConfig:
+    """A box obstacle welded to the world: full size (m), centre position and yaw."""
+
+    name: str = "obstacle"
+    size: list[float] = field(default_factory=lambda: [0.10, 0.10, 0.20])
+    xyz: list[float] = field(default_factory=lambda: [0.75, -0.10, TABLE_TOP_Z + 0.10])
+    yaw: float = 0.0
+
+    def validate(self) -> None:
+        _check_len("ObstacleConfig.size", self.size, 3)
+        _check_len("ObstacleConfig.xyz", self.xyz, 3)
+        if min(self.size) <= 0.0:
+            raise ValueError(f"ObstacleConfig.size must be positive, got {self.size!r}")
+
+
+def _default_objects() -> list[ObjectConfig]:
+    return [
+        ObjectConfig("tape_box", "tape_box.sdf", [0.60, 0.10, TABLE_TOP_Z + 0.05]),
+        ObjectConfig("cube", "cube.sdf", [0.70, 0.30, TABLE_TOP_Z + 0.025]),
+        ObjectConfig("bottle", "bottle.sdf", [0.50, 0.30, TABLE_TOP_Z + 0.075]),
+    ]
+
+
+@dataclass
+class StationConfig:
+    """Workcell layout, initial arm configuration, plant and PD parameters."""
+
+    base_xyz: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.75])
+    table_xyz: list[float] = field(default_factory=lambda: [0.70, 0.0, 0.0])
+    basket_xyz: list[float] = field(default_factory=lambda: [0.55, -0.40, TABLE_TOP_Z])
+    basket_yaw: float = 0.0
+    objects: list[ObjectConfig] = field(default_factory=_default_objects)
+    obstacles: list[ObstacleConfig] = field(default_factory=list)
+    initial_q: list[float] = field(default_factory=lambda: [0.0, -0.5, 0.0, 1.3, 0.0, -1.3, 0.0])
+    initial_gripper_width: float = 0.10
+    time_step: float = 0.01
+    contact_model: str = "hydroelastic_with_fallback"
+    discrete_contact_approximation: str = "sap"
+    arm_kp: list[float] = field(
+        default_factory=lambda: [2000.0, 2000.0, 1000.0, 1000.0, 400.0, 300.0, 100.0]
+    )
+    arm_kd: list[float] = field(default_factory=lambda: [100.0, 100.0, 50.0, 50.0, 20.0, 10.0, 4.0])
+    gripper_kp: float = 200.0
+    gripper_kd: float = 5.0
+    gravity_compensation: bool = True
+
+    def validate(self) -> None:
+        for name in ("base_xyz", "table_xyz", "basket_xyz"):
+            _check_len(f"StationConfig.{name}", getattr(self, name), 3)
+        for name in ("initial_q", "arm_kp", "arm_kd"):
+            _check_len(f"StationConfig.{name}", getattr(self, name), lwr.NUM_JOINTS)
+        if not lwr.within_limits(np.array(self.initial_q)):
+            raise ValueError(f"StationConfig.initial_q outside the joint limits: {self.initial_q}")
+        if not 0.0 <= self.initial_gripper_width <= 0.10:
+            raise ValueError(
+                f"StationConfig.initial_gripper_width must lie in [0, 0.1], "
+                f"got {self.initial_gripper_width}"
+            )
+        if not self.time_step > 0.0:
+            raise ValueError(f"StationConfig.time_step must be positive, got {self.time_step}")
+        if self.contact_model not in CONTACT_MODELS:
+            raise ValueError(f"StationConfig.contact_model must be one of {CONTACT_MODELS}")
+        if self.discrete_contact_approximation not in APPROXIMATIONS:
+            raise ValueError(
+                f"StationConfig.discrete_contact_approximation must be one of {APPROXIMATIONS}, "
+                f"got {self.discrete_contact_approximation!r}"
+            )
+        if min(self.arm_kp) <= 0.0 or min(self.arm_kd) < 0.0:
+            raise ValueError(f"StationConfig.arm_kp/arm_kd must be positive: {self.arm_kp}")
+        names = [o.name for o in self.objects] + [o.name for o in self.obstacles]
+        if len(set(names)) != len(names):
+            raise ValueError(f"StationConfig.objects/obstacles names must be unique: {names}")
+        for item in [*self.objects, *self.obstacles]:
+            item.validate()
+
+
+@dataclass
+class Station:
+    """Handles into the workcell added by `add_station`."""
+
+    plant: MultibodyPlant
+    scene_graph: SceneGraph
+    arm: ModelInstanceIndex
+    gripper: ModelInstanceIndex
+    object_bodies: dict[str, Body]
+    tool_frame: Frame
+    config: StationConfig
+
+    def arm_desired_state_input(self):
+        """Plant input port (14: q, v) of the arm's PD controllers."""
+        return self.plant.get_desired_state_input_port(self.arm)
+
+    def gripper_desired_state_input(self):
+        """Plant input port (4: q_left, q_right, v_left, v_right) of the finger PD controllers."""
+        return self.plant.get_desired_state_input_port(self.gripper)
+
+    def arm_state_output(self):
+        """Plant output port (14: q, v) of the arm."""
+        return self.plant.get_state_output_port(self.arm)
+
+    def X_WTool(self, plant_context) -> RigidTransform:
+        """World pose of the tool frame (between the fingers)."""
+        return self.tool_frame.CalcPoseInWorld(plant_context)
+
+    def X_WO(self, plant_context, name: str) -> RigidTransform:
+        """World pose of graspable object `name`."""
+        return self.object_bodies[name].EvalPoseInWorld(plant_context)
+
+
+def _add_obstacle(plant: MultibodyPlant, obstacle: ObstacleConfig) -> None:
+    X = RigidTransform(RotationMatrix.MakeZRotation(obstacle.yaw), obstacle.xyz)
+    shape = Box(*obstacle.size)
+    world = plant.world_body()
+    plant.RegisterCollisionGeometry(world, X, shape, obstacle.name, CoulombFriction(0.8, 0.8))
+    plant.RegisterVisualGeometry(world, X, shape, obstacle.name, [0.5, 0.5, 0.5, 1.0])
+
+
+def _weld(plant: MultibodyPlant, parser: Parser, model: str, X_WM: RigidTransform, body: str):
+    (instance,) = parser.AddModels(url=f"package://attn_drake/{model}")
+    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(body, instance), X_WM)
+    return instance
+
+
+def add_station(builder: DiagramBuilder, config: StationConfig | None = None) -> Station:
+    """Add the workcell to `builder` (finalizes the plant) and return its handles."""
+    config = config or StationConfig()
+    config.validate()
+    plant, scene_graph = AddMultibodyPlant(
+        MultibodyPlantConfig(
+            time_step=config.time_step,
+            contact_model=config.contact_model,
+            discrete_contact_approximation=config.discrete_contact_approximation,
+        ),
+        builder,
+    )
+    parser = make_parser(plant)
+    X_WB = RigidTransform(config.base_xyz)
+    _weld(plant, parser, "pedestal.sdf", RigidTransform([*config.base_xyz[:2], 0.0]), "pedestal")
+    arm = _weld(plant, parser, "lwr4.sdf", X_WB, "lwr_link_0")
+    (gripper,) = parser.AddModels(url="package://attn_drake/gripper.sdf")
+    plant.WeldFrames(
+        plant.GetFrameByName("lwr_flange", arm), plant.GetFrameByName("gripper_palm", gripper)
+    )
+    _weld(plant, parser, "table.sdf", RigidTransform(config.table_xyz), "table")
+    X_WBasket = RigidTransform(RotationMatrix.MakeZRotation(config.basket_yaw), config.basket_xyz)
+    _weld(plant, parser, "basket.sdf", X_WBasket, "basket")
+    object_bodies = {}
+    for obj in config.objects:
+        (instance,) = parser.AddModels(url=f"package://attn_drake/{obj.model}")
+        plant.RenameModelInstance(instance, obj.name)
+        (index,) = plant.GetBodyIndices(instance)
+        body = plant.get_body(index)
+        plant.SetDefaultFloatingBaseBodyPose(body, obj.pose())
+        object_bodies[obj.name] = body
+    for obstacle in config.obstacles:
+        _add_obstacle(plant, obstacle)
+    plant.Finalize()
+
+    for instance, kp, kd in (
+        (arm, config.arm_kp, config.arm_kd),
+        (gripper, [config.gripper_kp] * 2, [config.gripper_kd] * 2),
+    ):
+        for i, index in enumerate(plant.GetJointActuatorIndices(instance)):
+            gains = PdControllerGains(p=kp[i], d=kd[i])
+            plant.get_mutable_joint_actuator(index).set_controller_gains(gains)
+    plant.SetDefaultPositions(arm, config.initial_q)
+    half = config.initial_gripper_width / 2.0
+    plant.SetDefaultPositions(gripper, [half, half])
+
+    if config.gravity_compensation:
+        gravity = builder.AddNamedSystem(
+            "gravity_compensation",
+            InverseDynamics(plant, InverseDynamics.InverseDynamicsMode.kGravityCompensation),
+        )
+        select = builder.AddNamedSystem(
+            "gravity_to_actuation", MatrixGain(plant.MakeActuationMatrix().T)
+        )
+        builder.Connect(plant.get_state_output_port(), gravity.get_input_port_estimated_state())
+        builder.Connect(gravity.get_output_port_generalized_force(), select.get_input_port())
+        builder.Connect(select.get_output_port(), plant.get_actuation_input_port())
+
+    return Station(
+        plant=plant,
+        scene_graph=scene_graph,
+        arm=arm,
+        gripper=gripper,
+        object_bodies=object_bodies,
+        tool_frame=plant.GetFrameByName("tool", gripper),
+        config=config,
+    )
