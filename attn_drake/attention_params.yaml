@@ -1,0 +1,47 @@
+# Attentional system and executive parameters (paper Table 1, Section 3.1.1).
+# Schema: attn_drake.params.AttentionParams. Values marked "ours" are not given by the paper.
+dt: 0.01
+p_min: 1
+p_max: 10
+proximity: [0.1, 1.0]
+interaction: [1.0, 3.0]
+far: [3.0, 5.0]
+v_max: 3.0
+robot_max_speed: 2.0
+k_visibility: 0.5
+k_reachability: 0.5
+place_target: basket
+search:
+  period: 10
+track:
+  beta: 4.5
+  gamma: 0.33
+  delta: -11.5
+avoid:
+  beta: 2.01
+  gamma: 1.08
+  delta: 0.33
+  lam: 1.67
+  stop_distance: 0.1
+pick:
+  d_max: 0.7
+  d_release: 3.0
+place:
+  d_max: 0.7
+  d_release: 3.0
+give:
+  beta: 0.8
+  gamma: 0.5      # ours
+  d_max: 0.7      # ours
+receive:
+  beta: 0.75
+  gamma: 0.5      # ours
+  d_max: 0.7      # ours
+executive:
+  k_new_old: 3
+  repeat_cycles: 3          # ours
+  d_go_held: 0.05           # ours
+  grasp_timeout_s: 2.0      # ours
+  open_time_s: 0.5          # ours
+  handover_timeout_s: 10.0  # ours
+  lift_offset: [0.0, 0.0, 0.15]

@@ -1,0 +1,347 @@
+"""The seven attentional behaviours (paper Section 2.2.2, eqs. 11-18) and their cycle update.
+
+Each behaviour has a perceptual schema `sense(assessment) -> (sigma, target) | None`, a
+monitoring function `monitor(sigma, last_sigma, elapsed_s)` (f_b), a releaser and an alpha
+(the speed modulation it suggests). `step(behavior, clock, status, assessment)` runs one
+control cycle (Algorithm 1) and returns the new `BehaviorStatus`, which is also the state.
+
+Readings of the paper (decisions):
+- Eqs. (11), (12) are additive: f_tr = beta d + gamma v + delta, f_av = beta d_p + gamma d_hr
+  + delta v + lambda, where v = (sigma - sigma') / elapsed_s in m/s, sigma' the previous
+  activation's value for the *same* target (0 velocity after a target change or at start).
+- Unknown inputs (None) switch the releaser off; a behaviour that senses nothing has the
+  relaxed level p_max and alpha 1. AVOID treats an unknown minimal distance as 0 and an unknown
+  visibility as "not visible" (both on the safe side).
+- alpha is computed from the attention level phi(f_b), which is the period under the
+  attentional clock; under a `FixedPeriod` clock alpha and the level keep their meaning.
+- Releasers: SEARCH always; TRACK a tracked human in the far workspace (3, 5] m (the nearest);
+  AVOID a human with pelvis distance <= 3 m (the one with the smallest beta d_p + gamma d_hr);
+  PICK robot holds nothing and a free, not-placed object with d_go <= 3 m and c_reach_ro < K_r
+  (the nearest); PLACE robot holds an object and d_gt is known; GIVE a human in the
+  interaction space (1, 3] with a hand that offers, holds nothing and has c_reach_ht < K_r
+  (the hand of minimal c_reach_ht), visible (c_visib_hr < K_v), and the robot holds an object or
+  a pickable object exists; RECEIVE a human with pelvis distance <= 3 m, a hand that offers an
+  object with c_reach_ht < K_r, visible.
+- GIVE/RECEIVE need visibility to be released, but once released for a target they stay
+  released while it looks away, so eq. (18)'s alpha = -1 (move backwards) can act.
+- AVOID's eq. (13) stop uses sigma[1] < 0.1 m as printed (pelvis distance) or not visible.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from attn_drake.assessment import Assessment, HumanAssessment
+from attn_drake.clock import Clock, ClockState, advance, phi
+from attn_drake.params import AttentionParams
+
+SEARCH, TRACK, AVOID = "search", "track", "avoid"
+PICK_B, PLACE_B, GIVE_B, RECEIVE_B = "pick", "place", "give", "receive"
+BEHAVIORS = (SEARCH, TRACK, AVOID, PICK_B, PLACE_B, GIVE_B, RECEIVE_B)
+
+
+@dataclass(frozen=True)
+class Target:
+    human: str | None = None
+    hand: str | None = None
+    object: str | None = None
+    place: str | None = None
+
+
+@dataclass(frozen=True)
+class BehaviorStatus:
+    """One behaviour at one cycle; sigma and target are those of the last activation."""
+
+    name: str
+    period: int = 1
+    activated: bool = False
+    released: bool = False
+    alpha: float = 1.0
+    target: Target | None = None
+    sigma: tuple[float | None, ...] = ()
+    level: int = 10  # phi(f_b) at the last activation
+    clock: ClockState = ClockState()
+
+
+def step(behavior, clock: Clock, status: BehaviorStatus, a: Assessment) -> BehaviorStatus:
+    """One control cycle of one behaviour (Algorithm 1)."""
+    out = {}
+
+    def level_of(elapsed_s: float) -> int:
+        sensed = behavior.sense(a)
+        if sensed is None:
+            out.update(sigma=(), target=None, released=False, alpha=1.0)
+            return behavior.p_max
+        sigma, target = sensed
+        same = status.target == target
+        last = status.sigma if same and status.sigma else None
+        level = phi(behavior.monitor(sigma, last, elapsed_s), behavior.p_min, behavior.p_max)
+        released = behavior.releaser(a, sigma, target, same and status.released)
+        alpha = behavior.alpha(sigma, level) if released else 1.0
+        out.update(sigma=sigma, target=target, released=released, alpha=alpha)
+        return level
+
+    state, level = advance(clock, status.clock, level_of)
+    if level is None:
+        return BehaviorStatus(
+            status.name,
+            state.period,
+            False,
+            status.released,
+            status.alpha,
+            status.target,
+            status.sigma,
+            status.level,
+            state,
+        )
+    return BehaviorStatus(
+        status.name,
+        state.period,
+        True,
+        out["released"],
+        out["alpha"],
+        out["target"],
+        out["sigma"],
+        level,
+        state,
+    )
+
+
+class _Behavior:
+    name = ""
+
+    def __init__(self, params: AttentionParams):
+        self.params = params
+        self.p_min, self.p_max = params.p_min, params.p_max
+
+    def initial_status(self) -> BehaviorStatus:
+        return BehaviorStatus(self.name, level=self.p_max)
+
+    def releaser(self, a, sigma, target, was_released) -> bool:
+        return True
+
+    def alpha(self, sigma, level) -> float:
+        return 1.0
+
+    def _scale(self, d: float | None, d_max: float) -> float:
+        """Eq. (14): a distance mapped linearly onto [p_min, p_max] (unknown: p_max)."""
+        if d is None:
+            return self.p_max
+        return (self.p_max - self.p_min) * d / d_max + self.p_min
+
+
+def _velocity(sigma, last, elapsed_s) -> float:
+    if last is None or sigma[0] is None or last[0] is None:
+        return 0.0
+    return (sigma[0] - last[0]) / elapsed_s
+
+
+def _tracked(a: Assessment):
+    return (h for h in a.humans if h.tracked and h.c_dist_rp is not None)
+
+
+class Search(_Behavior):
+    """Always released, constant period p_sr; senses the nearest human's pelvis distance."""
+
+    name = SEARCH
+
+    def sense(self, a):
+        human = min(_tracked(a), key=lambda h: h.c_dist_rp, default=None)
+        if human is None:
+            return (None,), Target()
+        return (human.c_dist_rp,), Target(human=human.name)
+
+    def monitor(self, sigma, last, elapsed_s):
+        return self.params.search.period
+
+
+class Track(_Behavior):
+    """Eq. (11), additive: the far workspace 3..5 m maps onto periods 2..10."""
+
+    name = TRACK
+
+    def sense(self, a):
+        lo, hi = self.params.far
+        far = [h for h in _tracked(a) if lo < h.c_dist_rp <= hi]
+        if not far:
+            return None
+        human = min(far, key=lambda h: h.c_dist_rp)
+        return (human.c_dist_rp,), Target(human=human.name)
+
+    def monitor(self, sigma, last, elapsed_s):
+        p = self.params.track
+        return p.beta * sigma[0] + p.gamma * _velocity(sigma, last, elapsed_s) + p.delta
+
+
+class Avoid(_Behavior):
+    """Eqs. (12), (13): the most dangerous human within 3 m slows or stops the arm."""
+
+    name = AVOID
+
+    def _position_term(self, h: HumanAssessment) -> float:
+        p = self.params.avoid
+        return p.beta * h.c_dist_rp + p.gamma * (h.c_dist_hr or 0.0)
+
+    def sense(self, a):
+        near = [h for h in _tracked(a) if h.c_dist_rp <= self.params.interaction[1]]
+        if not near:
+            return None
+        h = min(near, key=self._position_term)
+        return (h.c_dist_rp, h.c_dist_hr, h.c_visib_hr), Target(human=h.name)
+
+    def monitor(self, sigma, last, elapsed_s):
+        p = self.params.avoid
+        d_hr = sigma[1] or 0.0
+        v = _velocity(sigma, last, elapsed_s)
+        return p.beta * sigma[0] + p.gamma * d_hr + p.delta * v + p.lam
+
+    def alpha(self, sigma, level):
+        visible = sigma[2] is not None and sigma[2] < self.params.k_visibility
+        if sigma[0] < self.params.avoid.stop_distance or not visible:
+            return 0.0
+        return level / self.p_max
+
+
+def pickable(a: Assessment, params: AttentionParams):
+    """The nearest free, not-placed object within d_release whose reach cost is below K."""
+    candidates = [
+        o
+        for o in a.objects
+        if o.held_by is None
+        and not o.placed
+        and o.d_go is not None
+        and o.d_go <= params.pick.d_release
+        and o.c_reach_ro is not None
+        and o.c_reach_ro < params.k_reachability
+    ]
+    return min(candidates, key=lambda o: o.d_go, default=None)
+
+
+class Pick(_Behavior):
+    """Eqs. (14), (15)."""
+
+    name = PICK_B
+
+    def sense(self, a):
+        obj = pickable(a, self.params)
+        if obj is None:
+            return None
+        return (obj.d_go, obj.c_reach_ro), Target(object=obj.name)
+
+    def monitor(self, sigma, last, elapsed_s):
+        return self._scale(sigma[0], self.params.pick.d_max)
+
+    def releaser(self, a, sigma, target, was_released):
+        return a.holding is None
+
+    def alpha(self, sigma, level):
+        return level / self.p_max
+
+
+class Place(_Behavior):
+    """Eq. (14) on d_gt, eq. (15)."""
+
+    name = PLACE_B
+
+    def sense(self, a):
+        if a.d_gt is None:
+            return None
+        target = Target(object=a.holding, place=self.params.place_target)
+        return (a.d_gt, a.c_reach_rt), target
+
+    def monitor(self, sigma, last, elapsed_s):
+        return self._scale(sigma[0], self.params.place.d_max)
+
+    def releaser(self, a, sigma, target, was_released):
+        return a.holding is not None
+
+    def alpha(self, sigma, level):
+        return level / self.p_max
+
+
+class _Handover(_Behavior):
+    """Eqs. (16)-(18) with sigma = (c_dist_rp, c_visib_hr, c_dist_rt, c_reach_ht, d_go).
+
+    Subclasses say which humans and hands qualify (`_human_ok`, `_hand_ok`) and which object
+    is exchanged (`_object`).
+    """
+
+    def _hp(self):
+        return getattr(self.params, self.name)
+
+    def sense(self, a):
+        best = None
+        for h in _tracked(a):
+            if not self._human_ok(h):
+                continue
+            for hand in h.hands:
+                if hand.c_reach_ht is None or hand.c_reach_ht >= self.params.k_reachability:
+                    continue
+                if self._hand_ok(hand) and (best is None or hand.c_reach_ht < best[1].c_reach_ht):
+                    best = (h, hand)
+        if best is None:
+            return None
+        h, hand = best
+        name = self._object(a, hand)
+        obj = a.object(name) if name is not None else None
+        sigma = (h.c_dist_rp, h.c_visib_hr, hand.c_dist_rt, hand.c_reach_ht, obj and obj.d_go)
+        return sigma, Target(human=h.name, hand=hand.name, object=name)
+
+    def monitor(self, sigma, last, elapsed_s):
+        p = self._hp()
+        f1 = self._scale(sigma[2], p.d_max)
+        v = 0.0
+        if last is not None and sigma[2] is not None and last[2] is not None:
+            v = p.gamma * abs(sigma[2] - last[2]) / elapsed_s
+        f2 = (self.p_max - self.p_min) * (1.0 - v) + self.p_min if v <= 1.0 else self.p_min
+        return p.beta * f1 + (1.0 - p.beta) * f2
+
+    def _visible(self, sigma) -> bool:
+        return sigma[1] is not None and sigma[1] < self.params.k_visibility
+
+    def alpha(self, sigma, level):
+        return level / self.p_max if self._visible(sigma) else -1.0
+
+
+class Give(_Handover):
+    name = GIVE_B
+
+    def _human_ok(self, h):
+        lo, hi = self.params.interaction
+        return lo < h.c_dist_rp <= hi
+
+    def _hand_ok(self, hand):
+        return hand.offering and hand.holding is None
+
+    def _object(self, a, hand):
+        return a.holding
+
+    def releaser(self, a, sigma, target, was_released):
+        has_object = a.holding is not None or pickable(a, self.params) is not None
+        return has_object and (was_released or self._visible(sigma))
+
+
+class Receive(_Handover):
+    name = RECEIVE_B
+
+    def _human_ok(self, h):
+        return h.c_dist_rp <= self.params.interaction[1]
+
+    def _hand_ok(self, hand):
+        return hand.offering and hand.holding is not None
+
+    def _object(self, a, hand):
+        return hand.holding
+
+    def releaser(self, a, sigma, target, was_released):
+        return was_released or self._visible(sigma)
+
+
+_CLASSES = {c.name: c for c in (Search, Track, Avoid, Pick, Place, Give, Receive)}
+
+
+def make_behavior(name: str, params: AttentionParams):
+    """The behaviour called `name` (one of BEHAVIORS)."""
+    if name not in _CLASSES:
+        raise ValueError(f"unknown behaviour {name!r}; expected one of {BEHAVIORS}")
+    return _CLASSES[name](params)

@@ -1,0 +1,164 @@
+"""Parameters of the attentional system and the executive (paper Table 1 and Section 3.1.1).
+
+Pure dataclasses (no pydrake): `pydrake.common.yaml.yaml_load_typed(schema=AttentionParams)`
+loads them (see `attn_drake.systems.attention.load_attention_params`), `from_dict` builds them
+from a plain dict. The shipped defaults are in `attention_params.yaml` next to this module.
+
+Values not given by the paper (our choices, documented here):
+- gamma of GIVE/RECEIVE (1/max hand speed: 0.5, i.e. 2 m/s, ISO 13855's arm speed) and their
+  d_max (0.7 m, as PICK's: the hand-tool distance below which the period drops).
+- Table 1's gamma_tr = 0.33 is the 1/v_max velocity scale and delta_tr = -11.5 the offset (the
+  text of Section 3.1.1 names gamma_tr twice); with beta_tr = 4.5 this maps the far workspace
+  3..5 m onto periods 2..10.
+- The executive's repeated-indication filter (3 cycles), the d_go at which an object counts as
+  between the fingers (0.05 m), and the timeouts of the gripper and handover sub-steps.
+"""
+
+import dataclasses
+from dataclasses import dataclass, field
+
+
+@dataclass
+class SearchParams:
+    period: int = 10  # p_sr, constant
+
+
+@dataclass
+class TrackParams:
+    beta: float = 4.5  # per metre of pelvis distance
+    gamma: float = 0.33  # 1/v_max, per m/s
+    delta: float = -11.5  # offset
+
+
+@dataclass
+class AvoidParams:
+    beta: float = 2.01  # per metre of pelvis distance sigma[1]
+    gamma: float = 1.08  # per metre of minimal body distance sigma[2]
+    delta: float = 0.33  # 1/v_max, per m/s of pelvis speed
+    lam: float = 1.67  # offset (lambda_av)
+    stop_distance: float = 0.1  # eq. (13): stop when sigma[1] < this
+
+
+@dataclass
+class ReachParams:
+    """PICK and PLACE (eq. 14): the distance mapped onto [p_min, p_max]."""
+
+    d_max: float = 0.7
+    d_release: float = 3.0  # PICK released when d_go <= this
+
+
+@dataclass
+class HandoverParams:
+    """GIVE and RECEIVE (eqs. 16-17)."""
+
+    beta: float = 0.8  # weight of the distance term f^1
+    gamma: float = 0.5  # 1/max hand speed, per m/s
+    d_max: float = 0.7
+
+
+@dataclass
+class ExecutiveParams:
+    k_new_old: int = 3  # switch only when p_old - p_new > k_new_old
+    repeat_cycles: int = 3  # the switch indication must repeat this many consecutive cycles
+    d_go_held: float = 0.05  # object "between the fingers" (RECEIVE closes the gripper)
+    grasp_timeout_s: float = 2.0  # close -> held_by == "robot"
+    open_time_s: float = 0.5  # time given to the gripper to open
+    handover_timeout_s: float = 10.0  # GIVE: human takes; RECEIVE: object between fingers
+    lift_offset: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.15])
+
+
+@dataclass
+class AttentionParams:
+    dt: float = 0.01  # control cycle, seconds
+    p_min: int = 1
+    p_max: int = 10
+    proximity: list[float] = field(default_factory=lambda: [0.1, 1.0])  # metres, pelvis
+    interaction: list[float] = field(default_factory=lambda: [1.0, 3.0])
+    far: list[float] = field(default_factory=lambda: [3.0, 5.0])
+    v_max: float = 3.0  # human pelvis, m/s
+    robot_max_speed: float = 2.0  # end effector, m/s
+    k_visibility: float = 0.5
+    k_reachability: float = 0.5
+    place_target: str = "basket"
+    search: SearchParams = field(default_factory=SearchParams)
+    track: TrackParams = field(default_factory=TrackParams)
+    avoid: AvoidParams = field(default_factory=AvoidParams)
+    pick: ReachParams = field(default_factory=ReachParams)
+    place: ReachParams = field(default_factory=ReachParams)
+    give: HandoverParams = field(default_factory=HandoverParams)
+    receive: HandoverParams = field(default_factory=lambda: HandoverParams(beta=0.75))
+    executive: ExecutiveParams = field(default_factory=ExecutiveParams)
+
+    def validate(self) -> "AttentionParams":
+        """Raise ValueError naming the first bad field; return self when all is well."""
+        _check(self.dt > 0, "dt", self.dt, "must be > 0")
+        _check(1 <= self.p_min, "p_min", self.p_min, "must be >= 1")
+        _check(self.p_min <= self.p_max, "p_min", self.p_min, f"exceeds p_max = {self.p_max}")
+        _check(
+            self.p_min <= self.search.period <= self.p_max,
+            "search.period",
+            self.search.period,
+            f"must lie in [p_min, p_max] = [{self.p_min}, {self.p_max}]",
+        )
+        for name in ("proximity", "interaction", "far"):
+            lo_hi = getattr(self, name)
+            ok = len(lo_hi) == 2 and 0 <= lo_hi[0] < lo_hi[1]
+            _check(ok, name, lo_hi, "must be [low, high] with 0 <= low < high")
+        for name in ("v_max", "robot_max_speed"):
+            _check(getattr(self, name) > 0, name, getattr(self, name), "must be > 0")
+        for name in ("k_visibility", "k_reachability"):
+            value = getattr(self, name)
+            _check(0.0 <= value <= 1.0, name, value, "must lie in [0, 1]")
+        gains = {
+            "track.beta": self.track.beta,
+            "track.gamma": self.track.gamma,
+            "avoid.beta": self.avoid.beta,
+            "avoid.gamma": self.avoid.gamma,
+            "avoid.delta": self.avoid.delta,
+            "avoid.stop_distance": self.avoid.stop_distance,
+            "give.gamma": self.give.gamma,
+            "receive.gamma": self.receive.gamma,
+            "pick.d_release": self.pick.d_release,
+            "place.d_release": self.place.d_release,
+            "executive.k_new_old": self.executive.k_new_old,
+            "executive.d_go_held": self.executive.d_go_held,
+            "executive.grasp_timeout_s": self.executive.grasp_timeout_s,
+            "executive.open_time_s": self.executive.open_time_s,
+            "executive.handover_timeout_s": self.executive.handover_timeout_s,
+        }
+        for name, value in gains.items():
+            _check(value >= 0, name, value, "must be >= 0")
+        for name in ("pick", "place", "give", "receive"):
+            d_max = getattr(self, name).d_max
+            _check(d_max > 0, f"{name}.d_max", d_max, "must be > 0")
+        for name in ("give", "receive"):
+            beta = getattr(self, name).beta
+            _check(0.0 <= beta <= 1.0, f"{name}.beta", beta, "must lie in [0, 1]")
+        repeat = self.executive.repeat_cycles
+        _check(repeat >= 1, "executive.repeat_cycles", repeat, "must be >= 1")
+        offset = self.executive.lift_offset
+        _check(len(offset) == 3, "executive.lift_offset", offset, "must have 3 elements")
+        return self
+
+
+def _check(ok: bool, name: str, value, why: str):
+    if not ok:
+        raise ValueError(f"AttentionParams.{name} = {value!r} {why}")
+
+
+def from_dict(data: dict) -> AttentionParams:
+    """Build (and validate) AttentionParams from a nested dict; unknown keys are an error."""
+    return _build(AttentionParams, data, "").validate()
+
+
+def _build(cls, data: dict, prefix: str):
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    kwargs = {}
+    for key, value in data.items():
+        if key not in fields:
+            raise ValueError(f"AttentionParams.{prefix}{key}: unknown field")
+        default = getattr(cls(), key)
+        if dataclasses.is_dataclass(default):
+            value = _build(type(default), value, f"{prefix}{key}.")
+        kwargs[key] = value
+    return cls(**kwargs)

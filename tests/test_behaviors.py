@@ -1,0 +1,224 @@
+"""The seven behaviours against values worked out by hand with Table 1."""
+
+import pytest
+
+from attn_drake.assessment import Assessment, HandAssessment, HumanAssessment, ObjectAssessment
+from attn_drake.behaviors import (
+    BEHAVIORS,
+    BehaviorStatus,
+    Target,
+    make_behavior,
+    step,
+)
+from attn_drake.clock import AttentionalClock, FixedPeriod
+from attn_drake.params import AttentionParams
+
+P = AttentionParams()
+
+
+def human(d, d_hr=None, visib=0.2, hands=(), name="bob"):
+    return HumanAssessment(
+        name=name, tracked=True, c_dist_rp=d, c_dist_hr=d_hr, c_visib_hr=visib, hands=hands
+    )
+
+
+def run(name, assessments, clock=None):
+    """Step a behaviour once per assessment; return the statuses of the activations."""
+    behavior = make_behavior(name, P)
+    status = behavior.initial_status()
+    fired = []
+    for a in assessments:
+        status = step(behavior, clock or AttentionalClock(), status, a)
+        if status.activated:
+            fired.append(status)
+    return fired
+
+
+def first(name, a):
+    return run(name, [a])[0]
+
+
+def test_make_behavior_names():
+    assert {make_behavior(n, P).name for n in BEHAVIORS} == set(BEHAVIORS)
+    with pytest.raises(ValueError, match="unknown behaviour"):
+        make_behavior("dance", P)
+
+
+def test_search_constant_period_always_released():
+    s = first("search", Assessment())
+    assert (s.period, s.released, s.target) == (10, True, Target())
+    fired = run("search", [Assessment(humans=(human(2.0),))] * 25)
+    assert [f.clock.t for f in fired] == [1, 11, 21]
+    assert fired[-1].target == Target(human="bob") and fired[-1].sigma == (2.0,)
+
+
+@pytest.mark.parametrize("d, period", [(3.01, 2), (4.0, 6), (5.0, 10)])
+def test_track_still_far_workspace(d, period):
+    # f = 4.5 d - 11.5: 3.01 -> 2.045, 4 -> 6.5, 5 -> 11 (clipped to 10)
+    fired = run("track", [Assessment(humans=(human(d),))] * 25)
+    assert fired[-1].period == period and fired[-1].released
+
+
+def test_track_not_released_outside_far_workspace():
+    for d in (2.0, 5.5):
+        s = first("track", Assessment(humans=(human(d),)))
+        assert not s.released and s.period == 10
+
+
+@pytest.mark.parametrize("d2, period", [(3.99, 5), (4.2, 7), (4.41, 9)])
+def test_track_approaching_and_receding(d2, period):
+    # Activation 1 at d = 4.2: f = 7.4 -> period 7. Activation 2 after 0.07 s at d2:
+    # approaching 3 m/s: 17.955 - 0.99 - 11.5 = 5.465 -> 5 (still at 3.99 it would be 6);
+    # still: 7.4 -> 7; receding 3 m/s: 19.845 + 0.99 - 11.5 = 9.335 -> 9 (still: 8).
+    a1 = Assessment(humans=(human(4.2),))
+    a2 = Assessment(humans=(human(d2),))
+    fired = run("track", [a1] * 7 + [a2])
+    assert [f.period for f in fired] == [7, period]
+
+
+def test_avoid_half_metre_visible_and_not():
+    # f = 2.01 * 0.5 + 1.08 * 0.3 + 1.67 = 2.999 -> 2; alpha = 2 / 10
+    s = first("avoid", Assessment(humans=(human(0.5, 0.3, visib=0.2),)))
+    assert (s.period, s.released, s.alpha) == (2, True, pytest.approx(0.2))
+    s = first("avoid", Assessment(humans=(human(0.5, 0.3, visib=0.7),)))
+    assert (s.period, s.released, s.alpha) == (2, True, 0.0)
+    s = first("avoid", Assessment(humans=(human(0.5, 0.3, visib=None),)))
+    assert s.alpha == 0.0
+
+
+def test_avoid_interaction_space_and_most_dangerous():
+    # bob: 2.01*2 + 1.08*1.5 + 1.67 = 7.31 -> 7; ann closer (1.2, 0.8): 2.412+0.864+1.67 = 4.946
+    bob, ann = human(2.0, 1.5), human(1.2, 0.8, name="ann")
+    s = first("avoid", Assessment(humans=(bob,)))
+    assert (s.period, s.alpha) == (7, pytest.approx(0.7))
+    s = first("avoid", Assessment(humans=(bob, ann)))
+    assert (s.target, s.period) == (Target(human="ann"), 4)
+    s = first("avoid", Assessment(humans=(human(3.5, 3.0),)))
+    assert not s.released and s.alpha == 1.0
+
+
+def test_avoid_stop_below_stop_distance():
+    s = first("avoid", Assessment(humans=(human(0.05, 0.0),)))
+    assert s.released and s.alpha == 0.0
+
+
+def test_avoid_approach_speeds_up():
+    # 1: d = 2, d_hr = 1.5 -> 7.31 -> 7. 2: after 0.07 s at d = 1.79 (3 m/s towards):
+    # 3.5979 + 1.62 - 0.99 + 1.67 = 5.8979 -> 5
+    fired = run(
+        "avoid",
+        [Assessment(humans=(human(2.0, 1.5),))] * 7 + [Assessment(humans=(human(1.79, 1.5),))],
+    )
+    assert [f.period for f in fired] == [7, 5]
+
+
+def box(name="tape_box", d_go=0.35, reach=0.2, **kw):
+    return ObjectAssessment(name=name, d_go=d_go, c_reach_ro=reach, **kw)
+
+
+def test_pick_period_and_alpha():
+    # f = 9 * 0.35 / 0.7 + 1 = 5.5 -> 5; alpha 0.5
+    s = first("pick", Assessment(objects=(box(),)))
+    assert (s.period, s.released, s.alpha, s.target) == (5, True, 0.5, Target(object="tape_box"))
+    s = first("pick", Assessment(objects=(box(d_go=1.5),)))
+    assert (s.period, s.alpha) == (10, 1.0)
+
+
+def test_pick_target_and_releaser():
+    near_unreachable = box("cup", d_go=0.2, reach=0.6)
+    placed = box("ball", d_go=0.1, placed=True)
+    s = first("pick", Assessment(objects=(near_unreachable, placed, box())))
+    assert s.target == Target(object="tape_box")
+    assert not first("pick", Assessment(objects=(box(),), holding="cup")).released
+    assert not first("pick", Assessment(objects=(box(d_go=3.5),))).released
+    assert not first("pick", Assessment(objects=(box(reach=None),))).released
+
+
+def test_place():
+    s = first("place", Assessment(holding="tape_box", d_gt=0.14, c_reach_rt=0.1))
+    # 9 * 0.14 / 0.7 + 1 = 2.8 -> 2
+    assert (s.period, s.released, s.alpha) == (2, True, 0.2)
+    assert s.target == Target(object="tape_box", place="basket")
+    assert not first("place", Assessment(d_gt=0.14)).released
+    assert not first("place", Assessment(holding="tape_box")).released
+
+
+def offering(name="right", d=0.35, reach=0.3, holding=None):
+    return HandAssessment(name=name, c_dist_rt=d, c_reach_ht=reach, offering=True, holding=holding)
+
+
+def give_scene(hand_d=0.35, visib=0.2, hands=None, holding="tape_box"):
+    hands = hands or (offering(d=hand_d),)
+    return Assessment(
+        humans=(human(1.8, 1.0, visib=visib, hands=hands),),
+        objects=(box(d_go=0.0, held_by="robot"),),
+        holding=holding,
+    )
+
+
+def test_give_period_velocity_and_looking_away():
+    # 1: f1 = 9 * 0.35 / 0.7 + 1 = 5.5, v = 0 -> f2 = 10; 0.8 * 5.5 + 0.2 * 10 = 6.4 -> 6
+    # 2: after 0.06 s at 0.32: v = 0.5 * 0.03 / 0.06 = 0.25, f1 = 5.1143, f2 = 7.75,
+    #    0.8 * 5.1143 + 0.2 * 7.75 = 5.641 -> 5
+    # 3: still at 0.32 (v = 0): 0.8 * 5.1143 + 2 = 6.09 -> 6, looking away: released, alpha -1
+    scenes = [give_scene()] * 6 + [give_scene(0.32)] * 5 + [give_scene(0.32, visib=0.8)]
+    fired = run("give", scenes)
+    assert [f.period for f in fired] == [6, 5, 6]
+    assert [f.alpha for f in fired] == [pytest.approx(0.6), pytest.approx(0.5), -1.0]
+    assert all(f.released for f in fired)
+    assert fired[0].target == Target(human="bob", hand="right", object="tape_box")
+    assert fired[0].sigma == (1.8, 0.2, 0.35, 0.3, 0.0)
+
+
+def test_give_releaser():
+    assert not first("give", give_scene(visib=0.8)).released  # never engaged, looking away
+    assert not first("give", give_scene(holding=None)).released  # nothing to give
+    with_box = Assessment(
+        humans=give_scene().humans, objects=(box(),), holding=None
+    )  # a pickable object: pick it to give it
+    assert first("give", with_box).released
+    left = offering("left", reach=0.1)
+    s = first("give", give_scene(hands=(offering(), left)))
+    assert s.target.hand == "left"
+    busy = offering(holding="cup")
+    assert first("give", give_scene(hands=(busy,))).target is None
+    proximity = Assessment(humans=(human(0.9, 0.5, hands=(offering(),)),), holding="tape_box")
+    assert not first("give", proximity).released
+
+
+def test_receive():
+    hand = offering(d=0.35, holding="cup")
+    a = Assessment(
+        humans=(human(0.9, 0.4, hands=(hand,)),), objects=(ObjectAssessment("cup", d_go=0.36),)
+    )
+    # 0.75 * 5.5 + 0.25 * 10 = 6.625 -> 6
+    s = first("receive", a)
+    assert (s.period, s.released, s.alpha) == (6, True, pytest.approx(0.6))
+    assert s.target == Target(human="bob", hand="right", object="cup")
+    assert s.sigma[4] == 0.36
+    not_visible = Assessment(humans=(human(0.9, 0.4, visib=0.9, hands=(hand,)),))
+    assert not first("receive", not_visible).released
+    far = Assessment(humans=(human(3.2, 3.0, hands=(hand,)),))
+    assert not first("receive", far).released
+
+
+def test_untracked_human_is_unknown():
+    ghost = HumanAssessment(name="bob", tracked=False, c_dist_rp=1.0, c_visib_hr=0.1)
+    for name in ("track", "avoid", "give", "receive"):
+        s = first(name, Assessment(humans=(ghost,), holding="tape_box"))
+        assert not s.released and s.period == 10
+
+
+def test_fixed_period_keeps_level_and_alpha():
+    a = Assessment(objects=(box(),))
+    fired = run("pick", [a] * 5, FixedPeriod(1))
+    assert len(fired) == 5
+    assert all((f.period, f.level, f.alpha) == (1, 5, 0.5) for f in fired)
+
+
+def test_status_between_activations_keeps_last_values():
+    behavior = make_behavior("pick", P)
+    s1 = step(behavior, AttentionalClock(), behavior.initial_status(), Assessment(objects=(box(),)))
+    s2 = step(behavior, AttentionalClock(), s1, Assessment())
+    assert isinstance(s2, BehaviorStatus)
+    assert (s2.activated, s2.released, s2.alpha, s2.period) == (False, True, 0.5, 5)
