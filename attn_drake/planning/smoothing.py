@@ -1,0 +1,187 @@
+"""Path smoothing (Section 2.3.2): random shortcuts, then path perturbation (Mainprice 2011).
+
+A path is an array of via points (K, n) joined by straight segments. Both methods change the
+path only when the change keeps it collision-free and strictly lowers the criterion: the
+integrated cost `path_cost` (eq. 19 integrated along the path) when a cost is given, the
+length otherwise. The criterion is evaluated on the whole candidate path with the same
+discretisation as `path_cost`, so `smooth` provably never raises it. Perturbation: pick a
+random point q_p on the path, the points q_prev, q_next one `perturb_step` before and after it
+along the path, move q_p by `perturb_step` toward a uniform sample q_rand, and replace the
+portion q_prev … q_next by q_prev – q_new – q_next.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+CostFn = Callable[[np.ndarray], np.ndarray]
+EdgeFn = Callable[[np.ndarray, np.ndarray], bool]
+FreeFn = Callable[[np.ndarray], bool]
+
+
+def _discretise(path: np.ndarray, resolution: float) -> tuple[np.ndarray, np.ndarray]:
+    """Points along the path ≤ `resolution` apart (each via point included) and their gaps."""
+    pts = [path[:1]]
+    for a, b in zip(path[:-1], path[1:]):
+        n = max(1, int(np.ceil(np.linalg.norm(b - a) / resolution)))
+        pts.append(a + (b - a) * (np.arange(1, n + 1) / n)[:, None])
+    q = np.concatenate(pts)
+    return q, np.linalg.norm(np.diff(q, axis=0), axis=1)
+
+
+def path_length(path: np.ndarray) -> float:
+    return float(np.sum(np.linalg.norm(np.diff(np.asarray(path), axis=0), axis=1)))
+
+
+def path_cost(path: np.ndarray, cost: CostFn, resolution: float = 0.05) -> float:
+    """∫ cost(q(s)) ds along the path (trapezoid rule, samples ≤ `resolution` apart)."""
+    q, ds = _discretise(np.asarray(path, dtype=float), resolution)
+    c = np.asarray(cost(q), dtype=float)
+    return float(np.sum(0.5 * (c[:-1] + c[1:]) * ds))
+
+
+def mechanical_work(
+    path: np.ndarray, cost: CostFn, resolution: float = 0.05, length_weight: float = 1e-3
+) -> float:
+    """T-RRT's criterion: the sum of the cost increases along the path + length_weight · length."""
+    q, ds = _discretise(np.asarray(path, dtype=float), resolution)
+    c = np.asarray(cost(q), dtype=float)
+    return float(np.sum(np.maximum(0.0, np.diff(c))) + length_weight * np.sum(ds))
+
+
+def _criterion(cost: CostFn | None, resolution: float) -> Callable[[np.ndarray], float]:
+    if cost is None:
+        return path_length
+    return lambda p: path_cost(p, cost, resolution)
+
+
+def _point_at(path: np.ndarray, cum: np.ndarray, s: float) -> tuple[int, np.ndarray]:
+    """Segment index i and the point at arc length s (on segment path[i] -> path[i+1])."""
+    i = int(np.clip(np.searchsorted(cum, s, side="right") - 1, 0, len(path) - 2))
+    seg = cum[i + 1] - cum[i]
+    u = 0.0 if seg <= 0.0 else (s - cum[i]) / seg
+    return i, path[i] + u * (path[i + 1] - path[i])
+
+
+def _splice(path, cum, s1, s2, middle):
+    """The path with its portion between arc lengths s1 < s2 replaced by q(s1), middle, q(s2)."""
+    i, q1 = _point_at(path, cum, s1)
+    j, q2 = _point_at(path, cum, s2)
+    parts = [path[: i + 1], q1[None], *[m[None] for m in middle], q2[None], path[j + 1 :]]
+    out = np.concatenate(parts)
+    keep = np.concatenate([[True], np.linalg.norm(np.diff(out, axis=0), axis=1) > 1e-12])
+    return out[keep], q1, q2
+
+
+def _cumulative(path: np.ndarray) -> np.ndarray:
+    return np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))])
+
+
+def shortcut(
+    path: np.ndarray,
+    edge_free: EdgeFn,
+    cost: CostFn | None,
+    rng: np.random.Generator,
+    iterations: int = 100,
+    time_limit_s: float = 0.5,
+    resolution: float = 0.05,
+) -> np.ndarray:
+    """Random shortcuts: join two random points of the path by a straight edge when it is free
+    and lowers the criterion."""
+    path = np.array(path, dtype=float)
+    crit = _criterion(cost, resolution)
+    best = crit(path)
+    t0 = time.perf_counter()
+    for _ in range(iterations):
+        if len(path) < 3 or time.perf_counter() - t0 > time_limit_s:
+            break
+        cum = _cumulative(path)
+        s1, s2 = np.sort(rng.uniform(0.0, cum[-1], size=2))
+        cand, q1, q2 = _splice(path, cum, s1, s2, [])
+        if len(cand) >= len(path) + 2:  # both points on one segment: nothing to cut
+            continue
+        value = crit(cand)
+        if value < best - 1e-12 and edge_free(q1, q2):
+            path, best = cand, value
+    return path
+
+
+def perturb(
+    path: np.ndarray,
+    is_free: FreeFn,
+    edge_free: EdgeFn,
+    cost: CostFn | None,
+    rng: np.random.Generator,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    iterations: int = 200,
+    time_limit_s: float = 0.5,
+    resolution: float = 0.05,
+    perturb_step: float = 0.1,
+) -> np.ndarray:
+    """Path perturbation: deform the path around a random point toward a random sample when
+    the deformed portion is free and the criterion drops."""
+    path = np.array(path, dtype=float)
+    crit = _criterion(cost, resolution)
+    best = crit(path)
+    t0 = time.perf_counter()
+    for _ in range(iterations):
+        if time.perf_counter() - t0 > time_limit_s:
+            break
+        cum = _cumulative(path)
+        if cum[-1] <= 0.0:
+            break
+        s = rng.uniform(0.0, cum[-1])
+        q_p = _point_at(path, cum, s)[1]
+        direction = rng.uniform(lower, upper) - q_p
+        norm = np.linalg.norm(direction)
+        if norm <= 1e-12:
+            continue
+        q_new = np.clip(q_p + direction * min(1.0, perturb_step / norm), lower, upper)
+        s1, s2 = max(0.0, s - perturb_step), min(cum[-1], s + perturb_step)
+        cand, q1, q2 = _splice(path, cum, s1, s2, [q_new])
+        value = crit(cand)
+        if (
+            value < best - 1e-12
+            and is_free(q_new)
+            and edge_free(q1, q_new)
+            and edge_free(q_new, q2)
+        ):
+            path, best = cand, value
+    return path
+
+
+def smooth(
+    path: np.ndarray,
+    is_free: FreeFn,
+    edge_free: EdgeFn,
+    cost: CostFn | None,
+    rng: np.random.Generator,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    shortcut_iterations: int = 100,
+    perturb_iterations: int = 200,
+    time_limit_s: float = 0.5,
+    resolution: float = 0.05,
+    perturb_step: float = 0.1,
+) -> np.ndarray:
+    """Shortcuts, then perturbation (half the time limit each, unused time carried over)."""
+    t0 = time.perf_counter()
+    path = shortcut(path, edge_free, cost, rng, shortcut_iterations, time_limit_s / 2, resolution)
+    left = time_limit_s - (time.perf_counter() - t0)
+    return perturb(
+        path,
+        is_free,
+        edge_free,
+        cost,
+        rng,
+        lower,
+        upper,
+        perturb_iterations,
+        left,
+        resolution,
+        perturb_step,
+    )
