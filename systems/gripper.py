@@ -1,0 +1,81 @@
+"""Gripper command: a binary grip (1 close, 0 open) to a rate-limited finger desired state.
+
+Each finger's opening q (distance of its pad from the centre plane; width = 2 q) moves towards
+0 (closed) or `open_width / 2` at `speed` m/s, one 10 ms step at a time. Commanding "closed"
+drives the fingers to width 0; on an object they stop at its width and squeeze it with the
+finger PD force (plant gains `StationConfig.gripper_kp`, effort ≤ 20 N per finger).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+
+@dataclass
+class GripperConfig:
+    """Finger motion: fully open width (m), finger speed (m/s), update period (s)."""
+
+    open_width: float = 0.10
+    speed: float = 0.10
+    period: float = 0.01
+
+    def validate(self) -> None:
+        if not 0.0 < self.open_width <= 0.10:
+            raise ValueError(
+                f"GripperConfig.open_width must lie in (0, 0.1], got {self.open_width}"
+            )
+        if not self.speed > 0.0:
+            raise ValueError(f"GripperConfig.speed must be positive, got {self.speed}")
+        if not self.period > 0.0:
+            raise ValueError(f"GripperConfig.period must be positive, got {self.period}")
+
+
+def step_opening(q: float, grip: float, config: GripperConfig) -> tuple[float, float]:
+    """One rate-limited step of a finger opening `q`; returns (new q, finger velocity)."""
+    target = 0.0 if grip > 0.5 else config.open_width / 2.0
+    max_step = config.speed * config.period
+    new_q = q + float(np.clip(target - q, -max_step, max_step))
+    return new_q, (new_q - q) / config.period
+
+
+class GripperCommand(LeafSystem):
+    """Binary grip command to the fingers' desired state (both fingers move symmetrically).
+
+    .. pydrake_system::
+
+        name: GripperCommand
+        input_ports:
+        - grip
+        output_ports:
+        - desired_state
+        - width
+
+    `desired_state` (4) = [q_left, q_right, v_left, v_right] for the plant's gripper
+    desired-state input; `width` (1) is the commanded opening 2 q. State: [q, v].
+    """
+
+    def __init__(self, config: GripperConfig | None = None, initial_width: float = 0.10):
+        super().__init__()
+        self._config = config or GripperConfig()
+        self._config.validate()
+        self._grip = self.DeclareVectorInputPort("grip", 1)
+        self._state = self.DeclareDiscreteState(np.array([initial_width / 2.0, 0.0]))
+        self.DeclarePeriodicDiscreteUpdateEvent(self._config.period, 0.0, self._update)
+        ticket = {self.discrete_state_ticket(self._state)}
+        self.DeclareVectorOutputPort("desired_state", 4, self._calc_desired, ticket)
+        self.DeclareVectorOutputPort("width", 1, self._calc_width, ticket)
+
+    def _update(self, context, discrete_state):
+        q = context.get_discrete_state(self._state).GetAtIndex(0)
+        grip = self._grip.Eval(context)[0]
+        discrete_state.set_value(self._state, np.array(step_opening(q, grip, self._config)))
+
+    def _calc_desired(self, context, output: BasicVector):
+        q, v = context.get_discrete_state(self._state).value()
+        output.SetFromVector([q, q, v, v])
+
+    def _calc_width(self, context, output: BasicVector):
+        output.SetAtIndex(0, 2.0 * context.get_discrete_state(self._state).GetAtIndex(0))

@@ -1,0 +1,107 @@
+"""The station holds a configuration still, objects rest on the table, the gripper command."""
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource
+
+from attn_drake.systems.gripper import GripperCommand, GripperConfig, step_opening
+from attn_drake.systems.station import ObjectConfig, ObstacleConfig, StationConfig, add_station
+
+
+def build_hold(config: StationConfig):
+    builder = DiagramBuilder()
+    station = add_station(builder, config)
+    hold = np.concatenate([config.initial_q, np.zeros(7)])
+    arm = builder.AddSystem(ConstantVectorSource(hold))
+    builder.Connect(arm.get_output_port(), station.arm_desired_state_input())
+    gripper = builder.AddSystem(GripperCommand(initial_width=config.initial_gripper_width))
+    grip = builder.AddSystem(ConstantVectorSource([0.0]))
+    builder.Connect(grip.get_output_port(), gripper.GetInputPort("grip"))
+    builder.Connect(gripper.GetOutputPort("desired_state"), station.gripper_desired_state_input())
+    return station, builder.Build()
+
+
+@pytest.fixture(scope="module")
+def held():
+    config = StationConfig(
+        obstacles=[ObstacleConfig("block", [0.1, 0.1, 0.2], [0.8, -0.1, 0.85])],
+    )
+    station, diagram = build_hold(config)
+    simulator = Simulator(diagram)
+    plant_context = station.plant.GetMyContextFromRoot(simulator.get_mutable_context())
+    start = {"tool": station.X_WTool(plant_context).translation()}
+    start |= {n: station.X_WO(plant_context, n).translation() for n in station.object_bodies}
+    simulator.AdvanceTo(10.0)
+    end = {"tool": station.X_WTool(plant_context).translation()}
+    end |= {n: station.X_WO(plant_context, n).translation() for n in station.object_bodies}
+    return station, start, end
+
+
+def test_tool_holds_still_for_10_s(held):
+    _, start, end = held
+    assert np.linalg.norm(end["tool"] - start["tool"]) < 1e-3
+
+
+def test_objects_rest_on_the_table(held):
+    station, start, end = held
+    assert set(station.object_bodies) == {"tape_box", "cube", "bottle"}
+    for name in station.object_bodies:
+        assert np.linalg.norm(end[name] - start[name]) < 1e-3, name
+    # Tape box centre half its 0.10 m height above the 0.75 m table top.
+    assert end["tape_box"][2] == pytest.approx(0.80, abs=1e-3)
+
+
+def test_tool_at_lwr_fk_of_initial_q(held):
+    from attn_drake import lwr
+
+    station, start, _ = held
+    points, _ = lwr.fk(np.array(station.config.initial_q))
+    np.testing.assert_allclose(start["tool"], points[lwr.TOOL] + [0, 0, 0.75], atol=1e-9)
+
+
+def test_object_yaw_and_obstacle_on_the_plant():
+    config = StationConfig(
+        objects=[ObjectConfig("box2", "tape_box.sdf", [0.6, 0.0, 0.8], 0.5)],
+        obstacles=[ObstacleConfig("wall", [0.02, 0.4, 0.3], [0.9, 0.0, 0.9])],
+    )
+    builder = DiagramBuilder()
+    station = add_station(builder, config)
+    context = station.plant.CreateDefaultContext()
+    X = station.X_WO(context, "box2")
+    assert X.rotation().ToRollPitchYaw().yaw_angle() == pytest.approx(0.5)
+    inspector = station.scene_graph.model_inspector()
+    world = station.plant.GetCollisionGeometriesForBody(station.plant.world_body())
+    assert [inspector.GetName(g) for g in world] == ["wall"]
+
+
+@pytest.mark.parametrize(
+    "field, value",
+    [("initial_q", [0.0] * 6), ("time_step", 0.0), ("contact_model", "soft")],
+)
+def test_validate_names_the_field(field, value):
+    config = StationConfig(**{field: value})
+    with pytest.raises(ValueError, match=field):
+        config.validate()
+
+
+def test_step_opening_is_rate_limited():
+    config = GripperConfig(open_width=0.10, speed=0.10, period=0.01)
+    q, v = step_opening(0.05, 1.0, config)
+    assert q == pytest.approx(0.049) and v == pytest.approx(-0.1)
+    assert step_opening(0.0005, 1.0, config)[0] == 0.0
+    assert step_opening(0.0495, 0.0, config)[0] == pytest.approx(0.05)
+
+
+def test_gripper_command_closes_in_half_a_second():
+    system = GripperCommand(GripperConfig(speed=0.10))
+    simulator = Simulator(system)
+    context = simulator.get_mutable_context()
+    system.GetInputPort("grip").FixValue(context, [1.0])
+    simulator.AdvanceTo(0.25)  # 25 steps of 1 mm per finger
+    assert system.GetOutputPort("width").Eval(context)[0] == pytest.approx(0.05, abs=1e-9)
+    desired = system.GetOutputPort("desired_state").Eval(context)
+    np.testing.assert_allclose(desired, [0.025, 0.025, -0.1, -0.1], atol=1e-9)
+    simulator.AdvanceTo(1.0)
+    assert system.GetOutputPort("width").Eval(context)[0] == pytest.approx(0.0, abs=1e-12)
