@@ -1,0 +1,584 @@
+"""The kinematic human in the diagram: drivers, the tracker (the paper's Kinect) and geometry.
+
+A scenario picks one driver per human with a YAML tag (`!ScriptedDriver`, `!MocapDriver`,
+`!InteractiveDriver`); `add_human` adds driver, tracker and geometry and returns the ports.
+Every driver's abstract state is the ground-truth `HumanState` at the *end* of the current
+10 ms step (the update at t computes the posture at t + 10 ms), so after simulating to T the
+state is the posture at T. Velocities are finite differences over one step of the noise-free
+posture. Randomness is a pure function of (random_seed, cycle index), so runs are repeatable
+without an RNG in the context.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.geometry import (
+    Capsule,
+    CollisionFilterDeclaration,
+    FramePoseVector,
+    GeometryFrame,
+    GeometryInstance,
+    GeometrySet,
+    MakePhongIllustrationProperties,
+    ProximityProperties,
+    Sphere,
+)
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.systems.framework import LeafSystem
+
+from attn_drake.human import INTENT_NONE, INTENT_OFFER, INTENT_TAKE, SIDES, HumanModel, HumanState
+from attn_drake.human_script import HOLD_OUT, Action, Timeline
+from attn_drake.mocap import DEFAULT_CSV, MocapReplay, default_data_dir, load_track
+
+PERIOD = 0.01
+
+
+def _check_pose(name: str, value: list[float], size: int = 3) -> None:
+    if len(value) != size:
+        raise ValueError(f"{name}: expected {size} numbers, got {value}")
+
+
+@dataclass
+class ScriptedDriver:
+    """A timeline of `Action`s. start: [x, y, yaw]; noise_std (m): seeded Gaussian noise on
+    the pelvis (x, y) and hand targets; robot_point: where "look robot" looks."""
+
+    start: list[float] = field(default_factory=lambda: [1.9, 0.0, np.pi])
+    actions: list[Action] = field(default_factory=list)
+    noise_std: float = 0.0
+    robot_point: list[float] = field(default_factory=lambda: [0.0, 0.0, 1.1])
+
+    def validate(self) -> None:
+        _check_pose("ScriptedDriver.start", self.start)
+        _check_pose("ScriptedDriver.robot_point", self.robot_point)
+        if not self.noise_std >= 0.0:
+            raise ValueError(f"ScriptedDriver.noise_std: must be >= 0, got {self.noise_std}")
+        for action in self.actions:
+            action.validate()
+
+
+@dataclass
+class MocapDriver:
+    """Replays one person of the KTH handover CSV. csv: file ("" = the shared sample);
+    xyz, yaw: placement of the recording frame in the world (rotation about z first);
+    time_scale: recorded seconds per simulated second; loop, else hold the last frame."""
+
+    csv: str = ""
+    person: str = "giver"
+    xyz: list[float] = field(default_factory=lambda: [2.0, 0.0, 0.0])
+    yaw: float = np.pi
+    time_scale: float = 1.0
+    loop: bool = False
+
+    def validate(self) -> None:
+        _check_pose("MocapDriver.xyz", self.xyz)
+        if self.person not in ("giver", "taker"):
+            raise ValueError(f"MocapDriver.person: {self.person!r} is not giver or taker")
+        if not self.time_scale > 0.0:
+            raise ValueError(f"MocapDriver.time_scale: must be > 0, got {self.time_scale}")
+
+    def path(self) -> str:
+        return self.csv or str(default_data_dir() / DEFAULT_CSV)
+
+
+@dataclass
+class InteractiveDriver:
+    """A person plays the human from Meshcat: keys W/S/A/D step the walk target by `step`
+    (forward/back/left/right), Q/E turn it by `turn_step` (deg), G toggles the gaze between
+    the robot and away, H holds out / withdraws the right hand, T toggles offer/take; the
+    sliders place the held-out hand (trunk frame, fractions of H). The body walks to the
+    target at `speed`, turning at `turn_rate` (deg/s)."""
+
+    start: list[float] = field(default_factory=lambda: [1.9, 0.0, np.pi])
+    step: float = 0.25
+    turn_step: float = 15.0
+    speed: float = 1.0
+    turn_rate: float = 90.0
+    robot_point: list[float] = field(default_factory=lambda: [0.0, 0.0, 1.1])
+
+    def validate(self) -> None:
+        _check_pose("InteractiveDriver.start", self.start)
+        for name in ("step", "turn_step", "speed", "turn_rate"):
+            if not getattr(self, name) > 0.0:
+                raise ValueError(
+                    f"InteractiveDriver.{name}: must be > 0, got {getattr(self, name)}"
+                )
+
+
+@dataclass
+class TrackingConfig:
+    """The perception of a human. noise_std (m) on every point, gaze_noise_std (rad);
+    latency_cycles of delay beyond the one cycle every 10 ms system adds; dropout_probability
+    per cycle and dropout_intervals as flat [start, end, start, end, ...] pairs (s)."""
+
+    noise_std: float = 0.0
+    gaze_noise_std: float = 0.0
+    latency_cycles: int = 0
+    dropout_probability: float = 0.0
+    dropout_intervals: list[float] = field(default_factory=list)
+
+    def validate(self) -> None:
+        for name in ("noise_std", "gaze_noise_std"):
+            if not getattr(self, name) >= 0.0:
+                raise ValueError(f"TrackingConfig.{name}: must be >= 0, got {getattr(self, name)}")
+        if self.latency_cycles < 0:
+            raise ValueError(
+                f"TrackingConfig.latency_cycles: must be >= 0, got {self.latency_cycles}"
+            )
+        p = self.dropout_probability
+        if not 0.0 <= p <= 1.0:
+            raise ValueError(f"TrackingConfig.dropout_probability: must be in [0, 1], got {p}")
+        pairs = self.dropout_intervals
+        if len(pairs) % 2 or any(a > b for a, b in zip(pairs[::2], pairs[1::2])):
+            raise ValueError(
+                f"TrackingConfig.dropout_intervals: need [start, end] pairs, got {pairs}"
+            )
+
+
+@dataclass
+class HumanConfig:
+    """One human. holding: object in the right hand at start (None: empty-handed)."""
+
+    name: str = "human"
+    height: float = 1.75
+    body_mass: float = 75.0
+    driver: ScriptedDriver | MocapDriver | InteractiveDriver = field(default_factory=ScriptedDriver)
+    tracking: TrackingConfig = field(default_factory=TrackingConfig)
+    holding: str | None = None
+    shirt_rgba: list[float] = field(default_factory=lambda: [0.2, 0.35, 0.7, 1.0])
+
+    def validate(self) -> None:
+        if not self.name:
+            raise ValueError("HumanConfig.name: must not be empty")
+        if not 0.5 < self.height < 2.5:
+            raise ValueError(f"HumanConfig.height: must be in (0.5, 2.5) m, got {self.height}")
+        if not self.body_mass > 0.0:
+            raise ValueError(f"HumanConfig.body_mass: must be > 0, got {self.body_mass}")
+        _check_pose("HumanConfig.shirt_rgba", self.shirt_rgba, 4)
+        self.driver.validate()
+        self.tracking.validate()
+
+
+def _noise(seed: int, cycle: int, stream: int) -> np.random.Generator:
+    return np.random.default_rng((seed, cycle, stream))
+
+
+def _with_velocities(state: HumanState, previous: HumanState) -> HumanState:
+    return dataclasses.replace(
+        state,
+        velocity=(state.pelvis - previous.pelvis) / PERIOD,
+        hand_velocities={s: (state.hands[s] - previous.hands[s]) / PERIOD for s in SIDES},
+    )
+
+
+class _HumanDriver(LeafSystem):
+    """Base: abstract state (noise-free state, output state, driver extra), output
+    `human_state`; subclasses give `_next(context, clean, extra) -> (clean, output, extra)`."""
+
+    def __init__(self, initial: HumanState, extra=None):
+        super().__init__()
+        self._state_index = self.DeclareAbstractState(AbstractValue.Make((initial, initial, extra)))
+        self.DeclareAbstractOutputPort(
+            "human_state",
+            lambda: AbstractValue.Make(initial),
+            self._calc_state,
+            prerequisites_of_calc={self.abstract_state_ticket(self._state_index)},
+        )
+        self.DeclarePeriodicUnrestrictedUpdateEvent(PERIOD, 0.0, self._update)
+
+    def _calc_state(self, context, output):
+        output.set_value(context.get_abstract_state(self._state_index).get_value()[1])
+
+    def _update(self, context, state):
+        clean, _, extra = context.get_abstract_state(self._state_index).get_value()
+        value = self._next(context, clean, extra)
+        state.get_mutable_abstract_state(self._state_index).set_value(value)
+
+
+class ScriptedHuman(_HumanDriver):
+    """Plays a `ScriptedDriver` timeline.
+
+    .. pydrake_system::
+
+        name: ScriptedHuman
+        input_ports:
+        - tool_position (optional)
+        output_ports:
+        - human_state
+    """
+
+    def __init__(self, name: str, model: HumanModel, config: ScriptedDriver, random_seed=0):
+        config.validate()
+        self._name, self._model, self._config, self._seed = name, model, config, random_seed
+        self._timeline = Timeline(config.actions, model, config.start, config.robot_point)
+        clean = self._posture_state(0.0, None)
+        super().__init__(clean)
+        self._tool = self.DeclareVectorInputPort("tool_position", 3)
+
+    def _posture_state(self, t, tool, rng=None):
+        p = self._timeline.posture(t, tool)
+        pelvis, targets = p.pelvis, p.hand_targets
+        if rng is not None:
+            std = self._config.noise_std
+            pelvis = pelvis + np.r_[rng.normal(0.0, std, 2), 0.0]
+            targets = {
+                s: None if v is None else v + rng.normal(0.0, std, 3) for s, v in targets.items()
+            }
+        return self._model.state(
+            self._name, pelvis, p.yaw, p.head_yaw, p.head_pitch, targets, p.intents
+        )
+
+    def _next(self, context, clean, extra):
+        t = context.get_time() + PERIOD
+        tool = self._tool.Eval(context) if self._tool.HasValue(context) else None
+        new_clean = _with_velocities(self._posture_state(t, tool), clean)
+        if self._config.noise_std == 0.0:
+            return new_clean, new_clean, None
+        rng = _noise(self._seed, round(t / PERIOD), 0)
+        noisy = self._posture_state(t, tool, rng)
+        velocities = dict(velocity=new_clean.velocity, hand_velocities=new_clean.hand_velocities)
+        return new_clean, dataclasses.replace(noisy, **velocities), None
+
+
+class MocapHuman(_HumanDriver):
+    """Replays recorded motion (`MocapDriver`).
+
+    .. pydrake_system::
+
+        name: MocapHuman
+        output_ports:
+        - human_state
+    """
+
+    def __init__(self, name: str, height: float, config: MocapDriver):
+        config.validate()
+        track = load_track(config.path(), config.person)
+        self._replay = MocapReplay(track, config.xyz, config.yaw, config.time_scale, config.loop)
+        self._name, self._height = name, height
+        initial = self._replay.state(name, 0.0, height)
+        super().__init__(initial)
+
+    def _next(self, context, clean, extra):
+        new = self._replay.state(self._name, context.get_time() + PERIOD, self._height)
+        return new, new, None
+
+
+@dataclass(frozen=True)
+class _Controls:
+    """Interactive driver's commanded values and the button clicks already consumed."""
+
+    target: tuple  # x, y, yaw
+    pose: tuple  # x, y, yaw now
+    gaze_robot: bool = True
+    hand_out: bool = False
+    take: bool = False
+    clicks: tuple = ()
+
+
+_BUTTONS = (
+    ("forward", "KeyW"),
+    ("back", "KeyS"),
+    ("left", "KeyA"),
+    ("right", "KeyD"),
+    ("turn left", "KeyQ"),
+    ("turn right", "KeyE"),
+    ("gaze toward/away", "KeyG"),
+    ("hold out/withdraw right hand", "KeyH"),
+    ("take/offer", "KeyT"),
+)
+_SLIDERS = (("hand forward", 0.0, 0.45), ("hand outward", -0.3, 0.3), ("hand height", 0.4, 1.0))
+
+
+class InteractiveHuman(_HumanDriver):
+    """Played from the browser through Meshcat buttons (with keys) and sliders.
+
+    .. pydrake_system::
+
+        name: InteractiveHuman
+        output_ports:
+        - human_state
+    """
+
+    def __init__(self, name: str, model: HumanModel, config: InteractiveDriver, meshcat):
+        config.validate()
+        if meshcat is None:
+            raise ValueError("InteractiveDriver needs a meshcat")
+        self._name, self._model, self._config, self._meshcat = name, model, config, meshcat
+        self._buttons = [f"{name}: {label} ({key[3:]})" for label, key in _BUTTONS]
+        for button, (_, key) in zip(self._buttons, _BUTTONS):
+            meshcat.AddButton(button, key)
+        self._sliders = [f"{name}: {label}" for label, _, _ in _SLIDERS]
+        for slider, (_, lo, hi), value in zip(self._sliders, _SLIDERS, HOLD_OUT):
+            meshcat.AddSlider(slider, lo, hi, 0.01, value)
+        start = tuple(float(v) for v in config.start)
+        controls = _Controls(start, start, clicks=(0,) * len(_BUTTONS))
+        super().__init__(self._compose(controls), controls)
+
+    def _compose(self, c: _Controls) -> HumanState:
+        m, (x, y, yaw) = self._model, c.pose
+        pelvis = np.array([x, y, m.standing_pelvis_height])
+        robot = np.asarray(self._config.robot_point, float)
+        look = robot if c.gaze_robot else 2 * m.head_center(pelvis) - robot
+        head_yaw, head_pitch = m.look_at(pelvis, yaw, look)
+        targets, intents = {}, {s: INTENT_NONE for s in SIDES}
+        if c.hand_out:
+            f, u, o = m.trunk_axes(yaw, "right")
+            fw, out, up = (self._meshcat.GetSliderValue(s) * m.height for s in self._sliders)
+            targets["right"] = np.array([x, y, 0.0]) + fw * f + out * o + up * u
+            intents["right"] = INTENT_TAKE if c.take else INTENT_OFFER
+        return m.state(self._name, pelvis, yaw, head_yaw, head_pitch, targets, intents)
+
+    def _next(self, context, clean, c):
+        clicks = tuple(self._meshcat.GetButtonClicks(b) for b in self._buttons)
+        new = dict(zip((label for label, _ in _BUTTONS), np.subtract(clicks, c.clicks)))
+        x, y, yaw = c.target
+        fwd, left = np.array([np.cos(yaw), np.sin(yaw)]), np.array([-np.sin(yaw), np.cos(yaw)])
+        step = self._config.step
+        dx, dy = step * ((new["forward"] - new["back"]) * fwd + (new["left"] - new["right"]) * left)
+        yaw += np.radians(self._config.turn_step) * (new["turn left"] - new["turn right"])
+        c = dataclasses.replace(
+            c,
+            target=(x + dx, y + dy, yaw),
+            pose=self._walk(c.pose, (x + dx, y + dy, yaw)),
+            gaze_robot=c.gaze_robot ^ bool(new["gaze toward/away"] % 2),
+            hand_out=c.hand_out ^ bool(new["hold out/withdraw right hand"] % 2),
+            take=c.take ^ bool(new["take/offer"] % 2),
+            clicks=clicks,
+        )
+        human = _with_velocities(self._compose(c), clean)
+        return human, human, c
+
+    def _walk(self, pose, target):
+        """One step of walking toward the target pose at the configured speed and turn rate."""
+        d = np.subtract(target[:2], pose[:2])
+        dist, max_step = np.linalg.norm(d), self._config.speed * PERIOD
+        xy = np.asarray(pose[:2]) + (d if dist <= max_step else d * max_step / dist)
+        dyaw = (target[2] - pose[2] + np.pi) % (2 * np.pi) - np.pi
+        max_turn = np.radians(self._config.turn_rate) * PERIOD
+        return (float(xy[0]), float(xy[1]), float(pose[2] + np.clip(dyaw, -max_turn, max_turn)))
+
+
+def _points(state: HumanState) -> list:
+    return [state.pelvis, state.head, state.eye, state.feet] + [
+        d[s] for d in (state.shoulders, state.elbows, state.wrists, state.hands) for s in SIDES
+    ]
+
+
+class Tracker(LeafSystem):
+    """The human perception (the paper's Kinect): delay, noise and dropout of `human_state`.
+
+    The update at cycle k pushes the input into a ring buffer of latency_cycles + 1 states
+    and perceives its oldest, so the output lags the truth by latency_cycles + 1 cycles (one
+    being every 10 ms system's own lag). Dropout (probability per cycle or inside a scripted
+    interval) outputs the state with `tracked=False`.
+
+    .. pydrake_system::
+
+        name: Tracker
+        input_ports:
+        - human_state
+        output_ports:
+        - perceived_human
+    """
+
+    def __init__(self, config: TrackingConfig, initial: HumanState, random_seed: int = 0):
+        super().__init__()
+        config.validate()
+        self._config, self._seed = config, random_seed
+        self._input = self.DeclareAbstractInputPort("human_state", AbstractValue.Make(initial))
+        buffer = (initial,) * (config.latency_cycles + 1)
+        self._index = self.DeclareAbstractState(AbstractValue.Make((buffer, initial)))
+        self.DeclareAbstractOutputPort(
+            "perceived_human",
+            lambda: AbstractValue.Make(initial),
+            self._calc,
+            prerequisites_of_calc={self.abstract_state_ticket(self._index)},
+        )
+        self.DeclarePeriodicUnrestrictedUpdateEvent(PERIOD, 0.0, self._update)
+
+    def _calc(self, context, output):
+        output.set_value(context.get_abstract_state(self._index).get_value()[1])
+
+    def _update(self, context, state):
+        buffer, _ = context.get_abstract_state(self._index).get_value()
+        buffer = buffer[1:] + (self._input.Eval(context),)
+        t = context.get_time()
+        perceived = self.perceive(buffer[0], t, round(t / PERIOD))
+        state.get_mutable_abstract_state(self._index).set_value((buffer, perceived))
+
+    def perceive(self, truth: HumanState, t: float, cycle: int) -> HumanState:
+        """The sensed version of `truth` at cycle `cycle` (time t)."""
+        c = self._config
+        pairs = zip(c.dropout_intervals[::2], c.dropout_intervals[1::2])
+        dropped = any(a <= t < b for a, b in pairs)
+        if c.dropout_probability > 0.0:
+            dropped |= _noise(self._seed, cycle, 1).uniform() < c.dropout_probability
+        if dropped:
+            return dataclasses.replace(truth, tracked=False)
+        if c.noise_std == 0.0 and c.gaze_noise_std == 0.0:
+            return truth
+        rng = _noise(self._seed, cycle, 2)
+        n = lambda: rng.normal(0.0, c.noise_std, 3)  # noqa: E731 - a local shorthand
+        gaze = truth.gaze + rng.normal(0.0, c.gaze_noise_std, 3)
+        return dataclasses.replace(
+            truth,
+            pelvis=truth.pelvis + n(),
+            head=truth.head + n(),
+            eye=truth.eye + n(),
+            gaze=gaze / np.linalg.norm(gaze),
+            feet=truth.feet + n() * [1.0, 1.0, 0.0],
+            shoulders={s: v + n() for s, v in truth.shoulders.items()},
+            elbows={s: v + n() for s, v in truth.elbows.items()},
+            wrists={s: v + n() for s, v in truth.wrists.items()},
+            hands={s: v + n() for s, v in truth.hands.items()},
+        )
+
+
+SKIN_RGBA = (0.87, 0.70, 0.58, 1.0)
+TROUSERS_RGBA = (0.25, 0.25, 0.3, 1.0)
+
+
+def _segments(state: HumanState) -> dict:
+    """Capsule end points per segment name (None for spheres: centre only)."""
+    h = state.height
+    left = np.array([-np.sin(state.yaw), np.cos(state.yaw), 0.0])
+    neck = 0.5 * (state.shoulders["left"] + state.shoulders["right"])
+    seg = {"trunk": (state.pelvis, neck), "head": (state.head, None)}
+    for s, sign in (("left", 1.0), ("right", -1.0)):
+        hip = state.pelvis + sign * 0.05 * h * left
+        seg[f"{s}_leg"] = (hip, np.array([hip[0], hip[1], 0.0]) + [0, 0, 0.04 * h])
+        seg[f"{s}_upper_arm"] = (state.shoulders[s], state.elbows[s])
+        seg[f"{s}_forearm"] = (state.elbows[s], state.wrists[s])
+        seg[f"{s}_hand"] = (state.hands[s], None)
+    return seg
+
+
+# Radii as fractions of H, and colours (shirt = the human's own).
+_RADII = {
+    "trunk": 0.075,
+    "head": 0.062,
+    "leg": 0.035,
+    "upper_arm": 0.028,
+    "forearm": 0.022,
+    "hand": 0.025,
+}
+
+
+class HumanGeometry(LeafSystem):
+    """Capsules and spheres of one human in SceneGraph, posed from `human_state`.
+
+    Registers a geometry source `human_<name>` with one frame per segment (trunk, head, legs,
+    upper arms, forearms, hands), each with illustration (skin, shirt, trousers) and
+    proximity roles. Capsule lengths are those of the initial state. The poses are a direct
+    function of the input (a driver's state output), which never depends on SceneGraph.
+
+    .. pydrake_system::
+
+        name: HumanGeometry
+        input_ports:
+        - human_state
+        output_ports:
+        - geometry_pose
+    """
+
+    def __init__(self, scene_graph, initial: HumanState, shirt_rgba=(0.2, 0.35, 0.7, 1.0)):
+        super().__init__()
+        self.source_id = scene_graph.RegisterSource(f"human_{initial.name}")
+        self._frames, self.geometry_ids = {}, []
+        h = initial.height
+        for name, (a, b) in _segments(initial).items():
+            kind = name.split("_", 1)[-1] if "_" in name else name
+            frame = scene_graph.RegisterFrame(self.source_id, GeometryFrame(name))
+            radius = _RADII[kind] * h
+            shape = Sphere(radius) if b is None else Capsule(radius, np.linalg.norm(b - a))
+            gi = GeometryInstance(RigidTransform(), shape, name)
+            rgba = shirt_rgba if kind in ("trunk", "upper_arm") else SKIN_RGBA
+            rgba = TROUSERS_RGBA if kind == "leg" else rgba
+            gi.set_illustration_properties(MakePhongIllustrationProperties(list(rgba)))
+            gi.set_proximity_properties(ProximityProperties())
+            self.geometry_ids.append(scene_graph.RegisterGeometry(self.source_id, frame, gi))
+            self._frames[name] = frame
+        self._input = self.DeclareAbstractInputPort("human_state", AbstractValue.Make(initial))
+        self.DeclareAbstractOutputPort(
+            "geometry_pose", lambda: AbstractValue.Make(FramePoseVector()), self._calc
+        )
+
+    def _calc(self, context, output):
+        poses = output.get_mutable_value()
+        poses.clear()
+        for name, (a, b) in _segments(self._input.Eval(context)).items():
+            if b is None:
+                X = RigidTransform(a)
+            else:
+                axis = b - a
+                R = RotationMatrix.MakeFromOneVector(axis, 2)
+                X = RigidTransform(R, 0.5 * (a + b))
+            poses.set_value(self._frames[name], X)
+
+
+@dataclass
+class HumanHandle:
+    """What `add_human` added: systems and the ports to wire."""
+
+    config: HumanConfig
+    driver: _HumanDriver
+    tracker: Tracker
+    geometry: HumanGeometry
+
+    @property
+    def human_state(self):
+        return self.driver.GetOutputPort("human_state")
+
+    @property
+    def perceived_human(self):
+        return self.tracker.GetOutputPort("perceived_human")
+
+    @property
+    def tool_position(self):
+        """The scripted driver's optional `tool_position` input (None for other drivers)."""
+        return self.driver.GetInputPort("tool_position") if self.driver.num_input_ports() else None
+
+
+def add_human(builder, scene_graph, config: HumanConfig, meshcat=None, random_seed=0):
+    """Adds driver `<name>_driver`, tracker `<name>_tracker`, geometry `<name>_geometry`."""
+    config.validate()
+    name, model = config.name, HumanModel(config.height, config.body_mass)
+    d = config.driver
+    if isinstance(d, ScriptedDriver):
+        driver = ScriptedHuman(name, model, d, random_seed)
+    elif isinstance(d, MocapDriver):
+        driver = MocapHuman(name, config.height, d)
+    else:
+        driver = InteractiveHuman(name, model, d, meshcat)
+    builder.AddNamedSystem(f"{name}_driver", driver)
+    initial = driver.GetOutputPort("human_state").Allocate().get_value()
+    tracker = builder.AddNamedSystem(
+        f"{name}_tracker", Tracker(config.tracking, initial, random_seed + 1)
+    )
+    geometry = builder.AddNamedSystem(
+        f"{name}_geometry", HumanGeometry(scene_graph, initial, config.shirt_rgba)
+    )
+    builder.Connect(driver.GetOutputPort("human_state"), tracker.get_input_port())
+    builder.Connect(driver.GetOutputPort("human_state"), geometry.get_input_port())
+    builder.Connect(
+        geometry.get_output_port(), scene_graph.get_source_pose_port(geometry.source_id)
+    )
+    return HumanHandle(config, driver, tracker, geometry)
+
+
+def exclude_human_collisions(scene_graph, humans: list[HumanHandle]) -> None:
+    """Filters each human's geometry against itself and every other geometry (the plant's,
+    other humans'). Call once all geometry is registered (after the plant is finalised)."""
+    all_ids = scene_graph.model_inspector().GetAllGeometryIds()
+    manager = scene_graph.collision_filter_manager()
+    for human in humans:
+        own = set(human.geometry.geometry_ids)
+        others = [g for g in all_ids if g not in own]
+        declaration = CollisionFilterDeclaration().ExcludeWithin(GeometrySet(list(own)))
+        if others:
+            declaration.ExcludeBetween(GeometrySet(list(own)), GeometrySet(others))
+        manager.Apply(declaration)
