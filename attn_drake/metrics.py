@@ -26,10 +26,8 @@ def phase_metrics(phases: list[dict], signals: dict) -> list[dict]:
         if t is not None and len(t):
             inside = (t >= phase["start_s"]) & (t < phase["end_s"])
             if inside.any():
-                row["dominant_activation_rate"] = _rate(
-                    signals, task, inside
-                )  # a task's dominant behaviour has its name
-                row["avoid_activation_rate"] = _rate(signals, "AVOID", inside)
+                row["dominant_activation_rate"] = _rate(signals, task.lower(), inside)
+                row["avoid_activation_rate"] = _rate(signals, "avoid", inside)
                 if "executive" in signals:
                     alpha = signals["executive"][inside, 1]
                     row["mean_cost"] = float(np.mean(1.0 - np.clip(alpha, -1.0, 1.0)))
@@ -38,7 +36,7 @@ def phase_metrics(phases: list[dict], signals: dict) -> list[dict]:
 
 
 def _rate(signals: dict, behavior: str, inside: np.ndarray) -> float:
-    """Activation rate; a task's dominant behaviour bears the task's name."""
+    """Activation rate; the dominant behaviour of task PICK is `pick`, and so on."""
     key = f"behavior.{behavior}"
     if key not in signals:
         return float("nan")

@@ -14,7 +14,7 @@ def test_phase_metrics_hand_counted():
     avoid[[1, 6], 1] = 1.0
     executive = np.zeros((10, 2))
     executive[:, 1] = 0.75
-    signals = {"t": t, "behavior.PICK": pick, "behavior.AVOID": avoid, "executive": executive}
+    signals = {"t": t, "behavior.pick": pick, "behavior.avoid": avoid, "executive": executive}
     phases = [{"task": "PICK", "start_s": 0.0, "end_s": 0.05, "success": True, "reason": ""}]
     (row,) = phase_metrics(phases, signals)
     assert row["duration_s"] == pytest.approx(0.05)
