@@ -1,0 +1,264 @@
+"""Collision checking for the planner: a planning copy of the workcell plus the humans.
+
+`PlanningScene(station_config)` builds, with a `RobotDiagramBuilder`, the same models at the
+same poses as `add_station` (pedestal, LWR, gripper welded to the flange, table, basket,
+graspable objects as free bodies, obstacle boxes) and wraps Drake's
+`SceneGraphCollisionChecker` over it (robot = arm + gripper). Planning is over the 7 arm
+joints; the fingers and the objects' free-body poses are fixed in `base_q` (full plant q).
+
+Decisions:
+- Fingers are planned wide open (`CollisionConfig.finger_opening` each), the conservative
+  shape, also between the fingers of a grasp.
+- A held object becomes collision shapes added to the gripper palm at its grasp pose
+  (`AddCollisionShapeToBody`, so it is filtered against the fingers like the palm); its free
+  body is parked far below the floor, where nothing is checked against it.
+- Humans are not plant bodies: the arm's capsules (`attn_drake.geometry`: links from
+  `attn_drake.lwr.fk`, the gripper, and a sphere bounding the held object) are checked against
+  each tracked human's capsules with a clearance `human_clearance`. Pure numpy, vectorised
+  over configurations; no SceneGraph round trip for a geometry that moves every cycle.
+- Edges are checked at points at most `edge_step` rad apart (max-norm), humans first (cheap).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.geometry import Box, Capsule, Cylinder
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.multibody.plant import CoulombFriction
+from pydrake.planning import RobotDiagramBuilder, SceneGraphCollisionChecker
+
+from attn_drake import lwr
+from attn_drake.geometry import (
+    GRIPPER_RADIUS,
+    ROBOT_LINK_RADIUS,
+    Capsules,
+    human_capsules,
+    segment_segment_distance,
+)
+from attn_drake.human import HumanState
+from attn_drake.systems.station import StationConfig, make_parser
+
+PARKED = RigidTransform([0.0, 0.0, -10.0])  # where a held object's free body waits
+
+
+@dataclass
+class CollisionConfig:
+    """Clearances (metres) and the edge check resolution (radians)."""
+
+    human_clearance: float = 0.10
+    edge_step: float = 0.03
+    env_padding: float = 0.0
+    finger_opening: float = 0.045  # each finger, metres (max 0.05)
+
+    def validate(self) -> None:
+        for name in ("human_clearance", "env_padding"):
+            if getattr(self, name) < 0.0:
+                raise ValueError(f"CollisionConfig.{name} must be >= 0, got {getattr(self, name)}")
+        if not self.edge_step > 0.0:
+            raise ValueError(f"CollisionConfig.edge_step must be > 0, got {self.edge_step}")
+        if not 0.0 <= self.finger_opening <= 0.05:
+            raise ValueError(
+                f"CollisionConfig.finger_opening must lie in [0, 0.05], got {self.finger_opening}"
+            )
+
+
+def _weld(plant, parser, model: str, X_WM: RigidTransform, frame: str):
+    (instance,) = parser.AddModels(url=f"package://attn_drake/{model}")
+    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(frame, instance), X_WM)
+    return instance
+
+
+class PlanningScene:
+    """The workcell for planning: `is_free(q)`, `edge_free(q1, q2)`, human clearance."""
+
+    def __init__(self, station: StationConfig | None = None, config: CollisionConfig | None = None):
+        self.station = station or StationConfig()
+        self.config = config or CollisionConfig()
+        self.station.validate()
+        self.config.validate()
+        s = self.station
+        rdb = RobotDiagramBuilder(time_step=0.0)
+        plant = rdb.plant()
+        parser = make_parser(plant)
+        self.X_WB = RigidTransform(s.base_xyz)
+        _weld(plant, parser, "pedestal.sdf", RigidTransform([*s.base_xyz[:2], 0.0]), "pedestal")
+        self.arm = _weld(plant, parser, "lwr4.sdf", self.X_WB, "lwr_link_0")
+        (self.gripper,) = parser.AddModels(url="package://attn_drake/gripper.sdf")
+        plant.WeldFrames(
+            plant.GetFrameByName("lwr_flange", self.arm),
+            plant.GetFrameByName("gripper_palm", self.gripper),
+        )
+        _weld(plant, parser, "table.sdf", RigidTransform(s.table_xyz), "table")
+        X_WBasket = RigidTransform(RotationMatrix.MakeZRotation(s.basket_yaw), s.basket_xyz)
+        _weld(plant, parser, "basket.sdf", X_WBasket, "basket")
+        self.objects = {}
+        for obj in s.objects:
+            (instance,) = parser.AddModels(url=f"package://attn_drake/{obj.model}")
+            plant.RenameModelInstance(instance, obj.name)
+            (index,) = plant.GetBodyIndices(instance)
+            self.objects[obj.name] = plant.get_body(index)
+            plant.SetDefaultFloatingBaseBodyPose(self.objects[obj.name], obj.pose())
+        for ob in s.obstacles:
+            X = RigidTransform(RotationMatrix.MakeZRotation(ob.yaw), ob.xyz)
+            shape, friction = Box(*ob.size), CoulombFriction(0.8, 0.8)
+            plant.RegisterCollisionGeometry(plant.world_body(), X, shape, ob.name, friction)
+        plant.Finalize()
+        plant.SetDefaultPositions(self.gripper, [self.config.finger_opening] * 2)
+        self.plant = plant
+        self.diagram = rdb.Build()
+        self.checker = SceneGraphCollisionChecker(
+            model=self.diagram,
+            robot_model_instances=[self.arm, self.gripper],
+            edge_step_size=self.config.edge_step,
+            env_collision_padding=self.config.env_padding,
+            self_collision_padding=0.0,
+        )
+        self.context = plant.CreateDefaultContext()
+        self.arm_start = plant.GetJointByName("lwr_joint_1", self.arm).position_start()
+        self.palm = plant.GetBodyByName("gripper_palm", self.gripper)
+        self.tool_frame = plant.GetFrameByName("tool", self.gripper)
+        self.X_palm_tool = self.tool_frame.GetFixedPoseInBodyFrame()
+        self._shapes = {name: self._collision_shapes(body) for name, body in self.objects.items()}
+        self.humans: list[Capsules] = []
+        self.held: str | None = None
+        self.X_tool_held = RigidTransform()
+        self.held_radius = 0.0
+        self.base_q = plant.GetPositions(self.context)
+
+    def _collision_shapes(self, body) -> list[tuple[object, RigidTransform]]:
+        """(shape, X_body_geometry) of a body's proximity geometries."""
+        inspector = self.diagram.scene_graph().model_inspector()
+        out = []
+        for gid in self.plant.GetCollisionGeometriesForBody(body):
+            out.append((inspector.GetShape(gid), inspector.GetPoseInFrame(gid)))
+        return out
+
+    # --- scene state -----------------------------------------------------------------------
+    def full_q(self, q: np.ndarray) -> np.ndarray:
+        """Full plant positions with the arm at `q` (7,)."""
+        full = self.base_q.copy()
+        full[self.arm_start : self.arm_start + lwr.NUM_JOINTS] = q
+        return full
+
+    def set_object_pose(self, name: str, X_WO: RigidTransform) -> None:
+        """Move object `name` (ignored while it is held)."""
+        if name == self.held:
+            return
+        self.plant.SetPositions(self.context, self.base_q)
+        self.plant.SetFreeBodyPose(self.context, self.objects[name], X_WO)
+        self.base_q = self.plant.GetPositions(self.context)
+
+    def object_pose(self, name: str) -> RigidTransform:
+        self.plant.SetPositions(self.context, self.base_q)
+        return self.objects[name].EvalPoseInWorld(self.context)
+
+    def object_size(self, name: str) -> np.ndarray:
+        """Full size (3,) of the box bounding object `name`'s first collision shape."""
+        shape, _ = self._shapes[name][0]
+        if isinstance(shape, Box):
+            return np.asarray(shape.size())
+        d = 2.0 * shape.radius()
+        if isinstance(shape, Cylinder):
+            return np.array([d, d, shape.length()])
+        if isinstance(shape, Capsule):
+            return np.array([d, d, shape.length() + d])
+        return np.array([d, d, d])  # sphere
+
+    def set_humans(self, humans: Sequence[HumanState]) -> None:
+        """The tracked humans' capsules to keep `human_clearance` from."""
+        self.humans = [human_capsules(h) for h in humans if h.tracked]
+
+    def hold(self, name: str | None, X_tool_object: RigidTransform | None = None) -> None:
+        """Carry object `name` at `X_tool_object` (None: carry nothing)."""
+        if self.held is not None:
+            self.checker.RemoveAllAddedCollisionShapes("held")
+            self.plant.SetPositions(self.context, self.base_q)
+            self.plant.SetFreeBodyPose(self.context, self.objects[self.held], self._held_return)
+            self.base_q = self.plant.GetPositions(self.context)
+            self.held = None
+        if name is None:
+            return
+        X_tool_object = X_tool_object or RigidTransform()
+        self._held_return = self.object_pose(name)
+        X_palm_object = self.X_palm_tool @ X_tool_object
+        for shape, X_OG in self._shapes[name]:
+            self.checker.AddCollisionShapeToBody("held", self.palm, shape, X_palm_object @ X_OG)
+        self.plant.SetFreeBodyPose(self.context, self.objects[name], PARKED)
+        self.base_q = self.plant.GetPositions(self.context)
+        self.held, self.X_tool_held = name, X_tool_object
+        self.held_radius = 0.5 * float(np.linalg.norm(self.object_size(name)))
+
+    # --- queries ---------------------------------------------------------------------------
+    def robot_capsules(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Arm capsules for configurations (N, 7): ends a, b (N, S, 3) and radii (S,)."""
+        points, R_tool = lwr.fk(np.atleast_2d(qs))
+        p_WB = self.X_WB.translation()
+        n = len(points)
+        chain = np.concatenate([np.broadcast_to(p_WB, (n, 1, 3)), points + p_WB], axis=1)
+        a, b = chain[:, :-1], chain[:, 1:]
+        r = np.full(a.shape[1], ROBOT_LINK_RADIUS)
+        r[-1] = GRIPPER_RADIUS
+        if self.held is not None:
+            p = points[:, lwr.TOOL] + p_WB + R_tool @ self.X_tool_held.translation()
+            a = np.concatenate([a, p[:, None]], axis=1)
+            b = np.concatenate([b, p[:, None]], axis=1)
+            r = np.append(r, self.held_radius)
+        return a, b, r
+
+    def human_clearance(self, qs: np.ndarray) -> np.ndarray:
+        """Smallest surface distance (N,) between the arm and any human (inf without humans)."""
+        qs = np.atleast_2d(qs)
+        out = np.full(len(qs), np.inf)
+        if not self.humans:
+            return out
+        a, b, r = self.robot_capsules(qs)
+        for h in self.humans:
+            d = segment_segment_distance(
+                a[:, :, None], b[:, :, None], h.a[None, None], h.b[None, None]
+            )
+            d = d - r[None, :, None] - h.r[None, None, :]
+            out = np.minimum(out, d.reshape(len(qs), -1).min(axis=1))
+        return out
+
+    def human_free(self, qs: np.ndarray) -> np.ndarray:
+        return self.human_clearance(qs) >= self.config.human_clearance
+
+    def is_free(self, q: np.ndarray) -> bool:
+        """Within the joint limits, clear of the workcell, itself and the humans."""
+        q = np.asarray(q, dtype=float)
+        if not lwr.within_limits(q):
+            return False
+        if self.humans and not self.human_free(q)[0]:
+            return False
+        return bool(self.checker.CheckConfigCollisionFree(self.full_q(q)))
+
+    def configs_free(self, qs: np.ndarray) -> np.ndarray:
+        """`is_free` for each row of `qs` (N, 7)."""
+        qs = np.atleast_2d(qs)
+        ok = lwr.within_limits(qs) & self.human_free(qs)
+        for i in np.flatnonzero(ok):
+            ok[i] = self.checker.CheckConfigCollisionFree(self.full_q(qs[i]))
+        return ok
+
+    def edge_free(self, q1: np.ndarray, q2: np.ndarray) -> bool:
+        """The straight segment q1-q2 is free at points `edge_step` apart (q1 excluded)."""
+        q1, q2 = np.asarray(q1, dtype=float), np.asarray(q2, dtype=float)
+        n = max(1, int(np.ceil(np.max(np.abs(q2 - q1)) / self.config.edge_step)))
+        qs = q1 + (q2 - q1) * (np.arange(1, n + 1) / n)[:, None]
+        if not np.all(lwr.within_limits(qs)) or not np.all(self.human_free(qs)):
+            return False
+        return all(self.checker.CheckConfigCollisionFree(self.full_q(q)) for q in qs)
+
+    def path_free(self, path: np.ndarray) -> bool:
+        path = np.asarray(path, dtype=float)
+        return self.is_free(path[0]) and all(
+            self.edge_free(a, b) for a, b in zip(path[:-1], path[1:])
+        )
+
+    def X_W_tool(self, q: np.ndarray) -> RigidTransform:
+        """World pose of the tool frame at arm configuration `q`."""
+        self.plant.SetPositions(self.context, self.full_q(q))
+        return self.tool_frame.CalcPoseInWorld(self.context)

@@ -1,0 +1,236 @@
+"""Grasp planner and goal configurations (paper Section 2.3.1, Figure 7).
+
+A grasp list per box-like object is built in the object frame without preference for one
+side: top grasps (tool z down) at `top_yaws_deg` and side grasps (tool z horizontal, into the
+object) from `side_angles_deg`, each at the tool heights `height_offsets` above the centre.
+A grasp is kept when the object fits between the open fingers along the closing axis (tool y).
+Each grasp is checked with Drake `InverseKinematics` on the planning plant (tool position and
+orientation) for the grasp and for a pre-grasp `pregrasp_distance` back along the approach,
+then for collisions (workcell, clutter, other objects, the target itself, humans) at both and
+along the straight approach between them. The cheapest feasible grasp wins, cost =
+`preference` (top or side) + `joint_weight` · |q_pre − q_now|; candidates are tried in order
+of preference and the search stops once the preference alone exceeds the best cost found, so
+a free workcell costs a few IK solves and clutter falls through to the next grasp (Fig. 7).
+
+Also: place configurations above a target (the held object upright over it, several yaws),
+tool offsets (the tool translated, orientation kept) and handover poses at transfer points
+(tool z within `handover_cone_deg` of the horizontal direction to the human).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.multibody.inverse_kinematics import InverseKinematics
+from pydrake.solvers import Solve
+
+from attn_drake import lwr
+from attn_drake.systems.collision import PlanningScene
+
+FINGER_TIP = 0.03  # finger pads end this far beyond the tool frame along its z, metres
+WRIST_TO_TOOL = lwr.LINK_OFFSETS_Z[-1] + lwr.FLANGE_TO_TOOL  # J6 to tool along tool z
+UPPER, FORE = 0.40, 0.39  # J2-J4, J4-J6
+WRIST_RANGE = (
+    np.sqrt(UPPER**2 + FORE**2 - 2 * UPPER * FORE * np.cos(np.pi - lwr.POSITION_LIMITS[3])),
+    UPPER + FORE,
+)
+
+
+@dataclass
+class GraspConfig:
+    top_yaws_deg: list[float] = field(default_factory=lambda: [0.0, 45.0, 90.0, 135.0])
+    side_angles_deg: list[float] = field(
+        default_factory=lambda: [180.0, 135.0, 225.0, 90.0, 270.0, 45.0, 315.0, 0.0]
+    )
+    height_offsets: list[float] = field(default_factory=lambda: [0.0, 0.03])  # metres
+    pregrasp_distance: float = 0.10  # metres back along the approach
+    max_width: float = 0.08  # widest object section between the open fingers, metres
+    top_preference: float = 0.0
+    side_preference: float = 0.3
+    joint_weight: float = 1.0  # per radian of |q_pre - q_now|
+    position_tolerance: float = 0.002  # metres
+    angle_tolerance: float = 0.02  # radians
+    handover_cone_deg: float = 30.0
+    place_clearance: float = 0.05  # object bottom above the target top, metres
+    place_yaws_deg: list[float] = field(default_factory=lambda: [0.0, 90.0, 180.0, 270.0])
+    ik_seeds: int = 2  # initial guesses per IK: q_ref, then the fixed seeds
+
+    def validate(self) -> None:
+        if not self.top_yaws_deg and not self.side_angles_deg:
+            raise ValueError("GraspConfig.top_yaws_deg and side_angles_deg are both empty")
+        for name in ("pregrasp_distance", "max_width", "position_tolerance", "angle_tolerance"):
+            value = getattr(self, name)
+            if not value > 0.0:
+                raise ValueError(f"GraspConfig.{name} must be > 0, got {value}")
+        if self.ik_seeds < 1:
+            raise ValueError(f"GraspConfig.ik_seeds must be >= 1, got {self.ik_seeds}")
+        if self.joint_weight < 0.0:
+            raise ValueError(f"GraspConfig.joint_weight must be >= 0, got {self.joint_weight}")
+
+
+@dataclass(frozen=True)
+class Grasp:
+    name: str
+    X_O_tool: RigidTransform  # tool pose in the object frame
+    preference: float
+
+
+@dataclass(frozen=True)
+class GraspChoice:
+    name: str
+    q_pregrasp: np.ndarray
+    q_grasp: np.ndarray
+    X_tool_object: RigidTransform
+    cost: float
+
+
+def _frame(z: np.ndarray, y: np.ndarray) -> RotationMatrix:
+    z = z / np.linalg.norm(z)
+    y = y - z * (y @ z)
+    y = y / np.linalg.norm(y)
+    return RotationMatrix(np.column_stack([np.cross(y, z), y, z]))
+
+
+def grasp_list(size: np.ndarray, config: GraspConfig) -> list[Grasp]:
+    """Top and side grasps of a box of full `size` (3,), object frame, preferred first."""
+    half = 0.5 * np.asarray(size, dtype=float)
+    out = []
+    for dz in config.height_offsets:
+        for yaw in config.top_yaws_deg:
+            a = np.deg2rad(yaw)
+            R = _frame(np.array([0.0, 0.0, -1.0]), np.array([-np.sin(a), np.cos(a), 0.0]))
+            out.append((f"top_yaw{yaw:g}_dz{100 * dz:g}", R, [0, 0, dz], config.top_preference))
+        for ang in config.side_angles_deg:
+            a = np.deg2rad(ang)
+            approach = -np.array([np.cos(a), np.sin(a), 0.0])  # from the side at angle `ang`
+            R = _frame(approach, np.array([np.sin(a), -np.cos(a), 0.0]))
+            out.append((f"side{ang:g}_dz{100 * dz:g}", R, [0, 0, dz], config.side_preference))
+    grasps = []
+    for name, R, p, pref in out:
+        width = 2.0 * np.abs(R.matrix()[:, 1]) @ half  # object extent along the closing axis
+        # side: the tool stays within the object's height; top: the fingertips (FINGER_TIP
+        # beyond the tool) still overlap the object by a centimetre
+        top = name.startswith("top")
+        covered = p[2] < half[2] + FINGER_TIP - 0.01 if top else abs(p[2]) < half[2]
+        if width <= config.max_width and covered:
+            grasps.append(Grasp(name, RigidTransform(R, p), pref))
+    return sorted(grasps, key=lambda g: g.preference)
+
+
+class GoalSolver:
+    """IK goals on a `PlanningScene`: grasps, places, offsets, handover poses."""
+
+    def __init__(self, scene: PlanningScene, config: GraspConfig | None = None):
+        self.scene = scene
+        self.config = config or GraspConfig()
+        self.config.validate()
+        self.seeds = [
+            np.array(scene.station.initial_q),
+            np.array([0.0, -0.9, 0.0, 1.2, 0.0, -1.0, 0.0]),
+            np.array([0.0, -0.3, 0.0, 1.8, 0.0, 0.9, 0.0]),
+        ]
+        self.shoulder = scene.X_WB.translation() + lwr.JOINT_ORIGINS[1]
+
+    def ik(
+        self, X_WT: RigidTransform, q_ref: np.ndarray, cone_deg: float | None = None
+    ) -> np.ndarray | None:
+        """Arm q placing the tool at `X_WT` (or, with `cone_deg`, at its position with tool z
+        within that cone of X_WT's z), nearest `q_ref`; None if no seed converges."""
+        scene, plant, c = self.scene, self.scene.plant, self.config
+        arm = slice(scene.arm_start, scene.arm_start + lwr.NUM_JOINTS)
+        others = np.setdiff1d(np.arange(plant.num_positions()), np.arange(arm.start, arm.stop))
+        p = X_WT.translation()
+        wrist = p - WRIST_TO_TOOL * X_WT.rotation().col(2) - self.shoulder
+        if cone_deg is None and not WRIST_RANGE[0] <= np.linalg.norm(wrist) <= WRIST_RANGE[1]:
+            return None  # the wrist centre (J6) is out of the arm's reach: no IK can exist
+        for seed in [q_ref, *self.seeds][: self.config.ik_seeds]:
+            ik = InverseKinematics(plant, with_joint_limits=True)
+            qv = ik.q()
+            tol = c.position_tolerance
+            ik.AddPositionConstraint(
+                scene.tool_frame, np.zeros(3), plant.world_frame(), p - tol, p + tol
+            )
+            if cone_deg is None:
+                ik.AddOrientationConstraint(
+                    scene.tool_frame, RotationMatrix(), plant.world_frame(), X_WT.rotation(),
+                    c.angle_tolerance,
+                )  # fmt: skip
+            else:
+                ik.AddAngleBetweenVectorsConstraint(
+                    scene.tool_frame, [0.0, 0.0, 1.0], plant.world_frame(),
+                    X_WT.rotation().col(2), 0.0, np.deg2rad(cone_deg),
+                )  # fmt: skip
+            prog = ik.get_mutable_prog()
+            prog.AddBoundingBoxConstraint(scene.base_q[others], scene.base_q[others], qv[others])
+            prog.AddQuadraticErrorCost(np.eye(lwr.NUM_JOINTS), q_ref, qv[arm])
+            guess = scene.base_q.copy()
+            guess[arm] = seed
+            prog.SetInitialGuess(qv, guess)
+            result = Solve(prog)
+            if result.is_success():
+                return np.asarray(result.GetSolution(qv))[arm]
+        return None
+
+    def choose_grasp(self, name: str, q_now: np.ndarray) -> GraspChoice | None:
+        """The cheapest feasible grasp of object `name` from `q_now`, or None."""
+        scene, c = self.scene, self.config
+        X_WO = scene.object_pose(name)
+        best = None
+        for grasp in grasp_list(scene.object_size(name), c):
+            if best is not None and grasp.preference >= best.cost:
+                break
+            X_WT = X_WO @ grasp.X_O_tool
+            X_WP = RigidTransform(
+                X_WT.rotation(), X_WT.translation() - c.pregrasp_distance * X_WT.rotation().col(2)
+            )
+            q_pre = self.ik(X_WP, q_now)
+            if q_pre is None or not scene.is_free(q_pre):
+                continue
+            q_grasp = self.ik(X_WT, q_pre)
+            if q_grasp is None or not scene.edge_free(q_pre, q_grasp):
+                continue
+            cost = grasp.preference + c.joint_weight * float(np.linalg.norm(q_pre - q_now))
+            if best is None or cost < best.cost:
+                best = GraspChoice(grasp.name, q_pre, q_grasp, grasp.X_O_tool.inverse(), cost)
+        return best
+
+    def place(self, target_xyz: np.ndarray, target_top_z: float, q_now: np.ndarray):
+        """Arm q holding the held object upright above `target_xyz`, nearest `q_now`."""
+        scene, c = self.scene, self.config
+        if scene.held is None:
+            return None
+        half_h = 0.5 * scene.object_size(scene.held)[2]
+        p = np.array([target_xyz[0], target_xyz[1], target_top_z + c.place_clearance + half_h])
+        X_object_tool = scene.X_tool_held.inverse()
+        best, best_d = None, np.inf
+        for yaw in c.place_yaws_deg:
+            X_WO = RigidTransform(RotationMatrix.MakeZRotation(np.deg2rad(yaw)), p)
+            q = self.ik(X_WO @ X_object_tool, q_now)
+            if q is not None and scene.is_free(q) and np.linalg.norm(q - q_now) < best_d:
+                best, best_d = q, float(np.linalg.norm(q - q_now))
+        return best
+
+    def offset(self, q_now: np.ndarray, offset: np.ndarray) -> np.ndarray | None:
+        """Arm q with the tool moved by `offset` (world, metres), orientation kept."""
+        X = self.scene.X_W_tool(q_now)
+        q = self.ik(RigidTransform(X.rotation(), X.translation() + np.asarray(offset)), q_now)
+        return q if q is not None and self.scene.is_free(q) else None
+
+    def handover(self, points: np.ndarray, toward: np.ndarray, q_now: np.ndarray, tries: int):
+        """(q, point) for the first of `points` (best first) reachable and free, or None.
+
+        The held object (or the tool) is presented at the point, the tool z within the cone
+        about the horizontal direction from the robot base to `toward` (the human)."""
+        scene = self.scene
+        base = scene.X_WB.translation()
+        for p in points[:tries]:
+            d = np.asarray(toward, dtype=float) - base
+            d[2] = 0.0
+            R = _frame(d, np.array([-d[1], d[0], 0.0]))
+            p_tool = p - R @ scene.X_tool_held.translation() if scene.held else p
+            q = self.ik(RigidTransform(R, p_tool), q_now, cone_deg=self.config.handover_cone_deg)
+            if q is not None and scene.is_free(q):
+                return q, p
+        return None
