@@ -1,0 +1,306 @@
+"""The executive (paper Section 2.2.3, Algorithm 2, scenario rules of Section 3.2.2).
+
+`Executive.step(state, statuses, assessment, plan_result, progress, t)` is pure: it takes the
+behaviours' statuses, the assessment, the planner's latest `PlanResult` and the controller's
+progress (tau, duration, alpha_s, done) and returns the new immutable `ExecutiveState` and the
+outputs (plan request, alpha, grip).
+
+Decisions (our readings):
+- Rules (3.2.2) give the *indicated* task and the behaviour that indicates it: RECEIVE released
+  -> PLACE if the robot holds an object, else RECEIVE; GIVE released -> GIVE if holding, else
+  PICK (pick one to give) if PICK is released; PLACE released -> PLACE; PICK released -> PICK;
+  otherwise none (IDLE, where SEARCH keeps scanning).
+- From IDLE the indicated task starts once the indication repeated `repeat_cycles` cycles.
+  During a task's first sub-step (approach / reach) the task is interruptible: it is aborted if
+  its dominant behaviour is no longer released, and switched to the indicated task only when
+  level(old dominant) - level(indicating behaviour) > K_new_old for `repeat_cycles` consecutive
+  cycles (levels are phi(f_b), the attentional periods). After the first sub-step the robot is
+  committed (grasping, handing over) and the task runs to its end or failure.
+- The task's target (human, hand, object) is the dominant behaviour's target when the task
+  starts and stays fixed for the task (no re-targeting, which would mean re-planning).
+- alpha = min(alpha_avoid, alpha_task) (alpha of a behaviour that is not released: 1); AVOID's
+  stop alpha_avoid = 0 wins over everything, also over GIVE's -1. alpha = 0 while a motion
+  sub-step waits for its plan, which stops the previous motion on a task switch.
+- A motion sub-step is done when the plan of the current request is READY, a later cycle
+  reports `done` and the progress duration matches the trajectory's (so a stale `done` of the
+  previous trajectory is not taken). FAILED ends the task with the planner's reason.
+- Success checks at the end: PICK and RECEIVE hold the object, PLACE finds it `placed`.
+- Outside a task the gripper is closed exactly when the robot holds an object.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
+
+from attn_drake.assessment import Assessment
+from attn_drake.behaviors import AVOID, PICK_B, PLACE_B, RECEIVE_B, BehaviorStatus, Target
+from attn_drake.behaviors import GIVE_B as GIVE_BEHAVIOR
+from attn_drake.params import AttentionParams
+from attn_drake.tasks import (
+    FAILED,
+    GIVE,
+    GOAL_CONFIG,
+    GOAL_GRASP,
+    GOAL_HANDOVER,
+    GOAL_OFFSET,
+    GOAL_PLACE,
+    IDLE,
+    PICK,
+    PLACE,
+    READY,
+    RECEIVE,
+    Goal,
+    PlanRequest,
+    PlanResult,
+)
+
+DOMINANT = {PICK: PICK_B, PLACE: PLACE_B, GIVE: GIVE_BEHAVIOR, RECEIVE: RECEIVE_B}
+STEPS = {
+    PICK: ("approach", "close", "lift"),
+    PLACE: ("approach", "open", "retreat"),
+    GIVE: ("reach", "wait_take", "open", "retract"),
+    RECEIVE: ("reach", "wait_object", "close", "retract"),
+}
+MOTIONS = {"approach", "lift", "retreat", "reach", "retract"}
+
+
+@dataclass(frozen=True)
+class PhaseRecord:
+    task: str
+    human: str | None
+    object: str | None
+    start_s: float
+    end_s: float
+    success: bool
+    reason: str
+
+
+@dataclass(frozen=True)
+class ExecutiveState:
+    task: str = IDLE
+    target: Target | None = None
+    step: str = ""
+    step_start_s: float = 0.0
+    task_start_s: float = 0.0
+    request: PlanRequest | None = None
+    ready_s: float | None = None  # when the current request's plan was first seen READY
+    candidate: str = ""  # task indicated for a start / switch
+    candidate_count: int = 0
+    alpha: float = 0.0
+    grip: float = 0.0
+    phases: tuple[PhaseRecord, ...] = ()
+
+
+@dataclass(frozen=True)
+class ExecutiveOutputs:
+    plan_request: PlanRequest | None
+    alpha: float
+    grip: float
+
+
+@dataclass(frozen=True)
+class _Indication:
+    task: str
+    behavior: str  # the behaviour whose level is compared
+    target: Target
+
+
+def outputs_of(state: ExecutiveState) -> ExecutiveOutputs:
+    return ExecutiveOutputs(state.request, state.alpha, state.grip)
+
+
+class Executive:
+    def __init__(self, params: AttentionParams, home_q: Sequence[float]):
+        self.params = params
+        self.ex = params.executive
+        self.home_q = tuple(float(q) for q in home_q)
+
+    # --- decision --------------------------------------------------------------------------
+
+    def indication(self, statuses: Mapping[str, BehaviorStatus], a: Assessment):
+        """The task the 3.2.2 rules ask for now, or None."""
+
+        def released(name):
+            s = statuses.get(name)
+            return s is not None and s.released and s.target is not None
+
+        place = Target(object=a.holding, place=self.params.place_target)
+        if released(RECEIVE_B):
+            if a.holding is not None:
+                return _Indication(PLACE, RECEIVE_B, place)
+            return _Indication(RECEIVE, RECEIVE_B, statuses[RECEIVE_B].target)
+        if released(GIVE_BEHAVIOR):
+            if a.holding is not None:
+                return _Indication(GIVE, GIVE_BEHAVIOR, statuses[GIVE_BEHAVIOR].target)
+            if released(PICK_B):
+                return _Indication(PICK, GIVE_BEHAVIOR, statuses[PICK_B].target)
+        if released(PLACE_B):
+            return _Indication(PLACE, PLACE_B, statuses[PLACE_B].target)
+        if released(PICK_B):
+            return _Indication(PICK, PICK_B, statuses[PICK_B].target)
+        return None
+
+    def _level(self, statuses, name) -> int:
+        s = statuses.get(name)
+        return s.level if s is not None else self.params.p_max
+
+    def _alpha(self, state: ExecutiveState, statuses) -> float:
+        avoid = statuses.get(AVOID)
+        a_avoid = avoid.alpha if avoid is not None and avoid.released else 1.0
+        if a_avoid == 0.0:
+            return 0.0
+        dom = statuses.get(DOMINANT.get(state.task, ""))
+        a_task = dom.alpha if dom is not None and dom.released else 1.0
+        if state.step in MOTIONS and state.ready_s is None:
+            return 0.0
+        return min(a_avoid, a_task)
+
+    # --- one cycle -------------------------------------------------------------------------
+
+    def step(
+        self,
+        state: ExecutiveState,
+        statuses: Mapping[str, BehaviorStatus],
+        a: Assessment,
+        plan: PlanResult | None,
+        progress: Sequence[float],
+        t: float,
+    ) -> tuple[ExecutiveState, ExecutiveOutputs]:
+        state = self._select(state, statuses, a, t)
+        if state.task != IDLE:
+            state = self._run_step(state, a, plan, progress, t)
+        state = replace(state, alpha=self._alpha(state, statuses))
+        return state, outputs_of(state)
+
+    def _select(self, state, statuses, a, t) -> ExecutiveState:
+        ind = self.indication(statuses, a)
+        if state.task == IDLE:
+            state = replace(state, grip=1.0 if a.holding is not None else 0.0)
+            if ind is None:
+                return replace(state, candidate="", candidate_count=0)
+            return self._filtered(state, ind, a, t, reason="")
+        if state.step != STEPS[state.task][0]:
+            return state  # committed
+        dom = statuses.get(DOMINANT[state.task])
+        if dom is None or not dom.released:
+            return self._end(state, a, t, False, "dominant behaviour no longer released")
+        if ind is None or ind.task == state.task:
+            return replace(state, candidate="", candidate_count=0)
+        gap = self._level(statuses, DOMINANT[state.task]) - self._level(statuses, ind.behavior)
+        if gap <= self.ex.k_new_old:
+            return replace(state, candidate="", candidate_count=0)
+        return self._filtered(state, ind, a, t, reason=f"switched to {ind.task}")
+
+    def _filtered(self, state, ind, a, t, reason) -> ExecutiveState:
+        count = state.candidate_count + 1 if state.candidate == ind.task else 1
+        if count < self.ex.repeat_cycles:
+            return replace(state, candidate=ind.task, candidate_count=count)
+        if state.task != IDLE:
+            state = self._end(state, a, t, False, reason)
+        return self._start(state, ind.task, ind.target, t)
+
+    def _start(self, state, task, target, t) -> ExecutiveState:
+        state = replace(
+            state, task=task, target=target, task_start_s=t, candidate="", candidate_count=0
+        )
+        return self._enter(state, STEPS[task][0], t)
+
+    def _enter(self, state, step, t) -> ExecutiveState:
+        state = replace(state, step=step, step_start_s=t, ready_s=None)
+        if step in MOTIONS:
+            goal, holding = self._goal(state.task, step, state.target)
+            next_id = state.request.request_id + 1 if state.request is not None else 1
+            request = PlanRequest(next_id, state.task, step, goal, holding)
+            state = replace(state, request=request)
+        grip = {"close": 1.0, "open": 0.0, "wait_object": 0.0}.get(step, state.grip)
+        return replace(state, grip=grip)
+
+    def _goal(self, task, step, target: Target) -> tuple[Goal, str | None]:
+        obj = target.object
+        if step == "approach" and task == PICK:
+            return Goal(GOAL_GRASP, object=obj), None
+        if step == "lift":
+            return Goal(GOAL_OFFSET, object=obj, offset=tuple(self.ex.lift_offset)), obj
+        if step == "approach":
+            return Goal(GOAL_PLACE, object=obj, target=target.place), obj
+        if step == "reach":
+            holding = obj if task == GIVE else None
+            goal = Goal(GOAL_HANDOVER, object=obj, human=target.human, hand=target.hand)
+            return goal, holding
+        holding = obj if task == RECEIVE else None  # retreat / retract
+        return Goal(GOAL_CONFIG, q=self.home_q), holding
+
+    def _end(self, state, a, t, success, reason) -> ExecutiveState:
+        target = state.target or Target()
+        record = PhaseRecord(
+            state.task, target.human, target.object, state.task_start_s, t, success, reason
+        )
+        grip = 1.0 if a.holding is not None else 0.0
+        return replace(
+            state,
+            task=IDLE,
+            target=None,
+            step="",
+            step_start_s=t,
+            ready_s=None,
+            candidate="",
+            candidate_count=0,
+            grip=grip,
+            phases=state.phases + (record,),
+        )
+
+    def _next(self, state, a, t) -> ExecutiveState:
+        steps = STEPS[state.task]
+        index = steps.index(state.step)
+        if index + 1 < len(steps):
+            return self._enter(state, steps[index + 1], t)
+        ok, reason = self._final_check(state, a)
+        return self._end(state, a, t, ok, reason)
+
+    def _final_check(self, state, a) -> tuple[bool, str]:
+        obj = state.target.object
+        if state.task in (PICK, RECEIVE) and a.holding != obj:
+            return False, "object dropped"
+        if state.task == PLACE:
+            o = a.object(obj) if obj is not None else None
+            if o is None or not o.placed:
+                return False, "object not in the place target"
+        return True, "done"
+
+    def _run_step(self, state, a, plan, progress, t) -> ExecutiveState:
+        if state.step in MOTIONS:
+            return self._run_motion(state, a, plan, progress, t)
+        waited = t - state.step_start_s + 1e-9  # times are multiples of 10 ms
+        obj = a.object(state.target.object) if state.target.object else None
+        held_by = obj.held_by if obj is not None else None
+        if state.step == "open":
+            done, timeout, reason = waited >= self.ex.open_time_s, None, ""
+        elif state.step == "close":
+            done, timeout, reason = held_by == "robot", self.ex.grasp_timeout_s, "grasp failed"
+        elif state.step == "wait_take":
+            done = held_by is not None and held_by.startswith(f"{state.target.human}/")
+            timeout, reason = self.ex.handover_timeout_s, "human did not take the object"
+        else:  # wait_object
+            done = obj is not None and obj.d_go is not None and obj.d_go <= self.ex.d_go_held
+            timeout, reason = self.ex.handover_timeout_s, "object not between the fingers"
+        if done:
+            return self._next(state, a, t)
+        if timeout is not None and waited >= timeout:
+            return self._end(state, a, t, False, reason)
+        return state
+
+    def _run_motion(self, state, a, plan, progress, t) -> ExecutiveState:
+        if plan is None or plan.request_id != state.request.request_id:
+            return state
+        if plan.status == FAILED:
+            return self._end(state, a, t, False, f"planning failed: {plan.reason}")
+        if plan.status != READY:
+            return state
+        if state.ready_s is None:
+            return replace(state, ready_s=t)
+        duration = getattr(plan.trajectory, "duration", None)
+        same = duration is None or abs(progress[1] - duration) < 1e-6
+        if t > state.ready_s and progress[3] >= 0.5 and same:
+            return self._next(state, a, t)
+        return state

@@ -1,0 +1,301 @@
+"""The executive: task selection, switching (K_new,old, repeat filter), alpha, sub-steps."""
+
+import pytest
+
+from attn_drake.assessment import Assessment, ObjectAssessment
+from attn_drake.behaviors import BehaviorStatus, Target
+from attn_drake.executive import Executive, ExecutiveState
+from attn_drake.params import AttentionParams
+from attn_drake.tasks import (
+    FAILED,
+    GIVE,
+    GOAL_CONFIG,
+    GOAL_GRASP,
+    GOAL_HANDOVER,
+    GOAL_OFFSET,
+    GOAL_PLACE,
+    IDLE,
+    PICK,
+    PLACE,
+    PLANNING,
+    READY,
+    RECEIVE,
+    PlanResult,
+)
+
+HOME = (0.0, 0.3, 0.0, -1.2, 0.0, 0.8, 0.0)
+EX = Executive(AttentionParams(), HOME)
+BOX = Target(object="tape_box")
+PLACE_T = Target(object="tape_box", place="basket")
+BOB = Target(human="bob", hand="right", object="tape_box")
+CUP = Target(human="bob", hand="right", object="cup")
+IDLE_PROGRESS = (0.0, 0.0, 0.0, 0.0)
+
+
+class Traj:
+    duration = 2.0
+
+
+RUNNING, DONE = (1.0, 2.0, 1.0, 0.0), (2.0, 2.0, 1.0, 1.0)
+
+
+def st(name, level=10, alpha=1.0, target=None, released=True):
+    return name, BehaviorStatus(name, released=released, level=level, alpha=alpha, target=target)
+
+
+def statuses(*items):
+    return dict(items)
+
+
+def scene(holding=None, held_by=None, d_go=0.3, placed=False, obj="tape_box"):
+    o = ObjectAssessment(obj, d_go=d_go, c_reach_ro=0.2, held_by=held_by, placed=placed)
+    return Assessment(objects=(o,), holding=holding)
+
+
+class Driver:
+    """Steps the executive cycle by cycle, t = 10 ms * cycle."""
+
+    def __init__(self, state=None):
+        self.state, self.cycle, self.out = state or ExecutiveState(), 0, None
+
+    def step(self, stats, a, plan=None, progress=IDLE_PROGRESS, n=1):
+        for _ in range(n):
+            self.cycle += 1
+            self.state, self.out = EX.step(
+                self.state, stats, a, plan, progress, round(self.cycle * 0.01, 6)
+            )
+        return self.state
+
+    def ready(self):
+        return PlanResult(self.state.request.request_id, READY, trajectory=Traj())
+
+    def finish_motion(self, stats, a):
+        """READY, one cycle running, then done."""
+        self.step(stats, a, self.ready(), RUNNING)
+        self.step(stats, a, self.ready(), RUNNING)
+        return self.step(stats, a, self.ready(), DONE)
+
+
+def test_idle_to_pick_after_repeated_indication():
+    d, s = Driver(), statuses(st("pick", 5, 0.5, BOX))
+    assert [d.step(s, scene()).task for _ in range(3)] == [IDLE, IDLE, PICK]
+    assert d.state.step == "approach" and d.state.target == BOX
+    req = d.out.plan_request
+    assert (req.request_id, req.task, req.step, req.goal.kind) == (1, PICK, "approach", GOAL_GRASP)
+    assert req.goal.object == "tape_box" and req.holding is None
+    assert d.out.alpha == 0.0  # waiting for the plan
+    d.step(s, scene(), PlanResult(1, PLANNING))
+    assert d.out.alpha == 0.0
+    d.step(s, scene(), d.ready())
+    assert d.out.alpha == 0.5
+
+
+def test_no_task_stays_idle_and_search_alone_does_nothing():
+    d = Driver()
+    d.step(statuses(st("search", 10, target=Target())), Assessment(), n=10)
+    assert d.state.task == IDLE and d.out.plan_request is None and d.out.alpha == 1.0
+
+
+def placing(place_level=8):
+    d = Driver()
+    s = statuses(st("place", place_level, 0.8, PLACE_T))
+    d.step(s, scene(holding="tape_box", held_by="robot"), n=3)
+    assert d.state.task == PLACE and d.state.step == "approach"
+    return d
+
+
+@pytest.mark.parametrize(
+    "give_level, switch_cycle",
+    [(4, 3), (3, 3), (5, None), (8, None)],  # gap 4, 5 switch; gap 3 == K and 0 do not
+)
+def test_place_to_give_needs_gap_above_k(give_level, switch_cycle):
+    d = placing(8)
+    s = statuses(st("place", 8, 0.8, PLACE_T), st("give", give_level, 0.4, BOB))
+    a = scene(holding="tape_box", held_by="robot")
+    tasks = [d.step(s, a).task for _ in range(6)]
+    if switch_cycle is None:
+        assert tasks == [PLACE] * 6
+        assert d.state.phases == ()
+    else:
+        assert tasks.index(GIVE) == switch_cycle - 1
+        assert d.state.target == BOB and d.state.step == "reach"
+        req = d.out.plan_request
+        assert (req.request_id, req.goal.kind, req.goal.human, req.goal.hand) == (
+            2,
+            GOAL_HANDOVER,
+            "bob",
+            "right",
+        )
+        assert req.holding == "tape_box"
+        record = d.state.phases[-1]
+        assert (record.task, record.success, record.reason) == (PLACE, False, "switched to GIVE")
+        assert d.out.alpha == 0.0  # old motion stopped until the new plan is ready
+
+
+def test_no_back_and_forth_under_noise():
+    d = placing(8)
+    a = scene(holding="tape_box", held_by="robot")
+    for k in range(40):  # GIVE flickers between 4 and 6: never 3 cycles in a row above K
+        level = 4 if k % 3 != 2 else 6
+        d.step(statuses(st("place", 8, 0.8, PLACE_T), st("give", level, 0.4, BOB)), a)
+        assert d.state.task == PLACE
+
+
+def test_alpha_min_and_avoid_bypass():
+    d = placing(8)
+    a = scene(holding="tape_box", held_by="robot")
+    d.step(statuses(st("place", 8, 0.8, PLACE_T)), a, d.ready())
+    assert d.out.alpha == 0.8
+    d.step(statuses(st("place", 8, 0.8, PLACE_T), st("avoid", 3, 0.3, Target("bob"))), a)
+    assert d.out.alpha == 0.3
+    d.step(statuses(st("place", 8, 0.8, PLACE_T), st("avoid", 10, 1.0, released=False)), a)
+    assert d.out.alpha == 0.8
+
+
+def giving():
+    d = Driver()
+    a = scene(holding="tape_box", held_by="robot", d_go=0.0)
+    d.step(statuses(st("give", 5, 0.5, BOB)), a, n=3)
+    d.step(statuses(st("give", 5, 0.5, BOB)), a, d.ready())
+    assert d.state.task == GIVE and d.out.alpha == 0.5
+    return d, a
+
+
+def test_give_looking_away_backwards_unless_avoid_stops():
+    d, a = giving()
+    d.step(statuses(st("give", 5, -1.0, BOB), st("avoid", 5, 0.5, Target("bob"))), a)
+    assert d.out.alpha == -1.0
+    d.step(statuses(st("give", 5, -1.0, BOB), st("avoid", 2, 0.0, Target("bob"))), a)
+    assert d.out.alpha == 0.0
+
+
+def test_abort_when_dominant_no_longer_released():
+    d, a = giving()
+    d.step(statuses(st("give", 10, 1.0, BOB, released=False)), a)
+    assert d.state.task == IDLE
+    assert d.state.phases[-1].reason == "dominant behaviour no longer released"
+    assert d.state.grip == 1.0  # still holding
+
+
+def test_pick_sequence_success():
+    d, s = Driver(), statuses(st("pick", 5, 0.5, BOX))
+    d.step(s, scene(), n=3)
+    d.finish_motion(s, scene(d_go=0.0))
+    assert (d.state.step, d.out.grip) == ("close", 1.0)
+    d.step(s, scene(d_go=0.0), n=5)
+    assert d.state.step == "close"
+    held = scene(holding="tape_box", held_by="robot", d_go=0.0)
+    d.step(statuses(st("pick", 10, released=False), st("give", 3, 0.3, BOB)), held)
+    assert d.state.step == "lift"  # committed: GIVE does not interrupt
+    req = d.out.plan_request
+    assert (req.request_id, req.goal.kind, req.goal.offset, req.holding) == (
+        2,
+        GOAL_OFFSET,
+        (0.0, 0.0, 0.15),
+        "tape_box",
+    )
+    d.finish_motion(statuses(), held)
+    assert d.state.task == IDLE and d.out.grip == 1.0
+    r = d.state.phases[-1]
+    assert (r.task, r.object, r.success, r.reason) == (PICK, "tape_box", True, "done")
+    assert r.start_s == 0.03 and r.end_s == pytest.approx(d.cycle * 0.01)
+
+
+def test_stale_done_is_ignored():
+    d, s = Driver(), statuses(st("pick", 5, 0.5, BOX))
+    d.step(s, scene(), n=3)
+    d.step(s, scene(), d.ready(), DONE)  # first sight of READY: progress is the old one
+    assert d.state.step == "approach"
+    d.step(s, scene(), d.ready(), (5.0, 5.0, 1.0, 1.0))  # other trajectory's duration
+    assert d.state.step == "approach"
+    d.step(s, scene(), d.ready(), DONE)
+    assert d.state.step == "close"
+
+
+def test_grasp_timeout_and_planning_failure():
+    d, s = Driver(), statuses(st("pick", 5, 0.5, BOX))
+    d.step(s, scene(), n=3)
+    d.finish_motion(s, scene(d_go=0.0))
+    d.step(s, scene(d_go=0.0), n=199)
+    assert d.state.step == "close"
+    d.step(s, scene(d_go=0.0), n=2)
+    r = d.state.phases[-1]
+    assert (d.state.task, r.success, r.reason, d.out.grip) == (IDLE, False, "grasp failed", 0.0)
+
+    d = Driver()
+    d.step(s, scene(), n=3)
+    d.step(s, scene(), PlanResult(1, FAILED, reason="no collision-free grasp"))
+    r = d.state.phases[-1]
+    assert (d.state.task, r.reason) == (IDLE, "planning failed: no collision-free grasp")
+
+
+def test_give_sequence():
+    d, a = giving()
+    s = statuses(st("give", 5, 0.5, BOB))
+    d.step(s, a, d.ready(), RUNNING)
+    d.step(s, a, d.ready(), DONE)
+    assert (d.state.step, d.out.grip) == ("wait_take", 1.0)
+    taken = scene(held_by="bob/right", d_go=0.0)
+    d.step(s, taken)
+    assert (d.state.step, d.out.grip) == ("open", 0.0)
+    d.step(s, taken, n=50)
+    assert d.state.step == "retract"
+    assert d.out.plan_request.goal.kind == GOAL_CONFIG and d.out.plan_request.goal.q == HOME
+    d.finish_motion(s, scene(held_by="bob/right"))
+    r = d.state.phases[-1]
+    assert (r.task, r.human, r.success) == (GIVE, "bob", True)
+
+
+def test_receive_sequence_then_place():
+    d = Driver()
+    s = statuses(st("receive", 4, 0.4, CUP))
+    offered = scene(held_by="bob/right", d_go=0.4, obj="cup")
+    d.step(s, offered, n=3)
+    assert d.state.task == RECEIVE and d.out.grip == 0.0
+    assert d.out.plan_request.goal.kind == GOAL_HANDOVER and d.out.plan_request.holding is None
+    d.finish_motion(s, offered)
+    assert d.state.step == "wait_object"
+    d.step(s, scene(held_by="bob/right", d_go=0.08, obj="cup"))
+    assert d.state.step == "wait_object"
+    between = scene(held_by="bob/right", d_go=0.03, obj="cup")
+    d.step(s, between)
+    assert (d.state.step, d.out.grip) == ("close", 1.0)
+    held = scene(holding="cup", held_by="robot", d_go=0.0, obj="cup")
+    d.step(s, held)
+    assert d.state.step == "retract" and d.out.plan_request.holding == "cup"
+    d.finish_motion(s, held)
+    assert d.state.phases[-1].success and d.state.task == IDLE
+    # The human still offers (RECEIVE released) but the robot holds the cup: place it first.
+    d.step(statuses(st("receive", 4, 0.4, CUP), st("place", 7, 0.7, PLACE_T)), held, n=3)
+    assert d.state.task == PLACE and d.state.target == Target(object="cup", place="basket")
+    assert d.out.plan_request.goal.kind == GOAL_PLACE
+
+
+def test_place_sequence_checks_placed():
+    d = placing(8)
+    s = statuses(st("place", 8, 0.8, PLACE_T))
+    a = scene(holding="tape_box", held_by="robot")
+    d.finish_motion(s, a)
+    assert (d.state.step, d.out.grip) == ("open", 0.0)
+    d.step(s, scene(placed=True), n=50)
+    assert d.state.step == "retreat"
+    d.finish_motion(s, scene(placed=True))
+    assert d.state.phases[-1].success
+
+    d = placing(8)
+    d.finish_motion(s, a)
+    d.step(s, scene(), n=50)
+    d.finish_motion(s, scene())
+    assert d.state.phases[-1].reason == "object not in the place target"
+
+
+def test_rules():
+    give = st("give", 5, 0.5, BOB)
+    pick = st("pick", 6, 0.6, BOX)
+    ind = EX.indication(statuses(give, pick), scene())
+    assert (ind.task, ind.behavior, ind.target) == (PICK, "give", BOX)
+    ind = EX.indication(statuses(give, pick), scene(holding="tape_box"))
+    assert (ind.task, ind.behavior) == (GIVE, "give")
+    ind = EX.indication(statuses(st("receive", 4, 0.4, CUP)), scene(holding="tape_box"))
+    assert (ind.task, ind.behavior, ind.target) == (PLACE, "receive", PLACE_T)
+    assert EX.indication(statuses(give), scene()) is None  # nothing to give, nothing to pick
