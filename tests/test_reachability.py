@@ -10,7 +10,7 @@ from attn_drake.costmaps.reach import (
     human_reachability,
     robot_reachability,
 )
-from attn_drake.human import segment_lengths, segment_masses
+from attn_drake.human import HumanModel, segment_lengths, segment_masses
 
 P = HumanReachParams()
 SHOULDER = human_arm_points(np.zeros((1, 6)), P)[0, 0]  # right shoulder, pelvis frame
@@ -19,9 +19,18 @@ SHOULDER = human_arm_points(np.zeros((1, 6)), P)[0, 0]  # right shoulder, pelvis
 def test_arm_model_at_rest_hangs_down():
     L = segment_lengths(1.75)
     pts = human_arm_points(np.zeros((1, 6)), P)[0]
-    np.testing.assert_allclose(SHOULDER, [0.0, -0.129 * 1.75, 0.274 * 1.75])
+    np.testing.assert_allclose(SHOULDER, [0.0, -0.1295 * 1.75, (0.818 - 0.543) * 1.75])
     np.testing.assert_allclose(pts[1], SHOULDER - [0, 0, L["upper_arm"]])
     np.testing.assert_allclose(pts[2], pts[1] - [0, 0, L["forearm"] + 0.5 * L["hand"]])
+
+
+@pytest.mark.parametrize("target", [(0.35, -0.1, 1.3), (0.5, -0.4, 1.1), (0.2, -0.5, 1.5)])
+def test_arm_angles_agree_with_human_model(target):
+    """Our joint conventions are HumanModel's: its angles give its joint points."""
+    arm = HumanModel().arm(np.array([0.0, 0.0, 0.95]), 0.0, "right", np.array(target))
+    q = np.array([[0.0, 0.0, arm.flexion, arm.abduction, arm.rotation, arm.elbow_flexion]])
+    pts = human_arm_points(q, P)[0] + [0.0, 0.0, 0.95]
+    np.testing.assert_allclose(pts, [arm.shoulder, arm.elbow, arm.hand], atol=1e-9)
 
 
 def test_chest_low_reach_limit_higher_beyond_one():

@@ -26,10 +26,10 @@ from attn_drake.costmaps.reach import (
     human_reachability,
     robot_reachability,
 )
+from attn_drake.human import HEAD_HEIGHT, PELVIS_HEIGHT
 
-# Nominal standing posture relative to the pelvis, fractions of H (head 1.65, pelvis 0.95 m).
-HEAD_ABOVE_PELVIS = 0.40
-PELVIS_HEIGHT = 0.543
+# Nominal standing posture relative to the pelvis, fractions of H (the human model's).
+HEAD_ABOVE_PELVIS = HEAD_HEIGHT - PELVIS_HEIGHT
 
 
 @dataclass

@@ -3,9 +3,11 @@
 Human model (frame: pelvis origin, x = facing, z up; all lengths Winter fractions of the height
 H, so costs scale exactly with H). Joints q = (torso lean, torso yaw, shoulder flexion,
 abduction, rotation, elbow flexion). Torso: Rz(yaw) Ry(lean) about the pelvis, lean > 0 bends
-forward. At q = 0 the arm hangs down; flexion > 0 raises it forward (range -100..90 deg, so up
-to horizontal), abduction > 0 raises it sideways (outward), rotation turns it about its own
-axis, elbow flexion > 0 folds the forearm forward. The reaching point is the hand centre
+forward. The arm angles are those of `attn_drake.human.HumanModel`: at 0 the arm hangs down,
+flexion > 0 raises it forward (range -100..90 deg, so up to horizontal), abduction > 0 raises
+it outward, rotation > 0 turns the forearm's bending plane inward, elbow flexion > 0 folds the
+forearm forward. The rest posture q0 is the model's `REST_ARM_DEG` with the torso upright.
+The reaching point is the hand centre
 (forearm + half the hand). The model is the right arm (shoulder at y < 0); the left arm is its
 mirror image in y.
 
@@ -39,9 +41,18 @@ from functools import cache
 import numpy as np
 
 from attn_drake import lwr
-from attn_drake.human import ARM_RANGES_DEG, segment_lengths, segment_masses
+from attn_drake.human import (
+    ARM_RANGES_DEG,
+    PELVIS_HEIGHT,
+    REST_ARM_DEG,
+    SHOULDER_HALF_WIDTH,
+    SHOULDER_HEIGHT,
+    segment_lengths,
+    segment_masses,
+)
 
 G = 9.81
+_REST_KEYS = ("flexion", "abduction", "rotation", "elbow")
 ARM_JOINTS = ("shoulder_flexion", "shoulder_abduction", "shoulder_rotation", "elbow_flexion")
 
 
@@ -51,11 +62,13 @@ class HumanReachParams:
 
     height: float = 1.75
     body_mass: float = 75.0
-    shoulder_height_fraction: float = 0.274  # shoulder above pelvis / H (1.43 - 0.95 m at 1.75)
-    shoulder_half_width_fraction: float = 0.129  # Winter's biacromial width 0.259 H, halved
+    shoulder_height_fraction: float = SHOULDER_HEIGHT - PELVIS_HEIGHT  # above the pelvis / H
+    shoulder_half_width_fraction: float = SHOULDER_HALF_WIDTH
     torso_lean_range_deg: list[float] = field(default_factory=lambda: [-10.0, 30.0])
     torso_yaw_range_deg: list[float] = field(default_factory=lambda: [-30.0, 30.0])
-    rest_posture_deg: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0, 0.0, 0.0, 15.0])
+    rest_posture_deg: list[float] = field(
+        default_factory=lambda: [0.0, 0.0] + [REST_ARM_DEG[k] for k in _REST_KEYS]
+    )
     joint_weights: list[float] = field(default_factory=lambda: [10.0, 10.0, 1.0, 1.0, 1.0, 1.0])
     limit_weights: list[float] = field(default_factory=lambda: [1.0] * 6)
     function_weights: list[float] = field(default_factory=lambda: [1.0, 1.0, 1.0])
@@ -114,7 +127,7 @@ def human_arm_points(q: np.ndarray, params: HumanReachParams) -> np.ndarray:
     )
     shoulder = R_t @ (shoulder_t * params.height)
     # Right arm: outward abduction turns the arm toward -y, i.e. about +x by -angle.
-    R_s = R_t @ _rot(1, -q[:, 2]) @ _rot(0, -q[:, 3]) @ _rot(2, -q[:, 4])
+    R_s = R_t @ _rot(1, -q[:, 2]) @ _rot(0, -q[:, 3]) @ _rot(2, q[:, 4])
     elbow = shoulder + R_s @ np.array([0.0, 0.0, -L["upper_arm"]])
     fore = np.stack([np.sin(q[:, 5]), np.zeros(len(q)), -np.cos(q[:, 5])], axis=-1)
     hand = elbow + (L["forearm"] + 0.5 * L["hand"]) * np.einsum("nij,nj->ni", R_s, fore)
