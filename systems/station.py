@@ -16,7 +16,6 @@ needs. Decisions (measured with `sims/bench_station.py` and `tests/test_station.
   (tape box on the table: z = 0.75 + 0.05). Obstacles are boxes welded to the world.
 """
 
-from __future__ import annotations
 
 from dataclasses import dataclass, field
 from importlib import resources
