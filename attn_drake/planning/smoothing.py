@@ -7,7 +7,9 @@ length otherwise. The criterion is evaluated on the whole candidate path with th
 discretisation as `path_cost`, so `smooth` provably never raises it. Perturbation: pick a
 random point q_p on the path, the points q_prev, q_next one `perturb_step` before and after it
 along the path, move q_p by `perturb_step` toward a uniform sample q_rand, and replace the
-portion q_prev … q_next by q_prev – q_new – q_next.
+portion q_prev … q_next by q_prev – q_new – q_next. Decision: `perturb_step` defaults to
+0.3 rad; with small moves (0.1–0.2 rad) a straight path across a symmetric cost bump is a
+saddle (the detour's extra length outweighs its cost drop) and perturbation never starts.
 """
 
 from __future__ import annotations
@@ -120,7 +122,7 @@ def perturb(
     iterations: int = 200,
     time_limit_s: float = 0.5,
     resolution: float = 0.05,
-    perturb_step: float = 0.1,
+    perturb_step: float = 0.3,
 ) -> np.ndarray:
     """Path perturbation: deform the path around a random point toward a random sample when
     the deformed portion is free and the criterion drops."""
@@ -166,7 +168,7 @@ def smooth(
     perturb_iterations: int = 200,
     time_limit_s: float = 0.5,
     resolution: float = 0.05,
-    perturb_step: float = 0.1,
+    perturb_step: float = 0.3,
 ) -> np.ndarray:
     """Shortcuts, then perturbation (half the time limit each, unused time carried over)."""
     t0 = time.perf_counter()
