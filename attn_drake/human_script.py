@@ -1,8 +1,9 @@
 """Scripted human: a timeline of actions evaluated into a compact posture at time t.
 
-Actions run one after the other; an action with `at` starts at that time instead (so it can
-overlap the running one, e.g. a reach while walking). Each action acts on one channel: the body
-(walk, leave, stand), the head (look) or one hand (reach, offer, take, withdraw). Decisions:
+Actions run one after the other: an action starts when all earlier ones have ended, or at
+its `at` time if given (so it can overlap a running one, e.g. a reach while walking). Each
+action acts on one channel: the body (walk, leave, stand), the head (look) or one hand
+(reach, offer, take, withdraw). Decisions:
 
 - A walk goes straight at `speed` and turns the trunk yaw linearly to the target yaw over the
   walk (turning on the spot at `TURN_RATE` if it does not move). `leave` walks radially away
@@ -18,8 +19,6 @@ overlap the running one, e.g. a reach while walking). Each action acts on one ch
   (forward, outward, height as fractions of H), intents "offer" / "take"; take with a target
   (or toward "tool") goes there. reach has intent "none"; withdraw returns to rest.
 """
-
-from __future__ import annotations
 
 from dataclasses import dataclass, field
 
@@ -144,8 +143,8 @@ class Timeline:
             t0 = t if action.at is None else action.at
             if t0 < self.walks[-1].t0:
                 raise ValueError(f"Action.at: {action.at} is before an earlier action's start")
-            t = t0 + self._add(action, t0)
-        self.end_time = max(t, self.walks[-1].t0 + self.walks[-1].length)
+            t = max(t, t0 + self._add(action, t0))
+        self.end_time = t
 
     def _add(self, a: Action, t0: float) -> float:
         """Adds the action's segment; returns its length (s)."""

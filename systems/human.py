@@ -9,8 +9,6 @@ posture. Randomness is a pure function of (random_seed, cycle index), so runs ar
 without an RNG in the context.
 """
 
-from __future__ import annotations
-
 import dataclasses
 from dataclasses import dataclass, field
 
@@ -471,10 +469,12 @@ _RADII = {
 class HumanGeometry(LeafSystem):
     """Capsules and spheres of one human in SceneGraph, posed from `human_state`.
 
-    Registers a geometry source `human_<name>` with one frame per segment (trunk, head, legs,
-    upper arms, forearms, hands), each with illustration (skin, shirt, trousers) and
-    proximity roles. Capsule lengths are those of the initial state. The poses are a direct
-    function of the input (a driver's state output), which never depends on SceneGraph.
+    Registers a geometry source `human_<name>` with one frame `<name>/<segment>` per segment
+    (trunk, head, left/right_leg, _upper_arm, _forearm, _hand; Meshcat path
+    `/drake/<visualizer prefix>/<name>/<segment>`), each with illustration (skin, shirt,
+    trousers) and proximity roles. Capsule lengths are those of the initial state. The poses
+    are a direct function of the input (a driver's state output, which never depends on
+    SceneGraph), so no algebraic loop can form.
 
     .. pydrake_system::
 
@@ -492,7 +492,9 @@ class HumanGeometry(LeafSystem):
         h = initial.height
         for name, (a, b) in _segments(initial).items():
             kind = name.split("_", 1)[-1] if "_" in name else name
-            frame = scene_graph.RegisterFrame(self.source_id, GeometryFrame(name))
+            frame = scene_graph.RegisterFrame(
+                self.source_id, GeometryFrame(f"{initial.name}/{name}")
+            )
             radius = _RADII[kind] * h
             shape = Sphere(radius) if b is None else Capsule(radius, np.linalg.norm(b - a))
             gi = GeometryInstance(RigidTransform(), shape, name)

@@ -1,0 +1,289 @@
+"""Human drivers, the tracker and the human geometry in a Drake diagram."""
+
+import struct
+
+import numpy as np
+import pytest
+from pydrake.common.value import AbstractValue
+from pydrake.common.yaml import yaml_load_typed
+from pydrake.geometry import Box, Meshcat, MeshcatVisualizer
+from pydrake.math import RigidTransform
+from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, CoulombFriction
+from pydrake.multibody.tree import SpatialInertia
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+
+from attn_drake.human import HumanModel, HumanState
+from attn_drake.human_script import LEAVE_DISTANCE, Action, Timeline
+from attn_drake.systems.human import (
+    HumanConfig,
+    InteractiveDriver,
+    MocapDriver,
+    ScriptedDriver,
+    Tracker,
+    TrackingConfig,
+    add_human,
+    exclude_human_collisions,
+)
+
+MODEL = HumanModel()
+
+
+def _walk_script(**kw):
+    return ScriptedDriver(
+        start=[4.0, 0.0, np.pi],
+        actions=[Action("walk", target=[2.0, 0.0, np.pi], speed=1.0), Action("offer")],
+        **kw,
+    )
+
+
+def _build(config, meshcat=None, seed=0, with_box=False, exclude=True):
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.01)
+    if with_box:
+        body = plant.AddRigidBody("box", SpatialInertia.SolidBoxWithMass(1, 0.1, 0.1, 0.1))
+        box = Box(0.1, 0.1, 0.1)
+        plant.RegisterCollisionGeometry(body, RigidTransform(), box, "box", CoulombFriction())
+    plant.Finalize()
+    human = add_human(builder, scene_graph, config, meshcat, random_seed=seed)
+    if exclude:
+        exclude_human_collisions(scene_graph, [human])
+    if meshcat is not None:
+        MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat)
+    diagram = builder.Build()
+    return diagram, human, scene_graph
+
+
+def _truth(sim, human):
+    return human.human_state.Eval(human.driver.GetMyContextFromRoot(sim.get_context()))
+
+
+def _perceived(sim, human):
+    return human.perceived_human.Eval(human.tracker.GetMyContextFromRoot(sim.get_context()))
+
+
+# --- scripts (pure) ---------------------------------------------------------------------
+
+
+def test_unknown_action_kind_is_named():
+    with pytest.raises(ValueError, match="'dance'"):
+        Action("dance").validate()
+    with pytest.raises(ValueError, match="Action.target"):
+        Action("walk", target=[1.0]).validate()
+
+
+def test_yaml_loads_every_driver():
+    text = """
+name: alice
+driver: !ScriptedDriver
+  start: [2.0, 0.5, 3.14]
+  actions:
+  - {kind: walk, target: [1.8, 0.0, 3.14], speed: 0.5}
+  - {kind: look, toward: robot}
+  - {kind: take, toward: tool, side: right, duration: 0.5}
+tracking: {latency_cycles: 3, dropout_intervals: [1.0, 2.0]}
+holding: tape_box
+"""
+    config = yaml_load_typed(schema=HumanConfig, data=text)
+    assert config.driver.actions[2].toward == "tool" and config.holding == "tape_box"
+    config.validate()
+    mocap = yaml_load_typed(schema=HumanConfig, data="driver: !MocapDriver {person: taker}")
+    assert isinstance(mocap.driver, MocapDriver) and mocap.driver.person == "taker"
+    inter = yaml_load_typed(schema=HumanConfig, data="driver: !InteractiveDriver {step: 0.1}")
+    assert isinstance(inter.driver, InteractiveDriver)
+    with pytest.raises(ValueError, match="latency_cycles"):
+        TrackingConfig(latency_cycles=-1).validate()
+    with pytest.raises(ValueError, match="dropout_intervals"):
+        TrackingConfig(dropout_intervals=[2.0, 1.0]).validate()
+
+
+def test_timeline_sequence_and_overlap():
+    actions = [
+        Action("walk", target=[2.0, 0.0, np.pi], speed=0.5),  # 4 m... 2 m at 0.5 m/s: 4 s
+        Action("stand", duration=1.0),  # 4..5
+        Action("reach", at=1.0, target=[1.5, 0.3, 1.1], duration=1.0),  # while walking
+        Action("leave", speed=1.0),  # from (2, 0): out to 5.5 m along +x, 3.5 s
+    ]
+    tl = Timeline(actions, MODEL, [4.0, 0.0, np.pi])
+    np.testing.assert_allclose(tl.posture(2.0).pelvis[:2], [3.0, 0.0])
+    np.testing.assert_allclose(tl.posture(4.5).pelvis[:2], [2.0, 0.0])
+    # The reach started at 1 s while walking and is done at 2 s.
+    np.testing.assert_allclose(tl.posture(2.0).hand_targets["right"], [1.5, 0.3, 1.1])
+    assert tl.posture(0.5).hand_targets["right"] is None
+    np.testing.assert_allclose(tl.posture(5.0 + 1.75).pelvis[:2], [3.75, 0.0])
+    np.testing.assert_allclose(tl.posture(20.0).pelvis[:2], [LEAVE_DISTANCE, 0.0])
+    assert tl.end_time == pytest.approx(8.5)
+
+
+def test_look_toward_and_away_from_robot():
+    robot = np.array([0.0, 0.0, 1.1])
+    tl = Timeline(
+        [Action("stand", duration=1.0), Action("look", toward="away", duration=0.5)],
+        MODEL,
+        [2.0, 0.0, np.pi],
+        robot,
+    )
+    for t, toward in ((0.5, True), (2.0, False)):
+        p = tl.posture(t)
+        s = MODEL.state("h", p.pelvis, p.yaw, p.head_yaw, p.head_pitch)
+        d = (robot - s.eye) / np.linalg.norm(robot - s.eye)
+        angle = np.degrees(np.arccos(s.gaze @ d))
+        if toward:
+            assert angle < 2.0  # the eye is 7 cm ahead of the head centre the gaze aims from
+        else:
+            # Head yaw stops at 120 deg; pitch up 16.7 deg: angle = acos(-0.54) ~ 123 deg.
+            assert angle == pytest.approx(123.0, abs=2.0)
+
+
+# --- scripted driver in a diagram -------------------------------------------------------
+
+
+def test_scripted_walk_moves_pelvis_two_metres_in_two_seconds():
+    diagram, human, _ = _build(HumanConfig(driver=_walk_script()))
+    sim = Simulator(diagram)
+    sim.AdvanceTo(2.0)
+    s = _truth(sim, human)
+    np.testing.assert_allclose(s.pelvis[:2], [2.0, 0.0], atol=1e-9)
+    np.testing.assert_allclose(s.velocity, [-1.0, 0.0, 0.0], atol=1e-9)
+    sim.AdvanceTo(3.5)  # the offer took 1 s: hand held out, still
+    s = _truth(sim, human)
+    assert s.intents["right"] == "offer"
+    np.testing.assert_allclose(s.hand_velocities["right"], 0.0, atol=1e-9)
+    # Held out 0.25 H forward, 0.08 H outward (right of a human facing -x is +y), 0.66 H up.
+    np.testing.assert_allclose(s.hands["right"], [2.0 - 0.4375, 0.14, 1.155], atol=1e-9)
+
+
+def test_reach_to_tool_follows_the_tool_input():
+    actions = [Action("reach", toward="tool", duration=0.5)]
+    config = HumanConfig(driver=ScriptedDriver(start=[1.6, 0.0, np.pi], actions=actions))
+    diagram, human, _ = _build(config)
+    sim = Simulator(diagram)
+    tool = np.array([1.2, 0.1, 1.2])
+    human.tool_position.FixValue(
+        human.driver.GetMyMutableContextFromRoot(sim.get_mutable_context()), tool
+    )
+    sim.AdvanceTo(1.0)
+    np.testing.assert_allclose(_truth(sim, human).hands["right"], tool, atol=1e-9)
+
+
+def _run_noisy(seed):
+    diagram, human, _ = _build(HumanConfig(driver=_walk_script(noise_std=0.01)), seed=seed)
+    sim = Simulator(diagram)
+    sim.AdvanceTo(1.0)
+    return _truth(sim, human)
+
+
+def test_script_noise_is_seeded():
+    a, b, c = _run_noisy(3), _run_noisy(3), _run_noisy(4)
+    np.testing.assert_array_equal(a.pelvis, b.pelvis)
+    assert not np.allclose(a.pelvis, c.pelvis)
+    assert 0.0 < np.linalg.norm(a.pelvis[:2] - [3.0, 0.0]) < 0.05
+    np.testing.assert_allclose(a.velocity, [-1.0, 0.0, 0.0], atol=1e-9)  # noise-free
+
+
+# --- tracker ----------------------------------------------------------------------------
+
+
+def _step_tracker(config, n, seed=0):
+    """Feeds pelvis x = k at cycle k; returns the perceived states after each update."""
+    tracker = Tracker(config, HumanState("h", pelvis=np.array([-1.0, 0, 0])), seed)
+    sim = Simulator(tracker)
+    ctx = sim.get_mutable_context()
+    out = []
+    for k in range(n):
+        truth = HumanState("h", pelvis=np.array([float(k), 0.0, 1.0]))
+        tracker.get_input_port().FixValue(ctx, AbstractValue.Make(truth))
+        sim.AdvanceTo(k * 0.01 + 0.005)
+        out.append(tracker.get_output_port().Eval(ctx))
+    return out
+
+
+@pytest.mark.parametrize("latency", [0, 3])
+def test_tracker_latency_is_exact(latency):
+    out = _step_tracker(TrackingConfig(latency_cycles=latency), 10)
+    xs = [s.pelvis[0] for s in out]
+    assert xs[latency:] == [float(k) for k in range(10 - latency)]
+    assert xs[:latency] == [-1.0] * latency  # the initial state until the buffer fills
+
+
+def test_tracker_dropout():
+    out = _step_tracker(TrackingConfig(dropout_intervals=[0.03, 0.05]), 8)
+    assert [s.tracked for s in out] == [True] * 3 + [False] * 2 + [True] * 3
+    out = _step_tracker(TrackingConfig(dropout_probability=0.3), 400)
+    assert 0.22 < np.mean([not s.tracked for s in out]) < 0.38
+
+
+def test_tracker_noise_is_seeded():
+    cfg = TrackingConfig(noise_std=0.02)
+    a, b, c = (_step_tracker(cfg, 200, seed) for seed in (1, 1, 2))
+    err = np.array([s.pelvis - [k, 0, 1] for k, s in enumerate(a)])
+    assert np.all(err == np.array([s.pelvis - [k, 0, 1] for k, s in enumerate(b)]))
+    assert not np.allclose(err, [s.pelvis - [k, 0, 1] for k, s in enumerate(c)])
+    assert np.std(err) == pytest.approx(0.02, rel=0.15)
+
+
+# --- interactive driver -----------------------------------------------------------------
+
+
+def _msgpack(**fields):
+    """Minimal msgpack map of str/float values: Meshcat's websocket message format."""
+
+    def s(x):
+        b = x.encode()
+        return (bytes([0xA0 | len(b)]) if len(b) < 32 else bytes([0xD9, len(b)])) + b
+
+    out = bytes([0x80 | len(fields)])
+    for k, v in fields.items():
+        out += s(k) + (s(v) if isinstance(v, str) else b"\xcb" + struct.pack(">d", v))
+    return out
+
+
+@pytest.fixture(scope="module")
+def meshcat():
+    return Meshcat()
+
+
+def test_interactive_keys_move_the_human(meshcat):
+    meshcat.DeleteAddedControls()
+    config = HumanConfig(name="p", driver=InteractiveDriver(start=[2.0, 0.0, np.pi], step=0.25))
+    diagram, human, _ = _build(config, meshcat)
+    sim = Simulator(diagram)
+    sim.AdvanceTo(0.1)
+    for _ in range(2):  # two presses of W: walk 0.5 m forward (toward -x)
+        meshcat._InjectWebsocketMessage(_msgpack(type="button", name="p: forward (W)"))
+    meshcat._InjectWebsocketMessage(
+        _msgpack(type="button", name="p: hold out/withdraw right hand (H)")
+    )
+    sim.AdvanceTo(1.0)
+    s = _truth(sim, human)
+    np.testing.assert_allclose(s.pelvis[:2], [1.5, 0.0], atol=1e-9)
+    assert s.intents["right"] == "offer"
+    meshcat._InjectWebsocketMessage(_msgpack(type="slider", name="p: hand height", value=0.8))
+    meshcat._InjectWebsocketMessage(_msgpack(type="button", name="p: take/offer (T)"))
+    sim.AdvanceTo(1.1)
+    s = _truth(sim, human)
+    assert s.intents["right"] == "take"
+    assert s.hands["right"][2] == pytest.approx(0.8 * 1.75)
+    meshcat.DeleteAddedControls()
+
+
+# --- geometry ---------------------------------------------------------------------------
+
+
+def test_geometry_in_meshcat_and_filtered(meshcat):
+    config = HumanConfig(name="bob", driver=_walk_script())
+    diagram, human, scene_graph = _build(config, meshcat, with_box=True)
+    sim = Simulator(diagram)
+    sim.AdvanceTo(0.2)
+    for segment in ("trunk", "head", "left_leg", "right_upper_arm", "left_forearm", "right_hand"):
+        assert meshcat.HasPath(f"/drake/visualizer/bob/{segment}")
+    ctx = scene_graph.GetMyContextFromRoot(sim.get_context())
+    inspector = scene_graph.get_query_output_port().Eval(ctx).inspector()
+    own = set(human.geometry.geometry_ids)
+    assert len(own) == 10  # trunk, head, and per side leg, upper arm, forearm, hand
+    assert not [p for p in inspector.GetCollisionCandidates() if own & set(p)]
+    # Without the filter the human's capsules are candidates (with each other, the box).
+    _, human, scene_graph = _build(config, with_box=True, exclude=False)
+    own = set(human.geometry.geometry_ids)
+    pairs = scene_graph.model_inspector().GetCollisionCandidates()
+    assert len([p for p in pairs if own & set(p)]) == 45 + 10  # C(10, 2) + 10 with the box
