@@ -14,6 +14,8 @@ from pydrake.geometry import Meshcat
 from pydrake.systems.analysis import Simulator
 
 from attn_drake.diagrams.build import build_diagram
+from attn_drake.sims.outcome import collect_signals, criteria_met, evaluate
+from attn_drake.sims.report import write_report
 from attn_drake.sims.scenario import Scenario
 
 CHUNK_S = 0.1  # simulated seconds between progress updates
@@ -21,8 +23,7 @@ CHUNK_S = 0.1  # simulated seconds between progress updates
 
 def write_diagram(scenario: Scenario, out: Path) -> Path:
     """Draw the scenario's diagram: SVG through Graphviz's `dot`, else the .dot source."""
-    built = build_diagram(scenario)
-    return _write_graph(built.diagram, Path(out))
+    return _write_graph(build_diagram(scenario), Path(out))
 
 
 def _write_graph(diagram, out: Path) -> Path:
@@ -38,14 +39,6 @@ def _write_graph(diagram, out: Path) -> Path:
     return out
 
 
-def make_meshcat(live: bool) -> Meshcat:
-    """A Meshcat server; when `live`, tell the user where to look."""
-    meshcat = Meshcat()
-    if live:
-        print(f"attn-drake: Meshcat is live at {meshcat.web_url()}", flush=True)
-    return meshcat
-
-
 def simulate(
     scenario: Scenario,
     name: str,
@@ -56,39 +49,42 @@ def simulate(
 ) -> dict:
     """Simulate `scenario` for its duration and write everything into `out_dir`.
 
-    Always records the Meshcat scene (for `replay.html`), even without a live view.
+    Always records the Meshcat scene (for `replay.html`), even without a live view; with
+    `live_meshcat` it prints the address to watch it while it runs.
     """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    meshcat = make_meshcat(live_meshcat)
-    built = build_diagram(scenario, meshcat=meshcat)
-    _write_graph(built.diagram, out_dir / "diagram.svg")
+    meshcat = Meshcat()
+    if live_meshcat:
+        print(f"attn-drake: Meshcat is live at {meshcat.web_url()}", flush=True)
+    diagram = build_diagram(scenario, meshcat=meshcat)
+    _write_graph(diagram, out_dir / "diagram.svg")
+    visualizer = diagram.GetSubsystemByName("visualizer")
 
-    simulator = Simulator(built.diagram)
+    simulator = Simulator(diagram)
     simulator.set_target_realtime_rate(realtime or 0.0)
-    built.initialize(simulator.get_mutable_context())
     simulator.Initialize()
-    built.visualizer.StartRecording(set_transforms_while_recording=False)
+    visualizer.StartRecording(set_transforms_while_recording=False)
+    context = simulator.get_context()
 
-    show_bar = (not live_meshcat) if progress is None else progress
-    bar = _progress_bar(scenario.duration, show_bar)
+    bar = _progress_bar(scenario.duration, (not live_meshcat) if progress is None else progress)
     start = time.perf_counter()
     t = 0.0
     while t < scenario.duration - 1e-9:
         t = min(t + CHUNK_S, scenario.duration)
         simulator.AdvanceTo(t)
         bar(t)
-        if built.finished(simulator.get_context()):
+        if scenario.stop_when_done and criteria_met(diagram, context, scenario):
             break
     wall = time.perf_counter() - start
     bar(None)
-    sim_time = simulator.get_context().get_time()
+    sim_time = context.get_time()
 
-    built.visualizer.StopRecording()
-    built.visualizer.PublishRecording()
+    visualizer.StopRecording()
+    visualizer.PublishRecording()
     (out_dir / "replay.html").write_text(meshcat.StaticHtml())
 
-    signals = built.signals(simulator.get_context())
+    signals = collect_signals(diagram, context)
     np.savez_compressed(out_dir / "signals.npz", **signals)
     summary = {
         "scenario": name,
@@ -97,12 +93,12 @@ def simulate(
         "wall_time_s": round(wall, 4),
         "real_time_factor": round(sim_time / wall, 3) if wall > 0 else None,
     }
-    summary.update(built.evaluate(simulator.get_context(), signals))
+    summary.update(evaluate(diagram, context, scenario, signals))
     (out_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    built.write_report(out_dir, summary, signals)
+    write_report(out_dir, summary, signals)
     print(
         f"attn-drake: {name}: {sim_time:.2f} s simulated in {wall:.2f} s "
-        f"(x{summary['real_time_factor']}); wrote {out_dir}/",
+        f"(x{summary['real_time_factor']}), success {summary['success']}; wrote {out_dir}/",
         flush=True,
     )
     return summary

@@ -5,8 +5,6 @@ attentional parameters and ablation switches, the planner and controller setting
 to run, and the success criteria checked at the end.
 """
 
-from __future__ import annotations
-
 from dataclasses import dataclass, field
 from pathlib import Path
 

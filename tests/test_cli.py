@@ -1,0 +1,79 @@
+"""The command line: files written by `simulate`, scenario listing, and clear errors."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from attn_drake.sims.cli import main
+from attn_drake.sims.scenario import SCENARIO_DIR, list_scenarios
+
+
+def test_simulate_writes_every_output(tmp_path):
+    out = tmp_path / "run"
+    code = main(["simulate", "hold", "--duration", "2", "--no-meshcat", "--out", str(out)])
+    assert code == 0
+    for name in ("replay.html", "diagram.svg", "summary.json", "signals.npz", "report.md"):
+        assert (out / name).is_file(), name
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["scenario"] == "hold"
+    assert summary["sim_time_s"] == pytest.approx(2.0)
+    assert summary["wall_time_s"] > 0
+    assert summary["real_time_factor"] == pytest.approx(2.0 / summary["wall_time_s"], rel=0.01)
+    signals = np.load(out / "signals.npz")
+    assert signals["t"][-1] == pytest.approx(2.0, abs=0.011)
+    assert signals["arm_state"].shape == (len(signals["t"]), 14)
+    assert "<svg" in (out / "diagram.svg").read_text()[:2000]
+
+
+def test_scenarios_lists_every_file_with_a_description(capsys):
+    assert main(["scenarios"]) == 0
+    printed = capsys.readouterr().out
+    names = [p.stem for p in SCENARIO_DIR.glob("*.yaml")]
+    assert names and all(name in printed for name in names)
+    assert all(description for _, description in list_scenarios())
+
+
+@pytest.mark.parametrize(
+    "yaml_text, words",
+    [
+        ("duration: 1\nnot_a_field: 3\n", ["not_a_field"]),
+        ("duration: soon\n", ["soon"]),
+        ("time_step: -0.01\n", ["time_step", "-0.01"]),
+        ("station: {initial_q: [0, 0, 0]}\n", ["initial_q"]),
+        ("duration: [1\n", ["bad.yaml"]),
+    ],
+)
+def test_bad_scenario_file_is_one_clear_message(tmp_path, capsys, yaml_text, words):
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml_text)
+    code = main(["simulate", str(path), "--no-meshcat", "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert str(path) in err
+    assert "Traceback" not in err
+    for word in words:
+        assert word in err
+
+
+def test_bad_override_and_missing_file(capsys, tmp_path):
+    assert main(["simulate", "hold", "--set", "station.time_step=-1", "--no-meshcat"]) == 2
+    assert "time_step" in capsys.readouterr().err
+    assert main(["simulate", "no_such_scenario", "--no-meshcat"]) == 2
+    err = capsys.readouterr().err
+    assert "no such scenario file" in err and "hold" in err
+
+
+def test_console_script_exits_nonzero_without_traceback(tmp_path):
+    path = tmp_path / "bad.yaml"
+    path.write_text("duration: -3\n")
+    result = subprocess.run(
+        [sys.executable, "-m", "attn_drake.sims.cli", "simulate", str(path), "--no-meshcat"],
+        capture_output=True,
+        text=True,
+    )
+    assert result.returncode == 2
+    assert "duration must be positive" in result.stderr
+    assert "Traceback" not in result.stderr
