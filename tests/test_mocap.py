@@ -1,0 +1,97 @@
+"""Recorded-motion reader and replay (KTH handover sample) and the MocapDriver."""
+
+import numpy as np
+import pytest
+from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+
+from attn_drake.mocap import DEFAULT_CSV, MocapReplay, default_data_dir, facing, load_track, rotate
+from attn_drake.systems.human import HumanConfig, MocapDriver, add_human
+
+CSV = default_data_dir() / DEFAULT_CSV
+needs_data = pytest.mark.skipif(
+    not CSV.exists(), reason=f"recorded human motion not found at {CSV} (shared/ data absent)"
+)
+
+
+def _raw(column):
+    with open(CSV) as f:
+        header = f.readline().strip().split(",")
+    return np.loadtxt(CSV, delimiter=",", skiprows=1, usecols=header.index(column))
+
+
+def test_quaternion_rotation():
+    # 90 deg about z, (x, y, z, w) order: local -y (facing) becomes +x.
+    q = np.array([0.0, 0.0, np.sin(np.pi / 4), np.cos(np.pi / 4)])
+    np.testing.assert_allclose(rotate(q, np.array([1.0, 0.0, 0.0])), [0.0, 1.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(facing(q), [1.0, 0.0, 0.0], atol=1e-12)
+
+
+@needs_data
+def test_track_shape_and_facing():
+    track = load_track(CSV, "giver")
+    assert track.times.shape == (801,)
+    assert np.diff(track.times) == pytest.approx(1 / 120, abs=1e-5)
+    # The giver (x = -0.58) faces the taker (x = +0.67): hip facing ~ +x.
+    assert facing(track.quaternions["hip"][0])[0] > 0.95
+    assert track.positions["hip"][0, 2] == pytest.approx(0.878, abs=1e-3)
+    with pytest.raises(ValueError, match="person"):
+        load_track(CSV, "bystander")
+
+
+@needs_data
+def test_replay_hand_path_equals_csv_after_transform():
+    # Giver placed across the table from the robot: rotated by pi, shifted by (1.5, 0.2).
+    replay = MocapReplay(load_track(CSV, "giver"), xyz=(1.5, 0.2, 0.0), yaw=np.pi)
+    x, y, z = (_raw(f"giver_RHand_{c}") for c in "xyz")
+    times = _raw("t")
+    for k in (0, 100, 420, 800):
+        s = replay.state("g", times[k])
+        # R(pi) (x, y, z) = (-x, -y, z), then + (1.5, 0.2, 0).
+        np.testing.assert_allclose(s.hands["right"], [1.5 - x[k], 0.2 - y[k], z[k]], atol=1e-9)
+    # The rotated giver faces -x, toward the robot at the origin.
+    assert np.cos(replay.state("g", 0.0).yaw) < -0.95
+    # Halfway between two samples the hand is the average of the two.
+    mid = replay.state("g", 0.5 * (times[10] + times[11])).hands["right"][2]
+    assert mid == pytest.approx(0.5 * (z[10] + z[11]))
+
+
+@needs_data
+def test_time_scale_loop_and_hold():
+    track = load_track(CSV, "taker")
+    z = _raw("taker_head_z")
+    fast = MocapReplay(track, time_scale=2.0)
+    assert fast.state("t", 1.0).head[2] == pytest.approx(z[240])  # 2 s recorded = row 240
+    looped = MocapReplay(track, loop=True)
+    held = MocapReplay(track)
+    later = held.duration + 0.5
+    assert looped.state("t", later).head[2] == pytest.approx(z[60], abs=1e-9)
+    assert held.state("t", later).head[2] == pytest.approx(z[-1])
+    np.testing.assert_array_equal(held.state("t", later).velocity, 0.0)
+
+
+@needs_data
+def test_handover_intents():
+    giver = MocapReplay(load_track(CSV, "giver"))
+    taker = MocapReplay(load_track(CSV, "taker"))
+    # Hands closest at t ~ 3.5 s: the giver offers, the taker takes; at the start both rest.
+    assert giver.state("g", 3.5).intents["right"] == "offer"
+    assert taker.state("t", 3.5).intents["right"] == "take"
+    assert giver.state("g", 0.0).intents["right"] == "none"
+
+
+@needs_data
+def test_mocap_driver_in_diagram():
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.01)
+    plant.Finalize()
+    config = HumanConfig(name="g", driver=MocapDriver(person="giver", xyz=[2.0, 0.0, 0.0]))
+    config.driver.yaw = np.pi
+    human = add_human(builder, scene_graph, config)
+    sim = Simulator(builder.Build())
+    sim.AdvanceTo(3.5)
+    s = human.human_state.Eval(human.driver.GetMyContextFromRoot(sim.get_context()))
+    expected = MocapReplay(load_track(CSV, "giver"), xyz=(2.0, 0.0, 0.0), yaw=np.pi)
+    np.testing.assert_allclose(s.hands["right"], expected.state("g", 3.5).hands["right"])
+    assert s.eye[2] == pytest.approx(_raw("giver_head_z")[420], abs=0.01)
