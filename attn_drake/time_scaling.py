@@ -1,0 +1,93 @@
+"""Reactive time scaling of a planned trajectory, eq. (20) of Section 2.3.4 (Drake-free).
+
+The arm follows TR(τ(t)) with τ(0) = 0 and τ(t) = τ(t − Δt) + α_s(t) Δt. The commanded α
+(the executive's min(α_avoid, α_task), clipped to [−1, 1]) is smoothed into α_s by a
+rate- and acceleration-limited tracker, |α̇_s| ≤ r (`max_rate`), |α̈_s| ≤ a (`max_accel`):
+each step the rate moves by at most aΔt toward the largest rate from which braking at a still
+stops on the target (discrete braking: n steps of aΔt cover aΔt² n(n+1)/2). This stands in
+for the smoothing of Broquère & Sidobre 2010 [10]. α = −1 runs the trajectory backwards
+(eq. 18), α = 0 brings the arm to rest on its path; τ is clamped to [0, duration]. Without a
+human α = α_s = 1 and τ(t) = t exactly.
+
+Jerk bound. With q(t) = TR(τ(t)), τ̇ = α_s:
+    q̇ = q' α_s,   q̈ = q'' α_s² + q' α̇_s,   q⃛ = q''' α_s³ + 3 q'' α_s α̇_s + q' α̈_s,
+so per joint |q̇| ≤ V, |q̈| ≤ A + V r and |q⃛| ≤ J + 3 A r + V a, where V, A, J are the
+trajectory's peak |q'|, |q''|, |q'''| (`jerk_bound`). At the ends q' = 0, so the clamp of τ
+adds no velocity step.
+
+Stopping. From α_s = 1 at rest rate, α = 0 is reached after 1/r + r/a when r² ≤ a (the rate
+profile is a trapezoid), else after 2/√a; α_s falls symmetrically, so τ advances by half that
+time (`stop_advance`), plus at most one step for the discretisation.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass
+class TimeScalingConfig:
+    max_rate: float = 2.0  # r, 1/s: α_s from 1 to 0 in ≥ 0.5 s
+    max_accel: float = 8.0  # a, 1/s²
+
+    def validate(self) -> TimeScalingConfig:
+        for name in ("max_rate", "max_accel"):
+            value = getattr(self, name)
+            if not value > 0.0:
+                raise ValueError(f"TimeScalingConfig.{name} must be > 0, got {value!r}")
+        return self
+
+
+@dataclass(frozen=True)
+class ScalingState:
+    tau: float = 0.0
+    alpha_s: float = 1.0
+    alpha_rate: float = 0.0
+
+
+def _braking_rate(distance: float, dt: float, accel: float) -> float:
+    """Largest rate from which n decrements of accel·dt stop within `distance` (≥ 0)."""
+    h = accel * dt * dt
+    n = (-1.0 + np.sqrt(1.0 + 8.0 * distance / h)) / 2.0
+    return accel * dt * n
+
+
+def smooth_alpha(
+    alpha_s: float, rate: float, alpha: float, dt: float, config: TimeScalingConfig
+) -> tuple[float, float]:
+    """One step of the tracker: the new (α_s, α̇_s) toward the command α ∈ [−1, 1]."""
+    alpha = float(np.clip(alpha, -1.0, 1.0))
+    a, r = config.max_accel, config.max_rate
+    err = alpha - alpha_s
+    if abs(err) <= 1e-12 and abs(rate) <= a * dt:
+        return alpha, 0.0
+    target_rate = np.sign(err) * min(r, _braking_rate(abs(err), dt, a), abs(err) / dt)
+    new_rate = rate + np.clip(target_rate - rate, -a * dt, a * dt)
+    new_rate = float(np.clip(new_rate, -r, r))
+    return float(np.clip(alpha_s + new_rate * dt, -1.0, 1.0)), new_rate
+
+
+def step(
+    state: ScalingState, alpha: float, dt: float, duration: float, config: TimeScalingConfig
+) -> ScalingState:
+    """Eq. (20): smooth α, then τ ← clamp(τ + α_s Δt, 0, duration)."""
+    alpha_s, rate = smooth_alpha(state.alpha_s, state.alpha_rate, alpha, dt, config)
+    tau = float(np.clip(state.tau + alpha_s * dt, 0.0, duration))
+    return ScalingState(tau, alpha_s, rate)
+
+
+def stop_advance(config: TimeScalingConfig, alpha_s: float = 1.0) -> float:
+    """Advance of τ while α_s falls from `alpha_s` (rate 0) to 0 (continuous-time value)."""
+    r, a, d = config.max_rate, config.max_accel, abs(alpha_s)
+    t_stop = d / r + r / a if r * r <= a * d else 2.0 * np.sqrt(d / a)
+    return 0.5 * d * t_stop
+
+
+def jerk_bound(
+    v_peak: np.ndarray, a_peak: np.ndarray, j_peak: np.ndarray, config: TimeScalingConfig
+) -> np.ndarray:
+    """Per-joint bound on |d³q/dt³| of TR(τ(t)): J + 3 A r + V a (see module docstring)."""
+    r, a = config.max_rate, config.max_accel
+    return np.asarray(j_peak) + 3.0 * np.asarray(a_peak) * r + np.asarray(v_peak) * a

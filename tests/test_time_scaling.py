@@ -1,0 +1,105 @@
+"""Eq. (20) time scaling: on time at α = 1, twice as long at 0.5, stops, runs back, bounded jerk."""
+
+import numpy as np
+import pytest
+
+from attn_drake import lwr
+from attn_drake.planning.timing import time_parametrize
+from attn_drake.time_scaling import (
+    ScalingState,
+    TimeScalingConfig,
+    jerk_bound,
+    step,
+    stop_advance,
+)
+
+DT = 0.01
+CFG = TimeScalingConfig()
+PATH = np.array([np.zeros(7), np.full(7, 0.5), [1.0, 0.0, 0.3, 0.2, 0.1, 0.0, 0.0]])
+TRAJ = time_parametrize(PATH, lwr.PLAN_VELOCITY, lwr.PLAN_ACCELERATION)
+
+
+def run(alphas, state=None, duration=TRAJ.duration):
+    state = state or ScalingState()
+    out = []
+    for a in alphas:
+        state = step(state, a, DT, duration, CFG)
+        out.append(state)
+    return out
+
+
+def test_alpha_one_tracks_on_time():
+    n = int(TRAJ.duration / DT)
+    states = run(np.ones(n + 50))
+    taus = np.array([s.tau for s in states])
+    np.testing.assert_allclose(taus[:n], DT * np.arange(1, n + 1), atol=1e-9)
+    assert taus[-1] == TRAJ.duration  # clamped at the end
+    assert all(s.alpha_s == 1.0 for s in states)
+
+
+def test_half_speed_takes_twice_as_long_on_the_same_path():
+    n = int(TRAJ.duration / DT)
+    states = run(np.full(2 * n, 0.5), ScalingState(alpha_s=0.5))
+    taus = np.array([s.tau for s in states])
+    np.testing.assert_allclose(taus, 0.5 * DT * np.arange(1, 2 * n + 1), atol=1e-9)
+    # Time 2t at α = 0.5 is where α = 1 was at t: the same configurations, half the velocity.
+    k = n // 2
+    np.testing.assert_allclose(TRAJ.value(taus[2 * k - 1]), TRAJ.value(k * DT), atol=1e-9)
+
+
+def test_half_speed_from_full_speed_converges():
+    states = run(np.full(100, 0.5))
+    assert states[-1].alpha_s == 0.5 and states[-1].alpha_rate == 0.0
+
+
+def test_stop_distance():
+    # Defaults r = 2, a = 8: r² ≤ a, stop time 1/2 + 1/4 = 0.75 s, τ advances 0.375 s.
+    assert stop_advance(CFG) == pytest.approx(0.375)
+    states = run([1.0] * 50 + [0.0] * 150)
+    tau_cmd, tau_end = states[49].tau, states[-1].tau
+    assert states[-1].alpha_s == 0.0
+    assert abs((tau_end - tau_cmd) - stop_advance(CFG)) <= DT + 1e-9
+    # On the path the arm stops within |q'| ≤ V times that advance per joint.
+    moved = np.abs(TRAJ.value(tau_end) - TRAJ.value(tau_cmd))
+    assert np.all(moved <= TRAJ.peak(1) * (stop_advance(CFG) + DT) + 1e-12)
+    # Triangle profile (r² > a): stop time 2/√a, advance 1/√a.
+    assert stop_advance(TimeScalingConfig(max_rate=10.0, max_accel=4.0)) == pytest.approx(0.5)
+
+
+def test_alpha_minus_one_runs_backwards_to_the_start():
+    states = run([1.0] * 100 + [-1.0] * 300)
+    taus = np.array([s.tau for s in states])
+    # It turns around smoothly: τ goes on for at most the stop advance, then only decreases.
+    turn = int(np.argmax(taus))
+    assert taus[turn] - taus[99] <= stop_advance(CFG) + DT
+    assert np.all(np.diff(taus[turn:]) <= 0.0)
+    assert taus[-1] == 0.0
+    np.testing.assert_allclose(TRAJ.value(taus[-1]), PATH[0], atol=1e-9)
+
+
+def test_smoothing_limits_hold():
+    alphas = [1.0] * 40 + [0.0] * 60 + [-1.0] * 80 + [1.0] * 60 + [0.3] * 60
+    states = run(alphas)
+    a_s = np.array([1.0] + [s.alpha_s for s in states])
+    rate = np.diff(a_s) / DT
+    assert np.all(np.abs(a_s) <= 1.0)
+    assert np.all(np.abs(rate) <= CFG.max_rate + 1e-9)
+    assert np.all(np.abs(np.diff(rate) / DT) <= CFG.max_accel + 1e-9)
+
+
+def test_jerk_within_the_stated_bound():
+    v, a, j = TRAJ.peak(1), TRAJ.peak(2), TRAJ.peak(3)
+    bound = jerk_bound(v, a, j, CFG)
+    np.testing.assert_allclose(bound, j + 3 * a * 2.0 + v * 8.0)
+    alphas = [1.0] * 80 + [0.0] * 60 + [-1.0] * 70 + [1.0] * 60 + [0.3] * 200
+    taus = np.array([0.0] + [s.tau for s in run(alphas)])
+    q = TRAJ.sample(taus)
+    jerk = np.abs(np.diff(q, n=3, axis=0)) / DT**3
+    # Finite differences of a sampled signal, so allow one step's worth of slack (5 %).
+    assert np.all(jerk.max(axis=0) <= 1.05 * bound)
+    assert np.max(jerk.max(axis=0) / bound) > 0.3  # the test exercises the bound
+
+
+def test_config_validation():
+    with pytest.raises(ValueError, match="max_rate"):
+        TimeScalingConfig(max_rate=0.0).validate()
