@@ -1,0 +1,114 @@
+"""SpatialReasoning: the SPARK situation assessment as a 10 ms LeafSystem.
+
+A thin adapter over `attn_drake.costmaps.assess.assess` (see its docstring for the readings,
+among them OUR READING of c_reach(h, t): the human's reachability cost of the hand's current
+position). Every period it reads the arm state, the plant's body poses (object positions), who
+holds what, the perceived humans and, when connected, the gripper command, and stores the new
+`Assessment` in its abstract state; the output copies the state, so it depends on no input.
+
+.. pydrake_system::
+
+    name: SpatialReasoning
+    input_ports:
+    - arm_state
+    - body_poses
+    - held_by
+    - grip (optional)
+    - human_<name> (one per human)
+    output_ports:
+    - assessment
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.systems.framework import LeafSystem
+
+from attn_drake import lwr
+from attn_drake.assessment import Assessment
+from attn_drake.costmaps.assess import PlaceTarget, Scene, SpatialReasoningParams, assess
+from attn_drake.costmaps.maps import Costmaps
+from attn_drake.human import HumanState
+
+
+def _object_body_index(plant: MultibodyPlant, name: str):
+    """The body named `name`, else the first body of the model instance named `name`."""
+    if plant.HasBodyNamed(name):
+        return plant.GetBodyByName(name).index()
+    if plant.HasModelInstanceNamed(name):
+        return plant.GetBodyIndices(plant.GetModelInstanceByName(name))[0]
+    raise ValueError(f"SpatialReasoning: no body or model instance named {name!r}")
+
+
+class SpatialReasoning(LeafSystem):
+    """Publishes the `Assessment` (abstract) of the scene every `params.period` seconds.
+
+    Args:
+        plant: the station's plant (finalized), for the objects' body indices and port types.
+        human_names: one `human_<name>` input (abstract `HumanState`, perceived) per name.
+        object_names: graspable objects (body or model instance names).
+        place_target: the basket (`PlaceTarget`).
+        robot_base_pose: X_WB of the LWR base.
+        costmaps: the grids (`attn_drake.costmaps.maps.load_costmaps`).
+        params: `SpatialReasoningParams`.
+    """
+
+    def __init__(
+        self,
+        plant: MultibodyPlant,
+        human_names: list[str],
+        object_names: list[str],
+        place_target: PlaceTarget,
+        robot_base_pose: RigidTransform,
+        costmaps: Costmaps,
+        params: SpatialReasoningParams | None = None,
+    ):
+        super().__init__()
+        params = params or SpatialReasoningParams()
+        params.validate()
+        place_target.validate()
+        X = robot_base_pose.GetAsMatrix4()
+        self._scene = Scene(costmaps, X[:3, :3].copy(), X[:3, 3].copy(), place_target, params)
+        self._objects = [(n, int(_object_body_index(plant, n))) for n in object_names]
+        self._arm_state = self.DeclareVectorInputPort("arm_state", 2 * lwr.NUM_JOINTS)
+        self._body_poses = self.DeclareAbstractInputPort(
+            "body_poses", plant.get_body_poses_output_port().Allocate()
+        )
+        self._held_by = self.DeclareAbstractInputPort("held_by", AbstractValue.Make({}))
+        self._grip = self.DeclareVectorInputPort("grip", 1)
+        self._humans = [
+            self.DeclareAbstractInputPort(f"human_{n}", AbstractValue.Make(HumanState(name=n)))
+            for n in human_names
+        ]
+        self._state = self.DeclareAbstractState(AbstractValue.Make(Assessment()))
+        self.DeclarePeriodicUnrestrictedUpdateEvent(params.period, 0.0, self._update)
+        self.DeclareAbstractOutputPort(
+            "assessment",
+            lambda: AbstractValue.Make(Assessment()),
+            self._output,
+            prerequisites_of_calc={self.abstract_state_ticket(self._state)},
+        )
+
+    def _update(self, context, state) -> None:
+        poses = self._body_poses.Eval(context)
+        objects = {n: poses[i].translation() for n, i in self._objects}
+        grip = self._grip.Eval(context)[0] if self._grip.HasValue(context) else None
+        held = self._held_by.Eval(context) if self._held_by.HasValue(context) else {}
+        previous = context.get_abstract_state(self._state).get_value()
+        value = assess(
+            self._scene,
+            context.get_time(),
+            np.asarray(self._arm_state.Eval(context)),
+            [port.Eval(context) for port in self._humans],
+            objects,
+            held,
+            grip,
+            previous if previous.time < context.get_time() else None,
+        )
+        state.get_mutable_abstract_state(self._state).set_value(value)
+
+    def _output(self, context, output) -> None:
+        output.set_value(context.get_abstract_state(self._state).get_value())
