@@ -42,6 +42,12 @@ class HumanState:
     intents: dict = field(default_factory=dict)  # side -> INTENT_*
     height: float = 1.75
 
+    def __deepcopy__(self, memo):
+        """A HumanState is a value: never modified after construction (arrays included; make
+        a new one with `dataclasses.replace`). So copying is sharing, which keeps Drake's
+        deep copies of abstract state cheap (measured: 3/4 of a scripted human's cycle)."""
+        return self
+
 
 # Winter's anthropometric fractions: segment lengths of the height H, masses of the body mass.
 LENGTH_FRACTIONS = {
@@ -105,7 +111,20 @@ class ArmPose:
 
 
 def _unit(v: np.ndarray) -> np.ndarray:
-    return v / np.linalg.norm(v, axis=-1, keepdims=True)
+    return v / np.sqrt(np.sum(v * v, axis=-1, keepdims=True))
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """np.cross for (..., 3) arrays without its axis bookkeeping (5x faster on small arrays)."""
+    a, b = np.broadcast_arrays(a, b)
+    return np.stack(
+        [
+            a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
+            a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
+            a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0],
+        ],
+        axis=-1,
+    )
 
 
 class HumanModel:
@@ -137,6 +156,11 @@ class HumanModel:
         # Forearm link reaches the middle of the hand.
         self.forearm = self.lengths["forearm"] + 0.5 * self.lengths["hand"]
         self._ranges = {k: np.radians(v) for k, v in ARM_RANGES_DEG.items()}
+        self._lo = np.array([r[0] for r in self._ranges.values()])
+        self._hi = np.array([r[1] for r in self._ranges.values()])
+        rest = np.radians([REST_ARM_DEG[k] for k in ("flexion", "abduction", "rotation", "elbow")])
+        # Rest arms at yaw 0, shoulder at the origin: rotated and shifted per posture.
+        self._rest = {side: self._forward(np.zeros(3), 0.0, side, *rest) for side in SIDES}
 
     @property
     def reach(self) -> float:
@@ -172,8 +196,11 @@ class HumanModel:
         """The arm reaching for `target` (None: at rest), within `ARM_RANGES_DEG`."""
         s = self.shoulder(pelvis, yaw, side)
         if target is None:
-            r = np.radians([REST_ARM_DEG[k] for k in ("flexion", "abduction", "rotation", "elbow")])
-            return self._forward(s, yaw, side, *r)
+            r = self._rest[side]
+            c, sn = np.cos(yaw), np.sin(yaw)
+            rot = np.array([[c, -sn, 0.0], [sn, c, 0.0], [0.0, 0.0, 1.0]])
+            points = [s + rot @ p for p in (r.elbow, r.wrist, r.hand)]
+            return ArmPose(s, *points, r.flexion, r.abduction, r.rotation, r.elbow_flexion)
         t = np.asarray(target, float)
         d_vec = t - s
         d = np.linalg.norm(d_vec)
@@ -192,7 +219,7 @@ class HumanModel:
         if np.linalg.norm(b0) < 1e-6:
             b0 = f - (f @ n) * n
         b0 = _unit(b0)
-        b1 = np.cross(n, b0)
+        b1 = _cross(n, b0)
         phis = np.concatenate([[0.0], np.linspace(-np.pi, np.pi, _SWIVEL_SAMPLES, endpoint=False)])
         elbows = s + a * n + radius * (np.cos(phis)[:, None] * b0 + np.sin(phis)[:, None] * b1)
         angles = self._angles(s, elbows, t, yaw, side)
@@ -224,17 +251,14 @@ class HumanModel:
         flex = np.atleast_1d(flex)[:, None]
         w0 = np.cos(flex) * f + np.sin(flex) * u  # d(e1)/d(flexion) at zero abduction
         w0 = _unit(w0 - np.sum(w0 * e1, axis=1)[:, None] * e1)
-        return w0, (1.0 if side == "right" else -1.0) * np.cross(w0, e1)
+        return w0, (1.0 if side == "right" else -1.0) * _cross(w0, e1)
 
     def _violation(self, angles: np.ndarray) -> np.ndarray:
-        lo = np.array([r[0] for r in self._ranges.values()])
-        hi = np.array([r[1] for r in self._ranges.values()])
-        return np.sum(np.maximum(lo - angles, 0.0) + np.maximum(angles - hi, 0.0), axis=1)
+        excess = np.maximum(self._lo - angles, 0.0) + np.maximum(angles - self._hi, 0.0)
+        return np.sum(excess, axis=1)
 
     def _clamp(self, angles: np.ndarray) -> np.ndarray:
-        lo = np.array([r[0] for r in self._ranges.values()])
-        hi = np.array([r[1] for r in self._ranges.values()])
-        return np.clip(angles, lo, hi)
+        return np.clip(angles, self._lo, self._hi)
 
     def _forward(self, s, yaw, side, flex, abd, rot, elbow) -> ArmPose:
         """Arm points from joint angles (the inverse of `_angles`)."""
