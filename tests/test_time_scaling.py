@@ -103,3 +103,87 @@ def test_jerk_within_the_stated_bound():
 def test_config_validation():
     with pytest.raises(ValueError, match="max_rate"):
         TimeScalingConfig(max_rate=0.0).validate()
+
+
+# --- TimeScaling LeafSystem --------------------------------------------------------------------
+
+
+def _system_sim(initial_q=None, alpha=1.0, plan=None):
+    from pydrake.systems.analysis import Simulator
+
+    from attn_drake.systems.time_scaling import TimeScaling
+
+    system = TimeScaling(initial_q=initial_q)
+    sim = Simulator(system)
+    ctx = sim.get_mutable_context()
+    system.GetInputPort("alpha").FixValue(ctx, [alpha])
+    system.GetInputPort("arm_state").FixValue(ctx, np.concatenate([np.full(7, 0.2), np.zeros(7)]))
+    if plan is not None:
+        system.GetInputPort("plan").FixValue(ctx, plan)
+    return system, sim, ctx
+
+
+def _outputs(system, ctx):
+    return (
+        system.GetOutputPort("desired_state").Eval(ctx),
+        system.GetOutputPort("progress").Eval(ctx),
+    )
+
+
+def test_system_holds_initial_q_without_a_plan():
+    q0 = np.linspace(-0.3, 0.3, 7)
+    system, sim, ctx = _system_sim(initial_q=q0)
+    desired, progress = _outputs(system, ctx)
+    np.testing.assert_allclose(desired, np.concatenate([q0, np.zeros(7)]))
+    np.testing.assert_allclose(progress, [0.0, 0.0, 1.0, 1.0])
+    sim.AdvanceTo(0.2)
+    np.testing.assert_allclose(_outputs(system, ctx)[0][:7], q0)
+
+
+def test_system_holds_the_measured_arm_without_initial_q():
+    system, sim, ctx = _system_sim()
+    sim.AdvanceTo(0.05)
+    np.testing.assert_allclose(_outputs(system, ctx)[0][:7], 0.2)
+
+
+def test_system_runs_a_ready_plan_on_time_and_restarts_on_a_new_id():
+    from attn_drake.tasks import FAILED, READY, PlanResult
+
+    plan = PlanResult(request_id=1, status=READY, trajectory=TRAJ)
+    system, sim, ctx = _system_sim(initial_q=np.zeros(7), plan=plan)
+    sim.AdvanceTo(1.0)
+    desired, progress = _outputs(system, ctx)
+    tau = progress[0]
+    assert abs(tau - 1.0) <= DT + 1e-9 and progress[1] == TRAJ.duration and progress[3] == 0.0
+    np.testing.assert_allclose(desired[:7], TRAJ.value(tau))
+    np.testing.assert_allclose(desired[7:], TRAJ.derivative(tau, 1))  # α_s = 1
+    sim.AdvanceTo(TRAJ.duration + 0.5)
+    desired, progress = _outputs(system, ctx)
+    assert progress[3] == 1.0 and progress[0] == TRAJ.duration
+    np.testing.assert_allclose(desired[:7], PATH[-1], atol=1e-9)
+    # The same READY result again does not restart; a failure keeps holding the end.
+    system.GetInputPort("plan").FixValue(ctx, PlanResult(request_id=2, status=FAILED))
+    sim.AdvanceTo(TRAJ.duration + 0.6)
+    np.testing.assert_allclose(_outputs(system, ctx)[0][:7], PATH[-1], atol=1e-9)
+    back = time_parametrize(PATH[::-1], lwr.PLAN_VELOCITY, lwr.PLAN_ACCELERATION)
+    new_plan = PlanResult(request_id=3, status=READY, trajectory=back)
+    system.GetInputPort("plan").FixValue(ctx, new_plan)
+    sim.AdvanceTo(TRAJ.duration + 0.7)
+    progress = _outputs(system, ctx)[1]
+    assert progress[0] <= 0.1 + DT and progress[1] == back.duration
+
+
+def test_system_alpha_zero_stops_and_scales_velocity():
+    from attn_drake.tasks import READY, PlanResult
+
+    plan = PlanResult(request_id=1, status=READY, trajectory=TRAJ)
+    system, sim, ctx = _system_sim(initial_q=np.zeros(7), plan=plan)
+    sim.AdvanceTo(0.5)
+    system.GetInputPort("alpha").FixValue(ctx, [0.0])
+    tau_cmd = _outputs(system, ctx)[1][0]
+    sim.AdvanceTo(2.0)
+    desired, progress = _outputs(system, ctx)
+    assert progress[2] == 0.0 and progress[3] == 0.0
+    assert abs(progress[0] - tau_cmd - stop_advance(CFG)) <= 2 * DT
+    np.testing.assert_allclose(desired[7:], 0.0)
+    np.testing.assert_allclose(desired[:7], TRAJ.value(progress[0]))

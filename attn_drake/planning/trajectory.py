@@ -36,6 +36,12 @@ class JointTrajectory:
         object.__setattr__(self, "breaks", b)
         object.__setattr__(self, "coeffs", c)
 
+    def __copy__(self) -> JointTrajectory:
+        return self  # immutable: Drake's deep copies of abstract state cost nothing
+
+    def __deepcopy__(self, memo) -> JointTrajectory:
+        return self
+
     @classmethod
     def hold(cls, q: np.ndarray, duration: float = 1e-9) -> JointTrajectory:
         """A trajectory that stays at `q` (for a path of coincident points)."""
