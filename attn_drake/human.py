@@ -287,8 +287,10 @@ class HumanModel:
         velocity=None,
         hand_velocities: dict | None = None,
     ) -> HumanState:
-        """Full `HumanState` of the compact posture (head angles clamped to their limits)."""
+        """Full `HumanState` of the compact posture (head angles clamped to their limits, yaw
+        wrapped to [-pi, pi])."""
         pelvis = np.asarray(pelvis, float)
+        yaw = float(np.arctan2(np.sin(yaw), np.cos(yaw)))
         hy = np.clip(head_yaw, *np.radians([-HEAD_YAW_LIMIT_DEG, HEAD_YAW_LIMIT_DEG]))
         hp = np.clip(head_pitch, *np.radians(HEAD_PITCH_RANGE_DEG))
         gaze = np.array([np.cos(hp) * np.cos(yaw + hy), np.cos(hp) * np.sin(yaw + hy), -np.sin(hp)])

@@ -15,9 +15,9 @@ action acts on one channel: the body (walk, leave, stand), the head (look) or on
 - "look away" aims the gaze at the point mirrored through the eye from the robot (the head
   then stops at its yaw limit). With no tool position known, "tool" targets fall back to the
   robot point.
-- offer and take without a target hold the hand out in front of the trunk at `HOLD_OUT`
-  (forward, outward, height as fractions of H), intents "offer" / "take"; take with a target
-  (or toward "tool") goes there. reach has intent "none"; withdraw returns to rest.
+- offer and take toward "point" without a target hold the hand out in front of the trunk at
+  `HOLD_OUT` (forward, outward, height as fractions of H), intents "offer" / "take"; with a
+  target (or toward "tool") the hand goes there. reach has intent "none"; withdraw returns to rest.
 """
 
 from dataclasses import dataclass, field
@@ -167,9 +167,8 @@ class Timeline:
         elif a.kind == "withdraw":
             self.hands[a.side].append(_Blend(t0, a.duration, ("rest", None)))
         else:
-            toward = "hold" if a.kind in ("offer", "take") and point is None else a.toward
-            if a.kind == "offer":
-                toward = "hold" if point is None else "point"
+            held_out = a.kind in ("offer", "take") and a.toward == "point" and point is None
+            toward = "hold" if held_out else a.toward
             intent = {"offer": INTENT_OFFER, "take": INTENT_TAKE}.get(a.kind, INTENT_NONE)
             self.hands[a.side].append(_Blend(t0, a.duration, (toward, point), intent))
         return a.duration

@@ -135,6 +135,19 @@ def test_look_toward_and_away_from_robot():
             assert angle == pytest.approx(123.0, abs=2.0)
 
 
+def test_take_toward_tool_and_withdraw():
+    actions = [Action("take", toward="tool", duration=0.5), Action("withdraw", duration=0.5)]
+    tl = Timeline(actions, MODEL, [1.6, 0.0, np.pi])
+    tool = np.array([1.1, 0.0, 1.1])
+    p = tl.posture(0.25, tool)  # halfway in time: minimum jerk is at half the way too
+    rest = MODEL.arm(p.pelvis, np.pi, "right").hand
+    np.testing.assert_allclose(p.hand_targets["right"], 0.5 * (rest + tool), atol=1e-12)
+    assert p.intents["right"] == "take"
+    np.testing.assert_allclose(tl.posture(0.5, tool).hand_targets["right"], tool)
+    assert tl.posture(1.0, tool).hand_targets["right"] is None
+    assert tl.posture(1.0, tool).intents["right"] == "none"
+
+
 # --- scripted driver in a diagram -------------------------------------------------------
 
 
@@ -264,6 +277,13 @@ def test_interactive_keys_move_the_human(meshcat):
     s = _truth(sim, human)
     assert s.intents["right"] == "take"
     assert s.hands["right"][2] == pytest.approx(0.8 * 1.75)
+    assert s.gaze[0] < -0.9  # looking at the robot, at -x
+    meshcat._InjectWebsocketMessage(_msgpack(type="button", name="p: gaze toward/away (G)"))
+    meshcat._InjectWebsocketMessage(_msgpack(type="button", name="p: turn left (Q)"))
+    sim.AdvanceTo(1.5)
+    s = _truth(sim, human)
+    assert s.gaze[0] > 0.0  # looking away
+    assert s.yaw == pytest.approx(np.pi + np.radians(15.0) - 2 * np.pi)  # turned 15 deg left
     meshcat.DeleteAddedControls()
 
 

@@ -114,3 +114,10 @@ def test_overhead_target_limited_by_flexion(model):
 def test_invalid_height():
     with pytest.raises(ValueError, match="height"):
         HumanModel(height=0.0)
+
+
+def test_state_is_shared_on_deepcopy(model):
+    import copy
+
+    s = model.state("h", PELVIS)
+    assert copy.deepcopy(s) is s  # a value: Drake's abstract-state copies stay cheap
