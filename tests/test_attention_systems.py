@@ -4,6 +4,7 @@ import dataclasses
 
 import pytest
 from pydrake.common.value import AbstractValue
+from pydrake.geometry import StartMeshcat
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantValueSource, ConstantVectorSource
@@ -11,8 +12,10 @@ from pydrake.systems.primitives import ConstantValueSource, ConstantVectorSource
 from attn_drake.assessment import Assessment, ObjectAssessment
 from attn_drake.behaviors import BEHAVIORS, BehaviorStatus, Target, make_behavior
 from attn_drake.clock import AttentionalClock, FixedPeriod
+from attn_drake.executive import ExecutiveState
 from attn_drake.params import AttentionParams, from_dict
 from attn_drake.systems.attention import AttentionalBehavior, Executive, load_attention_params
+from attn_drake.systems.hud import Hud, hud_text
 from attn_drake.tasks import GOAL_GRASP, IDLE, PICK, READY, PlanResult
 
 P = AttentionParams()
@@ -129,3 +132,66 @@ def test_all_behaviours_initial_status():
         system = AttentionalBehavior(make_behavior(name, P), AttentionalClock())
         status = system.GetOutputPort("status").Eval(system.CreateDefaultContext())
         assert (status.name, status.period, status.level, status.released) == (name, 1, 10, False)
+
+
+def test_hud_text():
+    task = ExecutiveState(task=PICK, step="approach", target=Target(object="tape_box"))
+    statuses = {
+        "pick": BehaviorStatus("pick", period=5, released=True),
+        "avoid": BehaviorStatus("avoid", period=3, released=True),
+        "give": BehaviorStatus("give", period=2, released=False),
+    }
+    assert hud_text(task, statuses, 0.5, None).splitlines() == [
+        "task  PICK (approach)",
+        "target  tape_box",
+        "alpha  +0.50   holding  nothing",
+        "released  PICK 5  AVOID 3",
+    ]
+    give = ExecutiveState(task="GIVE", step="reach", target=Target("bob", "right", "tape_box"))
+    lines = hud_text(give, {}, -1.0, "tape_box").splitlines()
+    assert lines[1:] == [
+        "target  tape_box bob right",
+        "alpha  -1.00   holding  tape_box",
+        "released  -",
+    ]
+
+
+class CountingMeshcat:
+    """Stands in for Meshcat and counts the redraws."""
+
+    def __init__(self):
+        self.objects, self.transforms = [], []
+
+    def SetObject(self, path, shape, rgba):
+        self.objects.append(path)
+
+    def SetTransform(self, path, X):
+        self.transforms.append(path)
+
+
+def test_hud_redraws_only_when_text_changes():
+    meshcat = CountingMeshcat()
+    hud = Hud(meshcat, ["pick"], period_s=0.1)
+    context = hud.CreateDefaultContext()
+    hud.GetInputPort("task").FixValue(context, ExecutiveState())
+    hud.GetInputPort("alpha").FixValue(context, [1.0])
+    sim = Simulator(hud, context)
+    sim.AdvanceTo(0.95)  # ten updates, same text
+    assert meshcat.objects == ["/hud/text"] and meshcat.transforms == ["/hud"]
+    hud.GetInputPort("alpha").FixValue(sim.get_context(), [0.3])
+    sim.AdvanceTo(1.95)
+    assert len(meshcat.objects) == 2
+    state_text = sim.get_context().get_abstract_state(0).get_value()
+    assert "alpha  +0.30" in state_text
+
+
+def test_hud_in_meshcat():
+    meshcat = StartMeshcat()
+    hud = Hud(meshcat, ["pick"], path="/attention/hud")
+    context = hud.CreateDefaultContext()
+    hud.GetInputPort("task").FixValue(context, ExecutiveState())
+    hud.GetInputPort("status_pick").FixValue(context, BehaviorStatus("pick", released=True))
+    hud.GetInputPort("alpha").FixValue(context, [1.0])
+    assert not meshcat.HasPath("/attention/hud/text")
+    Simulator(hud, context).AdvanceTo(0.05)
+    assert meshcat.HasPath("/attention/hud/text")
