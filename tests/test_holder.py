@@ -1,0 +1,177 @@
+"""Holding rules and physical holding: carry, drop, handover to a hand, failed handover."""
+
+import numpy as np
+import pytest
+from pydrake.common.value import AbstractValue
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import TrajectorySource
+from pydrake.trajectories import PiecewisePolynomial
+
+from attn_drake import lwr
+from attn_drake.human import HumanState
+from attn_drake.systems.gripper import GripperCommand
+from attn_drake.systems.holder import Hold, HoldConfig, Holder, HolderConfig, update_holds
+from attn_drake.systems.station import ObjectConfig, StationConfig, add_station
+
+Q0 = np.array([0.0, -0.5, 0.0, 1.3, 0.0, -1.3, 0.0])
+Q1 = np.array([0.6, -0.3, 0.2, 1.2, -0.3, -1.2, 0.4])
+TOOL0 = lwr.fk(Q0)[0][lwr.TOOL] + [0.0, 0.0, 0.75]
+TABLE_REST_Z = 0.80  # tape box centre on the 0.75 m table top
+
+
+class Scripted(LeafSystem):
+    """Test source: grip (closed during `closed`) and one human's right hand from `hand_from`."""
+
+    def __init__(self, closed: tuple[float, float], hand_from: float | None, intent: str):
+        super().__init__()
+        self._closed, self._from, self._intent = closed, hand_from, intent
+        self.DeclareVectorOutputPort("grip", 1, self._grip)
+        self.DeclareAbstractOutputPort(
+            "human", lambda: AbstractValue.Make(HumanState("alice")), self._human
+        )
+
+    def _grip(self, context, output):
+        output.SetAtIndex(0, float(self._closed[0] <= context.get_time() < self._closed[1]))
+
+    def _human(self, context, output):
+        here = self._from is not None and context.get_time() >= self._from
+        hand = TOOL0 + [0.0, 0.0, -0.02] if here else np.array([2.0, 0.0, 1.0])
+        intents = {"right": self._intent if here else "none"}
+        output.set_value(HumanState("alice", hands={"right": hand}, intents=intents))
+
+
+def run(closed, hand_from=None, intent="take", holder="robot", t_end=2.0, move=False):
+    """Tape box starts at the tool of Q0, held by `holder`; returns samples of the run."""
+    config = StationConfig(
+        objects=[ObjectConfig("tape_box", "tape_box.sdf", list(TOOL0), 0.0)],
+        initial_q=list(Q0),
+        initial_gripper_width=0.06,
+    )
+    builder = DiagramBuilder()
+    station = add_station(builder, config)
+    plant = station.plant
+    q_end = Q1 if move else Q0
+    knots = np.stack([Q0, Q0, q_end]).T
+    path = PiecewisePolynomial.CubicHermite([0.0, 0.5, 2.5], knots, np.zeros_like(knots))
+    arm = builder.AddSystem(TrajectorySource(path, output_derivative_order=1))
+    builder.Connect(arm.get_output_port(), station.arm_desired_state_input())
+    script = builder.AddSystem(Scripted(closed, hand_from, intent))
+    gripper = builder.AddSystem(GripperCommand(initial_width=0.06))
+    builder.Connect(script.GetOutputPort("grip"), gripper.GetInputPort("grip"))
+    builder.Connect(gripper.GetOutputPort("desired_state"), station.gripper_desired_state_input())
+    holds = [HoldConfig("tape_box", holder)]
+    hold = builder.AddSystem(
+        Holder(
+            plant, station.object_bodies, station.tool_frame, ["alice"], HolderConfig(initial=holds)
+        )
+    )
+    builder.Connect(plant.get_body_poses_output_port(), hold.GetInputPort("body_poses"))
+    builder.Connect(
+        plant.get_body_spatial_velocities_output_port(),
+        hold.GetInputPort("body_spatial_velocities"),
+    )
+    builder.Connect(script.GetOutputPort("grip"), hold.GetInputPort("grip"))
+    builder.Connect(script.GetOutputPort("human"), hold.GetInputPort("human_alice"))
+    builder.Connect(
+        hold.GetOutputPort("spatial_forces"), plant.get_applied_spatial_force_input_port()
+    )
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    root = simulator.get_mutable_context()
+    plant_context = plant.GetMyContextFromRoot(root)
+    hold_context = hold.GetMyContextFromRoot(root)
+    samples = []
+    for t in np.arange(0.05, t_end + 1e-9, 0.05):
+        simulator.AdvanceTo(t)
+        samples.append(
+            (
+                t,
+                station.X_WTool(plant_context).translation(),
+                station.X_WO(plant_context, "tape_box").translation(),
+                hold.GetOutputPort("held_by").Eval(hold_context)["tape_box"],
+            )
+        )
+    return samples
+
+
+def test_carried_box_follows_the_tool():
+    samples = run(closed=(0.0, 10.0), t_end=3.0, move=True)
+    tool_travel = np.linalg.norm(samples[-1][1] - samples[0][1])
+    assert tool_travel > 0.2  # the arm really moved
+    offsets = np.array([box - tool for _, tool, box, _ in samples])
+    assert np.max(np.linalg.norm(offsets - offsets[0], axis=1)) < 0.004
+    assert all(by == "robot" for *_, by in samples)
+
+
+def test_released_box_falls_to_the_table():
+    samples = run(closed=(0.0, 0.5))
+    held = [by for t, _, _, by in samples if t < 0.5]
+    assert held and all(by == "robot" for by in held)
+    t, _, box, by = samples[-1]
+    assert by is None
+    assert box[2] == pytest.approx(TABLE_REST_Z, abs=0.01)  # fell ~0.34 m onto the table
+
+
+def test_hand_takes_then_gripper_opens():
+    samples = run(closed=(0.0, 0.6), hand_from=0.3)
+    by = {round(t, 2): who for t, _, _, who in samples}
+    assert by[0.25] == "robot" and by[0.5] == "alice/right" and by[2.0] == "alice/right"
+    box_at_open = next(box for t, _, box, _ in samples if t >= 0.6)
+    np.testing.assert_allclose(samples[-1][2], box_at_open, atol=0.003)  # stays in the hand
+
+
+def test_opening_before_the_hand_holds_drops():
+    samples = run(closed=(0.0, 0.3), hand_from=0.8)
+    t, _, box, by = samples[-1]
+    assert by is None
+    assert box[2] == pytest.approx(TABLE_REST_Z, abs=0.01)
+
+
+def test_robot_takes_from_an_offering_hand_and_carries():
+    samples = run(
+        closed=(0.3, 10.0),
+        hand_from=0.0,
+        intent="offer",
+        holder="alice/right",
+        t_end=3.0,
+        move=True,
+    )
+    by = {round(t, 2): who for t, _, _, who in samples}
+    assert by[0.25] == "alice/right" and by[0.35] == "robot" and by[3.0] == "robot"
+    offsets = np.array([box - tool for t, tool, box, _ in samples if t > 0.3])
+    assert np.linalg.norm(samples[-1][1] - samples[0][1]) > 0.2
+    assert np.max(np.linalg.norm(offsets - offsets[0], axis=1)) < 0.004
+
+
+# --- pure rules, hand-made numbers ---------------------------------------------------------
+
+CFG = HolderConfig()
+P = {"box": np.array([0.5, 0.0, 1.0]), "cube": np.array([0.5, 0.3, 0.8])}
+
+
+def test_grasp_needs_a_closing_near_the_tool():
+    holds = {"box": Hold(), "cube": Hold()}
+    near, far = np.array([0.5, 0.0, 1.02]), np.array([0.5, 0.0, 1.04])
+    assert update_holds(holds, True, True, near, P, {}, CFG)["box"].robot
+    assert not update_holds(holds, True, True, far, P, {}, CFG)["box"].robot  # 4 cm > 3 cm
+    assert not update_holds(holds, False, True, near, P, {}, CFG)["box"].robot  # no closing
+
+
+def test_offering_hand_lets_go_when_the_robot_holds():
+    holds = {"box": Hold(hand="h/right"), "cube": Hold()}
+    hands = {"h/right": (P["box"], "offer")}
+    new = update_holds(holds, True, True, P["box"], P, hands, CFG)
+    assert new["box"] == Hold(robot=True, hand=None, X_HO=None)
+    assert new["box"].held_by == "robot"
+
+
+def test_taking_hand_within_reach():
+    holds = {"box": Hold(robot=True), "cube": Hold()}
+    in_reach = {"h/left": (P["box"] + [0.0, 0.079, 0.0], "take")}
+    out_of_reach = {"h/left": (P["box"] + [0.0, 0.081, 0.0], "take")}
+    new = update_holds(holds, False, True, P["box"], P, in_reach, CFG)
+    assert new["box"].robot and new["box"].hand == "h/left" and new["box"].held_by == "h/left"
+    assert update_holds(holds, False, True, P["box"], P, out_of_reach, CFG)["box"].hand is None
+    opened = update_holds(new, False, False, P["box"], P, in_reach, CFG)
+    assert opened["box"].active == "h/left" and opened["box"].X_HO is None  # to be recaptured
