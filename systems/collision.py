@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.geometry import Box, Capsule, Cylinder
 from pydrake.math import RigidTransform, RotationMatrix
-from pydrake.multibody.plant import CoulombFriction
+from pydrake.multibody.plant import CoulombFriction, MultibodyPlant
 from pydrake.planning import RobotDiagramBuilder, SceneGraphCollisionChecker
 
 from attn_drake import lwr
@@ -127,6 +127,23 @@ class PlanningScene:
         self.X_tool_held = RigidTransform()
         self.held_radius = 0.0
         self.base_q = plant.GetPositions(self.context)
+        self._build_ik_plant()
+
+    def _build_ik_plant(self) -> None:
+        """Arm + gripper alone (no free bodies, whose quaternions would slow IK down)."""
+        plant = MultibodyPlant(0.0)
+        parser = make_parser(plant)
+        arm = _weld(plant, parser, "lwr4.sdf", self.X_WB, "lwr_link_0")
+        (gripper,) = parser.AddModels(url="package://attn_drake/gripper.sdf")
+        plant.WeldFrames(
+            plant.GetFrameByName("lwr_flange", arm), plant.GetFrameByName("gripper_palm", gripper)
+        )
+        plant.Finalize()
+        plant.SetDefaultPositions(gripper, [self.config.finger_opening] * 2)
+        self.ik_plant = plant
+        self.ik_tool_frame = plant.GetFrameByName("tool", gripper)
+        self.ik_arm_start = plant.GetJointByName("lwr_joint_1", arm).position_start()
+        self.ik_base_q = plant.GetPositions(plant.CreateDefaultContext())
 
     def _collision_shapes(self, body) -> list[tuple[object, RigidTransform]]:
         """(shape, X_body_geometry) of a body's proximity geometries."""
@@ -168,8 +185,19 @@ class PlanningScene:
         return np.array([d, d, d])  # sphere
 
     def set_humans(self, humans: Sequence[HumanState]) -> None:
-        """The tracked humans' capsules to keep `human_clearance` from."""
-        self.humans = [human_capsules(h) for h in humans if h.tracked]
+        """The tracked humans' capsules to keep `human_clearance` from; only those the arm
+        can come near (within its reach plus tool, object and clearance of the shoulder) are
+        kept, the others cannot constrain any configuration."""
+        shoulder = self.X_WB.translation() + lwr.JOINT_ORIGINS[1]
+        reach = lwr.REACH + lwr.FLANGE_TO_TOOL + 0.3 + self.config.human_clearance
+        self.humans = []
+        for h in humans:
+            if not h.tracked:
+                continue
+            caps = human_capsules(h)
+            d = segment_segment_distance(shoulder, shoulder, caps.a, caps.b) - caps.r
+            if np.min(d) < reach:
+                self.humans.append(caps)
 
     def hold(self, name: str | None, X_tool_object: RigidTransform | None = None) -> None:
         """Carry object `name` at `X_tool_object` (None: carry nothing)."""

@@ -8,9 +8,11 @@ Each grasp is checked with Drake `InverseKinematics` on the planning plant (tool
 orientation) for the grasp and for a pre-grasp `pregrasp_distance` back along the approach,
 then for collisions (workcell, clutter, other objects, the target itself, humans) at both and
 along the straight approach between them. The cheapest feasible grasp wins, cost =
-`preference` (top or side) + `joint_weight` · |q_pre − q_now|; candidates are tried in order
-of preference and the search stops once the preference alone exceeds the best cost found, so
-a free workcell costs a few IK solves and clutter falls through to the next grasp (Fig. 7).
+`preference` (top or side) + `joint_weight` · |q_pre − q_now|. The search is lazy: the
+pre-grasp IK of every grasp ranks them (side grasps from behind the object, more than
+`max_side_angle_deg` from the base-to-object direction, are skipped), then, cheapest first,
+grasps are checked for collision until one passes, so clutter that blocks a grasp makes the
+next one win (Fig. 7).
 
 Also: place configurations above a target (the held object upright over it, several yaws),
 tool offsets (the tool translated, orientation kept) and handover poses at transfer points
@@ -52,6 +54,7 @@ class GraspConfig:
     joint_weight: float = 1.0  # per radian of |q_pre - q_now|
     position_tolerance: float = 0.002  # metres
     angle_tolerance: float = 0.02  # radians
+    max_side_angle_deg: float = 100.0  # side approach vs the base-to-object direction
     handover_cone_deg: float = 30.0
     place_clearance: float = 0.05  # object bottom above the target top, metres
     place_yaws_deg: list[float] = field(default_factory=lambda: [0.0, 90.0, 180.0, 270.0])
@@ -138,8 +141,8 @@ class GoalSolver:
     ) -> np.ndarray | None:
         """Arm q placing the tool at `X_WT` (or, with `cone_deg`, at its position with tool z
         within that cone of X_WT's z), nearest `q_ref`; None if no seed converges."""
-        scene, plant, c = self.scene, self.scene.plant, self.config
-        arm = slice(scene.arm_start, scene.arm_start + lwr.NUM_JOINTS)
+        scene, plant, c = self.scene, self.scene.ik_plant, self.config
+        arm = slice(scene.ik_arm_start, scene.ik_arm_start + lwr.NUM_JOINTS)
         others = np.setdiff1d(np.arange(plant.num_positions()), np.arange(arm.start, arm.stop))
         p = X_WT.translation()
         wrist = p - WRIST_TO_TOOL * X_WT.rotation().col(2) - self.shoulder
@@ -150,22 +153,23 @@ class GoalSolver:
             qv = ik.q()
             tol = c.position_tolerance
             ik.AddPositionConstraint(
-                scene.tool_frame, np.zeros(3), plant.world_frame(), p - tol, p + tol
+                scene.ik_tool_frame, np.zeros(3), plant.world_frame(), p - tol, p + tol
             )
             if cone_deg is None:
                 ik.AddOrientationConstraint(
-                    scene.tool_frame, RotationMatrix(), plant.world_frame(), X_WT.rotation(),
+                    scene.ik_tool_frame, RotationMatrix(), plant.world_frame(), X_WT.rotation(),
                     c.angle_tolerance,
                 )  # fmt: skip
             else:
                 ik.AddAngleBetweenVectorsConstraint(
-                    scene.tool_frame, [0.0, 0.0, 1.0], plant.world_frame(),
+                    scene.ik_tool_frame, [0.0, 0.0, 1.0], plant.world_frame(),
                     X_WT.rotation().col(2), 0.0, np.deg2rad(cone_deg),
                 )  # fmt: skip
             prog = ik.get_mutable_prog()
-            prog.AddBoundingBoxConstraint(scene.base_q[others], scene.base_q[others], qv[others])
+            fixed = scene.ik_base_q[others]
+            prog.AddBoundingBoxConstraint(fixed, fixed, qv[others])
             prog.AddQuadraticErrorCost(np.eye(lwr.NUM_JOINTS), q_ref, qv[arm])
-            guess = scene.base_q.copy()
+            guess = scene.ik_base_q.copy()
             guess[arm] = seed
             prog.SetInitialGuess(qv, guess)
             result = Solve(prog)
@@ -174,27 +178,37 @@ class GoalSolver:
         return None
 
     def choose_grasp(self, name: str, q_now: np.ndarray) -> GraspChoice | None:
-        """The cheapest feasible grasp of object `name` from `q_now`, or None."""
+        """The cheapest feasible grasp of object `name` from `q_now`, or None.
+
+        Lazy: every grasp's pre-grasp IK gives its cost; then, cheapest first, the grasp IK
+        and the collision checks run until one grasp passes them all."""
         scene, c = self.scene, self.config
         X_WO = scene.object_pose(name)
-        best = None
+        toward = X_WO.translation() - scene.X_WB.translation()
+        toward[2] = 0.0
+        toward /= max(np.linalg.norm(toward), 1e-9)
+        ranked = []
         for grasp in grasp_list(scene.object_size(name), c):
-            if best is not None and grasp.preference >= best.cost:
-                break
             X_WT = X_WO @ grasp.X_O_tool
+            approach = X_WT.rotation().col(2)
+            if abs(approach[2]) < 0.5 and approach @ toward < np.cos(
+                np.deg2rad(c.max_side_angle_deg)
+            ):
+                continue  # a side grasp from behind the object, facing the robot
             X_WP = RigidTransform(
                 X_WT.rotation(), X_WT.translation() - c.pregrasp_distance * X_WT.rotation().col(2)
             )
             q_pre = self.ik(X_WP, q_now)
-            if q_pre is None or not scene.is_free(q_pre):
+            if q_pre is not None:
+                cost = grasp.preference + c.joint_weight * float(np.linalg.norm(q_pre - q_now))
+                ranked.append((cost, grasp.name, X_WT, q_pre, grasp))
+        for cost, _, X_WT, q_pre, grasp in sorted(ranked, key=lambda r: (r[0], r[1])):
+            if not scene.is_free(q_pre):
                 continue
             q_grasp = self.ik(X_WT, q_pre)
-            if q_grasp is None or not scene.edge_free(q_pre, q_grasp):
-                continue
-            cost = grasp.preference + c.joint_weight * float(np.linalg.norm(q_pre - q_now))
-            if best is None or cost < best.cost:
-                best = GraspChoice(grasp.name, q_pre, q_grasp, grasp.X_O_tool.inverse(), cost)
-        return best
+            if q_grasp is not None and scene.edge_free(q_pre, q_grasp):
+                return GraspChoice(grasp.name, q_pre, q_grasp, grasp.X_O_tool.inverse(), cost)
+        return None
 
     def place(self, target_xyz: np.ndarray, target_top_z: float, q_now: np.ndarray):
         """Arm q holding the held object upright above `target_xyz`, nearest `q_now`."""

@@ -1,0 +1,438 @@
+"""The human-aware manipulation planner (paper Section 2.3) and its LeafSystem.
+
+`HumanAwarePlanner.plan(request, q_now, humans)` resolves the request's goal (grasp planner,
+place above a target, transfer point for a handover, a joint configuration, a tool offset),
+plans with T-RRT on the eq.-(19) cost when a tracked human is in the interaction area
+(c_dist(r, p) ≤ `interaction_distance`, from the robot's shoulder) and collision-only
+otherwise (or with OMPL RRTConnect, `algorithm: rrtconnect`), smooths (shortcut +
+perturbation), times the path (toppra under the Jido bounds of `attn_drake.lwr`) and re-checks
+the timed trajectory every `check_dt` seconds. It returns a `PlanResult` and never raises for
+a bad request.
+
+Decisions:
+- Eq. (19) points of interest: elbow (J4), wrist (J6), tool and the held object's centre.
+  Costmaps: distance as a cost, max(0, 1 − c_dist / `distance_range`) (c_dist of eq. 1 is a
+  distance in metres), visibility (eq. 3 rescaled to [0, 1]) and, with weight
+  `reach_weight` and only for GIVE / RECEIVE, the human's reachability (eq. 7, grid) of the
+  target hand. Distance and visibility are equally weighted (Section 3.2.1). Several humans:
+  their costs add.
+- A grasp plans to the pre-grasp and appends the straight approach to the grasp (checked).
+- The RRTConnect baseline is smoothed by length (it has no cost) with the same smoother.
+- Timed trajectory in collision (the spline leaves the checked polyline near a via point):
+  the trajectory is split at the via point nearest the collision and comes to rest there
+  (the unsmoothed corner), repeated; at worst every via point is a stop, the polyline itself.
+- Each request is seeded with (`seed`, request_id): runs are reproducible.
+- Latency `instant`: the result is published at the next 10 ms cycle; `measured`: only once
+  the wall time the planning took has elapsed in simulated time (PLANNING until then).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from attn_drake import lwr
+from attn_drake.costmaps.exact import distance_cost, visibility_cost
+from attn_drake.human import HumanState
+from attn_drake.planning.cost import ConfigCost
+from attn_drake.planning.smoothing import mechanical_work, path_cost, smooth
+from attn_drake.planning.timing import TimingError, time_parametrize
+from attn_drake.planning.trajectory import JointTrajectory
+from attn_drake.planning.trrt import PlanOutcome, TRRTConfig, plan_trrt
+from attn_drake.systems.collision import CollisionConfig, PlanningScene
+from attn_drake.systems.grasping import GoalSolver, GraspConfig
+from attn_drake.systems.station import StationConfig
+from attn_drake.tasks import (
+    FAILED,
+    GIVE,
+    GOAL_CONFIG,
+    GOAL_GRASP,
+    GOAL_HANDOVER,
+    GOAL_PLACE,
+    PLANNING,
+    READY,
+    RECEIVE,
+    PlanRequest,
+    PlanResult,
+)
+from attn_drake.transfer import TransferConfig, ranked_transfer_points
+
+ALGORITHMS = ("trrt", "rrtconnect")
+LATENCIES = ("instant", "measured")
+BASKET_WALL = 0.12  # basket wall height above its base, metres (models/basket.sdf)
+
+
+@dataclass
+class PlannerConfig:
+    algorithm: str = "trrt"
+    latency: str = "instant"
+    time_limit_s: float = 2.0  # path search
+    smoothing_time_s: float = 0.05
+    shortcut_iterations: int = 30
+    perturb_iterations: int = 30
+    seed: int = 0
+    weights: list[float] = field(default_factory=lambda: [1.0, 1.0])  # distance, visibility
+    reach_weight: float = 0.5  # human reachability, GIVE / RECEIVE only
+    distance_range: float = 1.0  # metres at which the distance cost reaches 0
+    interaction_distance: float = 3.0  # metres, c_dist(r, p) of the interaction area
+    step: float = 0.2  # rad, tree extension step
+    check_dt: float = 0.04  # s; at the fastest bound (0.785 rad/s) ≤ 0.031 rad apart
+    handover_tries: int = 10
+    trrt: TRRTConfig = field(default_factory=TRRTConfig)
+    collision: CollisionConfig = field(default_factory=CollisionConfig)
+    grasp: GraspConfig = field(default_factory=GraspConfig)
+    transfer: TransferConfig = field(default_factory=TransferConfig)
+
+    def validate(self) -> None:
+        if self.algorithm not in ALGORITHMS:
+            raise ValueError(
+                f"PlannerConfig.algorithm must be one of {ALGORITHMS}, got {self.algorithm!r}"
+            )
+        if self.latency not in LATENCIES:
+            raise ValueError(
+                f"PlannerConfig.latency must be one of {LATENCIES}, got {self.latency!r}"
+            )
+        for name in ("time_limit_s", "distance_range", "step", "check_dt", "interaction_distance"):
+            value = getattr(self, name)
+            if not value > 0.0:
+                raise ValueError(f"PlannerConfig.{name} must be > 0, got {value}")
+        if len(self.weights) != 2 or min(self.weights) < 0.0 or self.reach_weight < 0.0:
+            raise ValueError(f"PlannerConfig.weights must be 2 non-negative, got {self.weights}")
+        self.trrt.validate()
+        self.collision.validate()
+        self.grasp.validate()
+        self.transfer.validate()
+
+
+@dataclass(frozen=True)
+class Problem:
+    """A resolved request: start, goal, the approach appended after the goal, the cost."""
+
+    start: np.ndarray
+    goal: np.ndarray
+    tail: np.ndarray | None
+    cost: ConfigCost | None
+    info: tuple
+
+
+class PlanFailure(Exception):
+    """A request that cannot be planned; the message is the PlanResult reason."""
+
+
+class HumanAwarePlanner:
+    """Goal resolution, T-RRT / RRTConnect, smoothing, timing and checks on a PlanningScene."""
+
+    def __init__(self, station: StationConfig | None = None, config: PlannerConfig | None = None):
+        self.config = config or PlannerConfig()
+        self.config.validate()
+        self.scene = PlanningScene(station, self.config.collision)
+        self.goals = GoalSolver(self.scene, self.config.grasp)
+        self.lower, self.upper = -lwr.POSITION_LIMITS, lwr.POSITION_LIMITS
+        self.grasps: dict[str, RigidTransform] = {}  # object -> X_tool_object of its grasp
+        self._reach = None
+        if self.config.reach_weight > 0.0:
+            self._human_reach()  # load the grids now, not inside the first GIVE
+
+    # --- costs -----------------------------------------------------------------------------
+    def _human_reach(self):
+        if self._reach is None:
+            from attn_drake.costmaps.maps import load_costmaps
+
+            self._reach = load_costmaps()
+        return self._reach
+
+    def in_interaction_area(self, h: HumanState) -> bool:
+        shoulder = self.scene.X_WB.translation() + lwr.JOINT_ORIGINS[1]
+        return (
+            h.tracked
+            and distance_cost(shoulder, h.head, h.feet) <= self.config.interaction_distance
+        )
+
+    def points_of_interest(self, qs: np.ndarray) -> np.ndarray:
+        """Elbow, wrist, tool (and held object) positions (N, P, 3), world frame."""
+        points, R = lwr.fk(np.atleast_2d(qs))
+        p = points[:, [lwr.ELBOW, lwr.WRIST, lwr.TOOL]] + self.scene.X_WB.translation()
+        if self.scene.held is None:
+            return p
+        held = p[:, 2] + R @ self.scene.X_tool_held.translation()
+        return np.concatenate([p, held[:, None]], axis=1)
+
+    def cost_function(
+        self, humans, target_hand: tuple[HumanState, str] | None
+    ) -> ConfigCost | None:
+        """Eq. (19) over the humans in the interaction area, None if there is none."""
+        c = self.config
+        maps, weights = [], []
+        for h in humans:
+            if not self.in_interaction_area(h):
+                continue
+            maps.append(self._distance_map(h))
+            maps.append(lambda p, e=h.eye, g=h.gaze: visibility_cost(p, e, g))
+            weights += list(c.weights)
+        if target_hand is not None and c.reach_weight > 0.0 and maps:
+            maps.append(self._hand_reach(*target_hand))
+            weights.append(c.reach_weight)
+        return ConfigCost(self.points_of_interest, maps, weights) if maps else None
+
+    def _distance_map(self, h: HumanState):
+        """The distance costmap as a cost: 1 at the body, 0 from `distance_range` on."""
+        head, feet, far = h.head, h.feet, self.config.distance_range
+
+        def cost(p: np.ndarray) -> np.ndarray:
+            return np.maximum(0.0, 1.0 - distance_cost(p, head, feet) / far)
+
+        return cost
+
+    def _hand_reach(self, h: HumanState, side: str):
+        """c_reach of `side` for world points (the grid is in the pelvis frame, x facing)."""
+        grids = self._human_reach()
+        R = RotationMatrix.MakeZRotation(h.yaw).matrix()
+        pelvis = np.asarray(h.pelvis, dtype=float)
+
+        def reach(p: np.ndarray) -> np.ndarray:
+            return grids.human_reach_cost((np.atleast_2d(p) - pelvis) @ R, side, h.height)
+
+        return reach
+
+    # --- goals -----------------------------------------------------------------------------
+    def resolve(self, request: PlanRequest, q_now: np.ndarray, humans: dict) -> Problem:
+        goal, scene, c = request.goal, self.scene, self.config
+        target_hand = None
+        if request.task in (GIVE, RECEIVE) and goal.human in humans:
+            h = humans[goal.human]
+            if h.tracked and goal.hand in h.hands:
+                target_hand = (h, goal.hand)
+        tail, info = None, ()
+        if goal.kind == GOAL_GRASP:
+            if goal.object not in scene.objects:
+                raise PlanFailure(f"unknown object {goal.object!r}")
+            choice = self.goals.choose_grasp(goal.object, q_now)
+            if choice is None:
+                raise PlanFailure("no IK for goal")
+            self.grasps[goal.object] = choice.X_tool_object
+            q_goal, tail = choice.q_pregrasp, choice.q_grasp[None]
+            info = (("grasp", choice.name),)
+        elif goal.kind == GOAL_PLACE:
+            xyz, top = self._place_target(goal.target)
+            q_goal = self.goals.place(xyz, top, q_now)
+        elif goal.kind == GOAL_HANDOVER:
+            if target_hand is None:
+                raise PlanFailure(f"human {goal.human!r} hand {goal.hand!r} not tracked")
+            h, side = target_hand
+            points, _ = ranked_transfer_points(
+                h, side,
+                self._distance_map(h),
+                lambda p: visibility_cost(p, h.eye, h.gaze),
+                c.transfer, reach=self._hand_reach(h, side),
+            )  # fmt: skip
+            found = self.goals.handover(points, h.pelvis, q_now, c.handover_tries)
+            q_goal = None if found is None else found[0]
+            if found is not None:
+                info = (("transfer_point", tuple(float(x) for x in found[1])),)
+        elif goal.kind == GOAL_CONFIG:
+            q_goal = np.asarray(goal.q, dtype=float)
+        else:  # GOAL_OFFSET
+            q_goal = self.goals.offset(q_now, np.asarray(goal.offset, dtype=float))
+        if q_goal is None:
+            raise PlanFailure("no IK for goal")
+        return Problem(
+            q_now, np.asarray(q_goal), tail, self.cost_function(humans.values(), target_hand), info
+        )
+
+    def _place_target(self, target: str | None) -> tuple[np.ndarray, float]:
+        if target == "basket":
+            xyz = np.asarray(self.scene.station.basket_xyz, dtype=float)
+            return xyz, float(xyz[2] + BASKET_WALL)
+        if target in self.scene.objects and target != self.scene.held:
+            p = self.scene.object_pose(target).translation()
+            return p, float(p[2] + 0.5 * self.scene.object_size(target)[2])
+        raise PlanFailure(f"unknown place target {target!r}")
+
+    # --- planning --------------------------------------------------------------------------
+    def search(self, problem: Problem, seed: int) -> PlanOutcome:
+        c, scene = self.config, self.scene
+        if c.algorithm == "rrtconnect":
+            from attn_drake.systems.ompl_baseline import plan_rrtconnect
+
+            return plan_rrtconnect(
+                problem.start, problem.goal, self.lower, self.upper, scene.is_free,
+                c.time_limit_s, seed, c.step, c.collision.edge_step, scene.edge_free,
+            )  # fmt: skip
+        trrt = TRRTConfig(
+            **{**vars(c.trrt), "time_limit_s": c.time_limit_s, "seed": seed, "step": c.step}
+        )
+        return plan_trrt(
+            problem.start, problem.goal, self.lower, self.upper, scene.is_free,
+            problem.cost, trrt, scene.edge_free,
+        )  # fmt: skip
+
+    def timed(self, path: np.ndarray) -> JointTrajectory:
+        """Timed trajectory through `path`, stopping at via points where the spline collides."""
+        stops = {0, len(path) - 1}
+        while True:
+            cuts = sorted(stops)
+            pieces = [
+                time_parametrize(
+                    path[a : b + 1], lwr.PLAN_VELOCITY, lwr.PLAN_ACCELERATION, j_max=lwr.PLAN_JERK
+                )
+                for a, b in zip(cuts[:-1], cuts[1:])
+            ]
+            traj = concatenate(pieces)
+            ts = np.arange(0.0, traj.duration + self.config.check_dt, self.config.check_dt)
+            qs = traj.sample(np.minimum(ts, traj.duration))
+            bad = np.flatnonzero(~self.scene.configs_free(qs))
+            interior = [i for i in range(1, len(path) - 1) if i not in stops]
+            if len(bad) == 0 or not interior:
+                return traj
+            d = np.linalg.norm(path[interior][:, None] - qs[bad][None], axis=2).min(axis=1)
+            stops.add(interior[int(np.argmin(d))])
+
+    def plan(
+        self, request: PlanRequest, q_now: np.ndarray, humans: dict, held: str | None = None
+    ) -> PlanResult:
+        """Plan `request` from arm configuration `q_now` with `humans` (name -> HumanState)."""
+        t0 = time.perf_counter()
+        scene, c = self.scene, self.config
+        holding = request.holding if request.holding is not None else held
+        try:
+            scene.set_humans([h for h in humans.values() if h.tracked])
+            if holding != scene.held:
+                if holding is not None and holding not in scene.objects:
+                    raise PlanFailure(f"unknown held object {holding!r}")
+                scene.hold(None)
+                if holding is not None:
+                    scene.hold(holding, self.grasps.get(holding, RigidTransform()))
+            q_now = np.asarray(q_now, dtype=float)
+            if not scene.is_free(q_now):
+                raise PlanFailure("start in collision")
+            problem = self.resolve(request, q_now, humans)
+            seed = c.seed * 1_000_003 + request.request_id
+            outcome = self.search(problem, seed)
+            if not outcome.success:
+                reason = (
+                    "no path within time limit" if "limit" in outcome.reason else outcome.reason
+                )
+                raise PlanFailure(reason)
+            rng = np.random.default_rng(seed)
+            cost = problem.cost if c.algorithm == "trrt" else None
+            path = smooth(
+                outcome.path, scene.is_free, scene.edge_free, cost, rng, self.lower, self.upper,
+                c.shortcut_iterations, c.perturb_iterations, c.smoothing_time_s,
+            )  # fmt: skip
+            if problem.tail is not None:
+                path = np.vstack([path, problem.tail])
+            traj = self.timed(path)
+            info = problem.info + (
+                ("path", path),
+                ("search_time_s", outcome.time_s),
+                ("human_aware", problem.cost is not None),
+                ("min_human_clearance", float(np.min(scene.human_clearance(path)))),
+            )
+            value = path_cost(path, problem.cost) if problem.cost is not None else 0.0
+            if problem.cost is not None:
+                info += (("mechanical_work", mechanical_work(path, problem.cost)),)
+            return PlanResult(
+                request.request_id, READY, "", traj, time.perf_counter() - t0, value, info
+            )
+        except PlanFailure as e:
+            return PlanResult(request.request_id, FAILED, str(e), None, time.perf_counter() - t0)
+        except (TimingError, ValueError, RuntimeError) as e:  # never out of the diagram
+            return PlanResult(
+                request.request_id, FAILED, f"planner error: {e}", None, time.perf_counter() - t0
+            )
+
+
+def concatenate(pieces: list[JointTrajectory]) -> JointTrajectory:
+    """Trajectories played one after the other (each starts where the previous ends)."""
+    breaks, coeffs, t = [0.0], [], 0.0
+    for p in pieces:
+        breaks.extend(t + p.breaks[1:])
+        coeffs.append(p.coeffs)
+        t += p.duration
+    return JointTrajectory(np.array(breaks), np.concatenate(coeffs, axis=1))
+
+
+@dataclass(frozen=True)
+class _State:
+    last_id: int | None
+    pending: PlanResult | None
+    ready_at: float
+    published: PlanResult | None
+
+
+class Planner(LeafSystem):
+    """Plans each new request (a new `request_id`) and publishes the `PlanResult`.
+
+    .. pydrake_system::
+
+        name: Planner
+        input_ports:
+        - plan_request
+        - arm_state
+        - human_<name> (one per human)
+        - held_by
+        output_ports:
+        - plan
+
+    `plan_request`: abstract `PlanRequest` or None; `arm_state`: 14 (q, v); `human_<name>`:
+    abstract `HumanState`; `held_by`: abstract dict object -> holder ("robot" or a human's
+    name). `plan`: abstract `PlanResult` (request_id −1 before any request). Planning runs
+    inside the 10 ms update that first sees the request; see the module docstring for the
+    latency model.
+    """
+
+    def __init__(
+        self,
+        human_names: list[str],
+        station: StationConfig | None = None,
+        config: PlannerConfig | None = None,
+        planner: HumanAwarePlanner | None = None,
+        period: float = 0.01,
+    ):
+        super().__init__()
+        self.core = planner or HumanAwarePlanner(station, config)
+        self.request_port = self.DeclareAbstractInputPort("plan_request", AbstractValue.Make(None))
+        self.arm_port = self.DeclareVectorInputPort("arm_state", BasicVector(2 * lwr.NUM_JOINTS))
+        self.human_ports = {
+            name: self.DeclareAbstractInputPort(
+                f"human_{name}", AbstractValue.Make(HumanState(name))
+            )
+            for name in human_names
+        }
+        self.held_port = self.DeclareAbstractInputPort("held_by", AbstractValue.Make({}))
+        initial = PlanResult(-1, FAILED, "no request yet")
+        self.state_index = self.DeclareAbstractState(
+            AbstractValue.Make(_State(None, None, 0.0, initial))
+        )
+        self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._update)
+        self.DeclareAbstractOutputPort(
+            "plan",
+            lambda: AbstractValue.Make(initial),
+            self._output,
+            prerequisites_of_calc={self.abstract_state_ticket(self.state_index)},
+        )
+
+    def _update(self, context, state) -> None:
+        s: _State = context.get_abstract_state(self.state_index).get_value()
+        request = self.request_port.Eval(context)
+        t = context.get_time()
+        if request is not None and request.request_id != s.last_id:
+            q = self.arm_port.Eval(context)[: lwr.NUM_JOINTS]
+            humans = {n: p.Eval(context) for n, p in self.human_ports.items()}
+            held_by = self.held_port.Eval(context) or {}
+            held = next((o for o, who in held_by.items() if who == "robot"), None)
+            result = self.core.plan(request, q, humans, held)
+            delay = result.plan_time_s if self.core.config.latency == "measured" else 0.0
+            pending = PlanResult(request.request_id, PLANNING)
+            s = _State(request.request_id, result, t + delay, pending)
+        if s.pending is not None and t >= s.ready_at - 1e-9:
+            s = _State(s.last_id, None, s.ready_at, s.pending)
+        state.get_mutable_abstract_state(self.state_index).set_value(s)
+
+    def _output(self, context, output) -> None:
+        output.set_value(context.get_abstract_state(self.state_index).get_value().published)
