@@ -1,35 +1,147 @@
 """`build_diagram(scenario, meshcat=None)`: the one factory that wires a scenario into a Diagram.
 
-Every component is added with `AddNamedSystem`, so runners and tests find them by name:
-`plant`, `scene_graph`, `command` (the arm's desired-state source), and the loggers named
-`log.<signal>` (all sampled every cycle on one time base).
+The closed loop of the paper's Figure 1, one 10 ms cycle per system:
+
+    human drivers -> trackers -> spatial reasoning -> 7 behaviours -> executive -> planner
+    -> time scaling -> station (arm PD); executive grip -> gripper + holder -> plant forces.
+
+Every component is added with `AddNamedSystem` so runners and tests find it by name: `plant`,
+`scene_graph`, `<human>_driver`, `<human>_tracker`, `spatial_reasoning`, `behavior_<name>`,
+`executive`, `planner`, `time_scaling`, `gripper`, `holder`, `hud`, `visualizer`, and loggers
+`log.<signal>` sampled every cycle on one time base.
 """
 
 from __future__ import annotations
 
-import numpy as np
-from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams
-from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
+from dataclasses import replace
 
-from attn_drake import lwr
+from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams
+from pydrake.math import RigidTransform
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.primitives import VectorLogSink
+
+from attn_drake.assessment import Assessment
+from attn_drake.behaviors import BehaviorStatus, make_behavior
+from attn_drake.clock import AttentionalClock, FixedPeriod
+from attn_drake.costmaps.assess import PlaceTarget
+from attn_drake.costmaps.maps import load_costmaps
+from attn_drake.executive import ExecutiveState
 from attn_drake.sims.scenario import Scenario
-from attn_drake.systems.station import Station, add_station
+from attn_drake.systems.attention import AttentionalBehavior, Executive
+from attn_drake.systems.gripper import GripperCommand
+from attn_drake.systems.holder import HoldConfig, Holder
+from attn_drake.systems.human import add_human, exclude_human_collisions
+from attn_drake.systems.planner import Planner
+from attn_drake.systems.probe import FramePosition, Probe
+from attn_drake.systems.spatial_reasoning import SpatialReasoning
+from attn_drake.systems.station import add_station
+from attn_drake.systems.time_scaling import TimeScaling
+from attn_drake.tasks import IDLE, TASKS
 
 LOG_PREFIX = "log."
 VISUALIZER_PERIOD_S = 1.0 / 32.0
+TASK_INDEX = {IDLE: 0, **{task: i + 1 for i, task in enumerate(TASKS)}}
 
 
 def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram:
-    """The scenario's Diagram; with `meshcat`, also a MeshcatVisualizer named `visualizer`."""
+    """The scenario's Diagram; with `meshcat`, also the visualizer and the HUD."""
     builder = DiagramBuilder()
+    dt = scenario.time_step
     station = add_station(builder, scenario.station)
-    _add_arm_hold(builder, station)
-    _log(builder, "arm_state", station.arm_state_output(), scenario.time_step)
+    plant, scene_graph = station.plant, station.scene_graph
+    humans = [
+        add_human(builder, scene_graph, config, meshcat, scenario.random_seed + 10 * i)
+        for i, config in enumerate(scenario.humans)
+    ]
+    exclude_human_collisions(scene_graph, humans)
+    names = [h.config.name for h in humans]
+    tool = builder.AddNamedSystem("tool_position", FramePosition(plant, station.tool_frame))
+    builder.Connect(plant.get_body_poses_output_port(), tool.get_input_port())
+
+    initial_holds = [HoldConfig(h.holding, f"{h.name}/right") for h in scenario.humans if h.holding]
+    holder_config = replace(scenario.holder, initial=[*scenario.holder.initial, *initial_holds])
+    holder = builder.AddNamedSystem(
+        "holder", Holder(plant, station.object_bodies, station.tool_frame, names, holder_config)
+    )
+    gripper = builder.AddNamedSystem(
+        "gripper", GripperCommand(scenario.gripper, scenario.station.initial_gripper_width)
+    )
+    spatial = builder.AddNamedSystem(
+        "spatial_reasoning",
+        SpatialReasoning(
+            plant,
+            names,
+            list(station.object_bodies),
+            PlaceTarget(center=list(scenario.station.basket_xyz)),
+            RigidTransform(scenario.station.base_xyz),
+            load_costmaps(),
+            scenario.spatial,
+        ),
+    )
+    params = scenario.attention
+    behaviors = {}
+    for name in scenario.behaviors.enabled:
+        period = scenario.behaviors.period_of(name)
+        clock = AttentionalClock() if period is None else FixedPeriod(period)
+        behaviors[name] = builder.AddNamedSystem(
+            f"behavior_{name}", AttentionalBehavior(make_behavior(name, params), clock, dt)
+        )
+    executive = builder.AddNamedSystem(
+        "executive", Executive(params, list(behaviors), scenario.station.initial_q, dt)
+    )
+    planner = builder.AddNamedSystem(
+        "planner", Planner(names, scenario.station, scenario.planner, period=dt)
+    )
+    scaling = builder.AddNamedSystem(
+        "time_scaling",
+        TimeScaling(config=scenario.time_scaling, initial_q=scenario.station.initial_q, dt=dt),
+    )
+
+    connect = builder.Connect
+    body_poses = plant.get_body_poses_output_port()
+    arm_state = station.arm_state_output()
+    grip = executive.GetOutputPort("grip")
+    held_by = holder.GetOutputPort("held_by")
+    connect(body_poses, holder.GetInputPort("body_poses"))
+    connect(
+        plant.get_body_spatial_velocities_output_port(),
+        holder.GetInputPort("body_spatial_velocities"),
+    )
+    connect(grip, holder.GetInputPort("grip"))
+    connect(holder.GetOutputPort("spatial_forces"), plant.get_applied_spatial_force_input_port())
+    connect(grip, gripper.GetInputPort("grip"))
+    connect(gripper.GetOutputPort("desired_state"), station.gripper_desired_state_input())
+    for human in humans:
+        name = human.config.name
+        connect(human.human_state, holder.GetInputPort(f"human_{name}"))
+        connect(human.perceived_human, spatial.GetInputPort(f"human_{name}"))
+        connect(human.perceived_human, planner.GetInputPort(f"human_{name}"))
+        if human.tool_position is not None:
+            connect(tool.get_output_port(), human.tool_position)
+    connect(arm_state, spatial.GetInputPort("arm_state"))
+    connect(body_poses, spatial.GetInputPort("body_poses"))
+    connect(held_by, spatial.GetInputPort("held_by"))
+    connect(grip, spatial.GetInputPort("grip"))
+    assessment = spatial.GetOutputPort("assessment")
+    for name, behavior in behaviors.items():
+        connect(assessment, behavior.GetInputPort("assessment"))
+        connect(behavior.GetOutputPort("status"), executive.GetInputPort(f"status_{name}"))
+    connect(assessment, executive.GetInputPort("assessment"))
+    connect(planner.GetOutputPort("plan"), executive.GetInputPort("plan"))
+    connect(scaling.GetOutputPort("progress"), executive.GetInputPort("progress"))
+    connect(executive.GetOutputPort("plan_request"), planner.GetInputPort("plan_request"))
+    connect(arm_state, planner.GetInputPort("arm_state"))
+    connect(held_by, planner.GetInputPort("held_by"))
+    connect(planner.GetOutputPort("plan"), scaling.GetInputPort("plan"))
+    connect(executive.GetOutputPort("alpha"), scaling.GetInputPort("alpha"))
+    connect(arm_state, scaling.GetInputPort("arm_state"))
+    connect(scaling.GetOutputPort("desired_state"), station.arm_desired_state_input())
+
+    _add_loggers(builder, dt, arm_state, behaviors, executive, scaling, spatial, names)
     if meshcat is not None:
         MeshcatVisualizer.AddToBuilder(
             builder,
-            station.scene_graph.get_query_output_port(),
+            scene_graph.get_query_output_port(),
             meshcat,
             MeshcatVisualizerParams(publish_period=VISUALIZER_PERIOD_S),
         ).set_name("visualizer")
@@ -38,20 +150,54 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram
     return diagram
 
 
-def _add_arm_hold(builder: DiagramBuilder, station: Station) -> None:
-    """The arm and gripper hold their initial configuration."""
-    config = station.config
-    hold = np.concatenate([config.initial_q, np.zeros(lwr.NUM_JOINTS)])
-    command = builder.AddNamedSystem("command", ConstantVectorSource(hold))
-    builder.Connect(command.get_output_port(), station.arm_desired_state_input())
-    half = config.initial_gripper_width / 2.0
-    fingers = builder.AddNamedSystem("grip_hold", ConstantVectorSource([half, half, 0.0, 0.0]))
-    builder.Connect(fingers.get_output_port(), station.gripper_desired_state_input())
+def _add_loggers(builder, dt, arm_state, behaviors, executive, scaling, spatial, names) -> None:
+    def log(name: str, port) -> None:
+        sink = builder.AddNamedSystem(LOG_PREFIX + name, VectorLogSink(port.size(), dt))
+        builder.Connect(port, sink.get_input_port())
 
+    def probe(name: str, port, model, fields, extract) -> None:
+        system = builder.AddNamedSystem(f"probe.{name}", Probe(model, fields, extract))
+        builder.Connect(port, system.get_input_port())
+        log(name, system.get_output_port())
 
-def _log(builder: DiagramBuilder, name: str, port, period: float) -> VectorLogSink:
-    logger = builder.AddNamedSystem(
-        LOG_PREFIX + name, VectorLogSink(port.size(), publish_period=period)
+    log("arm_state", arm_state)
+    log("time_scaling", scaling.GetOutputPort("progress"))
+    for name, behavior in behaviors.items():
+        probe(
+            f"behavior.{name}",
+            behavior.GetOutputPort("status"),
+            BehaviorStatus(name=name),
+            ("period", "activated", "released", "alpha"),
+            lambda s: (s.period, s.activated, s.released, s.alpha),
+        )
+    probe(
+        "executive",
+        executive.GetOutputPort("task"),
+        ExecutiveState(),
+        ("task", "alpha", "grip"),
+        lambda s: (TASK_INDEX[s.task], s.alpha, s.grip),
     )
-    builder.Connect(port, logger.get_input_port())
-    return logger
+    for human in names:
+        probe(
+            f"human.{human}",
+            spatial.GetOutputPort("assessment"),
+            Assessment(),
+            ("c_dist_rp", "c_dist_hr", "c_visib_hr", "hand_tool_m", "hand_speed"),
+            lambda a, human=human: _human_numbers(a, human),
+        )
+
+
+def _human_numbers(assessment, name: str) -> tuple:
+    """Logged figures of one human: distances, visibility, the closest hand and its speed."""
+    h = assessment.human(name)
+    if h is None or not h.tracked:
+        return (None,) * 5
+    hands = [x for x in h.hands if x.c_dist_rt is not None]
+    hand = min(hands, key=lambda x: x.c_dist_rt) if hands else None
+    return (
+        h.c_dist_rp,
+        h.c_dist_hr,
+        h.c_visib_hr,
+        None if hand is None else hand.c_dist_rt,
+        None if hand is None else hand.speed,
+    )

@@ -8,6 +8,8 @@ exits non-zero without a traceback.
 from __future__ import annotations
 
 import dataclasses
+import functools
+import typing
 from pathlib import Path
 from typing import TypeVar
 
@@ -20,13 +22,30 @@ class ScenarioError(Exception):
     """A user mistake in a scenario file or an override."""
 
 
+@functools.cache
+def resolve_annotations(schema: type) -> type:
+    """Replace postponed (string) field annotations in a dataclass tree by their types.
+
+    pydrake's `yaml_load_typed` reads `field.type` as it is; a module with
+    `from __future__ import annotations` leaves strings there. Resolved once per class.
+    """
+    for arg in typing.get_args(schema):
+        resolve_annotations(arg)
+    if dataclasses.is_dataclass(schema):
+        hints = typing.get_type_hints(schema)
+        for f in dataclasses.fields(schema):
+            f.type = hints[f.name]
+            resolve_annotations(f.type)
+    return schema
+
+
 def load_typed(schema: type[T], path: Path) -> T:
     """Load `path` as `schema`, turning every failure into a ScenarioError naming the file."""
     path = Path(path)
     if not path.is_file():
         raise ScenarioError(f"{path}: no such scenario file")
     try:
-        return yaml_load_typed(schema=schema, filename=str(path))
+        return yaml_load_typed(schema=resolve_annotations(schema), filename=str(path))
     except Exception as error:  # yaml and Drake raise RuntimeError, ValueError, yaml.YAMLError
         raise ScenarioError(f"{path}: {_describe(error)}") from None
 
@@ -70,7 +89,8 @@ def _set(obj, parts: list[str], value: str, key: str):
         raise ScenarioError(f"--set {key}: unknown field {head!r}; known: {', '.join(names)}")
     if rest:
         return dataclasses.replace(obj, **{head: _set(getattr(obj, head), rest, value, key)})
-    return yaml_load_typed(schema=type(obj), data=f"{head}: {value}", defaults=obj)
+    schema = resolve_annotations(type(obj))
+    return yaml_load_typed(schema=schema, data=f"{head}: {value}", defaults=obj)
 
 
 def _describe(error: Exception) -> str:

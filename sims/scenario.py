@@ -9,9 +9,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from attn_drake.behaviors import BEHAVIORS
+from attn_drake.costmaps.assess import SpatialReasoningParams
 from attn_drake.params import AttentionParams
 from attn_drake.sims.config_io import ScenarioError, apply_override, load_typed
+from attn_drake.systems.gripper import GripperConfig
+from attn_drake.systems.holder import HolderConfig
+from attn_drake.systems.human import HumanConfig
+from attn_drake.systems.planner import PlannerConfig
 from attn_drake.systems.station import StationConfig
+from attn_drake.time_scaling import TimeScalingConfig
 
 SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
 DEFAULT_SCENARIO = "handover_demo"
@@ -67,8 +73,14 @@ class Scenario:
     random_seed: int = 0
     stop_when_done: bool = True  # end early once every criterion is met
     station: StationConfig = field(default_factory=StationConfig)
+    humans: list[HumanConfig] = field(default_factory=list)
     attention: AttentionParams = field(default_factory=AttentionParams)
     behaviors: BehaviorSetup = field(default_factory=BehaviorSetup)
+    spatial: SpatialReasoningParams = field(default_factory=SpatialReasoningParams)
+    planner: PlannerConfig = field(default_factory=PlannerConfig)
+    time_scaling: TimeScalingConfig = field(default_factory=TimeScalingConfig)
+    gripper: GripperConfig = field(default_factory=GripperConfig)
+    holder: HolderConfig = field(default_factory=HolderConfig)
     criteria: Criteria = field(default_factory=Criteria)
 
     def validate(self) -> None:
@@ -79,6 +91,12 @@ class Scenario:
         self.station.validate()
         self.attention.validate()
         self.behaviors.validate(self.attention.p_max)
+        names = [h.name for h in self.humans]
+        if len(set(names)) != len(names):
+            raise ValueError(f"humans: names must be unique, got {names}")
+        for item in (*self.humans, self.spatial, self.planner, self.time_scaling, self.gripper):
+            item.validate()
+        self.holder.validate()
         objects = {o.name for o in self.station.objects}
         for name in [*self.criteria.in_basket, *self.criteria.in_gripper, *self.criteria.in_hand]:
             if name not in objects:

@@ -38,3 +38,28 @@ class Probe(LeafSystem):
         output.SetFromVector(
             np.array([np.nan if x is None else float(x) for x in numbers], dtype=float)
         )
+
+
+class FramePosition(LeafSystem):
+    """World position of one plant frame (e.g. the tool, for a scripted human reaching to it).
+
+    .. pydrake_system::
+
+        name: FramePosition
+        input_ports:
+        - body_poses
+        output_ports:
+        - position
+    """
+
+    def __init__(self, plant, frame):
+        super().__init__()
+        self._body = int(frame.body().index())
+        self._p_BF = frame.GetFixedPoseInBodyFrame().translation().copy()
+        self._poses = self.DeclareAbstractInputPort(
+            "body_poses", plant.get_body_poses_output_port().Allocate()
+        )
+        self.DeclareVectorOutputPort("position", 3, self._calc)
+
+    def _calc(self, context, output: BasicVector) -> None:
+        output.SetFromVector(self._poses.Eval(context)[self._body] @ self._p_BF)
