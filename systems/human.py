@@ -311,10 +311,20 @@ class InteractiveHuman(_HumanDriver):
             meshcat.AddButton(button, key)
         self._sliders = [f"{name}: {label}" for label, _, _ in _SLIDERS]
         for slider, (_, lo, hi), value in zip(self._sliders, _SLIDERS, HOLD_OUT):
+            if slider in meshcat.GetSliderNames():
+                meshcat.DeleteSlider(slider)
             meshcat.AddSlider(slider, lo, hi, 0.01, value)
         start = tuple(float(v) for v in config.start)
         controls = _Controls(start, start, clicks=(0,) * len(_BUTTONS))
         super().__init__(self._compose(controls), controls)
+        self.DeclareInitializationUnrestrictedUpdateEvent(self._ignore_earlier_clicks)
+
+    def _ignore_earlier_clicks(self, context, state):
+        """A new simulation starts from the clicks made so far (Meshcat counts from its start)."""
+        clean, out, c = context.get_abstract_state(self._state_index).get_value()
+        clicks = tuple(self._meshcat.GetButtonClicks(b) for b in self._buttons)
+        value = (clean, out, dataclasses.replace(c, clicks=clicks))
+        state.get_mutable_abstract_state(self._state_index).set_value(value)
 
     def _compose(self, c: _Controls) -> HumanState:
         m, (x, y, yaw) = self._model, c.pose

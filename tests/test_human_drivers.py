@@ -284,6 +284,10 @@ def test_interactive_keys_move_the_human(meshcat):
     s = _truth(sim, human)
     assert s.gaze[0] > 0.0  # looking away
     assert s.yaw == pytest.approx(np.pi + np.radians(15.0) - 2 * np.pi)  # turned 15 deg left
+    # A new simulation of the same diagram ignores the clicks made before it started.
+    sim = Simulator(diagram)
+    sim.AdvanceTo(0.5)
+    np.testing.assert_allclose(_truth(sim, human).pelvis[:2], [2.0, 0.0], atol=1e-9)
     meshcat.DeleteAddedControls()
 
 
