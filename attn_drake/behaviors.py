@@ -32,7 +32,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from attn_drake.assessment import Assessment, HumanAssessment
-from attn_drake.clock import Clock, ClockState, advance, phi
+from attn_drake.clock import Clock, ClockState, advance, phi, rho
 from attn_drake.params import AttentionParams
 
 SEARCH, TRACK, AVOID = "search", "track", "avoid"
@@ -62,9 +62,26 @@ class BehaviorStatus:
     level: int = 10  # phi(f_b) at the last activation
     clock: ClockState = ClockState()
 
+    def __deepcopy__(self, memo):
+        """Immutable all the way down: Drake's per-update copy of the state can share it."""
+        return self
+
 
 def step(behavior, clock: Clock, status: BehaviorStatus, a: Assessment) -> BehaviorStatus:
     """One control cycle of one behaviour (Algorithm 1)."""
+    c = status.clock
+    if not rho(c.t + 1, c.t_last, c.period):  # fast path: the clock only ticks
+        return BehaviorStatus(
+            status.name,
+            c.period,
+            False,
+            status.released,
+            status.alpha,
+            status.target,
+            status.sigma,
+            status.level,
+            ClockState(c.t + 1, c.t_last, c.period),
+        )
     out = {}
 
     def level_of(elapsed_s: float) -> int:
@@ -81,19 +98,7 @@ def step(behavior, clock: Clock, status: BehaviorStatus, a: Assessment) -> Behav
         out.update(sigma=sigma, target=target, released=released, alpha=alpha)
         return level
 
-    state, level = advance(clock, status.clock, level_of)
-    if level is None:
-        return BehaviorStatus(
-            status.name,
-            state.period,
-            False,
-            status.released,
-            status.alpha,
-            status.target,
-            status.sigma,
-            status.level,
-            state,
-        )
+    state, level = advance(clock, c, level_of)
     return BehaviorStatus(
         status.name,
         state.period,

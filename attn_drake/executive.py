@@ -91,6 +91,10 @@ class ExecutiveState:
     grip: float = 0.0
     phases: tuple[PhaseRecord, ...] = ()
 
+    def __deepcopy__(self, memo):
+        """Immutable all the way down: Drake's per-update copy of the state can share it."""
+        return self
+
 
 @dataclass(frozen=True)
 class ExecutiveOutputs:
@@ -104,6 +108,13 @@ class _Indication:
     task: str
     behavior: str  # the behaviour whose level is compared
     target: Target
+
+
+def _set(state: ExecutiveState, **changes) -> ExecutiveState:
+    """`replace`, but the same object when nothing changes (the common case: no allocation)."""
+    if all(getattr(state, k) == v for k, v in changes.items()):
+        return state
+    return replace(state, **changes)
 
 
 def outputs_of(state: ExecutiveState) -> ExecutiveOutputs:
@@ -170,15 +181,15 @@ class Executive:
         state = self._select(state, statuses, a, t)
         if state.task != IDLE:
             state = self._run_step(state, a, plan, progress, t)
-        state = replace(state, alpha=self._alpha(state, statuses))
+        state = _set(state, alpha=self._alpha(state, statuses))
         return state, outputs_of(state)
 
     def _select(self, state, statuses, a, t) -> ExecutiveState:
         ind = self.indication(statuses, a)
         if state.task == IDLE:
-            state = replace(state, grip=1.0 if a.holding is not None else 0.0)
+            state = _set(state, grip=1.0 if a.holding is not None else 0.0)
             if ind is None:
-                return replace(state, candidate="", candidate_count=0)
+                return _set(state, candidate="", candidate_count=0)
             return self._filtered(state, ind, a, t, reason="")
         if state.step != STEPS[state.task][0]:
             return state  # committed
@@ -186,10 +197,10 @@ class Executive:
         if dom is None or not dom.released:
             return self._end(state, a, t, False, "dominant behaviour no longer released")
         if ind is None or ind.task == state.task:
-            return replace(state, candidate="", candidate_count=0)
+            return _set(state, candidate="", candidate_count=0)
         gap = self._level(statuses, DOMINANT[state.task]) - self._level(statuses, ind.behavior)
         if gap <= self.ex.k_new_old:
-            return replace(state, candidate="", candidate_count=0)
+            return _set(state, candidate="", candidate_count=0)
         return self._filtered(state, ind, a, t, reason=f"switched to {ind.task}")
 
     def _filtered(self, state, ind, a, t, reason) -> ExecutiveState:
