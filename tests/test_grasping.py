@@ -1,0 +1,75 @@
+"""Grasp planner: the grasp list, IK goals, and clutter changing the chosen grasp (Figure 7)."""
+
+import numpy as np
+import pytest
+
+from attn_drake.systems.collision import PlanningScene
+from attn_drake.systems.grasping import GoalSolver, GraspConfig, grasp_list
+from attn_drake.systems.station import ObstacleConfig, StationConfig
+
+Q0 = np.array(StationConfig().initial_q)
+TAPE_BOX = np.array([0.60, 0.10, 0.80])  # default centre
+SHELF = ObstacleConfig("shelf", [0.16, 0.16, 0.02], [0.60, 0.10, 0.95])  # above the box
+WALL_MY = ObstacleConfig("wall", [0.20, 0.02, 0.12], [0.60, 0.0, 0.81])  # on its -y side
+
+
+def _choose(obstacles):
+    scene = PlanningScene(StationConfig(obstacles=obstacles))
+    return scene, GoalSolver(scene).choose_grasp("tape_box", Q0)
+
+
+def test_grasp_list_of_the_tape_box():
+    # 0.06 x 0.06 x 0.1 box: at 45 deg the section is 0.06 sqrt(2) = 0.085 m > 0.08 (max
+    # width), so top yaws 0, 90 and side angles 0, 90, 180, 270 remain, each at dz 0 and
+    # 0.03 m: 2 x 2 + 4 x 2 = 12 grasps, the top ones (preference 0) first.
+    grasps = grasp_list([0.06, 0.06, 0.10], GraspConfig())
+    assert len(grasps) == 12
+    assert [g.name.startswith("top") for g in grasps] == [True] * 4 + [False] * 8
+    # a top grasp points the tool z down; a side grasp horizontally into the object
+    top = grasps[0].X_O_tool.rotation().col(2)
+    np.testing.assert_allclose(top, [0.0, 0.0, -1.0], atol=1e-12)
+    side = next(g for g in grasps if g.name == "side180_dz0").X_O_tool.rotation().col(2)
+    np.testing.assert_allclose(side, [1.0, 0.0, 0.0], atol=1e-12)  # from the robot's side
+
+
+def test_cube_top_grasp_keeps_fingertips_above_the_table():
+    # cube 5 cm: half height 0.025; side grasps at dz 0.03 leave the object, top at dz 0.03
+    # still overlaps (fingertips 3 cm beyond the tool: 0.03 < 0.025 + 0.03 - 0.01)
+    names = [g.name for g in grasp_list([0.05, 0.05, 0.05], GraspConfig())]
+    assert "top_yaw0_dz3" in names and "side180_dz3" not in names
+
+
+def test_free_workcell_takes_a_top_grasp_at_the_object():
+    scene, choice = _choose([])
+    assert choice.name.startswith("top")
+    X = scene.X_W_tool(choice.q_grasp)
+    dz = 0.03 if choice.name.endswith("dz3") else 0.0
+    np.testing.assert_allclose(X.translation(), TAPE_BOX + [0, 0, dz], atol=0.004)
+    np.testing.assert_allclose(X.rotation().col(2), [0, 0, -1], atol=0.03)
+    # pre-grasp 0.10 m back (up) along the approach
+    P = scene.X_W_tool(choice.q_pregrasp).translation()
+    np.testing.assert_allclose(P - X.translation(), [0, 0, 0.10], atol=0.006)
+    assert scene.is_free(choice.q_pregrasp) and scene.is_free(choice.q_grasp)
+    # X_tool_object: the object 3 cm (dz) further along the tool z
+    np.testing.assert_allclose(choice.X_tool_object.translation(), [0, 0, dz], atol=1e-9)
+
+
+def test_clutter_changes_the_grasp():
+    _, shelf = _choose([SHELF])
+    assert shelf.name.startswith("side")  # a shelf above the box blocks every top grasp
+    _, walled = _choose([SHELF, WALL_MY])
+    assert walled.name.startswith("side") and walled.name != shelf.name
+    if shelf.name.startswith("side270"):  # the grasp from -y is the one the wall blocks
+        assert not walled.name.startswith("side270")
+
+
+def test_unreachable_object_has_no_grasp():
+    far = StationConfig()
+    far.objects[0].xyz = [1.05, 0.5, 0.80]  # 1.16 m from the shoulder: beyond the reach
+    scene = PlanningScene(far)
+    assert GoalSolver(scene).choose_grasp("tape_box", Q0) is None
+
+
+def test_grasp_config_validate_names_field():
+    with pytest.raises(ValueError, match="pregrasp_distance"):
+        GraspConfig(pregrasp_distance=0.0).validate()
