@@ -93,7 +93,7 @@ def test_transition_test_by_hand():
     # Climb 0.05 in a range 1: p = exp(−0.05 / 0.1) = 0.607; u = 0.5 passes, T / 2^0.5.
     assert t(0.0, 0.05, 1.0, u=0.5)
     assert t.temperature == pytest.approx(0.1 / np.sqrt(2.0))
-    # u = 0.7 > 0.607·… fails; the 4th consecutive failure (> max_failures) doubles T.
+    # u = 0.99 > 0.607 fails; the 4th failure (> max_failures) doubles T, the count restarts.
     temp = t.temperature
     for _ in range(3):
         assert not t(0.0, 0.05, 1.0, u=0.99)

@@ -6,7 +6,10 @@ the other end). A new node is kept only if its edge is free and it passes
     probability exp(−Δc / (K·T)), K the cost range seen so far (max − min over the tree nodes,
     the ends and 64 uniform samples drawn at the start, ≥ 1e-9), T the tree's temperature.
     After an accepted climb T ← T / factor^(Δc / (0.1 K)) (tiny climbs barely cool it);
-    after `max_failures` consecutive rejections T ← T · factor (and the count restarts);
+    after every `max_failures` + 1 rejections T ← T · factor. Decision: accepted climbs do not
+    reset the rejection count; with a reset, the many tiny accepted climbs of a nearly flat
+    landscape kept the count from ever reaching `max_failures`, and T only ever fell (to
+    ≈1e-3 · K on `sims/bench_trrt.py`, where the tree then could not climb at all);
   * the *minimal-expansion control* — an extension is a refinement when the sample lies within
     one step of its nearest node; refinements are refused while #refinements / #frontier
     extensions exceeds `refinement_ratio`, so the tree keeps exploring instead of filling in
@@ -103,7 +106,6 @@ class TransitionTest:
         if u < np.exp(-dc / (cost_range * self.temperature)):
             self.temperature /= self.factor ** (dc / (0.1 * cost_range))
             self.temperature = max(self.temperature, 1e-12)
-            self.failures = 0
             return True
         self.failures += 1
         if self.failures > self.max_failures:
