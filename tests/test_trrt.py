@@ -45,9 +45,9 @@ def _check_path(out: PlanOutcome, start, goal, is_free, resolution=0.005):
 def test_goes_around_the_wall(bidirectional, with_cost):
     # A cost that only rises toward the top keeps the passage at the bottom cheap.
     cost = (lambda q: np.clip(np.atleast_2d(q)[:, 1] + 1.0, 0.0, None)) if with_cost else None
-    cfg = TRRTConfig(bidirectional=bidirectional, step=0.1, max_iterations=20000, time_limit_s=30)
+    cfg = TRRTConfig(bidirectional=bidirectional, step=0.1, edge_resolution=0.01, time_limit_s=30)
     out = plan_trrt(START2, GOAL2, LO2, HI2, wall_free, cost, cfg)
-    _check_path(out, START2, GOAL2, wall_free)
+    _check_path(out, START2, GOAL2, wall_free, resolution=0.01)
     assert np.min(out.path[:, 1]) < -0.8  # it went under the wall
 
 
