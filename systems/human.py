@@ -67,8 +67,8 @@ class MocapDriver:
 
     csv: str = ""
     person: str = "giver"
-    xyz: list[float] = field(default_factory=lambda: [2.0, 0.0, 0.0])
-    yaw: float = np.pi
+    xyz: list[float] = field(default_factory=lambda: [0.82, -0.16, 0.0])
+    yaw: float = np.pi  # with xyz: the giver's hip starts at (1.40, 0.00), facing the robot
     time_scale: float = 1.0
     loop: bool = False
 
