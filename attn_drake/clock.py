@@ -14,11 +14,11 @@ Decisions:
 - The velocity terms of f_b use the elapsed time (t - t') * 10 ms in seconds.
 """
 
-from __future__ import annotations
-
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+
+from attn_drake.immutable import Immutable
 
 DT = 0.01  # seconds per control cycle
 
@@ -38,29 +38,37 @@ def rho(t: int, t_last: int, period: int) -> int:
 
 
 @dataclass(frozen=True)
-class ClockState:
+class ClockState(Immutable):
     t: int = 0  # cycles since start
     t_last: int = 0  # cycle of the previous activation (t')
     period: int = 1
 
 
-@dataclass(frozen=True)
+@dataclass
 class AttentionalClock:
-    """Eq. (10): the period follows the attention level computed at each activation."""
+    """Eq. (10): the period follows the attention level computed at each activation.
+
+    Clocks are plain dataclasses so a scenario can pick one with a YAML tag
+    (`!AttentionalClock {}`, `!FixedPeriod {p: 1}`) through `yaml_load_typed`.
+    """
+
+    def validate(self) -> "AttentionalClock":
+        return self
 
     def next_period(self, level: int) -> int:
         return level
 
 
-@dataclass(frozen=True)
+@dataclass
 class FixedPeriod:
     """A clock with a constant period of `p` cycles (p = 1: sense every cycle)."""
 
     p: int = 1
 
-    def __post_init__(self):
+    def validate(self) -> "FixedPeriod":
         if not isinstance(self.p, int) or self.p < 1:
             raise ValueError(f"FixedPeriod.p must be an integer >= 1, got {self.p!r}")
+        return self
 
     def next_period(self, level: int) -> int:
         return self.p

@@ -53,7 +53,7 @@ class AttentionalBehavior(LeafSystem):
 
     def __init__(self, behavior, clock: Clock, time_step: float = 0.01):
         super().__init__()
-        self._behavior, self._clock = behavior, clock
+        self._behavior, self._clock = behavior, clock.validate()
         self._assessment = self.DeclareAbstractInputPort(
             "assessment", AbstractValue.Make(Assessment())
         )

@@ -1,9 +1,11 @@
 """Attention parameters loading/validation and the behaviour and executive LeafSystems."""
 
+import copy
 import dataclasses
 
 import pytest
 from pydrake.common.value import AbstractValue
+from pydrake.common.yaml import yaml_load_typed
 from pydrake.geometry import StartMeshcat
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
@@ -195,3 +197,25 @@ def test_hud_in_meshcat():
     assert not meshcat.HasPath("/attention/hud/text")
     Simulator(hud, context).AdvanceTo(0.05)
     assert meshcat.HasPath("/attention/hud/text")
+
+
+@dataclasses.dataclass
+class ClockChoice:
+    clock: AttentionalClock | FixedPeriod = dataclasses.field(default_factory=AttentionalClock)
+
+
+def test_clock_picked_by_yaml_tag():
+    assert yaml_load_typed(schema=ClockChoice, data="clock: !FixedPeriod {p: 1}").clock == (
+        FixedPeriod(1)
+    )
+    chosen = yaml_load_typed(schema=ClockChoice, data="clock: !AttentionalClock {}")
+    assert chosen.clock == AttentionalClock()
+    with pytest.raises(ValueError, match="FixedPeriod.p"):
+        AttentionalBehavior(make_behavior("pick", P), FixedPeriod(0))
+
+
+def test_state_values_are_shared_by_deepcopy():
+    """Drake deep-copies abstract state on every update; immutable values need no copy."""
+    status = BehaviorStatus("pick", target=Target(object="x"))
+    state = ExecutiveState(task=PICK, target=Target(object="x"))
+    assert copy.deepcopy(status) is status and copy.deepcopy(state) is state

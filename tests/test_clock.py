@@ -57,8 +57,9 @@ def test_fixed_period_ignores_level():
 
 
 def test_fixed_period_rejects_bad_p():
-    with pytest.raises(ValueError, match="FixedPeriod.p"):
-        FixedPeriod(0)
+    assert FixedPeriod(3).validate() == FixedPeriod(3)
+    with pytest.raises(ValueError, match="FixedPeriod.p must be an integer >= 1, got 0"):
+        FixedPeriod(0).validate()
 
 
 @given(st.lists(st.floats(-50, 50, allow_nan=False), min_size=1, max_size=60))
