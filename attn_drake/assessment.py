@@ -16,6 +16,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from attn_drake.immutable import Immutable
+
 FAR, INTERACTION, PROXIMITY, OUTSIDE = "far", "interaction", "proximity", "outside"
 
 # Space bounds of the paper's Section 3.1.1, metres from the robot base (pelvis distance).
@@ -36,7 +38,7 @@ def space_of(c_dist_rp: float | None) -> str | None:
 
 
 @dataclass(frozen=True)
-class HandAssessment:
+class HandAssessment(Immutable):
     """One hand of one human."""
 
     name: str  # "left" or "right"
@@ -49,7 +51,7 @@ class HandAssessment:
 
 
 @dataclass(frozen=True)
-class HumanAssessment:
+class HumanAssessment(Immutable):
     """One human as the robot perceives them."""
 
     name: str
@@ -65,7 +67,7 @@ class HumanAssessment:
 
 
 @dataclass(frozen=True)
-class ObjectAssessment:
+class ObjectAssessment(Immutable):
     """One graspable object."""
 
     name: str
@@ -78,7 +80,7 @@ class ObjectAssessment:
 
 
 @dataclass(frozen=True)
-class Assessment:
+class Assessment(Immutable):
     """Everything the behaviours may sense at one cycle."""
 
     time: float = 0.0

@@ -33,6 +33,7 @@ from dataclasses import dataclass
 
 from attn_drake.assessment import Assessment, HumanAssessment
 from attn_drake.clock import Clock, ClockState, advance, phi, rho
+from attn_drake.immutable import Immutable
 from attn_drake.params import AttentionParams
 
 SEARCH, TRACK, AVOID = "search", "track", "avoid"
@@ -41,7 +42,7 @@ BEHAVIORS = (SEARCH, TRACK, AVOID, PICK_B, PLACE_B, GIVE_B, RECEIVE_B)
 
 
 @dataclass(frozen=True)
-class Target:
+class Target(Immutable):
     human: str | None = None
     hand: str | None = None
     object: str | None = None
@@ -49,7 +50,7 @@ class Target:
 
 
 @dataclass(frozen=True)
-class BehaviorStatus:
+class BehaviorStatus(Immutable):
     """One behaviour at one cycle; sigma and target are those of the last activation."""
 
     name: str

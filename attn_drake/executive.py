@@ -36,6 +36,7 @@ from dataclasses import dataclass, replace
 from attn_drake.assessment import Assessment
 from attn_drake.behaviors import AVOID, PICK_B, PLACE_B, RECEIVE_B, BehaviorStatus, Target
 from attn_drake.behaviors import GIVE_B as GIVE_BEHAVIOR
+from attn_drake.immutable import Immutable
 from attn_drake.params import AttentionParams
 from attn_drake.tasks import (
     FAILED,
@@ -66,7 +67,7 @@ MOTIONS = {"approach", "lift", "retreat", "reach", "retract"}
 
 
 @dataclass(frozen=True)
-class PhaseRecord:
+class PhaseRecord(Immutable):
     task: str
     human: str | None
     object: str | None
@@ -77,7 +78,7 @@ class PhaseRecord:
 
 
 @dataclass(frozen=True)
-class ExecutiveState:
+class ExecutiveState(Immutable):
     task: str = IDLE
     target: Target | None = None
     step: str = ""
@@ -97,7 +98,7 @@ class ExecutiveState:
 
 
 @dataclass(frozen=True)
-class ExecutiveOutputs:
+class ExecutiveOutputs(Immutable):
     plan_request: PlanRequest | None
     alpha: float
     grip: float

@@ -10,13 +10,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from attn_drake.immutable import Immutable
+
 SIDES = ("left", "right")
 # Hand intents: what the hand is doing with respect to objects.
 INTENT_NONE, INTENT_OFFER, INTENT_TAKE = "none", "offer", "take"
 
 
 @dataclass(frozen=True)
-class HumanState:
+class HumanState(Immutable):
     """One human's posture at one instant.
 
     `gaze` is a unit vector from `eye`. `feet` is the floor point under the pelvis (the p2 of

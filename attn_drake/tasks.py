@@ -10,6 +10,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+from attn_drake.immutable import Immutable
+
 # Tasks (the executive's states besides IDLE) and their dominant behaviours.
 IDLE, PICK, PLACE, GIVE, RECEIVE = "IDLE", "PICK", "PLACE", "GIVE", "RECEIVE"
 TASKS = (PICK, PLACE, GIVE, RECEIVE)
@@ -27,7 +29,7 @@ PLANNING, READY, FAILED = "planning", "ready", "failed"
 
 
 @dataclass(frozen=True)
-class Goal:
+class Goal(Immutable):
     kind: str
     object: str | None = None
     target: str | None = None
@@ -42,7 +44,7 @@ class Goal:
 
 
 @dataclass(frozen=True)
-class PlanRequest:
+class PlanRequest(Immutable):
     request_id: int
     task: str  # one of TASKS
     step: str  # the task's sub-step, e.g. "approach", "lift", "retract"
@@ -51,7 +53,7 @@ class PlanRequest:
 
 
 @dataclass(frozen=True)
-class PlanResult:
+class PlanResult(Immutable):
     request_id: int
     status: str  # PLANNING, READY or FAILED
     reason: str = ""

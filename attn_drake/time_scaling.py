@@ -26,6 +26,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from attn_drake.immutable import Immutable
+
 
 @dataclass
 class TimeScalingConfig:
@@ -41,7 +43,7 @@ class TimeScalingConfig:
 
 
 @dataclass(frozen=True)
-class ScalingState:
+class ScalingState(Immutable):
     tau: float = 0.0
     alpha_s: float = 1.0
     alpha_rate: float = 0.0

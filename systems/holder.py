@@ -39,6 +39,7 @@ from pydrake.systems.framework import LeafSystem
 from scipy.spatial.transform import Rotation
 
 from attn_drake.human import INTENT_TAKE, HumanState
+from attn_drake.immutable import Immutable
 
 ROBOT = "robot"
 
@@ -80,7 +81,7 @@ class HolderConfig:
 
 
 @dataclass(frozen=True)
-class Hold:
+class Hold(Immutable):
     """Holding of one object: robot grasp, hand grasp ("<human>/<side>"), pinned offset.
 
     `X_HO` (4x4) is the object pose in the active holder's frame, None until captured.

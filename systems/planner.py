@@ -18,6 +18,8 @@ Decisions:
   their costs add.
 - A grasp plans to the pre-grasp and appends the straight approach to the grasp (checked).
 - The RRTConnect baseline is smoothed by length (it has no cost) with the same smoother.
+  After smoothing, the straight start-goal edge replaces the path when it is free and no
+  costlier (by length for RRTConnect, by the integrated eq.-(19) cost for T-RRT).
 - Timed trajectory in collision (the spline leaves the checked polyline near a via point):
   the trajectory is split at the via point nearest the collision and comes to rest there
   (the unsmoothed corner), repeated; at worst every via point is a stop, the polyline itself.
@@ -39,6 +41,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from attn_drake import lwr
 from attn_drake.costmaps.exact import distance_cost, visibility_cost
 from attn_drake.human import HumanState
+from attn_drake.immutable import Immutable
 from attn_drake.planning.cost import ConfigCost
 from attn_drake.planning.smoothing import mechanical_work, path_cost, smooth
 from attn_drake.planning.timing import TimingError, time_parametrize
@@ -271,6 +274,15 @@ class HumanAwarePlanner:
             problem.cost, trrt, scene.edge_free,
         )  # fmt: skip
 
+    def _direct_if_cheaper(self, path: np.ndarray, cost: ConfigCost | None) -> np.ndarray:
+        """The straight start-goal edge instead of `path` when it is free and cheaper."""
+        direct = path[[0, -1]]
+        if len(path) == 2 or not self.scene.edge_free(*direct):
+            return path
+        if cost is None:
+            return direct
+        return direct if path_cost(direct, cost) <= path_cost(path, cost) else path
+
     def timed(self, path: np.ndarray) -> JointTrajectory:
         """Timed trajectory through `path`, stopping at via points where the spline collides."""
         stops = {0, len(path) - 1}
@@ -324,6 +336,7 @@ class HumanAwarePlanner:
                 outcome.path, scene.is_free, scene.edge_free, cost, rng, self.lower, self.upper,
                 c.shortcut_iterations, c.perturb_iterations, c.smoothing_time_s,
             )  # fmt: skip
+            path = self._direct_if_cheaper(path, cost)
             if problem.tail is not None:
                 path = np.vstack([path, problem.tail])
             traj = self.timed(path)
@@ -358,7 +371,7 @@ def concatenate(pieces: list[JointTrajectory]) -> JointTrajectory:
 
 
 @dataclass(frozen=True)
-class _State:
+class _State(Immutable):
     last_id: int | None
     pending: PlanResult | None
     ready_at: float
