@@ -9,13 +9,19 @@ needs. Decisions (measured with `sims/bench_station.py` and `tests/test_station.
   plant's actuation input (Drake `InverseDynamics` in gravity-compensation mode, rows picked
   by the transposed actuation matrix). The PD then only fights dynamics, so moderate gains
   hold the tool still to well under 1 mm. The station owns the plant's actuation input.
-- Contact: table top, basket, finger pads and graspable objects carry compliant hydroelastic
-  properties, so a small box rests on the table with the 10 ms plant step the rest of the
-  diagram uses (point contact at 10 ms lets it sink through). Arm links are point-contact.
+- Contact: SAP at the 10 ms step of the rest of the diagram; hydroelastic with point-contact
+  fallback. Table top, basket and finger pads are rigid hydroelastic; arm links and objects
+  use point contact, each object carried by small spheres standing 1 mm out of its corners
+  (rims), so it rests on 4+ points. Measured (10 s at rest, 0.35 m drop): a bare box with
+  point contact sinks 2-28 mm (a single contact point rocks); compliant-hydroelastic objects
+  hold within 0.2 mm but cost 3-4x more and, without a 1 cm hydroelastic margin, a dropped
+  object is launched; 1-5 ms steps also work but cost 5-20x more. Support spheres: within
+  0.3 mm, drops land. Object-object and arm-object contacts use the full shapes.
+- Finger squeeze: closing on an object the finger PD (kp 50 N/m) presses ~1.5 N per finger;
+  stiffer fingers make friction fight the holder's pin and the object creeps in the grasp.
 - Graspable bodies have their frame at the geometric centre; `ObjectConfig.xyz` is that centre
   (tape box on the table: z = 0.75 + 0.05). Obstacles are boxes welded to the world.
 """
-
 
 from dataclasses import dataclass, field
 from importlib import resources
@@ -122,8 +128,8 @@ class StationConfig:
         default_factory=lambda: [2000.0, 2000.0, 1000.0, 1000.0, 400.0, 300.0, 100.0]
     )
     arm_kd: list[float] = field(default_factory=lambda: [100.0, 100.0, 50.0, 50.0, 20.0, 10.0, 4.0])
-    gripper_kp: float = 200.0
-    gripper_kd: float = 5.0
+    gripper_kp: float = 50.0
+    gripper_kd: float = 2.0
     gravity_compensation: bool = True
 
     def validate(self) -> None:

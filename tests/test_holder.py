@@ -1,7 +1,6 @@
 """Holding rules and physical holding: carry, drop, handover to a hand, failed handover."""
 
 import numpy as np
-import pytest
 from pydrake.common.value import AbstractValue
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
@@ -17,7 +16,8 @@ from attn_drake.systems.station import ObjectConfig, StationConfig, add_station
 Q0 = np.array([0.0, -0.5, 0.0, 1.3, 0.0, -1.3, 0.0])
 Q1 = np.array([0.6, -0.3, 0.2, 1.2, -0.3, -1.2, 0.4])
 TOOL0 = lwr.fk(Q0)[0][lwr.TOOL] + [0.0, 0.0, 0.75]
-TABLE_REST_Z = 0.80  # tape box centre on the 0.75 m table top
+# Tape box centre resting on the 0.75 m table top: on its side 0.75 + 0.031, upright 0.801.
+ON_TABLE_Z = (0.775, 0.805)
 
 
 class Scripted(LeafSystem):
@@ -42,7 +42,10 @@ class Scripted(LeafSystem):
 
 
 def run(closed, hand_from=None, intent="take", holder="robot", t_end=2.0, move=False):
-    """Tape box starts at the tool of Q0, held by `holder`; returns samples of the run."""
+    """Tape box starts at the tool of Q0, held by `holder`.
+
+    Returns samples (t, p_W tool, p_W box, held_by, p box in the tool frame) every 50 ms.
+    """
     config = StationConfig(
         objects=[ObjectConfig("tape_box", "tape_box.sdf", list(TOOL0), 0.0)],
         initial_q=list(Q0),
@@ -90,6 +93,9 @@ def run(closed, hand_from=None, intent="take", holder="robot", t_end=2.0, move=F
                 station.X_WTool(plant_context).translation(),
                 station.X_WO(plant_context, "tape_box").translation(),
                 hold.GetOutputPort("held_by").Eval(hold_context)["tape_box"],
+                station.X_WTool(plant_context)
+                .inverse()
+                .multiply(station.X_WO(plant_context, "tape_box").translation()),
             )
         )
     return samples
@@ -99,33 +105,33 @@ def test_carried_box_follows_the_tool():
     samples = run(closed=(0.0, 10.0), t_end=3.0, move=True)
     tool_travel = np.linalg.norm(samples[-1][1] - samples[0][1])
     assert tool_travel > 0.2  # the arm really moved
-    offsets = np.array([box - tool for _, tool, box, _ in samples])
-    assert np.max(np.linalg.norm(offsets - offsets[0], axis=1)) < 0.004
-    assert all(by == "robot" for *_, by in samples)
+    offsets = np.array([p_T for *_, p_T in samples])
+    assert np.max(np.linalg.norm(offsets - offsets[0], axis=1)) < 0.003
+    assert all(by == "robot" for *_, by, _ in samples)
 
 
 def test_released_box_falls_to_the_table():
     samples = run(closed=(0.0, 0.5))
-    held = [by for t, _, _, by in samples if t < 0.5]
+    held = [by for t, _, _, by, _ in samples if t < 0.5]
     assert held and all(by == "robot" for by in held)
-    t, _, box, by = samples[-1]
+    _, _, box, by, _ = samples[-1]
     assert by is None
-    assert box[2] == pytest.approx(TABLE_REST_Z, abs=0.01)  # fell ~0.34 m onto the table
+    assert ON_TABLE_Z[0] < box[2] < ON_TABLE_Z[1]  # fell ~0.34 m onto the table
 
 
 def test_hand_takes_then_gripper_opens():
     samples = run(closed=(0.0, 0.6), hand_from=0.3)
-    by = {round(t, 2): who for t, _, _, who in samples}
+    by = {round(t, 2): who for t, _, _, who, _ in samples}
     assert by[0.25] == "robot" and by[0.5] == "alice/right" and by[2.0] == "alice/right"
-    box_at_open = next(box for t, _, box, _ in samples if t >= 0.6)
+    box_at_open = next(box for t, _, box, *_ in samples if t >= 0.6)
     np.testing.assert_allclose(samples[-1][2], box_at_open, atol=0.003)  # stays in the hand
 
 
 def test_opening_before_the_hand_holds_drops():
     samples = run(closed=(0.0, 0.3), hand_from=0.8)
-    t, _, box, by = samples[-1]
+    _, _, box, by, _ = samples[-1]
     assert by is None
-    assert box[2] == pytest.approx(TABLE_REST_Z, abs=0.01)
+    assert ON_TABLE_Z[0] < box[2] < ON_TABLE_Z[1]
 
 
 def test_robot_takes_from_an_offering_hand_and_carries():
@@ -137,11 +143,11 @@ def test_robot_takes_from_an_offering_hand_and_carries():
         t_end=3.0,
         move=True,
     )
-    by = {round(t, 2): who for t, _, _, who in samples}
+    by = {round(t, 2): who for t, _, _, who, _ in samples}
     assert by[0.25] == "alice/right" and by[0.35] == "robot" and by[3.0] == "robot"
-    offsets = np.array([box - tool for t, tool, box, _ in samples if t > 0.3])
+    offsets = np.array([p_T for t, *_, p_T in samples if t > 0.3])
     assert np.linalg.norm(samples[-1][1] - samples[0][1]) > 0.2
-    assert np.max(np.linalg.norm(offsets - offsets[0], axis=1)) < 0.004
+    assert np.max(np.linalg.norm(offsets - offsets[0], axis=1)) < 0.003
 
 
 # --- pure rules, hand-made numbers ---------------------------------------------------------

@@ -49,8 +49,8 @@ def test_objects_rest_on_the_table(held):
     assert set(station.object_bodies) == {"tape_box", "cube", "bottle"}
     for name in station.object_bodies:
         assert np.linalg.norm(end[name] - start[name]) < 1e-3, name
-    # Tape box centre half its 0.10 m height above the 0.75 m table top.
-    assert end["tape_box"][2] == pytest.approx(0.80, abs=1e-3)
+    # Tape box centre: half its 0.10 m height plus the 1 mm support spheres above the table.
+    assert end["tape_box"][2] == pytest.approx(0.801, abs=5e-4)
 
 
 def test_tool_at_lwr_fk_of_initial_q(held):
