@@ -111,13 +111,17 @@ class InteractiveDriver:
 class TrackingConfig:
     """The perception of a human. noise_std (m) on every point, gaze_noise_std (rad);
     latency_cycles of delay beyond the one cycle every 10 ms system adds; dropout_probability
-    per cycle and dropout_intervals as flat [start, end, start, end, ...] pairs (s)."""
+    per cycle and dropout_intervals as flat [start, end, start, end, ...] pairs (s);
+    max_range (m): beyond this floor distance of the pelvis from sensor_xy the human is lost
+    (None: unlimited; the paper tracks humans up to 5 m). Velocities pass unchanged."""
 
     noise_std: float = 0.0
     gaze_noise_std: float = 0.0
     latency_cycles: int = 0
     dropout_probability: float = 0.0
     dropout_intervals: list[float] = field(default_factory=list)
+    max_range: float | None = None
+    sensor_xy: list[float] = field(default_factory=lambda: [0.0, 0.0])
 
     def validate(self) -> None:
         for name in ("noise_std", "gaze_noise_std"):
@@ -135,6 +139,9 @@ class TrackingConfig:
             raise ValueError(
                 f"TrackingConfig.dropout_intervals: need [start, end] pairs, got {pairs}"
             )
+        if self.max_range is not None and not self.max_range > 0.0:
+            raise ValueError(f"TrackingConfig.max_range: must be > 0, got {self.max_range}")
+        _check_pose("TrackingConfig.sensor_xy", self.sensor_xy, 2)
 
 
 @dataclass
@@ -381,8 +388,8 @@ class Tracker(LeafSystem):
 
     The update at cycle k pushes the input into a ring buffer of latency_cycles + 1 states
     and perceives its oldest, so the output lags the truth by latency_cycles + 1 cycles (one
-    being every 10 ms system's own lag). Dropout (probability per cycle or inside a scripted
-    interval) outputs the state with `tracked=False`.
+    being every 10 ms system's own lag). Dropout (probability per cycle, inside a scripted
+    interval, or out of range) outputs the state with `tracked=False`.
 
     .. pydrake_system::
 
@@ -425,6 +432,8 @@ class Tracker(LeafSystem):
         dropped = any(a <= t < b for a, b in pairs)
         if c.dropout_probability > 0.0:
             dropped |= _noise(self._seed, cycle, 1).uniform() < c.dropout_probability
+        if c.max_range is not None:
+            dropped |= np.hypot(*(truth.pelvis[:2] - c.sensor_xy)) > c.max_range
         if dropped:
             return dataclasses.replace(truth, tracked=False)
         if c.noise_std == 0.0 and c.gaze_noise_std == 0.0:

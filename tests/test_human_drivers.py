@@ -226,6 +226,12 @@ def test_tracker_dropout():
     assert 0.22 < np.mean([not s.tracked for s in out]) < 0.38
 
 
+def test_tracker_loses_a_human_out_of_range():
+    # Pelvis x = k at cycle k, sensor at (0.5, 0): x = 3 is 2.5 m away, x = 4 is 3.5 m.
+    out = _step_tracker(TrackingConfig(max_range=3.0, sensor_xy=[0.5, 0.0]), 6)
+    assert [s.tracked for s in out] == [True] * 4 + [False] * 2
+
+
 def test_tracker_noise_is_seeded():
     cfg = TrackingConfig(noise_std=0.02)
     a, b, c = (_step_tracker(cfg, 200, seed) for seed in (1, 1, 2))
