@@ -63,10 +63,6 @@ class BehaviorStatus(Immutable):
     level: int = 10  # phi(f_b) at the last activation
     clock: ClockState = ClockState()
 
-    def __deepcopy__(self, memo):
-        """Immutable all the way down: Drake's per-update copy of the state can share it."""
-        return self
-
 
 def step(behavior, clock: Clock, status: BehaviorStatus, a: Assessment) -> BehaviorStatus:
     """One control cycle of one behaviour (Algorithm 1)."""

@@ -92,10 +92,6 @@ class ExecutiveState(Immutable):
     grip: float = 0.0
     phases: tuple[PhaseRecord, ...] = ()
 
-    def __deepcopy__(self, memo):
-        """Immutable all the way down: Drake's per-update copy of the state can share it."""
-        return self
-
 
 @dataclass(frozen=True)
 class ExecutiveOutputs(Immutable):
