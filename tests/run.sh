@@ -18,5 +18,4 @@ if [ ${#need_apt[@]} -gt 0 ]; then
 fi
 
 python -m pip install -q -e ".[test]"
-export DRAKE_ALLOW_NETWORK=none
 python -m pytest "$@"
