@@ -1,6 +1,7 @@
 """Holding rules and physical holding: carry, drop, handover to a hand, failed handover."""
 
 import numpy as np
+import pytest
 from pydrake.common.value import AbstractValue
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
@@ -181,3 +182,43 @@ def test_taking_hand_within_reach():
     assert update_holds(holds, False, True, P["box"], P, out_of_reach, CFG)["box"].hand is None
     opened = update_holds(new, False, False, P["box"], P, in_reach, CFG)
     assert opened["box"].active == "h/left" and opened["box"].X_HO is None  # to be recaptured
+
+
+def test_holder_system_wrench_is_gravity_feed_forward_at_the_target():
+    """FixValue test: an object already at its captured pose gets exactly m g upwards."""
+    builder = DiagramBuilder()
+    station = add_station(builder, StationConfig())
+    plant = station.plant
+    holder = Holder(
+        plant,
+        station.object_bodies,
+        station.tool_frame,
+        ["alice"],
+        HolderConfig(initial=[HoldConfig("cube", "alice/left")]),
+    )
+    plant_context = plant.CreateDefaultContext()
+    simulator = Simulator(holder)
+    context = simulator.get_mutable_context()
+    holder.GetInputPort("body_poses").FixValue(
+        context, plant.get_body_poses_output_port().Eval(plant_context)
+    )
+    holder.GetInputPort("body_spatial_velocities").FixValue(
+        context, plant.get_body_spatial_velocities_output_port().Eval(plant_context)
+    )
+    holder.GetInputPort("grip").FixValue(context, [0.0])
+    cube = station.X_WO(plant_context, "cube").translation()
+    hand = HumanState("alice", hands={"left": cube + [0.0, 0.0, 0.05]}, intents={"left": "none"})
+    holder.GetInputPort("human_alice").FixValue(context, hand)
+    assert holder.GetOutputPort("held_by").Eval(context)["cube"] == "alice/left"
+    assert holder.GetOutputPort("spatial_forces").Eval(context) == []
+    simulator.AdvanceTo(0.005)  # the update at t = 0 captures the pose and computes the pin
+    (force,) = holder.GetOutputPort("spatial_forces").Eval(context)
+    assert force.body_index == station.object_bodies["cube"].index()
+    np.testing.assert_allclose(force.F_Bq_W.translational(), [0, 0, 0.10 * 9.81], atol=1e-9)
+    np.testing.assert_allclose(force.F_Bq_W.rotational(), np.zeros(3), atol=1e-12)
+
+
+@pytest.mark.parametrize("field, value", [("hand_reach", 0.0), ("frequency", 20.0)])
+def test_holder_config_validate_names_the_field(field, value):
+    with pytest.raises(ValueError, match=field):
+        HolderConfig(**{field: value}).validate()
