@@ -44,12 +44,6 @@ class HumanState(Immutable):
     intents: dict = field(default_factory=dict)  # side -> INTENT_*
     height: float = 1.75
 
-    def __deepcopy__(self, memo):
-        """A HumanState is a value: never modified after construction (arrays included; make
-        a new one with `dataclasses.replace`). So copying is sharing, which keeps Drake's
-        deep copies of abstract state cheap (measured: 3/4 of a scripted human's cycle)."""
-        return self
-
 
 # Winter's anthropometric fractions: segment lengths of the height H, masses of the body mass.
 LENGTH_FRACTIONS = {

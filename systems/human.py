@@ -30,6 +30,7 @@ from pydrake.systems.framework import LeafSystem
 
 from attn_drake.human import INTENT_NONE, INTENT_OFFER, INTENT_TAKE, SIDES, HumanModel, HumanState
 from attn_drake.human_script import HOLD_OUT, Action, Timeline
+from attn_drake.immutable import Immutable
 from attn_drake.mocap import DEFAULT_CSV, MocapReplay, default_data_dir, load_track
 
 PERIOD = 0.01
@@ -273,7 +274,7 @@ class MocapHuman(_HumanDriver):
 
 
 @dataclass(frozen=True)
-class _Controls:
+class _Controls(Immutable):
     """Interactive driver's commanded values and the button clicks already consumed."""
 
     target: tuple  # x, y, yaw
