@@ -2,8 +2,10 @@
 
 import pytest
 
-from attn_drake.assessment import Assessment, ObjectAssessment
-from attn_drake.behaviors import BehaviorStatus, Target
+from attn_drake.assessment import Assessment, HandAssessment, HumanAssessment, ObjectAssessment
+from attn_drake.behaviors import BEHAVIORS, BehaviorStatus, Target, make_behavior
+from attn_drake.behaviors import step as behavior_step
+from attn_drake.clock import AttentionalClock
 from attn_drake.executive import Executive, ExecutiveState
 from attn_drake.params import AttentionParams
 from attn_drake.tasks import (
@@ -299,3 +301,70 @@ def test_rules():
     ind = EX.indication(statuses(st("receive", 4, 0.4, CUP)), scene(holding="tape_box"))
     assert (ind.task, ind.behavior, ind.target) == (PLACE, "receive", PLACE_T)
     assert EX.indication(statuses(give), scene()) is None  # nothing to give, nothing to pick
+
+
+class ShortTraj:
+    duration = 0.1
+
+
+class ScriptedWorld:
+    """Behaviours + executive on a scripted world: plans are READY one cycle after a request
+    and last 0.1 s; the gripper holds the object when closed at it; the human takes what the
+    robot holds out in the `wait_take` step and stops offering."""
+
+    def __init__(self):
+        self.behaviors = [make_behavior(n, AttentionParams()) for n in BEHAVIORS]
+        self.statuses = {b.name: b.initial_status() for b in self.behaviors}
+        self.state, self.held_by = ExecutiveState(), None
+        self.plan, self.ready_cycle, self.tasks = None, None, []
+
+    def assessment(self):
+        took = self.held_by == "bob/right"  # then the hand stops offering
+        hand = HandAssessment(
+            "right",
+            c_dist_rt=0.5,
+            c_reach_ht=0.3,
+            offering=not took,
+            holding="tape_box" if took else None,
+        )
+        bob = HumanAssessment(
+            "bob", tracked=True, c_dist_rp=1.6, c_dist_hr=1.0, c_visib_hr=0.2, hands=(hand,)
+        )
+        d_go = 0.0 if self.held_by == "robot" else 0.35
+        box = ObjectAssessment("tape_box", d_go=d_go, c_reach_ro=0.2, held_by=self.held_by)
+        holding = "tape_box" if self.held_by == "robot" else None
+        return Assessment(humans=(bob,), objects=(box,), holding=holding, d_gt=0.5)
+
+    def run(self, cycles):
+        for k in range(1, cycles + 1):
+            a = self.assessment()
+            for b in self.behaviors:
+                self.statuses[b.name] = behavior_step(
+                    b, AttentionalClock(), self.statuses[b.name], a
+                )
+            progress = IDLE_PROGRESS
+            if self.plan is not None:
+                tau = min(0.1, (k - self.ready_cycle) * 0.01)
+                progress = (tau, 0.1, 1.0, 1.0 if tau >= 0.1 else 0.0)
+            self.state, out = EX.step(self.state, self.statuses, a, self.plan, progress, k * 0.01)
+            if not self.tasks or self.tasks[-1] != self.state.task:
+                self.tasks.append(self.state.task)
+            request = out.plan_request
+            if request is not None and (
+                self.plan is None or self.plan.request_id != request.request_id
+            ):
+                self.plan = PlanResult(request.request_id, READY, trajectory=ShortTraj())
+                self.ready_cycle = k
+            if self.state.step == "close" and out.grip == 1.0:
+                self.held_by = "robot"
+            if self.state.step == "wait_take":
+                self.held_by = "bob/right"
+
+
+def test_pick_then_give_closed_loop():
+    world = ScriptedWorld()
+    world.run(300)
+    assert world.tasks == [IDLE, PICK, IDLE, GIVE, IDLE]
+    records = [(r.task, r.success, r.reason) for r in world.state.phases]
+    assert records == [(PICK, True, "done"), (GIVE, True, "done")]
+    assert world.state.phases[0].start_s == 0.03  # released at cycle 1, repeated 3 cycles
