@@ -120,9 +120,11 @@ class _Behavior:
         return BehaviorStatus(self.name, level=self.p_max)
 
     def releaser(self, a, sigma, target, was_released) -> bool:
+        """SEARCH and TRACK: released whenever the schema senses a target."""
         return True
 
     def alpha(self, sigma, level) -> float:
+        """SEARCH and TRACK do not modulate the arm speed."""
         return 1.0
 
     def _scale(self, d: float | None, d_max: float) -> float:
