@@ -378,12 +378,6 @@ class InteractiveHuman(_HumanDriver):
         return (float(xy[0]), float(xy[1]), float(pose[2] + np.clip(dyaw, -max_turn, max_turn)))
 
 
-def _points(state: HumanState) -> list:
-    return [state.pelvis, state.head, state.eye, state.feet] + [
-        d[s] for d in (state.shoulders, state.elbows, state.wrists, state.hands) for s in SIDES
-    ]
-
-
 class Tracker(LeafSystem):
     """The human perception (the paper's Kinect): delay, noise and dropout of `human_state`.
 
