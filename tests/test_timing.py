@@ -89,3 +89,34 @@ def test_coincident_points_give_a_hold():
 def test_malformed_path_rejected():
     with pytest.raises(ValueError, match="path"):
         time_parametrize(np.zeros((1, 7)), V, A)
+
+
+def _polyline_distance(q, path):
+    best = np.full(len(q), np.inf)
+    for a, b in zip(path[:-1], path[1:]):
+        d = b - a
+        u = np.clip(((q - a) @ d) / (d @ d), 0.0, 1.0)
+        best = np.minimum(best, np.linalg.norm(q - (a + u[:, None] * d), axis=1))
+    return best
+
+
+def test_jerk_search_uses_coarse_grids():
+    # 80 grid points give ≈20 rad/s³ on PATH; the grid search meets 2.85 rad/s³ with a
+    # duration within 10 % of the jerk-free time-optimal one.
+    fast = time_parametrize(PATH, V, A)
+    smooth = time_parametrize(PATH, V, A, j_max=J)
+    assert fast.peak_jerk() > 4 * J.max()
+    assert np.all(smooth.peak(3) <= J * (1 + 1e-9))
+    assert smooth.duration < 1.1 * fast.duration
+
+
+def test_stop_at_via_points_follows_the_polyline():
+    traj = time_parametrize(PATH, V, A, j_max=J, stop_at_via_points=True)
+    q = _dense(traj, 0)
+    assert np.max(_polyline_distance(q, PATH)) < 1e-9
+    assert np.max(_polyline_distance(_dense(time_parametrize(PATH, V, A), 0), PATH)) > 0.05
+    # At rest at the middle via point, limits hold across the joins.
+    t_via = time_parametrize(PATH[:2], V, A, j_max=J).duration
+    np.testing.assert_allclose(traj.value(t_via), PATH[1], atol=1e-9)
+    np.testing.assert_allclose(traj.derivative(t_via, 1), 0.0, atol=1e-6)
+    assert np.all(traj.peak(1) <= V * (1 + 1e-9)) and np.all(traj.peak(3) <= J * (1 + 1e-9))

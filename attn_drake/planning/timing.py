@@ -8,6 +8,17 @@ time-optimal speed profile under per-joint |q̇| ≤ v_max, |q̈| ≤ a_max, and
 spline fit may overshoot the bounds slightly between grid points, so the result is uniformly
 slowed down (q(t/k)) until the exact peaks respect v_max, a_max and, when given, j_max.
 The peak jerk is reported by `JointTrajectory.peak_jerk()`.
+
+Jerk. Toppra's profile is bang-bang in s̈ between grid points, so the jerk of the spline fit
+grows with the grid density (a 3-via-point LWR path: 2.4 rad/s³ with 10 grid points, 20 with
+80, 51 with 200, at nearly the same duration). With `j_max` given, several grid densities
+(3, 5, 8, 13, 20 points per via-point segment) are tried, each slowed down to respect the
+jerk bound too, and the shortest result is kept.
+
+Deviation. The spline through the via points leaves the straight segments the planner checked
+(≈0.1 rad on a 3-point path, ≈0.5 rad on a zig-zag); the caller checks the timed trajectory.
+If it collides, `stop_at_via_points=True` gives the paper's fallback (Section 2.3.3): every
+segment timed on its own, straight and rest-to-rest, so the arm stops at each via point.
 """
 
 from __future__ import annotations
@@ -41,32 +52,8 @@ def slowdown_factor(
     return float(k)
 
 
-def time_parametrize(
-    path: np.ndarray,
-    v_max: np.ndarray,
-    a_max: np.ndarray,
-    *,
-    j_max: np.ndarray | None = None,
-    grid_points: int | None = None,
-) -> JointTrajectory:
-    """Rest-to-rest trajectory through the via points `path` (K, n), K ≥ 2.
-
-    `grid_points` defaults to 40 per via-point segment (between 50 and 400). Raises
-    `TimingError` when toppra fails and `ValueError` for a malformed path or bounds.
-    """
-    path = np.asarray(path, dtype=float)
-    if path.ndim != 2 or path.shape[0] < 2:
-        raise ValueError(f"path must be (K, n) with K >= 2, got shape {path.shape}")
-    v_max = np.broadcast_to(np.asarray(v_max, dtype=float), path.shape[1:])
-    a_max = np.broadcast_to(np.asarray(a_max, dtype=float), path.shape[1:])
-    if np.any(v_max <= 0.0) or np.any(a_max <= 0.0):
-        raise ValueError(f"bounds must be positive, got v_max={v_max}, a_max={a_max}")
-    pts = _dedup(path)
-    if pts.shape[0] < 2:
-        return JointTrajectory.hold(path[0])
-    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+def _solve(pts: np.ndarray, s: np.ndarray, v_max, a_max, n_grid: int) -> JointTrajectory:
     geom = toppra.SplineInterpolator(s, pts, bc_type="natural")
-    n_grid = grid_points or int(np.clip(40 * (pts.shape[0] - 1), 50, 400))
     constraints = [
         toppra.constraint.JointVelocityConstraint(np.stack([-v_max, v_max], axis=1)),
         toppra.constraint.JointAccelerationConstraint(np.stack([-a_max, a_max], axis=1)),
@@ -76,8 +63,59 @@ def time_parametrize(
     )
     out = algo.compute_trajectory(0.0, 0.0)
     if out is None:
-        raise TimingError(f"toppra failed on a {pts.shape[0]}-point path")
+        raise TimingError(f"toppra failed on a {pts.shape[0]}-point path ({n_grid} grid points)")
     cspl = out.cspl
-    traj = JointTrajectory(np.asarray(cspl.x) - cspl.x[0], np.asarray(cspl.c))
-    k = slowdown_factor(traj, v_max, a_max, j_max)
-    return traj.time_scaled(k) if k > 1.0 else traj
+    return JointTrajectory(np.asarray(cspl.x) - cspl.x[0], np.asarray(cspl.c))
+
+
+def time_parametrize(
+    path: np.ndarray,
+    v_max: np.ndarray,
+    a_max: np.ndarray,
+    *,
+    j_max: np.ndarray | None = None,
+    grid_points: int | None = None,
+    stop_at_via_points: bool = False,
+) -> JointTrajectory:
+    """Rest-to-rest trajectory through the via points `path` (K, n), K ≥ 2.
+
+    Without `j_max`, `grid_points` defaults to 40 per via-point segment (between 50 and 400);
+    with it, the grid densities of the module docstring are tried unless `grid_points` is
+    given. Raises `TimingError` when toppra fails and `ValueError` for a malformed input.
+    """
+    path = np.asarray(path, dtype=float)
+    if path.ndim != 2 or path.shape[0] < 2:
+        raise ValueError(f"path must be (K, n) with K >= 2, got shape {path.shape}")
+    v_max = np.broadcast_to(np.asarray(v_max, dtype=float), path.shape[1:])
+    a_max = np.broadcast_to(np.asarray(a_max, dtype=float), path.shape[1:])
+    if np.any(v_max <= 0.0) or np.any(a_max <= 0.0):
+        raise ValueError(f"bounds must be positive, got v_max={v_max}, a_max={a_max}")
+    if j_max is not None:
+        j_max = np.broadcast_to(np.asarray(j_max, dtype=float), path.shape[1:])
+        if np.any(j_max <= 0.0):
+            raise ValueError(f"bounds must be positive, got j_max={j_max}")
+    pts = _dedup(path)
+    if pts.shape[0] < 2:
+        return JointTrajectory.hold(path[0])
+    if stop_at_via_points and pts.shape[0] > 2:
+        pieces = [
+            time_parametrize(pts[i : i + 2], v_max, a_max, j_max=j_max, grid_points=grid_points)
+            for i in range(pts.shape[0] - 1)
+        ]
+        return JointTrajectory.concatenate(pieces)
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+    segments = pts.shape[0] - 1
+    if grid_points is not None:
+        grids = [grid_points]
+    elif j_max is None:
+        grids = [int(np.clip(40 * segments, 50, 400))]
+    else:
+        grids = sorted({int(np.clip(m * segments, 8, 400)) for m in (3, 5, 8, 13, 20)})
+    best = None
+    for n_grid in grids:
+        traj = _solve(pts, s, v_max, a_max, n_grid)
+        k = slowdown_factor(traj, v_max, a_max, j_max)
+        traj = traj.time_scaled(k) if k > 1.0 else traj
+        if best is None or traj.duration < best.duration:
+            best = traj
+    return best

@@ -49,6 +49,17 @@ class JointTrajectory:
         c[3, 0] = q
         return cls(np.array([0.0, duration]), c)
 
+    @classmethod
+    def concatenate(cls, pieces: list[JointTrajectory]) -> JointTrajectory:
+        """One trajectory running `pieces` one after the other (each must start where the
+        previous one ends)."""
+        breaks, coeffs, t = [np.zeros(1)], [], 0.0
+        for p in pieces:
+            breaks.append(p.breaks[1:] + t)
+            coeffs.append(p.coeffs)
+            t += p.duration
+        return cls(np.concatenate(breaks), np.concatenate(coeffs, axis=1))
+
     @property
     def num_joints(self) -> int:
         return self.coeffs.shape[2]
