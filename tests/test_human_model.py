@@ -121,3 +121,11 @@ def test_state_is_shared_on_deepcopy(model):
 
     s = model.state("h", PELVIS)
     assert copy.deepcopy(s) is s  # a value: Drake's abstract-state copies stay cheap
+
+
+def test_left_arm_mirrors_the_right(model):
+    left_shoulder = RIGHT_SHOULDER * [1, -1, 1]
+    a = model.arm(PELVIS, 0.0, "left", left_shoulder + [0.4, 0, 0])
+    np.testing.assert_allclose(
+        a.elbow, left_shoulder + [0.179313, 0.121492, -0.242984], atol=1e-5
+    )  # elbow outward is +y on the left

@@ -58,6 +58,16 @@ def test_replay_hand_path_equals_csv_after_transform():
 
 
 @needs_data
+def test_replay_velocity_is_the_central_difference():
+    replay = MocapReplay(load_track(CSV, "giver"), xyz=(1.5, 0.2, 0.0), yaw=np.pi / 2)
+    times, x = _raw("t"), _raw("giver_RHand_x")
+    k = 420
+    vx = (x[k + 1] - x[k - 1]) / (times[k + 1] - times[k - 1])
+    # Rotated by 90 deg: recorded +x is world +y.
+    assert replay.state("g", times[k]).hand_velocities["right"][1] == pytest.approx(vx)
+
+
+@needs_data
 def test_time_scale_loop_and_hold():
     track = load_track(CSV, "taker")
     z = _raw("taker_head_z")
