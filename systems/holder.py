@@ -237,7 +237,12 @@ class Holder(LeafSystem):
                 raise ValueError(f"HolderConfig.initial: unknown holder {hold.holder!r}")
         self._holds = self.DeclareAbstractState(AbstractValue.Make(holds))
         self._grip_state = self.DeclareDiscreteState([1.0 if robot_start else 0.0])
-        self._wrenches = self.DeclareDiscreteState(np.zeros(6 * len(self._names)))
+        # Initially held objects start with their weight carried (the first pin acts one step late).
+        wrenches = np.zeros((len(self._names), 6))
+        for i, name in enumerate(self._names):
+            if holds[name].active is not None:
+                wrenches[i, 3:] = -self._inertia[i][0] * self._gravity
+        self._wrenches = self.DeclareDiscreteState(wrenches.ravel())
         self.DeclarePeriodicUnrestrictedUpdateEvent(config.period, 0.0, self._update)
         self.DeclareAbstractOutputPort(
             "spatial_forces",

@@ -107,7 +107,7 @@ def test_carried_box_follows_the_tool():
     tool_travel = np.linalg.norm(samples[-1][1] - samples[0][1])
     assert tool_travel > 0.2  # the arm really moved
     offsets = np.array([p_T for *_, p_T in samples])
-    assert np.max(np.linalg.norm(offsets - offsets[0], axis=1)) < 0.003
+    assert np.max(np.linalg.norm(offsets - offsets[0], axis=1)) < 0.002
     assert all(by == "robot" for *_, by, _ in samples)
 
 
@@ -148,7 +148,7 @@ def test_robot_takes_from_an_offering_hand_and_carries():
     assert by[0.25] == "alice/right" and by[0.35] == "robot" and by[3.0] == "robot"
     offsets = np.array([p_T for t, *_, p_T in samples if t > 0.3])
     assert np.linalg.norm(samples[-1][1] - samples[0][1]) > 0.2
-    assert np.max(np.linalg.norm(offsets - offsets[0], axis=1)) < 0.003
+    assert np.max(np.linalg.norm(offsets - offsets[0], axis=1)) < 0.002
 
 
 # --- pure rules, hand-made numbers ---------------------------------------------------------
@@ -210,12 +210,12 @@ def test_holder_system_wrench_is_gravity_feed_forward_at_the_target():
     hand = HumanState("alice", hands={"left": cube + [0.0, 0.0, 0.05]}, intents={"left": "none"})
     holder.GetInputPort("human_alice").FixValue(context, hand)
     assert holder.GetOutputPort("held_by").Eval(context)["cube"] == "alice/left"
-    assert holder.GetOutputPort("spatial_forces").Eval(context) == []
-    simulator.AdvanceTo(0.005)  # the update at t = 0 captures the pose and computes the pin
-    (force,) = holder.GetOutputPort("spatial_forces").Eval(context)
-    assert force.body_index == station.object_bodies["cube"].index()
-    np.testing.assert_allclose(force.F_Bq_W.translational(), [0, 0, 0.10 * 9.81], atol=1e-9)
-    np.testing.assert_allclose(force.F_Bq_W.rotational(), np.zeros(3), atol=1e-12)
+    for t in (0.0, 0.005):  # initial weight carry; then the pin of the update at t = 0
+        simulator.AdvanceTo(t)
+        (force,) = holder.GetOutputPort("spatial_forces").Eval(context)
+        assert force.body_index == station.object_bodies["cube"].index()
+        np.testing.assert_allclose(force.F_Bq_W.translational(), [0, 0, 0.10 * 9.81], atol=1e-9)
+        np.testing.assert_allclose(force.F_Bq_W.rotational(), np.zeros(3), atol=1e-12)
 
 
 @pytest.mark.parametrize("field, value", [("hand_reach", 0.0), ("frequency", 20.0)])
