@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import asdict
+
 import numpy as np
 
 from attn_drake.diagrams.build import LOG_PREFIX
@@ -63,7 +65,7 @@ def phases(diagram, context) -> list[dict]:
     if executive is None:
         return []
     state = executive.GetOutputPort("task").Eval(executive.GetMyContextFromRoot(context))
-    return [phase.as_dict() for phase in state.phases]
+    return [asdict(phase) for phase in state.phases]
 
 
 def check_criteria(diagram, context, scenario: Scenario) -> dict[str, bool]:
@@ -73,7 +75,7 @@ def check_criteria(diagram, context, scenario: Scenario) -> dict[str, bool]:
     if c.in_basket:
         positions = object_positions(diagram, context, scenario)
         for name in c.in_basket:
-            results[f"{name} in basket"] = in_basket(positions[name], scenario)
+            results[f"{name} in basket"] = bool(in_basket(positions[name], scenario))
     holders = held_by(diagram, context) if (c.in_gripper or c.in_hand) else {}
     for name in c.in_gripper:
         results[f"{name} in gripper"] = holders.get(name) == "robot"
