@@ -10,6 +10,7 @@ from, and the computation is pure and fast (no SceneGraph query needed).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -22,6 +23,7 @@ __all__ = [
     "Capsules",
     "capsule_distance",
     "human_capsules",
+    "lwr_chain",
     "point_segment_distance",
     "robot_capsules",
     "segment_segment_distance",
@@ -39,33 +41,25 @@ HUMAN_RADII = {
 }
 
 
+def _dot(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    return np.einsum("...i,...i->...", u, v)
+
+
 def segment_segment_distance(a0, a1, b0, b1) -> np.ndarray:
     """Minimal distance between segments a0-a1 and b0-b1, broadcasting over leading axes.
 
-    Clamped closest-point parameters (Ericson, Real-Time Collision Detection, 5.1.9), with
-    the degenerate (point) cases handled.
+    Clamped closest-point parameters (Ericson, Real-Time Collision Detection, 5.1.9); a point
+    (zero-length segment) is handled by a tiny length floor, s is re-solved for the clamped t.
     """
-    d1 = a1 - a0
-    d2 = b1 - b0
-    r = a0 - b0
-    a = np.einsum("...i,...i->...", d1, d1)
-    e = np.einsum("...i,...i->...", d2, d2)
-    f = np.einsum("...i,...i->...", d2, r)
-    c = np.einsum("...i,...i->...", d1, r)
-    b = np.einsum("...i,...i->...", d1, d2)
-    eps = 1e-12
-    denom = a * e - b * b
-    s = np.where(denom > eps, np.clip((b * f - c * e) / np.where(denom > eps, denom, 1.0), 0, 1), 0)
-    s = np.where(a > eps, s, 0.0)
-    t = np.where(e > eps, (b * s + f) / np.where(e > eps, e, 1.0), 0.0)
-    # t outside [0, 1]: clamp it and recompute s for the clamped t.
-    t_c = np.clip(t, 0.0, 1.0)
-    s = np.where(
-        (t != t_c) & (a > eps), np.clip((t_c * b - c) / np.where(a > eps, a, 1.0), 0, 1), s
-    )
-    p = a0 + s[..., None] * d1
-    q = b0 + t_c[..., None] * d2
-    return np.linalg.norm(p - q, axis=-1)
+    a0, a1, b0, b1 = (np.asarray(v, dtype=float) for v in (a0, a1, b0, b1))
+    d1, d2, r = a1 - a0, b1 - b0, a0 - b0
+    a = np.maximum(_dot(d1, d1), 1e-12)
+    e = np.maximum(_dot(d2, d2), 1e-12)
+    b, c, f = _dot(d1, d2), _dot(d1, r), _dot(d2, r)
+    s = np.clip((b * f - c * e) / np.maximum(a * e - b * b, 1e-12), 0.0, 1.0)
+    t = np.clip((b * s + f) / e, 0.0, 1.0)
+    s = np.clip((t * b - c) / a, 0.0, 1.0)
+    return np.linalg.norm(r + s[..., None] * d1 - t[..., None] * d2, axis=-1)
 
 
 @dataclass(frozen=True)
@@ -78,24 +72,71 @@ class Capsules:
 
 
 def capsule_distance(x: Capsules, y: Capsules) -> float:
-    """Minimal surface distance between two capsule sets (negative when they overlap)."""
-    d = segment_segment_distance(x.a[:, None], x.b[:, None], y.a[None], y.b[None])
-    return float(np.min(d - x.r[:, None] - y.r[None]))
+    """Minimal surface distance between two capsule sets (negative when they overlap).
+
+    All pairs at once (Ericson's 5.1.9 with a point capsule given a tiny length): the dot
+    products are small matrix products and the squared distance is expanded in them, which
+    keeps the number of numpy calls, hence the per-cycle cost, low.
+    """
+    d1, d2 = x.b - x.a, y.b - y.a
+    a = np.maximum(np.einsum("ij,ij->i", d1, d1), 1e-12)[:, None]
+    e = np.maximum(np.einsum("ij,ij->i", d2, d2), 1e-12)[None, :]
+    b = d1 @ d2.T
+    ab = x.a @ y.a.T
+    c = np.einsum("ij,ij->i", d1, x.a)[:, None] - d1 @ y.a.T  # d1 . r, r = a0 - b0
+    f = x.a @ d2.T - np.einsum("ij,ij->i", d2, y.a)[None, :]  # d2 . r
+    rr = np.einsum("ij,ij->i", x.a, x.a)[:, None] + np.einsum("ij,ij->i", y.a, y.a) - 2 * ab
+    s = np.clip((b * f - c * e) / np.maximum(a * e - b * b, 1e-12), 0.0, 1.0)
+    t = np.clip((b * s + f) / e, 0.0, 1.0)
+    s = np.clip((t * b - c) / a, 0.0, 1.0)  # re-solve s for the clamped t (no-op if inside)
+    d2_min = rr + s * s * a + t * t * e + 2.0 * (s * c - t * f - s * t * b)
+    return float(np.min(np.sqrt(np.maximum(d2_min, 0.0)) - x.r[:, None] - y.r[None]))
 
 
-def robot_capsules(q: np.ndarray, R_WB: np.ndarray, p_WB: np.ndarray) -> Capsules:
-    """The LWR links base-J1-...-flange and the gripper (flange-tool), world frame."""
-    points, _ = lwr.fk(np.asarray(q, dtype=float))
-    chain = np.vstack([np.zeros(3), points]) @ R_WB.T + p_WB  # base, J1..J7, flange, tool
-    r = np.full(len(chain) - 1, ROBOT_LINK_RADIUS)
+def lwr_chain(q) -> np.ndarray:
+    """Base origin, J1..J7, flange and tool points (10, 3) of one configuration, base frame.
+
+    The kinematics of `attn_drake.lwr.fk` specialised to one configuration in plain floats (its
+    joint axes are +-z and +-y, so each joint mixes two columns of the rotation): several
+    times faster than the batched numpy version for a single call.
+    """
+    x, y, z = [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]  # rotation columns
+    pos = [0.0, 0.0, 0.0]
+    out = [tuple(pos)]
+    for i in range(lwr.NUM_JOINTS):
+        off = float(lwr.LINK_OFFSETS_Z[i])
+        pos = [pos[k] + z[k] * off for k in range(3)]
+        out.append(tuple(pos))
+        c, s = math.cos(q[i]), math.sin(q[i])
+        ax = _AXES[i]
+        if ax[2] != 0.0:  # about +-z: x' = c x + s y, y' = -s x + c y
+            s *= ax[2]
+            x, y = [c * x[k] + s * y[k] for k in range(3)], [c * y[k] - s * x[k] for k in range(3)]
+        else:  # about +-y: x' = c x - s z, z' = s x + c z
+            s *= ax[1]
+            x, z = [c * x[k] - s * z[k] for k in range(3)], [s * x[k] + c * z[k] for k in range(3)]
+    flange = [pos[k] + z[k] * _FLANGE for k in range(3)]
+    out.append(tuple(flange))
+    out.append(tuple(flange[k] + z[k] * lwr.FLANGE_TO_TOOL for k in range(3)))
+    return np.array(out)
+
+
+_AXES = [tuple(float(v) for v in a) for a in lwr.JOINT_AXES]
+_FLANGE = float(lwr.LINK_OFFSETS_Z[-1])
+
+
+def robot_capsules(chain_W: np.ndarray) -> Capsules:
+    """The LWR links base-J1-...-flange and the gripper (flange-tool), from the world-frame
+    chain points (10, 3) `lwr_chain(q) @ R_WB.T + p_WB`."""
+    r = np.full(len(chain_W) - 1, ROBOT_LINK_RADIUS)
     r[-1] = GRIPPER_RADIUS
-    return Capsules(chain[:-1], chain[1:], r)
+    return Capsules(chain_W[:-1], chain_W[1:], r)
 
 
 def human_capsules(h: HumanState) -> Capsules:
     """The body of `h` (world frame) as capsules; segments with non-finite ends are left out."""
     segs = [("legs", h.pelvis, h.feet), ("head", h.head, h.head)]
-    if all(s in h.shoulders for s in SIDES):
+    if "left" in h.shoulders and "right" in h.shoulders:
         neck = 0.5 * (np.asarray(h.shoulders["left"]) + np.asarray(h.shoulders["right"]))
         segs.append(("trunk", h.pelvis, neck))
     for side in SIDES:
@@ -103,8 +144,7 @@ def human_capsules(h: HumanState) -> Capsules:
         for name, a, b in zip(("upper_arm", "forearm", "hand"), chain[:-1], chain[1:]):
             if a is not None and b is not None:
                 segs.append((name, a, b))
-    a = np.array([np.asarray(s[1], dtype=float) for s in segs])
-    b = np.array([np.asarray(s[2], dtype=float) for s in segs])
+    ab = np.array([(s[1], s[2]) for s in segs], dtype=float)  # (n, 2, 3)
     r = np.array([HUMAN_RADII[s[0]] for s in segs])
-    ok = np.isfinite(a).all(axis=1) & np.isfinite(b).all(axis=1)
-    return Capsules(a[ok], b[ok], r[ok])
+    ok = np.isfinite(ab).all(axis=(1, 2))
+    return Capsules(ab[ok, 0], ab[ok, 1], r[ok])

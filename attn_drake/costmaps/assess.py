@@ -14,17 +14,17 @@ Readings and decisions:
 - Unknown values are None: an untracked human gives a HumanAssessment with tracked=False and
   no hands; a non-finite or out-of-workspace pelvis does the same; a non-finite or
   out-of-workspace hand, eye or gaze makes only the fields that need it None.
-- The tool point comes from `attn_drake.lwr.fk` of the measured joints and the base pose (the
-  model's tool frame is built from the same numbers).
+- The tool point comes from the LWR kinematics (`attn_drake.geometry.lwr_chain`) of the
+  measured joints and the base pose (the model's tool frame is built from the same numbers).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from attn_drake import lwr
 from attn_drake.assessment import (
     Assessment,
     HandAssessment,
@@ -32,9 +32,8 @@ from attn_drake.assessment import (
     ObjectAssessment,
     space_of,
 )
-from attn_drake.costmaps.exact import visibility_cost
 from attn_drake.costmaps.maps import Costmaps
-from attn_drake.geometry import capsule_distance, human_capsules, robot_capsules
+from attn_drake.geometry import capsule_distance, human_capsules, lwr_chain, robot_capsules
 from attn_drake.human import SIDES, HumanState
 
 ROBOT = "robot"
@@ -62,13 +61,13 @@ class PlaceTarget:
         """The place point: the basket centre, `clearance` above its rim."""
         return np.asarray(self.center, float) + [0.0, 0.0, self.rim_height + self.clearance]
 
-    def contains(self, p: np.ndarray) -> bool:
-        """Inside the footprint and below the rim."""
-        d = np.asarray(p, float) - self.center
+    def contains(self, p) -> bool:
+        """Inside the footprint and below the rim (2 cm tolerance under the floor)."""
+        c = self.center
         return bool(
-            abs(d[0]) <= self.half_size[0]
-            and abs(d[1]) <= self.half_size[1]
-            and -0.02 <= d[2] <= self.rim_height
+            abs(p[0] - c[0]) <= self.half_size[0]
+            and abs(p[1] - c[1]) <= self.half_size[1]
+            and -0.02 <= p[2] - c[2] <= self.rim_height
         )
 
 
@@ -106,67 +105,85 @@ class Scene:
     params: SpatialReasoningParams
 
 
-def _tuple(p: np.ndarray) -> tuple[float, float, float]:
+def _tuple(p) -> tuple[float, float, float]:
     return (float(p[0]), float(p[1]), float(p[2]))
 
 
-def _known(scene: Scene, p) -> np.ndarray | None:
-    """p as an array if finite and inside the workspace, else None."""
+def _known(scene: Scene, p) -> tuple[float, float, float] | None:
+    """p as a tuple if finite and inside the workspace, else None."""
     if p is None:
         return None
-    p = np.asarray(p, dtype=float)
-    if p.shape != (3,) or not np.all(np.isfinite(p)):
+    p = p.tolist() if isinstance(p, np.ndarray) else p
+    if len(p) != 3:
         return None
-    d = p - scene.p_WB
-    z = scene.params.workspace_z
-    if d[0] * d[0] + d[1] * d[1] > scene.params.workspace_radius**2 or not z[0] <= p[2] <= z[1]:
+    x, y, z = float(p[0]), float(p[1]), float(p[2])
+    if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
         return None
-    return p
+    bx, by = scene.p_WB[0], scene.p_WB[1]
+    lo, hi = scene.params.workspace_z
+    if (x - bx) ** 2 + (y - by) ** 2 > scene.params.workspace_radius**2 or not lo <= z <= hi:
+        return None
+    return (x, y, z)
 
 
-def assess_human(
-    scene: Scene, h: HumanState, tool: np.ndarray, robot, held_by: dict
-) -> HumanAssessment:
-    """One human's entry of the poster (robot = the robot's capsules)."""
+def _visibility(tool, eye, gaze) -> float | None:
+    """Eq. (3) rescaled (as `exact.visibility_cost`), in plain floats; None if unknown."""
+    if eye is None or gaze is None or len(gaze) != 3:
+        return None
+    g = [float(v) for v in gaze]
+    ng = math.sqrt(g[0] ** 2 + g[1] ** 2 + g[2] ** 2)
+    if not (math.isfinite(ng) and ng > 0.0):
+        return None
+    d = [tool[k] - eye[k] for k in range(3)]
+    nd = math.sqrt(d[0] ** 2 + d[1] ** 2 + d[2] ** 2)
+    if nd == 0.0:
+        return 0.0
+    cos = (d[0] * g[0] + d[1] * g[1] + d[2] * g[2]) / (nd * ng)
+    return math.acos(max(-1.0, min(1.0, cos))) / math.pi
+
+
+def assess_human(scene: Scene, h: HumanState, tool: tuple, robot, holders: dict) -> HumanAssessment:
+    """One human's entry of the poster (robot: the robot's capsules; holders: holder -> object)."""
     pelvis = _known(scene, h.pelvis) if h.tracked else None
-    if pelvis is None or not np.isfinite(h.yaw):
+    if pelvis is None or not math.isfinite(h.yaw):
         return HumanAssessment(name=h.name, tracked=False)
-    d = pelvis[:2] - scene.p_WB[:2]
-    c_dist_rp = float(np.hypot(d[0], d[1]))
+    c_dist_rp = math.hypot(pelvis[0] - scene.p_WB[0], pelvis[1] - scene.p_WB[1])
     body = human_capsules(h)
     c_dist_hr = max(0.0, capsule_distance(robot, body)) if len(body.r) else None
-    eye, gaze = _known(scene, h.eye), np.asarray(h.gaze, dtype=float)
-    ok_gaze = gaze.shape == (3,) and np.all(np.isfinite(gaze)) and np.linalg.norm(gaze) > 0
-    c_visib = float(visibility_cost(tool, eye, gaze)) if eye is not None and ok_gaze else None
-    c, s = np.cos(h.yaw), np.sin(h.yaw)
-    facing = np.array([c, s, 0.0])
-    R_WA = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-    holding = {v: k for k, v in held_by.items() if v is not None}
+    c_visib = _visibility(tool, _known(scene, h.eye), h.gaze)
+    c, s = math.cos(h.yaw), math.sin(h.yaw)
+    known = [(side, _known(scene, h.hands.get(side))) for side in SIDES]
+    # Hands in the pelvis frame (x facing), left ones mirrored onto the right-arm grid.
+    local = [
+        (c * (p[0] - pelvis[0]) + s * (p[1] - pelvis[1]),
+         (-s * (p[0] - pelvis[0]) + c * (p[1] - pelvis[1])) * (-1.0 if side == "left" else 1.0),
+         p[2] - pelvis[2])
+        for side, p in known if p is not None
+    ]  # fmt: skip
+    grid = scene.costmaps.human_reach_cost(np.array(local), "right", h.height) if local else []
+    reach = iter(grid)
     hands = []
-    for side in SIDES:
-        p = _known(scene, h.hands.get(side))
+    for side, p in known:
         if p is None:
             hands.append(HandAssessment(name=side))
             continue
         v = h.hand_velocities.get(side)
-        v = np.asarray(v, dtype=float) if v is not None else None
-        speed = float(np.linalg.norm(v)) if v is not None and np.all(np.isfinite(v)) else None
+        speed = math.sqrt(sum(float(x) ** 2 for x in v)) if v is not None else None
         shoulder = _known(scene, h.shoulders.get(side))
-        offering = bool(
+        offering = (
             shoulder is not None
-            and (p - shoulder) @ facing > scene.params.offer_reach
+            and c * (p[0] - shoulder[0]) + s * (p[1] - shoulder[1]) > scene.params.offer_reach
             and p[2] > pelvis[2]
         )
-        reach = scene.costmaps.human_reach_cost((p - pelvis) @ R_WA, side, h.height)
         hands.append(
             HandAssessment(
                 name=side,
-                position=_tuple(p),
-                c_dist_rt=float(np.linalg.norm(tool - p)),
-                c_reach_ht=float(reach[0]),
-                speed=speed,
-                holding=holding.get(f"{h.name}/{side}"),
-                offering=offering,
+                position=p,
+                c_dist_rt=math.dist(tool, p),
+                c_reach_ht=float(next(reach)),
+                speed=speed if speed is not None and math.isfinite(speed) else None,
+                holding=holders.get(f"{h.name}/{side}"),
+                offering=bool(offering),
             )
         )
     return HumanAssessment(
@@ -195,41 +212,43 @@ def assess(
     `grip` is the gripper command (1 close, 0 open); None: the gripper is taken as closed iff
     the robot holds an object.
     """
-    points, _ = lwr.fk(np.asarray(q, dtype=float)[: lwr.NUM_JOINTS])
-    tool = scene.R_WB @ points[lwr.TOOL] + scene.p_WB
-    robot = robot_capsules(q[: lwr.NUM_JOINTS], scene.R_WB, scene.p_WB)
+    chain = lwr_chain(q) @ scene.R_WB.T + scene.p_WB
+    robot = robot_capsules(chain)
+    tool = _tuple(chain[-1])
     names = list(objects)
     target = scene.target.point()
     pts = np.array([objects[n] for n in names] + [target], dtype=float)
-    reach = scene.costmaps.robot_reach.lookup((pts - scene.p_WB) @ scene.R_WB)
+    reach = scene.costmaps.robot_reach.lookup((pts - scene.p_WB) @ scene.R_WB).tolist()
     dt = time - previous.time if previous is not None else 0.0
+    positions = pts.tolist()
     objs = []
     for i, name in enumerate(names):
-        p = pts[i]
+        p = tuple(positions[i])
         before = previous.object(name) if previous is not None and dt > 0 else None
         if before is not None and before.position is not None:
-            vel = _tuple((p - before.position) / dt)
+            vel = tuple((p[k] - before.position[k]) / dt for k in range(3))
         else:
             vel = (0.0, 0.0, 0.0)
         objs.append(
             ObjectAssessment(
                 name=name,
-                position=_tuple(p),
+                position=p,
                 velocity=vel,
-                d_go=float(np.linalg.norm(tool - p)),
-                c_reach_ro=float(reach[i]),
+                d_go=math.dist(tool, p),
+                c_reach_ro=reach[i],
                 held_by=held_by.get(name),
                 placed=scene.target.contains(p),
             )
         )
     holding = next((n for n in names if held_by.get(n) == ROBOT), None)
+    holders = {v: k for k, v in held_by.items() if v is not None}
     return Assessment(
         time=float(time),
-        humans=tuple(assess_human(scene, h, tool, robot, held_by) for h in humans),
+        humans=tuple(assess_human(scene, h, tool, robot, holders) for h in humans),
         objects=tuple(objs),
         gripper_closed=holding is not None if grip is None else bool(grip > 0.5),
         holding=holding,
-        d_gt=float(np.linalg.norm(tool - target)),
-        c_reach_rt=float(reach[-1]),
-        tool_position=_tuple(tool),
+        d_gt=math.dist(tool, positions[-1]),
+        c_reach_rt=reach[-1],
+        tool_position=tool,
     )

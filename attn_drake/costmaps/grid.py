@@ -56,6 +56,8 @@ class CostGrid:
             self, "_corners", np.stack(corners, -1).reshape(-1, 8).astype(np.float32)
         )
         object.__setattr__(self, "_cells", cells.astype(np.float32))
+        object.__setattr__(self, "_cells_list", [int(c) for c in cells])
+        object.__setattr__(self, "_lower_list", [float(v) for v in self.lower])
         object.__setattr__(self, "_strides", np.array([cells[1] * cells[2], cells[2], 1], np.int32))
 
     @property
@@ -65,10 +67,26 @@ class CostGrid:
     def lookup(self, p: np.ndarray, chunk: int = 20000) -> np.ndarray:
         """Trilinear interpolation at agent-frame points p (N, 3); outside -> far value."""
         p = np.atleast_2d(np.asarray(p, dtype=float))
+        if len(p) <= 8:  # per-cycle queries: plain floats beat ~25 numpy calls
+            return np.array([self._lookup_point(x) for x in p.tolist()])
         out = np.empty(len(p))
         for s in range(0, len(p), chunk):
             out[s : s + chunk] = self._lookup_chunk(p[s : s + chunk])
         return out
+
+    def _lookup_point(self, x: list[float]) -> float:
+        inv, cells, lo = 1.0 / self.spacing, self._cells_list, self._lower_list
+        u = [(x[k] - lo[k]) * inv for k in range(3)]
+        if not all(0.0 <= u[k] <= cells[k] for k in range(3)):
+            if self.far_function is None:
+                return self.far_value
+            return float(self.far_function(np.array([x]))[0])
+        i = [min(int(u[k]), cells[k] - 1) for k in range(3)]
+        tx, ty, tz = (u[k] - i[k] for k in range(3))
+        c = self._corners[(i[0] * cells[1] + i[1]) * cells[2] + i[2]].tolist()
+        c = [c[j] + (c[j + 4] - c[j]) * tx for j in range(4)]
+        c = [c[j] + (c[j + 2] - c[j]) * ty for j in range(2)]
+        return c[0] + (c[1] - c[0]) * tz
 
     def _lookup_chunk(self, p: np.ndarray) -> np.ndarray:
         u = ((p - self.lower) * (1.0 / self.spacing)).astype(np.float32)
