@@ -24,7 +24,7 @@ from attn_drake.behaviors import BehaviorStatus
 from attn_drake.executive import ExecutiveState
 
 _MTL = "newmtl hud\nKa 1 1 1\nKd 1 1 1\nmap_Kd hud.png\n"
-_PIXELS = (640, 320)
+_PIXELS = (512, 256)  # grayscale: a redraw (text, PNG, SetObject) costs ~4 ms CPU
 
 
 def _quad_obj(width: float, height: float) -> str:
@@ -44,7 +44,8 @@ def hud_text(
     alpha: float,
     holding: str | None,
 ) -> str:
-    """The HUD lines: task and target, alpha, holding, released behaviours with periods."""
+    """The HUD lines: task and target, alpha, holding, released behaviours with their periods
+    (three to a line)."""
     target = task.target
     if target is None:
         who = "-"
@@ -54,13 +55,11 @@ def hud_text(
     step = f" ({task.step})" if task.step else ""
     held = holding or "nothing"
     released = [f"{name.upper()} {s.period}" for name, s in statuses.items() if s.released]
+    rows = ["  ".join(released[i : i + 3]) for i in range(0, len(released), 3)] or ["-"]
     return "\n".join(
-        (
-            f"task  {task.task}{step}",
-            f"target  {who}",
-            f"alpha  {alpha:+.2f}   holding  {held}",
-            "released  " + ("  ".join(released) if released else "-"),
-        )
+        [f"task  {task.task}{step}", f"target  {who}", f"alpha  {alpha:+.2f}   holding  {held}"]
+        + [f"released  {rows[0]}"]
+        + [f"  {row}" for row in rows[1:]]
     )
 
 
@@ -92,7 +91,7 @@ class Hud(LeafSystem):
         super().__init__()
         self._meshcat, self._path = meshcat, path
         self._obj = MemoryFile(_quad_obj(width, height), ".obj", "hud.obj")
-        self._font = ImageFont.load_default(size=30)  # loading costs ~10 ms: once
+        self._font = ImageFont.load_default(size=22)  # loading costs ~10 ms: once
         self._task = self.DeclareAbstractInputPort("task", AbstractValue.Make(ExecutiveState()))
         self._statuses = {
             name: self.DeclareAbstractInputPort(f"status_{name}", AbstractValue.Make(object()))
@@ -123,10 +122,8 @@ class Hud(LeafSystem):
         state.get_mutable_abstract_state(self._text).set_value(text)
 
     def _draw(self, text: str) -> None:
-        image = Image.new("RGBA", _PIXELS, (245, 245, 235, 255))
-        ImageDraw.Draw(image).multiline_text(
-            (16, 16), text, font=self._font, fill=(10, 10, 40, 255), spacing=14
-        )
+        image = Image.new("L", _PIXELS, 240)
+        ImageDraw.Draw(image).multiline_text((12, 10), text, font=self._font, fill=20, spacing=8)
         png = io.BytesIO()
         image.save(png, format="PNG", compress_level=1)
         supporting = {

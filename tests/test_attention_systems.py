@@ -149,6 +149,12 @@ def test_hud_text():
         "alpha  +0.50   holding  nothing",
         "released  PICK 5  AVOID 3",
     ]
+    many = {n: BehaviorStatus(n, period=k + 1, released=True) for k, n in enumerate(BEHAVIORS)}
+    assert hud_text(task, many, 0.5, None).splitlines()[3:] == [
+        "released  SEARCH 1  TRACK 2  AVOID 3",
+        "  PICK 4  PLACE 5  GIVE 6",
+        "  RECEIVE 7",
+    ]
     give = ExecutiveState(task="GIVE", step="reach", target=Target("bob", "right", "tape_box"))
     lines = hud_text(give, {}, -1.0, "tape_box").splitlines()
     assert lines[1:] == [
