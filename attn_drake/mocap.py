@@ -27,8 +27,13 @@ DEFAULT_CSV = "kth_handover/kth_handover_sample_merged.csv"
 
 
 def default_data_dir() -> Path:
-    """`../shared/data/human_motion/` relative to the project root (absent in a user checkout)."""
-    return Path(__file__).resolve().parents[2] / "shared" / "data" / "human_motion"
+    """The project's own copy `models/human_motion/` if it holds the sample, else the shared
+    `../shared/data/human_motion/` next to the project root (absent in a user checkout)."""
+    root = Path(__file__).resolve().parents[1]
+    shipped = root / "models" / "human_motion"
+    if (shipped / DEFAULT_CSV).exists():
+        return shipped
+    return root.parent / "shared" / "data" / "human_motion"
 
 
 @dataclass(frozen=True)
