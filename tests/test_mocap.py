@@ -11,7 +11,8 @@ from attn_drake.systems.human import HumanConfig, MocapDriver, add_human
 
 CSV = default_data_dir() / DEFAULT_CSV
 needs_data = pytest.mark.skipif(
-    not CSV.exists(), reason=f"recorded human motion not found at {CSV} (shared/ data absent)"
+    not CSV.exists(),
+    reason=f"recorded human motion not found at {CSV} (no models/ copy, no ../shared/data)",
 )
 
 
