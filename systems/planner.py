@@ -82,6 +82,7 @@ class PlannerConfig:
     weights: list[float] = field(default_factory=lambda: [1.0, 1.0])  # distance, visibility
     reach_weight: float = 0.5  # human reachability, GIVE / RECEIVE only
     distance_range: float = 1.0  # metres at which the distance cost reaches 0
+    distance_power: float = 1.0  # exponent of the distance cost (steeper near the body)
     interaction_distance: float = 3.0  # metres, c_dist(r, p) of the interaction area
     step: float = 0.2  # rad, tree extension step
     check_dt: float = 0.04  # s; at the fastest bound (0.785 rad/s) ≤ 0.031 rad apart
@@ -185,9 +186,10 @@ class HumanAwarePlanner:
     def _distance_map(self, h: HumanState):
         """The distance costmap as a cost: 1 at the body, 0 from `distance_range` on."""
         head, feet, far = h.head, h.feet, self.config.distance_range
+        power = self.config.distance_power
 
         def cost(p: np.ndarray) -> np.ndarray:
-            return np.maximum(0.0, 1.0 - distance_cost(p, head, feet) / far)
+            return np.maximum(0.0, 1.0 - distance_cost(p, head, feet) / far) ** power
 
         return cost
 

@@ -1,0 +1,160 @@
+"""Human-aware planner: limits, collisions, human-awareness, failures, latency model."""
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+
+from attn_drake import lwr
+from attn_drake.human import HumanModel
+from attn_drake.systems.planner import HumanAwarePlanner, Planner, PlannerConfig
+from attn_drake.tasks import (
+    FAILED,
+    GIVE,
+    GOAL_CONFIG,
+    GOAL_GRASP,
+    GOAL_HANDOVER,
+    PICK,
+    PLANNING,
+    READY,
+    Goal,
+    PlanRequest,
+)
+
+MODEL = HumanModel()
+Q0 = np.array([0.0, -0.5, 0.0, 1.3, 0.0, -1.3, 0.0])  # StationConfig.initial_q
+# A sweep of the arm across the table, J1 from +0.7 to -0.7 rad.
+QA = np.array([0.7, -1.1, 0.0, 0.8, 0.0, -0.9, 0.0])
+QB = QA * [-1, 1, 1, 1, 1, 1, 1]
+
+
+def _human(hand=None, x=1.5):
+    targets = {"right": np.asarray(hand)} if hand is not None else None
+    pelvis = [x, 0.05, MODEL.standing_pelvis_height]
+    return MODEL.state("alice", pelvis, yaw=np.pi, hand_targets=targets)
+
+
+@pytest.fixture(scope="module")
+def planner():
+    return HumanAwarePlanner()
+
+
+def _check_trajectory(planner, traj):
+    """Limits (exact peaks and 5 ms samples) and collisions (5 ms samples)."""
+    ts = np.arange(0.0, traj.duration, 0.005)
+    q, qd, qdd = (traj.sample(ts, k) for k in range(3))
+    assert np.all(np.abs(q) <= lwr.POSITION_LIMITS)
+    tol = 1 + 1e-6
+    assert np.all(traj.peak(1) <= lwr.PLAN_VELOCITY * tol)
+    assert np.all(traj.peak(2) <= lwr.PLAN_ACCELERATION * tol)
+    assert np.all(np.abs(qd) <= lwr.PLAN_VELOCITY * tol)
+    assert np.all(np.abs(qdd) <= lwr.PLAN_ACCELERATION * tol)
+    assert np.all(planner.scene.configs_free(q))
+
+
+def test_pick_then_give_respect_limits_and_are_collision_free(planner):
+    humans = {"alice": _human(hand=[1.05, 0.15, 1.1])}
+    pick = planner.plan(PlanRequest(1, PICK, "approach", Goal(GOAL_GRASP, "tape_box")), Q0, humans)
+    assert pick.status == READY, pick.reason
+    np.testing.assert_allclose(pick.trajectory.start, Q0, atol=1e-9)
+    _check_trajectory(planner, pick.trajectory)
+    # the tool ends at the grasp: the box centre (0.6, 0.1, 0.8) + the grasp's height offset
+    tool = planner.scene.X_W_tool(pick.trajectory.end).translation()
+    assert np.linalg.norm(tool[:2] - [0.6, 0.1]) < 0.005 and 0.79 < tool[2] < 0.84
+    give = planner.plan(
+        PlanRequest(2, GIVE, "give", Goal(GOAL_HANDOVER, human="alice", hand="right"), "tape_box"),
+        pick.trajectory.end,
+        humans,
+    )
+    assert give.status == READY, give.reason
+    _check_trajectory(planner, give.trajectory)  # with the box carried at its grasp
+    p = np.array(dict(give.info)["transfer_point"])
+    assert np.linalg.norm(p - [0.0, 0.0, 1.06]) <= planner.config.transfer.robot_reach
+    assert dict(give.info)["min_human_clearance"] >= planner.config.collision.human_clearance
+
+
+def test_trrt_cost_below_rrtconnect_with_human_beside_the_straight_route():
+    # The human's hand reaches into the sweep: the straight route is blocked and both planners
+    # go round. With the distance cost dominant (squared, weight 4), T-RRT + cost smoothing
+    # keeps away from the human; RRTConnect + length smoothing hugs the clearance.
+    humans = {"alice": _human(hand=[0.75, 0.0, 1.0], x=1.2)}
+    costs, clearance = {}, {}
+    for algorithm in ("trrt", "rrtconnect"):
+        config = PlannerConfig(
+            algorithm=algorithm, weights=[4.0, 1.0], distance_power=2.0, reach_weight=0.0
+        )
+        p = HumanAwarePlanner(config=config)
+        results = [
+            p.plan(PlanRequest(i, PICK, "x", Goal(GOAL_CONFIG, q=tuple(QB))), QA, humans)
+            for i in range(1, 5)
+        ]
+        assert all(r.status == READY for r in results), [r.reason for r in results]
+        costs[algorithm] = np.mean([r.cost for r in results])
+        clearance[algorithm] = np.mean([dict(r.info)["min_human_clearance"] for r in results])
+    assert costs["trrt"] < costs["rrtconnect"]
+    assert clearance["trrt"] > clearance["rrtconnect"]
+
+
+def test_unreachable_target_fails_with_a_reason(planner):
+    far = PlanRequest(3, PICK, "x", Goal("offset", offset=(1.5, 0.0, 0.0)))
+    r = planner.plan(far, Q0, {})
+    assert r.status == FAILED and r.reason == "no IK for goal" and r.trajectory is None
+    r = planner.plan(PlanRequest(4, PICK, "x", Goal(GOAL_GRASP, "no_such_box")), Q0, {})
+    assert r.status == FAILED and "unknown object" in r.reason
+    # a goal in collision: the elbow folded down into the table
+    r = planner.plan(
+        PlanRequest(5, PICK, "x", Goal(GOAL_CONFIG, q=(0, -1.9, 0, 0, 0, 0, 0))), Q0, {}
+    )
+    assert r.status == FAILED and r.reason == "goal in collision"
+
+
+def test_no_path_within_time_limit():
+    humans = {"alice": _human(hand=[0.75, 0.0, 1.0], x=1.2)}  # blocks the straight sweep
+    p = HumanAwarePlanner(config=PlannerConfig(time_limit_s=1e-6))
+    r = p.plan(PlanRequest(1, PICK, "x", Goal(GOAL_CONFIG, q=tuple(QB))), QA, humans)
+    assert r.status == FAILED and r.reason == "no path within time limit"
+
+
+def test_same_seed_same_plan():
+    humans = {"alice": _human(hand=[0.75, 0.0, 1.0], x=1.2)}
+    request = PlanRequest(7, PICK, "x", Goal(GOAL_CONFIG, q=tuple(QB)))
+    paths = [dict(HumanAwarePlanner().plan(request, QA, humans).info)["path"] for _ in range(2)]
+    np.testing.assert_array_equal(paths[0], paths[1])
+
+
+def _run(latency: str):
+    system = Planner(["alice"], config=PlannerConfig(latency=latency))
+    context = system.CreateDefaultContext()
+    request = PlanRequest(1, PICK, "approach", Goal(GOAL_GRASP, "tape_box"))
+    system.GetInputPort("plan_request").FixValue(context, request)
+    system.GetInputPort("arm_state").FixValue(context, np.concatenate([Q0, np.zeros(7)]))
+    system.GetInputPort("human_alice").FixValue(context, _human())
+    system.GetInputPort("held_by").FixValue(context, {})
+    simulator = Simulator(system, context)
+    log = []
+    for k in range(1, 200):
+        simulator.AdvanceTo(0.01 * k)
+        result = system.GetOutputPort("plan").Eval(context)
+        log.append((context.get_time(), result))
+        if result.status == READY:
+            return log
+    return log
+
+
+def test_leaf_system_instant_latency():
+    log = _run("instant")
+    t, result = log[0]
+    assert result.request_id == 1 and result.status == READY  # after the first update
+
+
+def test_leaf_system_measured_latency():
+    log = _run("measured")
+    t_ready, result = log[-1]
+    assert result.status == READY
+    assert all(r.status == PLANNING and r.request_id == 1 for _, r in log[:-1])
+    # published at the first 10 ms update at or after the planning's wall time
+    assert result.plan_time_s <= t_ready + 1e-9 < result.plan_time_s + 0.02
+
+
+def test_planner_config_validate_names_field():
+    with pytest.raises(ValueError, match="algorithm"):
+        PlannerConfig(algorithm="prm").validate()
