@@ -58,6 +58,9 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram
     tool = builder.AddNamedSystem("tool_position", FramePosition(plant, station.tool_frame))
     builder.Connect(plant.get_body_poses_output_port(), tool.get_input_port())
 
+    for human in humans:
+        if human.config.holding:
+            _place_in_right_hand(plant, station.object_bodies[human.config.holding], human)
     initial_holds = [HoldConfig(h.holding, f"{h.name}/right") for h in scenario.humans if h.holding]
     holder_config = replace(scenario.holder, initial=[*scenario.holder.initial, *initial_holds])
     holder = builder.AddNamedSystem(
@@ -148,6 +151,12 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram
     diagram = builder.Build()
     diagram.set_name("attn_drake")
     return diagram
+
+
+def _place_in_right_hand(plant, body, human) -> None:
+    """An object a human holds from the start begins in that hand, not where the table has it."""
+    initial = human.human_state.Allocate().get_value()
+    plant.SetDefaultFloatingBaseBodyPose(body, RigidTransform(initial.hands["right"]))
 
 
 def _add_loggers(builder, dt, arm_state, behaviors, executive, scaling, spatial, names) -> None:

@@ -103,6 +103,12 @@ def evaluate(diagram, context, scenario: Scenario, signals: dict) -> dict:
             contacts += n
             min_sep = m if np.isnan(min_sep) else min(min_sep, m)
     c = scenario.criteria
+    for name in c.released:
+        key = f"behavior.{name}"
+        results[f"{name} released"] = bool(key in signals and np.any(signals[key][:, 2] > 0.5))
+    if c.alpha_below is not None:
+        alpha = signals["executive"][:, 1] if "executive" in signals else np.array([np.inf])
+        results[f"alpha below {c.alpha_below}"] = bool(np.min(alpha) < c.alpha_below)
     results["robot-human contacts"] = contacts <= c.max_contacts
     if c.min_separation_m is not None:
         results["minimum separation"] = bool(min_sep >= c.min_separation_m)

@@ -63,6 +63,8 @@ class Criteria:
     phases: list[str] = field(default_factory=list)  # successful tasks, in this order
     max_contacts: int = 0  # robot-human geometry contacts allowed
     min_separation_m: float | None = None  # closest robot-human distance allowed
+    released: list[str] = field(default_factory=list)  # behaviours released at some time
+    alpha_below: float | None = None  # the executive's alpha went below this at some time
 
 
 @dataclass
@@ -97,6 +99,9 @@ class Scenario:
         for item in (*self.humans, self.spatial, self.planner, self.time_scaling, self.gripper):
             item.validate()
         self.holder.validate()
+        unknown = sorted(set(self.criteria.released) - set(BEHAVIORS))
+        if unknown:
+            raise ValueError(f"criteria.released: unknown behaviours {unknown}")
         objects = {o.name for o in self.station.objects}
         for name in [*self.criteria.in_basket, *self.criteria.in_gripper, *self.criteria.in_hand]:
             if name not in objects:

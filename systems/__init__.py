@@ -1,1 +1,1 @@
-"""Drake LeafSystems: thin adapters from ports and context state to the pure functions of attn_drake."""
+"""Drake LeafSystems: thin adapters from ports and context state to the pure core."""

@@ -1,2 +1,4 @@
-description: "The station alone: the arm holds its configuration, objects rest on the table"
+description: "The station alone: no behaviour runs, the arm holds its configuration"
 duration: 10.0
+behaviors:
+  enabled: []
