@@ -74,23 +74,29 @@ class Capsules:
 def capsule_distance(x: Capsules, y: Capsules) -> float:
     """Minimal surface distance between two capsule sets (negative when they overlap).
 
-    All pairs at once (Ericson's 5.1.9 with a point capsule given a tiny length): the dot
-    products are small matrix products and the squared distance is expanded in them, which
-    keeps the number of numpy calls, hence the per-cycle cost, low.
+    All pairs at once (Ericson's 5.1.9, as `segment_segment_distance`): every dot product
+    comes out of one Gram matrix and the squared distance is expanded in them, so the call
+    costs a fixed ~35 numpy ufuncs whatever the number of capsules (the per-cycle c_dist(h, r)).
     """
+    n, m = len(x.r), len(y.r)
     d1, d2 = x.b - x.a, y.b - y.a
-    a = np.maximum(np.einsum("ij,ij->i", d1, d1), 1e-12)[:, None]
-    e = np.maximum(np.einsum("ij,ij->i", d2, d2), 1e-12)[None, :]
-    b = d1 @ d2.T
-    ab = x.a @ y.a.T
-    c = np.einsum("ij,ij->i", d1, x.a)[:, None] - d1 @ y.a.T  # d1 . r, r = a0 - b0
-    f = x.a @ d2.T - np.einsum("ij,ij->i", d2, y.a)[None, :]  # d2 . r
-    rr = np.einsum("ij,ij->i", x.a, x.a)[:, None] + np.einsum("ij,ij->i", y.a, y.a) - 2 * ab
-    s = np.clip((b * f - c * e) / np.maximum(a * e - b * b, 1e-12), 0.0, 1.0)
-    t = np.clip((b * s + f) / e, 0.0, 1.0)
-    s = np.clip((t * b - c) / a, 0.0, 1.0)  # re-solve s for the clamped t (no-op if inside)
-    d2_min = rr + s * s * a + t * t * e + 2.0 * (s * c - t * f - s * t * b)
-    return float(np.min(np.sqrt(np.maximum(d2_min, 0.0)) - x.r[:, None] - y.r[None]))
+    P = np.concatenate([x.a, d1])  # (2n, 3)
+    Q = np.concatenate([y.a, d2])  # (2m, 3)
+    G = P @ Q.T
+    ab, a_d2, d1_b, b = G[:n, :m], G[:n, m:], G[n:, :m], G[n:, m:]
+    pp = np.einsum("ij,ij->i", P, P)
+    qq = np.einsum("ij,ij->i", Q, Q)
+    a = np.maximum(pp[n:], 1e-12)[:, None]
+    e = np.maximum(qq[m:], 1e-12)[None, :]
+    c = np.einsum("ij,ij->i", d1, x.a)[:, None] - d1_b  # d1 . r, r = a0 - b0
+    f = a_d2 - np.einsum("ij,ij->i", d2, y.a)[None, :]  # d2 . r
+    rr = pp[:n, None] + qq[None, :m] - 2.0 * ab
+    mx, mn = np.maximum, np.minimum
+    s = mn(mx((b * f - c * e) / mx(a * e - b * b, 1e-12), 0.0), 1.0)
+    t = mn(mx((b * s + f) / e, 0.0), 1.0)
+    s = mn(mx((t * b - c) / a, 0.0), 1.0)  # re-solved for the clamped t (no-op if inside)
+    d2_min = rr + s * (s * a + 2.0 * (c - t * b)) + t * (t * e - 2.0 * f)
+    return float(np.min(np.sqrt(mx(d2_min, 0.0)) - x.r[:, None] - y.r[None]))
 
 
 def lwr_chain(q) -> np.ndarray:

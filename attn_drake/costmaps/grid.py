@@ -75,18 +75,21 @@ class CostGrid:
         return out
 
     def _lookup_point(self, x: list[float]) -> float:
-        inv, cells, lo = 1.0 / self.spacing, self._cells_list, self._lower_list
-        u = [(x[k] - lo[k]) * inv for k in range(3)]
-        if not all(0.0 <= u[k] <= cells[k] for k in range(3)):
+        inv, (nx, ny, nz), (lx, ly, lz) = 1.0 / self.spacing, self._cells_list, self._lower_list
+        u, v, w = (x[0] - lx) * inv, (x[1] - ly) * inv, (x[2] - lz) * inv
+        if not (0.0 <= u <= nx and 0.0 <= v <= ny and 0.0 <= w <= nz):
             if self.far_function is None:
                 return self.far_value
             return float(self.far_function(np.array([x]))[0])
-        i = [min(int(u[k]), cells[k] - 1) for k in range(3)]
-        tx, ty, tz = (u[k] - i[k] for k in range(3))
-        c = self._corners[(i[0] * cells[1] + i[1]) * cells[2] + i[2]].tolist()
-        c = [c[j] + (c[j + 4] - c[j]) * tx for j in range(4)]
-        c = [c[j] + (c[j + 2] - c[j]) * ty for j in range(2)]
-        return c[0] + (c[1] - c[0]) * tz
+        i, j, k = min(int(u), nx - 1), min(int(v), ny - 1), min(int(w), nz - 1)
+        u, v, w = u - i, v - j, w - k
+        c000, c001, c010, c011, c100, c101, c110, c111 = self._corners[
+            (i * ny + j) * nz + k
+        ].tolist()
+        c00, c01 = c000 + (c100 - c000) * u, c001 + (c101 - c001) * u
+        c10, c11 = c010 + (c110 - c010) * u, c011 + (c111 - c011) * u
+        c0, c1 = c00 + (c10 - c00) * v, c01 + (c11 - c01) * v
+        return c0 + (c1 - c0) * w
 
     def _lookup_chunk(self, p: np.ndarray) -> np.ndarray:
         u = ((p - self.lower) * (1.0 / self.spacing)).astype(np.float32)
