@@ -20,8 +20,6 @@ profile is a trapezoid), else after 2/√a; α_s falls symmetrically, so τ adva
 time (`stop_advance`), plus at most one step for the discretisation.
 """
 
-from __future__ import annotations
-
 from dataclasses import dataclass
 
 import numpy as np
@@ -34,7 +32,7 @@ class TimeScalingConfig:
     max_rate: float = 2.0  # r, 1/s: α_s from 1 to 0 in ≥ 0.5 s
     max_accel: float = 8.0  # a, 1/s²
 
-    def validate(self) -> TimeScalingConfig:
+    def validate(self) -> "TimeScalingConfig":
         for name in ("max_rate", "max_accel"):
             value = getattr(self, name)
             if not value > 0.0:

@@ -23,8 +23,6 @@ RRT-Connect, unidirectional mode is RRT with goal bias. Randomness comes only fr
 run that stops on `max_iterations` is reproducible (one stopped by `time_limit_s` may not be).
 """
 
-from __future__ import annotations
-
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
