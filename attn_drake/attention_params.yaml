@@ -40,7 +40,7 @@ receive:
 executive:
   k_new_old: 3
   repeat_cycles: 3          # ours
-  d_go_held: 0.05           # ours
+  d_go_held: 0.03           # ours (<= the Holder's grasp_tolerance)
   grasp_timeout_s: 2.0      # ours
   open_time_s: 0.5          # ours
   handover_timeout_s: 10.0  # ours

@@ -11,7 +11,8 @@ Values not given by the paper (our choices, documented here):
   text of Section 3.1.1 names gamma_tr twice); with beta_tr = 4.5 this maps the far workspace
   3..5 m onto periods 2..10.
 - The executive's repeated-indication filter (3 cycles), the d_go at which an object counts as
-  between the fingers (0.05 m), and the timeouts of the gripper and handover sub-steps.
+  between the fingers (0.03 m, the Holder's grasp tolerance), and the timeouts of the gripper
+  and handover sub-steps.
 """
 
 import dataclasses
@@ -60,7 +61,7 @@ class HandoverParams:
 class ExecutiveParams:
     k_new_old: int = 3  # switch only when p_old - p_new > k_new_old
     repeat_cycles: int = 3  # the switch indication must repeat this many consecutive cycles
-    d_go_held: float = 0.05  # object "between the fingers" (RECEIVE closes the gripper)
+    d_go_held: float = 0.03  # "between the fingers": RECEIVE closes (<= Holder grasp_tolerance)
     grasp_timeout_s: float = 2.0  # close -> held_by == "robot"
     open_time_s: float = 0.5  # time given to the gripper to open
     handover_timeout_s: float = 10.0  # GIVE: human takes; RECEIVE: object between fingers
