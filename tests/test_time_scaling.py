@@ -187,3 +187,10 @@ def test_system_alpha_zero_stops_and_scales_velocity():
     assert abs(progress[0] - tau_cmd - stop_advance(CFG)) <= 2 * DT
     np.testing.assert_allclose(desired[7:], 0.0)
     np.testing.assert_allclose(desired[:7], TRAJ.value(progress[0]))
+
+
+def test_config_loads_from_yaml():
+    from pydrake.common.yaml import yaml_load_typed
+
+    cfg = yaml_load_typed(schema=TimeScalingConfig, data="max_rate: 1.0")
+    assert (cfg.max_rate, cfg.max_accel) == (1.0, 8.0)

@@ -155,3 +155,10 @@ def test_config_validation_names_the_field(field, value):
     cfg = TRRTConfig(**{field: value})
     with pytest.raises(ValueError, match=field):
         cfg.validate()
+
+
+def test_config_loads_from_yaml():
+    from pydrake.common.yaml import yaml_load_typed
+
+    cfg = yaml_load_typed(schema=TRRTConfig, data="step: 0.3\nmax_cost: 2.0\nbidirectional: false")
+    assert (cfg.step, cfg.max_cost, cfg.bidirectional, cfg.goal_bias) == (0.3, 2.0, False, 0.1)
