@@ -101,7 +101,7 @@ class SpatialReasoning(LeafSystem):
         value = assess(
             self._scene,
             context.get_time(),
-            np.asarray(self._arm_state.Eval(context)),
+            np.asarray(self._arm_state.Eval(context))[: lwr.NUM_JOINTS],
             [port.Eval(context) for port in self._humans],
             objects,
             held,

@@ -163,3 +163,16 @@ def test_output_depends_on_state_only(maps):
     system, _ = _run(maps, _human())
     for i in range(system.num_input_ports()):
         assert not system.HasDirectFeedthrough(i, 0)
+
+
+def test_params_validate():
+    with pytest.raises(ValueError, match="period"):
+        SpatialReasoningParams(period=0.0).validate()
+    with pytest.raises(ValueError, match="workspace_z"):
+        SpatialReasoningParams(workspace_z=[1.0, 0.0]).validate()
+    with pytest.raises(ValueError, match="half_size"):
+        PlaceTarget(half_size=[0.1, -0.1]).validate()
+    target = PlaceTarget()
+    assert target.point() == pytest.approx([0.55, -0.40, 0.75 + 0.12 + 0.10])
+    assert target.contains((0.6, -0.35, 0.80)) and not target.contains((0.6, -0.35, 0.95))
+    assert not target.contains((0.75, -0.40, 0.80))  # outside the footprint

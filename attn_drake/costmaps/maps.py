@@ -13,6 +13,7 @@ fraction of H, so this is exact for the model).
 
 from __future__ import annotations
 
+import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -95,8 +96,6 @@ def eye_visibility(p_A: np.ndarray) -> np.ndarray:
 
 def load_costmaps(params: CostmapParams | None = None, directory: Path | None = None) -> Costmaps:
     """All four grids, from the cache when the parameters match, else built and stored."""
-    import time
-
     params = params or CostmapParams()
     params.validate()
     specs = {
