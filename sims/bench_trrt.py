@@ -4,7 +4,8 @@ Configuration space [−2, 2]^7. A slab |q0| < 0.25 separates start and goal exc
 window q1 > 1, q2 < −0.5; 40 seeded random boxes (half-width 0.35) add clutter. The cost is a
 unit Gaussian "human" bump (σ = 0.6) centred in the window, so a good path crosses the window
 away from its centre. Each planner runs on the same seeds; figures are medians, the cost ratio
-is per seed (planner's ∫cost ds / RRT-Connect's), raw and after `smooth`.
+is per seed (planner's ∫cost ds / RRT-Connect's), raw and after `smooth` (by cost for all);
+t/RRTC is the median planning time over RRT-Connect's.
 
     python -m attn_drake.sims.bench_trrt [--runs 20]
 """
@@ -81,20 +82,26 @@ def run(runs: int) -> None:
             )
         results[name] = np.array(rows, dtype=float)
     base = results["RRT-Connect (cost=None)"]
+    t_base = np.median(base[:, 1])
     print(f"{runs} runs per planner, toy 7-D slab+window+40 boxes, Gaussian cost bump")
     print(
-        f"{'planner':26s} {'success':>7s} {'t_plan':>8s} {'iters':>7s} {'cost':>7s} "
-        f"{'ratio':>6s} {'smoothed':>8s} {'ratio':>6s} {'t_smooth':>8s}"
+        f"{'planner':26s} {'success':>7s} {'t_plan':>8s} {'t/RRTC':>6s} {'iters':>7s} "
+        f"{'cost':>7s} {'ratio':>6s} {'smoothed':>8s} {'ratio':>6s} {'t_smooth':>8s}"
     )
     for name, r in results.items():
         ok = r[:, 0] == 1
         both = ok & (base[:, 0] == 1)
         print(
-            f"{name:26s} {ok.mean():7.0%} {np.median(r[:, 1]):8.3f} {np.median(r[:, 5]):7.0f} "
-            f"{np.nanmedian(r[:, 2]):7.3f} {np.median(r[both, 2] / base[both, 2]):6.2f} "
-            f"{np.nanmedian(r[:, 3]):8.3f} {np.median(r[both, 3] / base[both, 3]):6.2f} "
-            f"{np.nanmedian(r[:, 4]):8.3f}"
+            f"{name:26s} {ok.mean():7.0%} {np.median(r[:, 1]):8.3f} "
+            f"{np.median(r[:, 1]) / t_base:6.2f} {np.median(r[:, 5]):7.0f} "
+            f"{_median(r[ok, 2]):7.3f} {_median(r[both, 2] / base[both, 2]):6.2f} "
+            f"{_median(r[ok, 3]):8.3f} {_median(r[both, 3] / base[both, 3]):6.2f} "
+            f"{_median(r[ok, 4]):8.3f}"
         )
+
+
+def _median(x: np.ndarray) -> float:
+    return float(np.median(x)) if x.size else float("nan")
 
 
 def main() -> None:
