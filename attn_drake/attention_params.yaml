@@ -32,11 +32,11 @@ place:
 give:
   beta: 0.8
   gamma: 0.5      # ours
-  d_max: 0.7      # ours
+  d_max: 1.5      # ours: robot reach + human arm reach
 receive:
   beta: 0.75
   gamma: 0.5      # ours
-  d_max: 0.7      # ours
+  d_max: 1.5      # ours: robot reach + human arm reach
 executive:
   k_new_old: 3
   repeat_cycles: 3          # ours

@@ -6,7 +6,9 @@ from a plain dict. The shipped defaults are in `attention_params.yaml` next to t
 
 Values not given by the paper (our choices, documented here):
 - gamma of GIVE/RECEIVE (1/max hand speed: 0.5, i.e. 2 m/s, ISO 13855's arm speed) and their
-  d_max (0.7 m, as PICK's: the hand-tool distance below which the period drops).
+  d_max = 1.5 m: robot reach (0.79 m) + a human arm's reach (~0.7 m), the hand-tool distance
+  within which a handover can happen. (PICK's 0.7 m would leave GIVE at periods 8-10 until
+  the hand is within ~0.3 m of the tool, so it could never win a K_new,old = 3 conflict.)
 - Table 1's gamma_tr = 0.33 is the 1/v_max velocity scale and delta_tr = -11.5 the offset (the
   text of Section 3.1.1 names gamma_tr twice); with beta_tr = 4.5 this maps the far workspace
   3..5 m onto periods 2..10.
@@ -54,7 +56,7 @@ class HandoverParams:
 
     beta: float = 0.8  # weight of the distance term f^1
     gamma: float = 0.5  # 1/max hand speed, per m/s
-    d_max: float = 0.7
+    d_max: float = 1.5
 
 
 @dataclass

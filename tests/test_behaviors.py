@@ -157,14 +157,15 @@ def give_scene(hand_d=0.35, visib=0.2, hands=None, holding="tape_box"):
 
 
 def test_give_period_velocity_and_looking_away():
-    # 1: f1 = 9 * 0.35 / 0.7 + 1 = 5.5, v = 0 -> f2 = 10; 0.8 * 5.5 + 0.2 * 10 = 6.4 -> 6
-    # 2: after 0.06 s at 0.32: v = 0.5 * 0.03 / 0.06 = 0.25, f1 = 5.1143, f2 = 7.75,
-    #    0.8 * 5.1143 + 0.2 * 7.75 = 5.641 -> 5
-    # 3: still at 0.32 (v = 0): 0.8 * 5.1143 + 2 = 6.09 -> 6, looking away: released, alpha -1
-    scenes = [give_scene()] * 6 + [give_scene(0.32)] * 5 + [give_scene(0.32, visib=0.8)]
+    # d_max = 1.5. 1: f1 = 9 * 0.35 / 1.5 + 1 = 3.1, v = 0 -> f2 = 10; 0.8 * 3.1 + 2 = 4.48 -> 4
+    # 2: after 0.04 s at 0.32: v = 0.5 * 0.03 / 0.04 = 0.375, f1 = 2.92, f2 = 6.625,
+    #    0.8 * 2.92 + 0.2 * 6.625 = 3.661 -> 3
+    # 3: still at 0.32 (v = 0): 2.336 + 2 = 4.336 -> 4; looking away: released, alpha -1
+    scenes = [give_scene()] * 4 + [give_scene(0.32)] * 3 + [give_scene(0.32, visib=0.8)]
     fired = run("give", scenes)
-    assert [f.period for f in fired] == [6, 5, 6]
-    assert [f.alpha for f in fired] == [pytest.approx(0.6), pytest.approx(0.5), -1.0]
+    assert [f.clock.t for f in fired] == [1, 5, 8]
+    assert [f.period for f in fired] == [4, 3, 4]
+    assert [f.alpha for f in fired] == [pytest.approx(0.4), pytest.approx(0.3), -1.0]
     assert all(f.released for f in fired)
     assert fired[0].target == Target(human="bob", hand="right", object="tape_box")
     assert fired[0].sigma == (1.8, 0.2, 0.35, 0.3, 0.0)
@@ -191,9 +192,9 @@ def test_receive():
     a = Assessment(
         humans=(human(0.9, 0.4, hands=(hand,)),), objects=(ObjectAssessment("cup", d_go=0.36),)
     )
-    # 0.75 * 5.5 + 0.25 * 10 = 6.625 -> 6
+    # f1 = 9 * 0.35 / 1.5 + 1 = 3.1; 0.75 * 3.1 + 0.25 * 10 = 4.825 -> 4
     s = first("receive", a)
-    assert (s.period, s.released, s.alpha) == (6, True, pytest.approx(0.6))
+    assert (s.period, s.released, s.alpha) == (4, True, pytest.approx(0.4))
     assert s.target == Target(human="bob", hand="right", object="cup")
     assert s.sigma[4] == 0.36
     not_visible = Assessment(humans=(human(0.9, 0.4, visib=0.9, hands=(hand,)),))
