@@ -368,3 +368,36 @@ def test_pick_then_give_closed_loop():
     records = [(r.task, r.success, r.reason) for r in world.state.phases]
     assert records == [(PICK, True, "done"), (GIVE, True, "done")]
     assert world.state.phases[0].start_s == 0.03  # released at cycle 1, repeated 3 cycles
+
+
+def _place_then_human(d_gt, cycles=80):
+    """Real behaviours: the robot carries the box (d_gt fixed, plan never ready) and bob
+    arrives at cycle 50 holding out a free hand 0.6 m from the tool. Returns task per cycle."""
+    behaviors = [make_behavior(n, AttentionParams()) for n in BEHAVIORS]
+    statuses = {b.name: b.initial_status() for b in behaviors}
+    state, tasks = ExecutiveState(), []
+    hand = HandAssessment("right", c_dist_rt=0.6, c_reach_ht=0.3, offering=True)
+    bob = HumanAssessment(
+        "bob", tracked=True, c_dist_rp=1.6, c_dist_hr=1.0, c_visib_hr=0.2, hands=(hand,)
+    )
+    box = ObjectAssessment("tape_box", d_go=0.0, c_reach_ro=0.2, held_by="robot")
+    for k in range(1, cycles + 1):
+        humans = (bob,) if k >= 50 else ()
+        a = Assessment(humans=humans, objects=(box,), holding="tape_box", d_gt=d_gt)
+        for b in behaviors:
+            statuses[b.name] = behavior_step(b, AttentionalClock(), statuses[b.name], a)
+        state, _ = EX.step(state, statuses, a, None, IDLE_PROGRESS, k * 0.01)
+        tasks.append(state.task)
+    return tasks, statuses
+
+
+def test_place_to_give_with_real_behaviour_levels():
+    # PLACE at d_gt = 0.7: level 10. GIVE (activations at 1, 11, ..., 51): hand at 0.6 m,
+    # f1 = 9 * 0.6 / 1.5 + 1 = 4.6, 0.8 * 4.6 + 0.2 * 10 = 5.68 -> 5. Gap 5 > 3, indicated at
+    # cycles 51, 52, 53 -> switch at 53.
+    tasks, statuses = _place_then_human(0.7)
+    assert statuses["give"].level == 5
+    assert tasks.index(PLACE) == 2 and tasks.index(GIVE) == 52
+    # At d_gt = 0.5 PLACE's level is 7 (9 * 0.5 / 0.7 + 1 = 7.43): gap 2, PLACE is kept.
+    tasks, _ = _place_then_human(0.5)
+    assert GIVE not in tasks and tasks[-1] == PLACE
