@@ -10,7 +10,8 @@ Decisions:
 - Fingers are planned wide open (`CollisionConfig.finger_opening` each), the conservative
   shape, also between the fingers of a grasp.
 - A held object becomes collision shapes added to the gripper palm at its grasp pose
-  (`AddCollisionShapeToBody`, so it is filtered against the fingers like the palm); its free
+  (`AddCollisionShapeToBody`, so it is filtered against the fingers like the palm), shrunk
+  by `HELD_MARGIN` so that lifting it off the table does not start in contact; its free
   body is parked far below the floor, where nothing is checked against it.
 - Humans are not plant bodies: the arm's capsules (`attn_drake.geometry`: links from
   `attn_drake.lwr.fk`, the gripper, and a sphere bounding the held object) are checked against
@@ -42,6 +43,17 @@ from attn_drake.human import HumanState
 from attn_drake.systems.station import StationConfig, make_parser
 
 PARKED = RigidTransform([0.0, 0.0, -10.0])  # where a held object's free body waits
+HELD_MARGIN = 0.005  # a held object's shapes shrink by this (metres) on every side
+
+
+def _shrunk(shape, margin: float):
+    """`shape` shrunk by `margin` on every side (box, cylinder; others unchanged), so that
+    an object just grasped where it rests is not in contact with its support."""
+    if isinstance(shape, Box):
+        return Box(*(np.asarray(shape.size()) - 2 * margin))
+    if isinstance(shape, Cylinder):
+        return Cylinder(shape.radius() - margin, shape.length() - 2 * margin)
+    return shape
 
 
 @dataclass
@@ -123,6 +135,7 @@ class PlanningScene:
         self.X_palm_tool = self.tool_frame.GetFixedPoseInBodyFrame()
         self._shapes = {name: self._collision_shapes(body) for name, body in self.objects.items()}
         self.humans: list[Capsules] = []
+        self.all_humans: list[Capsules] = []
         self.held: str | None = None
         self.X_tool_held = RigidTransform()
         self.held_radius = 0.0
@@ -190,11 +203,9 @@ class PlanningScene:
         kept, the others cannot constrain any configuration."""
         shoulder = self.X_WB.translation() + lwr.JOINT_ORIGINS[1]
         reach = lwr.REACH + lwr.FLANGE_TO_TOOL + 0.3 + self.config.human_clearance
+        self.all_humans = [human_capsules(h) for h in humans if h.tracked]
         self.humans = []
-        for h in humans:
-            if not h.tracked:
-                continue
-            caps = human_capsules(h)
+        for caps in self.all_humans:
             d = segment_segment_distance(shoulder, shoulder, caps.a, caps.b) - caps.r
             if np.min(d) < reach:
                 self.humans.append(caps)
@@ -213,7 +224,8 @@ class PlanningScene:
         self._held_return = self.object_pose(name)
         X_palm_object = self.X_palm_tool @ X_tool_object
         for shape, X_OG in self._shapes[name]:
-            self.checker.AddCollisionShapeToBody("held", self.palm, shape, X_palm_object @ X_OG)
+            shrunk = _shrunk(shape, HELD_MARGIN)
+            self.checker.AddCollisionShapeToBody("held", self.palm, shrunk, X_palm_object @ X_OG)
         self.plant.SetFreeBodyPose(self.context, self.objects[name], PARKED)
         self.base_q = self.plant.GetPositions(self.context)
         self.held, self.X_tool_held = name, X_tool_object
@@ -236,14 +248,16 @@ class PlanningScene:
             r = np.append(r, self.held_radius)
         return a, b, r
 
-    def human_clearance(self, qs: np.ndarray) -> np.ndarray:
-        """Smallest surface distance (N,) between the arm and any human (inf without humans)."""
+    def human_clearance(self, qs: np.ndarray, everyone: bool = False) -> np.ndarray:
+        """Smallest surface distance (N,) between the arm and the humans it can come near (all
+        tracked humans with `everyone`); inf without humans."""
         qs = np.atleast_2d(qs)
         out = np.full(len(qs), np.inf)
-        if not self.humans:
+        humans = self.all_humans if everyone else self.humans
+        if not humans:
             return out
         a, b, r = self.robot_capsules(qs)
-        for h in self.humans:
+        for h in humans:
             d = segment_segment_distance(
                 a[:, :, None], b[:, :, None], h.a[None, None], h.b[None, None]
             )

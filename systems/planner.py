@@ -131,14 +131,20 @@ class PlanFailure(Exception):
 class HumanAwarePlanner:
     """Goal resolution, T-RRT / RRTConnect, smoothing, timing and checks on a PlanningScene."""
 
-    def __init__(self, station: StationConfig | None = None, config: PlannerConfig | None = None):
+    def __init__(
+        self,
+        station: StationConfig | None = None,
+        config: PlannerConfig | None = None,
+        costmaps=None,
+    ):
+        """`costmaps`: an `attn_drake.costmaps.maps.Costmaps` to share (default: loaded)."""
         self.config = config or PlannerConfig()
         self.config.validate()
         self.scene = PlanningScene(station, self.config.collision)
         self.goals = GoalSolver(self.scene, self.config.grasp)
         self.lower, self.upper = -lwr.POSITION_LIMITS, lwr.POSITION_LIMITS
         self.grasps: dict[str, RigidTransform] = {}  # object -> X_tool_object of its grasp
-        self._reach = None
+        self._reach = costmaps
         if self.config.reach_weight > 0.0:
             self._human_reach()  # load the grids now, not inside the first GIVE
 
@@ -285,8 +291,9 @@ class HumanAwarePlanner:
             return direct
         return direct if path_cost(direct, cost) <= path_cost(path, cost) else path
 
-    def timed(self, path: np.ndarray) -> JointTrajectory:
-        """Timed trajectory through `path`, stopping at via points where the spline collides."""
+    def timed(self, path: np.ndarray) -> tuple[JointTrajectory, np.ndarray]:
+        """Timed trajectory through `path`, stopping at via points where the spline collides,
+        and its samples every `check_dt` (all checked free)."""
         stops = {0, len(path) - 1}
         while True:
             cuts = sorted(stops)
@@ -301,8 +308,10 @@ class HumanAwarePlanner:
             qs = traj.sample(np.minimum(ts, traj.duration))
             bad = np.flatnonzero(~self.scene.configs_free(qs))
             interior = [i for i in range(1, len(path) - 1) if i not in stops]
-            if len(bad) == 0 or not interior:
-                return traj
+            if len(bad) == 0:
+                return traj, qs
+            if not interior:  # the polyline itself, sampled between its edge checks
+                raise PlanFailure("timed trajectory in collision")
             d = np.linalg.norm(path[interior][:, None] - qs[bad][None], axis=2).min(axis=1)
             stops.add(interior[int(np.argmin(d))])
 
@@ -341,12 +350,15 @@ class HumanAwarePlanner:
             path = self._direct_if_cheaper(path, cost)
             if problem.tail is not None:
                 path = np.vstack([path, problem.tail])
-            traj = self.timed(path)
+            traj, samples = self.timed(path)
             info = problem.info + (
                 ("path", path),
                 ("search_time_s", outcome.time_s),
                 ("human_aware", problem.cost is not None),
-                ("min_human_clearance", float(np.min(scene.human_clearance(path)))),
+                (
+                    "min_human_clearance",
+                    float(np.min(scene.human_clearance(samples, everyone=True))),
+                ),
             )
             value = path_cost(path, problem.cost) if problem.cost is not None else 0.0
             if problem.cost is not None:

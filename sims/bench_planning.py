@@ -1,0 +1,207 @@
+"""Planning benchmark (paper Table 2, Figure 10): pick then give, T-RRT against OMPL RRTConnect.
+
+Each seeded trial draws a layout: the tape box on the table (x 0.50-0.70, y -0.05-0.30, at
+least 0.12 m from the cube and the bottle), a
+human across the table (x 1.30-1.70, y -0.30-0.40, facing the robot ±0.3 rad, right hand
+either down or reaching toward the table) and, in every other trial ("cluttered", Fig. 10b),
+two or three box obstacles on the table away from the tape box and the basket. Both planners
+solve the same two requests on the same planning scene: PICK (grasp the box from the home
+configuration) and GIVE (hand it over at the transfer point of the human's right hand, from
+the grasp). Figures: planning time (wall, mean/min/max/std) per phase, success rate (both
+phases READY), eq.-(19) path cost (integral) and mechanical work, minimum clearance to the
+human along the timed trajectory, execution time at full speed; and T-RRT / RRTConnect
+ratios over the trials both planners solved.
+
+    python -m attn_drake.sims.bench_planning --trials 53 --json out/bench_planning.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from attn_drake.human import HumanModel
+from attn_drake.systems.planner import HumanAwarePlanner, PlannerConfig
+from attn_drake.systems.station import TABLE_TOP_Z, ObstacleConfig, StationConfig
+from attn_drake.tasks import GIVE, GOAL_GRASP, GOAL_HANDOVER, PICK, READY, Goal, PlanRequest
+
+ALGORITHMS = ("trrt", "rrtconnect")
+PHASES = ("pick", "give")
+METRICS = ("plan_time_s", "cost", "mechanical_work", "min_human_clearance", "execution_s")
+
+
+def layout(trial: int, seed: int) -> tuple[StationConfig, object, bool]:
+    """Station (box, obstacles), human and whether the layout is cluttered, for a trial."""
+    rng = np.random.default_rng([seed, trial])
+    station = StationConfig()
+    others = [np.array(o.xyz[:2]) for o in station.objects[1:]]
+    while True:  # the tape box, clear of the cube and the bottle
+        box = np.array([rng.uniform(0.50, 0.70), rng.uniform(-0.05, 0.30), TABLE_TOP_Z + 0.05])
+        if min(np.linalg.norm(box[:2] - p) for p in others) >= 0.12:
+            break
+    station.objects[0].xyz = box.tolist()
+    cluttered = trial % 2 == 1
+    placed = [box[:2], np.array(station.basket_xyz[:2]), *others]
+    while cluttered and len(station.obstacles) < 2 + trial % 4 // 2:
+        xy = np.array([rng.uniform(0.40, 0.90), rng.uniform(-0.25, 0.50)])
+        if min(np.linalg.norm(xy - p) for p in placed) < 0.15:
+            continue
+        size = [rng.uniform(0.05, 0.10), rng.uniform(0.05, 0.10), rng.uniform(0.12, 0.30)]
+        z = TABLE_TOP_Z + size[2] / 2
+        station.obstacles.append(ObstacleConfig(f"obstacle{len(placed)}", size, [*xy, z]))
+        placed.append(xy)
+    model = HumanModel()
+    x, y = rng.uniform(1.30, 1.70), rng.uniform(-0.30, 0.40)
+    yaw = np.pi + rng.uniform(-0.3, 0.3)
+    hand = None
+    if rng.random() < 0.5:
+        hand = {"right": np.array([x - 0.45, y - 0.15, 1.05])}
+    human = model.state("human", [x, y, model.standing_pelvis_height], yaw=yaw, hand_targets=hand)
+    return station, human, cluttered
+
+
+def run_trial(trial: int, seed: int, costmaps) -> dict:
+    """Both planners on one layout: {algorithm: {phase: metrics or None}}."""
+    station, human, cluttered = layout(trial, seed)
+    humans = {"human": human}
+    out = {"cluttered": cluttered}
+    for algorithm in ALGORITHMS:
+        config = PlannerConfig(algorithm=algorithm, seed=seed)
+        planner = HumanAwarePlanner(station, config, costmaps=costmaps)
+        q0 = np.array(station.initial_q)
+        pick = planner.plan(
+            PlanRequest(1, PICK, "approach", Goal(GOAL_GRASP, "tape_box")), q0, humans
+        )
+        results = {"pick": pick}
+        if pick.status == READY:
+            goal = Goal(GOAL_HANDOVER, human="human", hand="right")
+            request = PlanRequest(2, GIVE, "give", goal, holding="tape_box")
+            results["give"] = planner.plan(request, pick.trajectory.end, humans)
+        out[algorithm] = {phase: _metrics(results.get(phase)) for phase in PHASES}
+    return out
+
+
+def _metrics(result) -> dict | None:
+    if result is None:
+        return None
+    info = dict(result.info)
+    m = {"status": result.status, "reason": result.reason, "plan_time_s": result.plan_time_s}
+    if result.status == READY:
+        m.update(
+            cost=result.cost,
+            mechanical_work=info.get("mechanical_work", 0.0),
+            min_human_clearance=info["min_human_clearance"],
+            execution_s=result.trajectory.duration,
+            grasp=info.get("grasp"),
+        )
+    return m
+
+
+def _stats(values: list[float]) -> dict:
+    v = np.asarray(values, dtype=float)
+    if v.size == 0:
+        return {"mean": None, "min": None, "max": None, "std": None, "n": 0}
+    return {"mean": v.mean(), "min": v.min(), "max": v.max(), "std": v.std(), "n": int(v.size)}
+
+
+def summarise(trials: list[dict]) -> dict:
+    summary = {}
+    for alg in ALGORITHMS:
+        s = {}
+        ok = [t for t in trials if all((t[alg][p] or {}).get("status") == READY for p in PHASES)]
+        s["success_rate"] = len(ok) / len(trials)
+        for phase in PHASES:
+            done = [t[alg][phase] for t in trials if (t[alg][phase] or {}).get("status") == READY]
+            s[phase] = {m: _stats([d[m] for d in done]) for m in METRICS}
+            tried = [t[alg][phase] for t in trials if t[alg][phase] is not None]
+            s[phase]["plan_time_s"] = _stats([d["plan_time_s"] for d in tried])
+            s[phase]["failures"] = sorted({d["reason"] for d in tried if d["status"] != READY})
+        summary[alg] = s
+    both = [
+        t for t in trials
+        if all((t[a][p] or {}).get("status") == READY for a in ALGORITHMS for p in PHASES)
+    ]  # fmt: skip
+
+    def total(alg, metric):
+        return float(sum(t[alg][p][metric] for t in both for p in PHASES))
+
+    def ratio(metric):
+        den = total("rrtconnect", metric)
+        return total("trrt", metric) / den if den > 0 else None
+
+    summary["ratio"] = {
+        "paired_trials": len(both),
+        "cost_trrt_over_rrtconnect": ratio("cost"),
+        "work_trrt_over_rrtconnect": ratio("mechanical_work"),
+        "execution_trrt_over_rrtconnect": ratio("execution_s"),
+        "plan_time_trrt_over_rrtconnect": ratio("plan_time_s"),
+        "clearance_trrt_over_rrtconnect": (
+            _mean_clearance(both, "trrt") / _mean_clearance(both, "rrtconnect") if both else None
+        ),
+    }  # fmt: skip
+    return summary
+
+
+def _mean_clearance(trials: list[dict], alg: str) -> float:
+    return float(np.mean([min(t[alg][p]["min_human_clearance"] for p in PHASES) for t in trials]))
+
+
+def _print(summary: dict, n: int) -> None:
+    print(f"planning benchmark, {n} trials (pick then give; half cluttered)")
+    for alg in ALGORITHMS:
+        s = summary[alg]
+        print(f"\n{alg}: success {100 * s['success_rate']:.1f} %")
+        for phase in PHASES:
+            print(f"  {phase}: failures {s[phase]['failures']}")
+            for m in METRICS:
+                st = s[phase][m]
+                if st["n"]:
+                    print(
+                        f"    {m:20s} mean {st['mean']:.3f}  min {st['min']:.3f}  "
+                        f"max {st['max']:.3f}  std {st['std']:.3f}  (n={st['n']})"
+                    )
+    print("\nratios T-RRT / RRTConnect:")
+    for k, v in summary["ratio"].items():
+        print(f"  {k}: {v if v is None or isinstance(v, int) else round(float(v), 3)}")
+
+
+def _flat(d: dict, prefix: str = "") -> dict:
+    out = {}
+    for k, v in d.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, dict):
+            out.update(_flat(v, key + "."))
+        else:
+            out[key] = v.item() if isinstance(v, np.generic) else v
+    return out
+
+
+def main(argv: list[str] | None = None) -> dict:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--trials", type=int, default=53)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--json", type=Path, default=None)
+    args = parser.parse_args(argv)
+    from attn_drake.costmaps.maps import load_costmaps
+
+    costmaps = load_costmaps()
+    trials = []
+    for k in range(args.trials):
+        trials.append(run_trial(k, args.seed, costmaps))
+        print(f"trial {k + 1}/{args.trials}", file=sys.stderr, flush=True)
+    summary = summarise(trials)
+    _print(summary, args.trials)
+    if args.json is not None:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        flat = _flat(summary)
+        flat["trials"] = args.trials
+        args.json.write_text(json.dumps(flat, indent=1, default=str))
+    return summary
+
+
+if __name__ == "__main__":
+    main()
