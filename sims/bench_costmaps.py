@@ -8,6 +8,7 @@ reachability build <= 60 s).
 from __future__ import annotations
 
 import argparse
+import os
 import tempfile
 import time
 from pathlib import Path
@@ -20,12 +21,13 @@ from attn_drake.costmaps.reach import human_reachability, robot_reachability
 
 
 def _rate(fn, pts: np.ndarray, repeat: int = 3) -> float:
-    """Best points per second of fn(pts) over `repeat` runs."""
+    """Best points per CPU second of fn(pts) over `repeat` runs (CPU time: the machine may be
+    shared, and wall time then counts other processes' turns)."""
     best = np.inf
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         fn(pts)
-        best = min(best, time.perf_counter() - t0)
+        best = min(best, time.process_time() - t0)
     return len(pts) / best
 
 
@@ -36,6 +38,7 @@ def main(argv: list[str] | None = None) -> dict:
     args = parser.parse_args(argv)
     params = CostmapParams()
     out = {}
+    print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; rates per CPU second")
     if args.build:
         with tempfile.TemporaryDirectory() as tmp:
             t_cpu = time.process_time()
@@ -74,9 +77,9 @@ def main(argv: list[str] | None = None) -> dict:
         ("robot_reach", maps.robot_reach, lambda p: robot_reachability(p, params.robot)),
     ]:
         pts = rng.uniform(grid.lower, grid.upper, (4000, 3))
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         ex = exact(pts)
-        t_exact = time.perf_counter() - t0
+        t_exact = time.process_time() - t0
         gv = grid.lookup(pts)
         both = (ex < 1.0) & (gv < 1.0)
         err = np.abs(gv - ex)[both]
@@ -84,7 +87,8 @@ def main(argv: list[str] | None = None) -> dict:
         print(
             f"error {name:12s} vs exact: |err| median {np.median(err):.4f} "
             f"p95 {np.percentile(err, 95):.4f} (both reachable, {both.sum()} pts); "
-            f"K=0.5 decisions differing {100 * flips:.2f} %; exact {len(pts) / t_exact:.0f} pts/s"
+            f"K=0.5 decisions differing {100 * flips:.2f} %; "
+            f"exact {len(pts) / t_exact:.0f} pts/s CPU"
         )
     return out
 

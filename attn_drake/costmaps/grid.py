@@ -64,7 +64,7 @@ class CostGrid:
     def upper(self) -> np.ndarray:
         return self.lower + self.spacing * (np.array(self.values.shape) - 1)
 
-    def lookup(self, p: np.ndarray, chunk: int = 20000) -> np.ndarray:
+    def lookup(self, p: np.ndarray, chunk: int = 8192) -> np.ndarray:
         """Trilinear interpolation at agent-frame points p (N, 3); outside -> far value."""
         p = np.atleast_2d(np.asarray(p, dtype=float))
         if len(p) <= 8:  # per-cycle queries: plain floats beat ~25 numpy calls
@@ -93,15 +93,19 @@ class CostGrid:
 
     def _lookup_chunk(self, p: np.ndarray) -> np.ndarray:
         u = ((p - self.lower) * (1.0 / self.spacing)).astype(np.float32)
-        inside = np.all((u >= 0.0) & (u <= self._cells), axis=1)
+        # Usually every point is inside: two reductions decide that; rows only when not.
+        all_inside = u.min() >= 0.0 and bool(np.all(u.max(axis=0) <= self._cells))
+        inside = None if all_inside else np.all((u >= 0.0) & (u <= self._cells), axis=1)
         np.clip(u, 0.0, self._cells - 1e-3, out=u)
         i = u.astype(np.int32)
         t = u - i
-        c = self._corners[i @ self._strides].reshape(-1, 2, 4)  # corner order (dx, dy, dz)
+        sx, sy, _ = self._strides
+        idx = i[:, 0] * sx + i[:, 1] * sy + i[:, 2]
+        c = np.take(self._corners, idx, axis=0).reshape(-1, 2, 4)  # corner order (dx, dy, dz)
         c = (c[:, 0] + (c[:, 1] - c[:, 0]) * t[:, 0, None]).reshape(-1, 2, 2)
         c = c[:, 0] + (c[:, 1] - c[:, 0]) * t[:, 1, None]
         out = (c[:, 0] + (c[:, 1] - c[:, 0]) * t[:, 2]).astype(float)
-        if not inside.all():
+        if inside is not None:
             if self.far_function is None:
                 out[~inside] = self.far_value
             else:
