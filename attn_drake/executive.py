@@ -24,6 +24,8 @@ Decisions (our readings):
 - A motion sub-step is done when the plan of the current request is READY, a later cycle
   reports `done` and the progress duration matches the trajectory's (so a stale `done` of the
   previous trajectory is not taken). FAILED ends the task with the planner's reason.
+- The handover waits (GIVE: the human takes; RECEIVE: the object comes between the fingers)
+  fail at once with "human withdrew" when the human is lost or stops offering that hand.
 - Success checks at the end: PICK and RECEIVE hold the object, PLACE finds it `placed`.
 - Outside a task the gripper is closed exactly when the robot holds an object.
 """
@@ -294,9 +296,17 @@ class Executive:
             timeout, reason = self.ex.handover_timeout_s, "object not between the fingers"
         if done:
             return self._next(state, a, t)
+        if state.step in ("wait_take", "wait_object") and not self._offering(state.target, a):
+            return self._end(state, a, t, False, "human withdrew")
         if timeout is not None and waited >= timeout:
             return self._end(state, a, t, False, reason)
         return state
+
+    def _offering(self, target: Target, a: Assessment) -> bool:
+        """The task's human is tracked and still holds out the task's hand."""
+        human = a.human(target.human)
+        hand = human.hand(target.hand) if human is not None and human.tracked else None
+        return hand is not None and hand.offering
 
     def _run_motion(self, state, a, plan, progress, t) -> ExecutiveState:
         if plan is None or plan.request_id != state.request.request_id:

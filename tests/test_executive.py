@@ -49,9 +49,12 @@ def statuses(*items):
     return dict(items)
 
 
-def scene(holding=None, held_by=None, d_go=0.3, placed=False, obj="tape_box"):
+BOB_OFFERS = HumanAssessment("bob", tracked=True, hands=(HandAssessment("right", offering=True),))
+
+
+def scene(holding=None, held_by=None, d_go=0.3, placed=False, obj="tape_box", humans=()):
     o = ObjectAssessment(obj, d_go=d_go, c_reach_ro=0.2, held_by=held_by, placed=placed)
-    return Assessment(objects=(o,), holding=holding)
+    return Assessment(objects=(o,), holding=holding, humans=humans)
 
 
 class Driver:
@@ -156,7 +159,7 @@ def test_alpha_min_and_avoid_bypass():
 
 def giving():
     d = Driver()
-    a = scene(holding="tape_box", held_by="robot", d_go=0.0)
+    a = scene(holding="tape_box", held_by="robot", d_go=0.0, humans=(BOB_OFFERS,))
     d.step(statuses(st("give", 5, 0.5, BOB)), a, n=3)
     d.step(statuses(st("give", 5, 0.5, BOB)), a, d.ready())
     assert d.state.task == GIVE and d.out.alpha == 0.5
@@ -251,15 +254,15 @@ def test_give_sequence():
 def test_receive_sequence_then_place():
     d = Driver()
     s = statuses(st("receive", 4, 0.4, CUP))
-    offered = scene(held_by="bob/right", d_go=0.4, obj="cup")
+    offered = scene(held_by="bob/right", d_go=0.4, obj="cup", humans=(BOB_OFFERS,))
     d.step(s, offered, n=3)
     assert d.state.task == RECEIVE and d.out.grip == 0.0
     assert d.out.plan_request.goal.kind == GOAL_HANDOVER and d.out.plan_request.holding is None
     d.finish_motion(s, offered)
     assert d.state.step == "wait_object"
-    d.step(s, scene(held_by="bob/right", d_go=0.08, obj="cup"))
+    d.step(s, scene(held_by="bob/right", d_go=0.08, obj="cup", humans=(BOB_OFFERS,)))
     assert d.state.step == "wait_object"
-    between = scene(held_by="bob/right", d_go=0.03, obj="cup")
+    between = scene(held_by="bob/right", d_go=0.03, obj="cup", humans=(BOB_OFFERS,))
     d.step(s, between)
     assert (d.state.step, d.out.grip) == ("close", 1.0)
     held = scene(holding="cup", held_by="robot", d_go=0.0, obj="cup")
@@ -289,6 +292,19 @@ def test_place_sequence_checks_placed():
     d.step(s, scene(), n=50)
     d.finish_motion(s, scene())
     assert d.state.phases[-1].reason == "object not in the place target"
+
+
+def test_handover_wait_fails_when_human_withdraws():
+    d, a = giving()
+    s = statuses(st("give", 5, 0.5, BOB))
+    d.step(s, a, d.ready(), RUNNING)
+    d.step(s, a, d.ready(), DONE)
+    d.step(s, a, n=100)
+    assert d.state.step == "wait_take"  # still offering: keeps waiting
+    withdrawn = HumanAssessment("bob", tracked=True, hands=(HandAssessment("right"),))
+    d.step(s, scene(holding="tape_box", held_by="robot", d_go=0.0, humans=(withdrawn,)))
+    r = d.state.phases[-1]
+    assert (d.state.task, r.task, r.reason, d.out.grip) == (IDLE, GIVE, "human withdrew", 1.0)
 
 
 def test_rules():
