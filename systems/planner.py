@@ -23,7 +23,8 @@ Decisions:
 - Timed trajectory in collision (the spline leaves the checked polyline near a via point):
   the trajectory is split at the via point nearest the collision and comes to rest there
   (the unsmoothed corner), repeated; at worst every via point is a stop, the polyline itself.
-- Each request is seeded with (`seed`, request_id): runs are reproducible.
+- Each request is seeded with (`seed`, request_id): runs are reproducible unless a time
+  limit (`time_limit_s` of the search, `smoothing_time_s` cap) cuts a loop short.
 - Latency `instant`: the result is published at the next 10 ms cycle; `measured`: only once
   the wall time the planning took has elapsed in simulated time (PLANNING until then).
 """
@@ -75,7 +76,7 @@ class PlannerConfig:
     algorithm: str = "trrt"
     latency: str = "instant"
     time_limit_s: float = 2.0  # path search
-    smoothing_time_s: float = 0.05
+    smoothing_time_s: float = 1.0  # a cap only: the iteration counts bound smoothing
     shortcut_iterations: int = 30
     perturb_iterations: int = 30
     seed: int = 0

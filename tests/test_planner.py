@@ -74,13 +74,22 @@ def test_pick_then_give_respect_limits_and_are_collision_free(planner):
 
 def test_trrt_cost_below_rrtconnect_with_human_beside_the_straight_route():
     # The human's hand reaches into the sweep: the straight route is blocked and both planners
-    # go round. With the distance cost dominant (squared, weight 4), T-RRT + cost smoothing
-    # keeps away from the human; RRTConnect + length smoothing hugs the clearance.
+    # go round. With the distance cost dominant (squared, weight 4) and the same smoothing
+    # budget (100 shortcuts + 100 perturbations; by cost for T-RRT, by length for RRTConnect,
+    # which has no cost), T-RRT keeps away from the human, RRTConnect hugs the clearance.
+    # Iteration-bound (30 s time limits never hit): deterministic.
     humans = {"alice": _human(hand=[0.75, 0.0, 1.0], x=1.2)}
     costs, clearance = {}, {}
     for algorithm in ("trrt", "rrtconnect"):
         config = PlannerConfig(
-            algorithm=algorithm, weights=[4.0, 1.0], distance_power=2.0, reach_weight=0.0
+            algorithm=algorithm,
+            weights=[4.0, 1.0],
+            distance_power=2.0,
+            reach_weight=0.0,
+            time_limit_s=30.0,
+            smoothing_time_s=30.0,
+            shortcut_iterations=100,
+            perturb_iterations=100,
         )
         p = HumanAwarePlanner(config=config)
         results = [
@@ -91,7 +100,7 @@ def test_trrt_cost_below_rrtconnect_with_human_beside_the_straight_route():
         costs[algorithm] = np.mean([r.cost for r in results])
         clearance[algorithm] = np.mean([dict(r.info)["min_human_clearance"] for r in results])
     assert costs["trrt"] < costs["rrtconnect"]
-    assert clearance["trrt"] > clearance["rrtconnect"]
+    assert clearance["trrt"] > 2.0 * clearance["rrtconnect"]
 
 
 def test_unreachable_target_fails_with_a_reason(planner):
@@ -117,7 +126,11 @@ def test_no_path_within_time_limit():
 def test_same_seed_same_plan():
     humans = {"alice": _human(hand=[0.75, 0.0, 1.0], x=1.2)}
     request = PlanRequest(7, PICK, "x", Goal(GOAL_CONFIG, q=tuple(QB)))
-    paths = [dict(HumanAwarePlanner().plan(request, QA, humans).info)["path"] for _ in range(2)]
+    config = PlannerConfig(time_limit_s=30.0, smoothing_time_s=30.0)  # iteration-bound
+    paths = [
+        dict(HumanAwarePlanner(config=config).plan(request, QA, humans).info)["path"]
+        for _ in range(2)
+    ]
     np.testing.assert_array_equal(paths[0], paths[1])
 
 
