@@ -1,16 +1,16 @@
 """Planning benchmark (paper Table 2, Figure 10): pick then give, T-RRT against OMPL RRTConnect.
 
 Each seeded trial draws a layout: the tape box on the table (x 0.50-0.70, y -0.05-0.30, at
-least 0.12 m from the cube and the bottle), a
-human across the table (x 1.30-1.70, y -0.30-0.40, facing the robot ±0.3 rad, right hand
-either down or reaching toward the table) and, in every other trial ("cluttered", Fig. 10b),
-two or three box obstacles on the table away from the tape box and the basket. Both planners
-solve the same two requests on the same planning scene: PICK (grasp the box from the home
-configuration) and GIVE (hand it over at the transfer point of the human's right hand, from
-the grasp). Figures: planning time (wall, mean/min/max/std) per phase, success rate (both
-phases READY), eq.-(19) path cost (integral) and mechanical work, minimum clearance to the
-human along the timed trajectory, execution time at full speed; and T-RRT / RRTConnect
-ratios over the trials both planners solved.
+least 0.12 m from the cube and the bottle), a human across the table (x 1.30-1.70,
+y -0.30-0.40, facing the robot ±0.3 rad, right hand either down or reaching toward the table)
+and, in every other trial ("cluttered", Fig. 10b), a screen (0.04 x 0.2-0.3 x 0.25-0.35 m)
+between the box and the human plus two or three box obstacles away from the tape box and the
+basket. The arm starts folded to the left (`HOME`). Both planners solve the same two requests
+on the same planning scene: PICK (grasp the box from HOME) and GIVE (hand it over at the
+transfer point of the human's right hand, from the grasp). Figures: planning time (wall,
+mean/min/max/std) per phase, success rate (both phases READY), eq.-(19) path cost (integral)
+and mechanical work, minimum clearance to the human along the timed trajectory, execution
+time at full speed; and T-RRT / RRTConnect ratios over the trials both planners solved.
 
     python -m attn_drake.sims.bench_planning --trials 53 --json out/bench_planning.json
 """
@@ -31,6 +31,7 @@ from attn_drake.tasks import GIVE, GOAL_GRASP, GOAL_HANDOVER, PICK, READY, Goal,
 
 ALGORITHMS = ("trrt", "rrtconnect")
 PHASES = ("pick", "give")
+HOME = [1.4, -0.2, 0.0, 1.9, 0.0, -0.8, 0.0]  # arm folded to the left, tool at (0.08, 0.45, 1.08)
 METRICS = ("plan_time_s", "cost", "mechanical_work", "min_human_clearance", "execution_s")
 
 
@@ -44,9 +45,15 @@ def layout(trial: int, seed: int) -> tuple[StationConfig, object, bool]:
         if min(np.linalg.norm(box[:2] - p) for p in others) >= 0.12:
             break
     station.objects[0].xyz = box.tolist()
+    station.initial_q = list(HOME)
     cluttered = trial % 2 == 1
     placed = [box[:2], np.array(station.basket_xyz[:2]), *others]
-    while cluttered and len(station.obstacles) < 2 + trial % 4 // 2:
+    if cluttered:  # a screen between the box and the human
+        xy = box[:2] + [rng.uniform(0.14, 0.20), rng.uniform(-0.05, 0.05)]
+        size = [0.04, rng.uniform(0.20, 0.30), rng.uniform(0.25, 0.35)]
+        station.obstacles.append(ObstacleConfig("screen", size, [*xy, TABLE_TOP_Z + size[2] / 2]))
+        placed.append(xy)
+    while cluttered and len(station.obstacles) < 3 + trial % 4 // 2:
         xy = np.array([rng.uniform(0.40, 0.90), rng.uniform(-0.25, 0.50)])
         if min(np.linalg.norm(xy - p) for p in placed) < 0.15:
             continue

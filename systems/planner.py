@@ -23,6 +23,8 @@ Decisions:
 - Timed trajectory in collision (the spline leaves the checked polyline near a via point):
   the trajectory is split at the via point nearest the collision and comes to rest there
   (the unsmoothed corner), repeated; at worst every via point is a stop, the polyline itself.
+- The polyline sampled in time can still graze an obstacle between its edge checks: then the
+  search is run again with another seed, up to `attempts` times.
 - Each request is seeded with (`seed`, request_id): runs are reproducible unless a time
   limit (`time_limit_s` of the search, `smoothing_time_s` cap) cuts a loop short.
 - Latency `instant`: the result is published at the next 10 ms cycle; `measured`: only once
@@ -44,7 +46,7 @@ from attn_drake.costmaps.exact import distance_cost, visibility_cost
 from attn_drake.human import HumanState
 from attn_drake.immutable import Immutable
 from attn_drake.planning.cost import ConfigCost
-from attn_drake.planning.smoothing import mechanical_work, path_cost, smooth
+from attn_drake.planning.smoothing import mechanical_work, path_cost
 from attn_drake.planning.timing import TimingError, time_parametrize
 from attn_drake.planning.trajectory import JointTrajectory
 from attn_drake.planning.trrt import PlanOutcome, TRRTConfig, plan_trrt
@@ -68,6 +70,7 @@ from attn_drake.transfer import TransferConfig, ranked_transfer_points
 
 ALGORITHMS = ("trrt", "rrtconnect")
 LATENCIES = ("instant", "measured")
+IN_COLLISION = "timed trajectory in collision"
 BASKET_WALL = 0.12  # basket wall height above its base, metres (models/basket.sdf)
 
 
@@ -88,6 +91,7 @@ class PlannerConfig:
     step: float = 0.2  # rad, tree extension step
     check_dt: float = 0.04  # s; at the fastest bound (0.785 rad/s) ≤ 0.031 rad apart
     handover_tries: int = 10
+    attempts: int = 3  # new searches (other seeds) when the timed polyline still collides
     trrt: TRRTConfig = field(default_factory=TRRTConfig)
     collision: CollisionConfig = field(default_factory=CollisionConfig)
     grasp: GraspConfig = field(default_factory=GraspConfig)
@@ -312,7 +316,7 @@ class HumanAwarePlanner:
             if len(bad) == 0:
                 return traj, qs
             if not interior:  # the polyline itself, sampled between its edge checks
-                raise PlanFailure("timed trajectory in collision")
+                raise PlanFailure(IN_COLLISION)
             d = np.linalg.norm(path[interior][:, None] - qs[bad][None], axis=2).min(axis=1)
             stops.add(interior[int(np.argmin(d))])
 
@@ -336,22 +340,13 @@ class HumanAwarePlanner:
                 raise PlanFailure("start in collision")
             problem = self.resolve(request, q_now, humans)
             seed = c.seed * 1_000_003 + request.request_id
-            outcome = self.search(problem, seed)
-            if not outcome.success:
-                reason = (
-                    "no path within time limit" if "limit" in outcome.reason else outcome.reason
-                )
-                raise PlanFailure(reason)
-            rng = np.random.default_rng(seed)
-            cost = problem.cost if c.algorithm == "trrt" else None
-            path = smooth(
-                outcome.path, scene.is_free, scene.edge_free, cost, rng, self.lower, self.upper,
-                c.shortcut_iterations, c.perturb_iterations, c.smoothing_time_s,
-            )  # fmt: skip
-            path = self._direct_if_cheaper(path, cost)
-            if problem.tail is not None:
-                path = np.vstack([path, problem.tail])
-            traj, samples = self.timed(path)
+            for attempt in range(c.attempts):
+                try:
+                    path, traj, samples, outcome = self._solve(problem, seed + 7919 * attempt)
+                    break
+                except PlanFailure as e:
+                    if attempt == c.attempts - 1 or str(e) != IN_COLLISION:
+                        raise
             info = problem.info + (
                 ("path", path),
                 ("search_time_s", outcome.time_s),
