@@ -1,12 +1,11 @@
 """Vectorised segment distances and capsule sets, for c_dist(h, r).
 
-c_dist(h, r) (the minimal robot-human body distance of AVOID) is computed from capsules: the
-robot links are capsules between consecutive `attn_drake.lwr.fk` joint points (radius 0.07 m,
-about the model's collision radii) plus the gripper (flange to tool, 0.05 m); the human is a
-trunk (pelvis to neck), a head sphere, legs (pelvis to feet) and per side an upper arm, forearm
-and hand, from `HumanState`. These are the shapes the model's collision geometry is built
-from, and the computation is pure and fast (no SceneGraph query needed).
-"""
+c_dist(h, r) (the minimal robot-human body distance of AVOID) is computed from capsules, pure
+and fast (no SceneGraph query): the robot links are capsules along the `attn_drake.lwr.fk`
+joint points, radius 0.07 m (the model's link collision shapes have radii 0.06-0.075 m), plus
+the gripper (flange to tool, 0.05 m); the human is a trunk (pelvis to neck), a head sphere,
+legs (pelvis to feet) and per side an upper arm, forearm and hand, from `HumanState` (the
+human geometry's own segments)."""
 
 from __future__ import annotations
 
@@ -132,11 +131,12 @@ _FLANGE = float(lwr.LINK_OFFSETS_Z[-1])
 
 
 def robot_capsules(chain_W: np.ndarray) -> Capsules:
-    """The LWR links base-J1-...-flange and the gripper (flange-tool), from the world-frame
-    chain points (10, 3) `lwr_chain(q) @ R_WB.T + p_WB`."""
-    r = np.full(len(chain_W) - 1, ROBOT_LINK_RADIUS)
-    r[-1] = GRIPPER_RADIUS
-    return Capsules(chain_W[:-1], chain_W[1:], r)
+    """The LWR as capsules from the world-frame chain points (10, 3) `lwr_chain(q) @ R_WB.T +
+    p_WB`: base-J2, J2-J4, J4-J6, J6-flange (each pair of links is collinear whatever q, as J1,
+    J3, J5, J7 turn about the link axis) and the gripper flange-tool."""
+    ends = chain_W[[0, 2, 4, 6, 8, 9]]
+    r = np.array([ROBOT_LINK_RADIUS] * 4 + [GRIPPER_RADIUS])
+    return Capsules(ends[:-1], ends[1:], r)
 
 
 def human_capsules(h: HumanState) -> Capsules:
@@ -150,7 +150,7 @@ def human_capsules(h: HumanState) -> Capsules:
         for name, a, b in zip(("upper_arm", "forearm", "hand"), chain[:-1], chain[1:]):
             if a is not None and b is not None:
                 segs.append((name, a, b))
-    ab = np.array([(s[1], s[2]) for s in segs], dtype=float)  # (n, 2, 3)
+    ab = np.array([p for s in segs for p in s[1:]], dtype=float).reshape(-1, 2, 3)
     r = np.array([HUMAN_RADII[s[0]] for s in segs])
     ok = np.isfinite(ab).all(axis=(1, 2))
     return Capsules(ab[ok, 0], ab[ok, 1], r[ok])

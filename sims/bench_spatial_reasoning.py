@@ -2,7 +2,8 @@
 
 Run: python -m attn_drake.sims.bench_spatial_reasoning
 Prints the mean time per 10 ms simulator step of the system alone (its periodic update: ports
-read, assessment computed and stored), of the pure `assess` call alone, and the ratio.
+read, assessment computed and stored) and of the pure `assess` call alone, wall and CPU time
+(the machine may be shared), with the best of 10 blocks, and the ratio.
 """
 
 from __future__ import annotations
@@ -43,28 +44,42 @@ def main(n: int = 2000) -> dict:
     system.GetInputPort("human_alice").FixValue(context, AbstractValue.Make(human))
     simulator = Simulator(system, context)
     simulator.AdvanceTo(0.0)
-    t0, c0 = time.perf_counter(), time.process_time()
-    simulator.AdvanceTo(0.01 * n)  # n periodic updates, nothing else in the diagram
-    t_system, c_system = (time.perf_counter() - t0) / n, (time.process_time() - c0) / n
+
+    def system_block(k: int) -> None:  # k periodic updates, nothing else in the diagram
+        simulator.AdvanceTo(context.get_time() + 0.01 * k)
+
     scene = Scene(maps, np.eye(3), np.array([0, 0, 0.75]), PlaceTarget(), SpatialReasoningParams())
     objs = {k: np.array(v) for k, v in OBJECTS.items()}
-    prev = None
-    t0, c0 = time.perf_counter(), time.process_time()
-    for i in range(n):
-        prev = assess(scene, 0.01 * (i + 1), q[:7], [human], objs, {}, None, prev)
-    t_pure, c_pure = (time.perf_counter() - t0) / n, (time.process_time() - c0) / n
-    load = os.getloadavg()[0]
-    print(f"load average {load:.1f} on {os.cpu_count()} cores (wall figures include waiting)")
-    print(
-        f"SpatialReasoning step (1 human, 3 objects): {1e6 * t_system:7.1f} us wall, "
-        f"{1e6 * c_system:7.1f} us CPU"
-    )
-    print(
-        f"pure assess():                               {1e6 * t_pure:7.1f} us wall, "
-        f"{1e6 * c_pure:7.1f} us CPU"
-    )
-    print(f"system / pure (CPU): {c_system / c_pure:.2f}")
-    return {"system_us": 1e6 * c_system, "assess_us": 1e6 * c_pure}
+    prev = [assess(scene, 0.0, q[:7], [human], objs, {})]
+
+    def pure_block(k: int) -> None:
+        for _ in range(k):
+            t = prev[0].time + 0.01
+            prev[0] = assess(scene, t, q[:7], [human], objs, {}, None, prev[0])
+
+    print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+    out = {}
+    for name, block in (("SpatialReasoning step", system_block), ("pure assess()", pure_block)):
+        wall, cpu = _time(block, n)
+        out[name] = cpu
+        print(
+            f"{name:22s} (1 human, 3 objects): mean {wall.mean():6.1f} us wall, "
+            f"{cpu.mean():6.1f} us CPU; best block {cpu.min():6.1f} us CPU"
+        )
+    ratio = out["SpatialReasoning step"].mean() / out["pure assess()"].mean()
+    print(f"system / pure (CPU mean): {ratio:.2f}")
+    return {k: float(v.mean()) for k, v in out.items()}
+
+
+def _time(block, n: int, blocks: int = 10) -> tuple[np.ndarray, np.ndarray]:
+    """Per-call wall and CPU microseconds of `blocks` runs of block(n // blocks)."""
+    k = n // blocks
+    wall, cpu = np.empty(blocks), np.empty(blocks)
+    for b in range(blocks):
+        t0, c0 = time.perf_counter(), time.process_time()
+        block(k)
+        wall[b], cpu[b] = time.perf_counter() - t0, time.process_time() - c0
+    return 1e6 * wall / k, 1e6 * cpu / k
 
 
 if __name__ == "__main__":

@@ -108,3 +108,13 @@ def test_capsule_distance_and_bodies():
     assert len(body.r) == 4  # legs, head, trunk, right upper arm (the forearm has a NaN end)
     expected = np.hypot(0.8, 0.2) - HUMAN_RADII["upper_arm"] - ROBOT_LINK_RADIUS
     assert capsule_distance(robot, body) == pytest.approx(expected)
+
+
+def test_robot_capsules_cover_every_link():
+    """The 5 capsules contain every joint point for any q (collinear link pairs merged)."""
+    rng = np.random.default_rng(5)
+    for q in rng.uniform(-2.0, 2.0, (20, 7)):
+        chain = lwr_chain(q)
+        caps = robot_capsules(chain)
+        d = segment_segment_distance(caps.a[:, None], caps.b[:, None], chain[None], chain[None])
+        assert np.all(d.min(axis=0) < 1e-9)

@@ -104,6 +104,16 @@ class Scene:
     target: PlaceTarget
     params: SpatialReasoningParams
 
+    @property
+    def workspace(self) -> tuple[float, float, float, float, float]:
+        """Base x, y, squared horizontal radius, z range: plain floats for the per-cycle tests."""
+        return self._workspace
+
+    def __post_init__(self) -> None:
+        p = self.params
+        ws = (float(self.p_WB[0]), float(self.p_WB[1]), float(p.workspace_radius) ** 2)
+        object.__setattr__(self, "_workspace", ws + tuple(float(z) for z in p.workspace_z))
+
 
 def _tuple(p) -> tuple[float, float, float]:
     return (float(p[0]), float(p[1]), float(p[2]))
@@ -119,9 +129,8 @@ def _known(scene: Scene, p) -> tuple[float, float, float] | None:
     x, y, z = float(p[0]), float(p[1]), float(p[2])
     if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
         return None
-    bx, by = scene.p_WB[0], scene.p_WB[1]
-    lo, hi = scene.params.workspace_z
-    if (x - bx) ** 2 + (y - by) ** 2 > scene.params.workspace_radius**2 or not lo <= z <= hi:
+    bx, by, r2, lo, hi = scene.workspace
+    if (x - bx) * (x - bx) + (y - by) * (y - by) > r2 or not lo <= z <= hi:
         return None
     return (x, y, z)
 
@@ -147,7 +156,7 @@ def assess_human(scene: Scene, h: HumanState, tool: tuple, robot, holders: dict)
     pelvis = _known(scene, h.pelvis) if h.tracked else None
     if pelvis is None or not math.isfinite(h.yaw):
         return HumanAssessment(name=h.name, tracked=False)
-    c_dist_rp = math.hypot(pelvis[0] - scene.p_WB[0], pelvis[1] - scene.p_WB[1])
+    c_dist_rp = math.hypot(pelvis[0] - scene.workspace[0], pelvis[1] - scene.workspace[1])
     body = human_capsules(h)
     c_dist_hr = max(0.0, capsule_distance(robot, body)) if len(body.r) else None
     c_visib = _visibility(tool, _known(scene, h.eye), h.gaze)
