@@ -67,7 +67,9 @@ def simulate(
     visualizer.StartRecording(set_transforms_while_recording=False)
     context = simulator.get_context()
 
-    bar = _progress_bar(scenario.duration, (not live_meshcat) if progress is None else progress)
+    if progress is None:
+        progress = not live_meshcat and sys.stderr.isatty()
+    bar = _progress_bar(scenario.duration, progress)
     start = time.perf_counter()
     t = 0.0
     while t < scenario.duration - 1e-9:
@@ -110,7 +112,7 @@ def _progress_bar(total: float, enabled: bool):
         return lambda t: None
     from tqdm import tqdm
 
-    bar = tqdm(total=round(total, 2), unit="sim s", file=sys.stderr, leave=False)
+    bar = tqdm(total=round(total, 2), unit="sim s", file=sys.stderr, leave=False, mininterval=0.5)
 
     def update(t):
         if t is None:
