@@ -1,8 +1,8 @@
-"""Holding rules and physical holding: carry, drop, handover to a hand, failed handover."""
+"""The Holder system: grasp test on real poses, carry, drop, handover to a hand, failed handover."""
 
 import numpy as np
-import pytest
 from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import TrajectorySource
@@ -11,7 +11,7 @@ from pydrake.trajectories import PiecewisePolynomial
 from attn_drake import lwr
 from attn_drake.human import HumanState
 from attn_drake.systems.gripper import GripperCommand
-from attn_drake.systems.holder import Hold, HoldConfig, Holder, HolderConfig, update_holds
+from attn_drake.systems.holder import HoldConfig, Holder, HolderConfig, collision_bounds
 from attn_drake.systems.station import ObjectConfig, StationConfig, add_station
 
 Q0 = np.array([0.0, -0.5, 0.0, 1.3, 0.0, -1.3, 0.0])
@@ -65,10 +65,10 @@ def run(closed, hand_from=None, intent="take", holder="robot", t_end=2.0, move=F
     builder.Connect(script.GetOutputPort("grip"), gripper.GetInputPort("grip"))
     builder.Connect(gripper.GetOutputPort("desired_state"), station.gripper_desired_state_input())
     holds = [HoldConfig("tape_box", holder)]
+    inspector = station.scene_graph.model_inspector()
+    config = HolderConfig(initial=holds)
     hold = builder.AddSystem(
-        Holder(
-            plant, station.object_bodies, station.tool_frame, ["alice"], HolderConfig(initial=holds)
-        )
+        Holder(plant, station.object_bodies, station.tool_frame, ["alice"], config, inspector)
     )
     builder.Connect(plant.get_body_poses_output_port(), hold.GetInputPort("body_poses"))
     builder.Connect(
@@ -151,39 +151,6 @@ def test_robot_takes_from_an_offering_hand_and_carries():
     assert np.max(np.linalg.norm(offsets - offsets[0], axis=1)) < 0.002
 
 
-# --- pure rules, hand-made numbers ---------------------------------------------------------
-
-CFG = HolderConfig()
-P = {"box": np.array([0.5, 0.0, 1.0]), "cube": np.array([0.5, 0.3, 0.8])}
-
-
-def test_grasp_needs_a_closing_near_the_tool():
-    holds = {"box": Hold(), "cube": Hold()}
-    near, far = np.array([0.5, 0.0, 1.02]), np.array([0.5, 0.0, 1.04])
-    assert update_holds(holds, True, True, near, P, {}, CFG)["box"].robot
-    assert not update_holds(holds, True, True, far, P, {}, CFG)["box"].robot  # 4 cm > 3 cm
-    assert not update_holds(holds, False, True, near, P, {}, CFG)["box"].robot  # no closing
-
-
-def test_offering_hand_lets_go_when_the_robot_holds():
-    holds = {"box": Hold(hand="h/right"), "cube": Hold()}
-    hands = {"h/right": (P["box"], "offer")}
-    new = update_holds(holds, True, True, P["box"], P, hands, CFG)
-    assert new["box"] == Hold(robot=True, hand=None, X_HO=None)
-    assert new["box"].held_by == "robot"
-
-
-def test_taking_hand_within_reach():
-    holds = {"box": Hold(robot=True), "cube": Hold()}
-    in_reach = {"h/left": (P["box"] + [0.0, 0.079, 0.0], "take")}
-    out_of_reach = {"h/left": (P["box"] + [0.0, 0.081, 0.0], "take")}
-    new = update_holds(holds, False, True, P["box"], P, in_reach, CFG)
-    assert new["box"].robot and new["box"].hand == "h/left" and new["box"].held_by == "h/left"
-    assert update_holds(holds, False, True, P["box"], P, out_of_reach, CFG)["box"].hand is None
-    opened = update_holds(new, False, False, P["box"], P, in_reach, CFG)
-    assert opened["box"].active == "h/left" and opened["box"].X_HO is None  # to be recaptured
-
-
 def test_holder_system_wrench_is_gravity_feed_forward_at_the_target():
     """FixValue test: an object already at its captured pose gets exactly m g upwards."""
     builder = DiagramBuilder()
@@ -218,7 +185,60 @@ def test_holder_system_wrench_is_gravity_feed_forward_at_the_target():
         np.testing.assert_allclose(force.F_Bq_W.rotational(), np.zeros(3), atol=1e-12)
 
 
-@pytest.mark.parametrize("field, value", [("hand_reach", 0.0), ("frequency", 20.0)])
-def test_holder_config_validate_names_the_field(field, value):
-    with pytest.raises(ValueError, match=field):
-        HolderConfig(**{field: value}).validate()
+def test_collision_bounds_of_the_models():
+    builder = DiagramBuilder()
+    station = add_station(builder, StationConfig())
+    inspector = station.scene_graph.model_inspector()
+    bodies = station.object_bodies
+    # Shapes plus the 4 mm support spheres standing 1 mm out of the corners / rims.
+    expected = {
+        "tape_box": (0.031, 0.031, 0.051),
+        "cube": (0.026, 0.026, 0.026),
+        "bottle": (0.031, 0.031, 0.076),
+    }
+    for name, half in expected.items():
+        bounds = collision_bounds(station.plant, inspector, bodies[name])
+        np.testing.assert_allclose(bounds.half, half, atol=1e-9, err_msg=name)
+        np.testing.assert_allclose(bounds.center, 0.0, atol=1e-9, err_msg=name)
+
+
+def grasp_at(p_tool, yaw=0.0, use_inspector=True):
+    """Who holds the tape box (centre (0.6, 0.1, 0.8), `yaw`) after the gripper closes with a
+    top grasp (tool z down) at `p_tool`; the palm pose is fixed on the body_poses input."""
+    objects = [ObjectConfig("tape_box", "tape_box.sdf", [0.6, 0.1, 0.8], yaw)]
+    builder = DiagramBuilder()
+    station = add_station(builder, StationConfig(objects=objects))
+    plant = station.plant
+    inspector = station.scene_graph.model_inspector() if use_inspector else None
+    holder = Holder(
+        plant, station.object_bodies, station.tool_frame, ["alice"], HolderConfig(), inspector
+    )
+    plant_context = plant.CreateDefaultContext()
+    poses = list(plant.get_body_poses_output_port().Eval(plant_context))
+    palm = station.tool_frame.body().index()
+    poses[palm] = RigidTransform(RotationMatrix.MakeXRotation(np.pi), np.add(p_tool, [0, 0, 0.1]))
+    simulator = Simulator(holder)
+    context = simulator.get_mutable_context()
+    holder.GetInputPort("body_poses").FixValue(context, poses)
+    holder.GetInputPort("body_spatial_velocities").FixValue(
+        context, plant.get_body_spatial_velocities_output_port().Eval(plant_context)
+    )
+    holder.GetInputPort("grip").FixValue(context, [1.0])  # closing at the first update
+    holder.GetInputPort("human_alice").FixValue(context, HumanState("alice"))
+    simulator.AdvanceTo(0.005)
+    return holder.GetOutputPort("held_by").Eval(context)["tape_box"]
+
+
+def test_top_grasp_with_an_offset_along_the_height_holds():
+    # pick_place's first PICK: the tool stops 3.2 cm above the centre (the top is at 5.1 cm).
+    assert grasp_at([0.6, 0.1, 0.832]) == "robot"
+    assert grasp_at([0.6, 0.1, 0.832], use_inspector=False) == "robot"  # inertia box 5 cm
+    assert grasp_at([0.6, 0.1, 0.865]) is None  # 1.4 cm above the top
+
+
+def test_tool_beside_the_box_fails_in_the_object_frame():
+    assert grasp_at([0.6, 0.145, 0.8]) is None  # 4.5 cm > 3.1 + 1 cm
+    # 5 cm along world x: beside the box at yaw 0, but (3.5, -3.5) cm in the frame of the
+    # box turned 45 degrees, within its 3.1 + 1 cm half width.
+    assert grasp_at([0.65, 0.1, 0.8]) is None
+    assert grasp_at([0.65, 0.1, 0.8], yaw=np.pi / 4) == "robot"
