@@ -46,7 +46,7 @@ from attn_drake.costmaps.exact import distance_cost, visibility_cost
 from attn_drake.human import HumanState
 from attn_drake.immutable import Immutable
 from attn_drake.planning.cost import ConfigCost
-from attn_drake.planning.smoothing import mechanical_work, path_cost
+from attn_drake.planning.smoothing import mechanical_work, path_cost, smooth
 from attn_drake.planning.timing import TimingError, time_parametrize
 from attn_drake.planning.trajectory import JointTrajectory
 from attn_drake.planning.trrt import PlanOutcome, TRRTConfig, plan_trrt
@@ -319,6 +319,25 @@ class HumanAwarePlanner:
                 raise PlanFailure(IN_COLLISION)
             d = np.linalg.norm(path[interior][:, None] - qs[bad][None], axis=2).min(axis=1)
             stops.add(interior[int(np.argmin(d))])
+
+    def _solve(self, problem: Problem, seed: int):
+        """Search, smoothing, straight-edge check, approach tail, timing and re-check."""
+        c, scene = self.config, self.scene
+        outcome = self.search(problem, seed)
+        if not outcome.success:
+            limit = "limit" in outcome.reason
+            raise PlanFailure("no path within time limit" if limit else outcome.reason)
+        rng = np.random.default_rng(seed)
+        cost = problem.cost if c.algorithm == "trrt" else None
+        path = smooth(
+            outcome.path, scene.is_free, scene.edge_free, cost, rng, self.lower, self.upper,
+            c.shortcut_iterations, c.perturb_iterations, c.smoothing_time_s,
+        )  # fmt: skip
+        path = self._direct_if_cheaper(path, cost)
+        if problem.tail is not None:
+            path = np.vstack([path, problem.tail])
+        traj, samples = self.timed(path)
+        return path, traj, samples, outcome
 
     def plan(
         self, request: PlanRequest, q_now: np.ndarray, humans: dict, held: str | None = None
