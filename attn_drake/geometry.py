@@ -3,9 +3,8 @@
 c_dist(h, r) (the minimal robot-human body distance of AVOID) is computed from capsules, pure
 and fast (no SceneGraph query): the robot links are capsules along the `attn_drake.lwr.fk`
 joint points, radius 0.07 m (the model's link collision shapes have radii 0.06-0.075 m), plus
-the gripper (flange to tool, 0.05 m); the human is a trunk (pelvis to neck), a head sphere,
-legs (pelvis to feet) and per side an upper arm, forearm and hand, from `HumanState` (the
-human geometry's own segments)."""
+the gripper (flange to tool, 0.05 m); the human is the capsules and spheres that
+`HumanGeometry` shows (trunk, head, legs, upper arms, forearms, hands), from `HumanState`."""
 
 from __future__ import annotations
 
@@ -30,13 +29,14 @@ __all__ = [
 
 ROBOT_LINK_RADIUS = 0.07
 GRIPPER_RADIUS = 0.05
-HUMAN_RADII = {
-    "trunk": 0.15,
-    "head": 0.11,
-    "legs": 0.12,
-    "upper_arm": 0.05,
-    "forearm": 0.04,
-    "hand": 0.04,
+# Human radii as fractions of the height H (those of systems/human.py's HumanGeometry).
+HUMAN_RADIUS_FRACTIONS = {
+    "trunk": 0.075,
+    "head": 0.062,
+    "leg": 0.035,
+    "upper_arm": 0.028,
+    "forearm": 0.022,
+    "hand": 0.025,
 }
 
 
@@ -140,17 +140,33 @@ def robot_capsules(chain_W: np.ndarray) -> Capsules:
 
 
 def human_capsules(h: HumanState) -> Capsules:
-    """The body of `h` (world frame) as capsules; segments with non-finite ends are left out."""
-    segs = [("legs", h.pelvis, h.feet), ("head", h.head, h.head)]
+    """The body of `h` (world frame) as capsules; segments with non-finite ends are left out.
+
+    The shapes of `attn_drake.systems.human.HumanGeometry` (what SceneGraph and Meshcat
+    show): trunk pelvis to mid-shoulders, two legs from the hips (0.05 H to each side) down to
+    0.04 H above the feet, upper arms, forearms (elbow to wrist), spheres at the head and hands,
+    radii `HUMAN_RADIUS_FRACTIONS` of the height.
+    """
+    H = h.height
+    c, s = math.cos(h.yaw), math.sin(h.yaw)
+    pelvis = np.asarray(h.pelvis, dtype=float)
+    hip = np.array([-0.05 * H * s, 0.05 * H * c, 0.0])
+    foot_z = float(np.asarray(h.feet, dtype=float)[2]) + 0.04 * H
+    segs = [("head", h.head, h.head)]
+    for sign in (1.0, -1.0):  # left, right hip
+        p = pelvis + sign * hip
+        segs.append(("leg", p, (p[0], p[1], foot_z)))
     if "left" in h.shoulders and "right" in h.shoulders:
         neck = 0.5 * (np.asarray(h.shoulders["left"]) + np.asarray(h.shoulders["right"]))
-        segs.append(("trunk", h.pelvis, neck))
+        segs.append(("trunk", pelvis, neck))
     for side in SIDES:
-        chain = [h.shoulders.get(side), h.elbows.get(side), h.wrists.get(side), h.hands.get(side)]
-        for name, a, b in zip(("upper_arm", "forearm", "hand"), chain[:-1], chain[1:]):
+        chain = [h.shoulders.get(side), h.elbows.get(side), h.wrists.get(side)]
+        for name, a, b in zip(("upper_arm", "forearm"), chain[:-1], chain[1:]):
             if a is not None and b is not None:
                 segs.append((name, a, b))
+        if h.hands.get(side) is not None:
+            segs.append(("hand", h.hands[side], h.hands[side]))
     ab = np.array([p for s in segs for p in s[1:]], dtype=float).reshape(-1, 2, 3)
-    r = np.array([HUMAN_RADII[s[0]] for s in segs])
+    r = np.array([HUMAN_RADIUS_FRACTIONS[s[0]] * H for s in segs])
     ok = np.isfinite(ab).all(axis=(1, 2))
     return Capsules(ab[ok, 0], ab[ok, 1], r[ok])

@@ -6,7 +6,6 @@ import pytest
 from attn_drake import lwr
 from attn_drake.costmaps.exact import distance_cost, visibility_cost
 from attn_drake.geometry import (
-    HUMAN_RADII,
     ROBOT_LINK_RADIUS,
     Capsules,
     capsule_distance,
@@ -105,8 +104,8 @@ def test_capsule_distance_and_bodies():
         wrists={"right": np.array([0.6, -0.2, np.nan])},
     )
     body = human_capsules(h)
-    assert len(body.r) == 4  # legs, head, trunk, right upper arm (the forearm has a NaN end)
-    expected = np.hypot(0.8, 0.2) - HUMAN_RADII["upper_arm"] - ROBOT_LINK_RADIUS
+    assert len(body.r) == 5  # head, 2 legs, trunk, right upper arm (the forearm has a NaN end)
+    expected = np.hypot(0.8, 0.2) - 0.028 * 1.75 - ROBOT_LINK_RADIUS
     assert capsule_distance(robot, body) == pytest.approx(expected)
 
 

@@ -97,8 +97,8 @@ def test_scripted_scene_matches_exact_values(maps):
     h = a.human("alice")
     assert h.tracked and h.space == "interaction"
     assert h.c_dist_rp == pytest.approx(1.5)  # horizontal pelvis-base distance
-    # Closest pair: right hand point (0.40, 0, 1.3) to the vertical arm: 0.40 - 0.07 - 0.04.
-    assert h.c_dist_hr == pytest.approx(0.29)
+    # Closest pair: right hand sphere (0.40, 0, 1.3), r = 0.025 H, to the vertical arm.
+    assert h.c_dist_hr == pytest.approx(0.40 - 0.07 - 0.025 * 1.75)
     # Tool seen from the eye: d = (-1.43, 0, 0.388); angle to gaze (-1, 0, 0) = atan(0.388/1.43).
     assert h.c_visib_hr == pytest.approx(math.atan2(0.388, 1.43) / math.pi)
     right = h.hand("right")
