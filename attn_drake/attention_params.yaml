@@ -44,4 +44,5 @@ executive:
   grasp_timeout_s: 2.0      # ours
   open_time_s: 0.5          # ours
   handover_timeout_s: 10.0  # ours
+  retry_delay_s: 1.0        # ours: IDLE pause after a failed task
   lift_offset: [0.0, 0.0, 0.15]

@@ -26,6 +26,8 @@ Decisions (our readings):
   previous trajectory is not taken). FAILED ends the task with the planner's reason.
 - The handover waits (GIVE: the human takes; RECEIVE: the object comes between the fingers)
   fail at once with "human withdrew" when the human is lost or stops offering that hand.
+- After a failure the executive stays IDLE for `retry_delay_s` before it starts a task again
+  (a planner that keeps failing would otherwise be asked again every few cycles).
 - Success checks at the end: PICK and RECEIVE hold the object, PLACE finds it `placed`.
 - Outside a task the gripper is closed exactly when the robot holds an object.
 """
@@ -92,6 +94,7 @@ class ExecutiveState(Immutable):
     candidate_count: int = 0
     alpha: float = 0.0
     grip: float = 0.0
+    idle_until_s: float = 0.0  # after a failure no task starts before this time
     phases: tuple[PhaseRecord, ...] = ()
 
 
@@ -187,7 +190,7 @@ class Executive:
         ind = self.indication(statuses, a)
         if state.task == IDLE:
             state = _set(state, grip=1.0 if a.holding is not None else 0.0)
-            if ind is None:
+            if ind is None or t < state.idle_until_s - 1e-9:
                 return _set(state, candidate="", candidate_count=0)
             return self._filtered(state, ind, a, t, reason="")
         if state.step != STEPS[state.task][0]:
@@ -247,8 +250,10 @@ class Executive:
             state.task, target.human, target.object, state.task_start_s, t, success, reason
         )
         grip = 1.0 if a.holding is not None else 0.0
+        idle_until = state.idle_until_s if success else t + self.ex.retry_delay_s
         return replace(
             state,
+            idle_until_s=idle_until,
             task=IDLE,
             target=None,
             step="",

@@ -13,8 +13,8 @@ Values not given by the paper (our choices, documented here):
   text of Section 3.1.1 names gamma_tr twice); with beta_tr = 4.5 this maps the far workspace
   3..5 m onto periods 2..10.
 - The executive's repeated-indication filter (3 cycles), the d_go at which an object counts as
-  between the fingers (0.03 m, the Holder's grasp tolerance), and the timeouts of the gripper
-  and handover sub-steps.
+  between the fingers (0.03 m, the Holder's grasp tolerance), the timeouts of the gripper
+  and handover sub-steps, and the pause after a failed task (1 s).
 """
 
 import dataclasses
@@ -67,6 +67,7 @@ class ExecutiveParams:
     grasp_timeout_s: float = 2.0  # close -> held_by == "robot"
     open_time_s: float = 0.5  # time given to the gripper to open
     handover_timeout_s: float = 10.0  # GIVE: human takes; RECEIVE: object between fingers
+    retry_delay_s: float = 1.0  # IDLE pause after a failed task
     lift_offset: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.15])
 
 
@@ -128,6 +129,7 @@ class AttentionParams:
             "executive.grasp_timeout_s": self.executive.grasp_timeout_s,
             "executive.open_time_s": self.executive.open_time_s,
             "executive.handover_timeout_s": self.executive.handover_timeout_s,
+            "executive.retry_delay_s": self.executive.retry_delay_s,
         }
         for name, value in gains.items():
             _check(value >= 0, name, value, "must be >= 0")

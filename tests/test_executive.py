@@ -232,6 +232,10 @@ def test_grasp_timeout_and_planning_failure():
     d.step(s, scene(), PlanResult(1, FAILED, reason="no collision-free grasp"))
     r = d.state.phases[-1]
     assert (d.state.task, r.reason) == (IDLE, "planning failed: no collision-free grasp")
+    # PICK stays released, but the executive waits retry_delay_s = 1 s (failure at 0.04 s):
+    # the indication counts from 1.04 s and PICK starts again at 1.06 s.
+    tasks = [d.step(s, scene()).task for _ in range(103)]
+    assert tasks.index(PICK) == 101  # tasks[0] is cycle 5: PICK from cycle 106
 
 
 def test_give_sequence():
