@@ -96,3 +96,29 @@ def test_params_validate():
         CostmapParams(human_box=[0, 0, 0, 0, 0, 0]).validate()
     with pytest.raises(ValueError, match="tolerance"):
         HumanReachParams(tolerance=-1.0).validate()
+
+
+def test_cli_build_report_and_plots(tmp_path, monkeypatch):
+    from attn_drake.sims.costmaps_cli import build_costmaps, plot_costmaps
+
+    monkeypatch.setenv("ATTN_DRAKE_CACHE", str(tmp_path / "cache"))
+    params = CostmapParams(
+        spacing=0.25,
+        human_box=[0.0, -0.5, 0.0, 0.5, 0.0, 0.5],
+        robot_box=[0.0, -0.5, 0.0, 0.5, 0.5, 0.5],
+        human=HumanReachParams(iterations=5),
+    )
+    report = build_costmaps(None, params)
+    assert report["cache_dir"] == str(tmp_path / "cache")
+    # (0.5 / 0.25 + 1) samples per axis; distance box 4 x 4 x 2.2 m -> 17 x 17 x 9.
+    assert report["shapes"]["human_reach"] == (3, 3, 3)
+    assert report["shapes"]["distance"] == (17, 17, 9)
+    assert len(list((tmp_path / "cache").glob("*.npz"))) == 4
+    paths = plot_costmaps(tmp_path / "png", params)
+    assert [p.name for p in paths] == [
+        "fig2a_distance.png",
+        "fig2b_visibility.png",
+        "fig3b_reachability.png",
+        "robot_reachability.png",
+    ]
+    assert all(p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in paths)
