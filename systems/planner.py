@@ -405,6 +405,7 @@ class _State(Immutable):
     pending: PlanResult | None
     ready_at: float
     published: PlanResult | None
+    grasps: tuple  # ((object, X_tool_object), ...)
 
 
 class Planner(LeafSystem):
@@ -418,14 +419,19 @@ class Planner(LeafSystem):
         - arm_state
         - human_<name> (one per human)
         - held_by
+        - body_poses (only with station_plant)
         output_ports:
         - plan
 
     `plan_request`: abstract `PlanRequest` or None; `arm_state`: 14 (q, v); `human_<name>`:
     abstract `HumanState`; `held_by`: abstract dict object -> holder ("robot" or a human's
-    name). `plan`: abstract `PlanResult` (request_id −1 before any request). Planning runs
-    inside the 10 ms update that first sees the request; see the module docstring for the
-    latency model.
+    name); `body_poses`: the station plant's body poses, from which the planning scene takes
+    the graspable objects' poses at each request (without it they stay where the
+    `StationConfig` puts them). `plan`: abstract `PlanResult` (request_id −1 before any
+    request). Planning runs inside the 10 ms update that first sees the request; see the
+    module docstring for the latency model. The grasp chosen for each object (its
+    X_tool_object, used when that object is carried later) lives in the abstract state; the
+    planning scene is a cache rebuilt from the inputs at each request.
     """
 
     def __init__(
@@ -435,9 +441,21 @@ class Planner(LeafSystem):
         config: PlannerConfig | None = None,
         planner: HumanAwarePlanner | None = None,
         period: float = 0.01,
+        station_plant=None,
     ):
         super().__init__()
         self.core = planner or HumanAwarePlanner(station, config)
+        self.body_poses_port = None
+        if station_plant is not None:
+            self.body_poses_port = self.DeclareAbstractInputPort(
+                "body_poses", station_plant.get_body_poses_output_port().Allocate()
+            )
+            self.object_bodies = {
+                name: int(
+                    station_plant.GetBodyIndices(station_plant.GetModelInstanceByName(name))[0]
+                )
+                for name in self.core.scene.objects
+            }
         self.request_port = self.DeclareAbstractInputPort("plan_request", AbstractValue.Make(None))
         self.arm_port = self.DeclareVectorInputPort("arm_state", BasicVector(2 * lwr.NUM_JOINTS))
         self.human_ports = {
@@ -449,7 +467,7 @@ class Planner(LeafSystem):
         self.held_port = self.DeclareAbstractInputPort("held_by", AbstractValue.Make({}))
         initial = PlanResult(-1, FAILED, "no request yet")
         self.state_index = self.DeclareAbstractState(
-            AbstractValue.Make(_State(None, None, 0.0, initial))
+            AbstractValue.Make(_State(None, None, 0.0, initial, ()))
         )
         self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._update)
         self.DeclareAbstractOutputPort(
@@ -468,12 +486,19 @@ class Planner(LeafSystem):
             humans = {n: p.Eval(context) for n, p in self.human_ports.items()}
             held_by = self.held_port.Eval(context) or {}
             held = next((o for o, who in held_by.items() if who == "robot"), None)
+            if self.body_poses_port is not None:
+                poses = self.body_poses_port.Eval(context)
+                self.core.scene.hold(None)
+                for name, index in self.object_bodies.items():
+                    self.core.scene.set_object_pose(name, poses[index])
+            self.core.grasps = dict(s.grasps)
             result = self.core.plan(request, q, humans, held)
             delay = result.plan_time_s if self.core.config.latency == "measured" else 0.0
             pending = PlanResult(request.request_id, PLANNING)
-            s = _State(request.request_id, result, t + delay, pending)
+            grasps = tuple(self.core.grasps.items())
+            s = _State(request.request_id, result, t + delay, pending, grasps)
         if s.pending is not None and t >= s.ready_at - 1e-9:
-            s = _State(s.last_id, None, s.ready_at, s.pending)
+            s = _State(s.last_id, None, s.ready_at, s.pending, s.grasps)
         state.get_mutable_abstract_state(self.state_index).set_value(s)
 
     def _output(self, context, output) -> None:

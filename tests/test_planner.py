@@ -2,11 +2,14 @@
 
 import numpy as np
 import pytest
+from pydrake.math import RigidTransform
 from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
 
 from attn_drake import lwr
 from attn_drake.human import HumanModel
 from attn_drake.systems.planner import HumanAwarePlanner, Planner, PlannerConfig
+from attn_drake.systems.station import StationConfig, add_station
 from attn_drake.tasks import (
     FAILED,
     GIVE,
@@ -166,6 +169,31 @@ def test_leaf_system_measured_latency():
     assert all(r.status == PLANNING and r.request_id == 1 for _, r in log[:-1])
     # published at the first 10 ms update at or after the planning's wall time
     assert result.plan_time_s <= t_ready + 1e-9 < result.plan_time_s + 0.02
+
+
+def test_leaf_system_takes_object_poses_from_the_plant():
+    builder = DiagramBuilder()
+    station = add_station(builder, StationConfig())
+    planner = builder.AddSystem(Planner(["alice"], station_plant=station.plant))
+    builder.Connect(station.plant.get_body_poses_output_port(), planner.GetInputPort("body_poses"))
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    plant_context = station.plant.GetMyMutableContextFromRoot(context)
+    moved = RigidTransform([0.65, 0.20, 0.80])  # the tape box 5 cm further and 10 cm left
+    station.plant.SetFreeBodyPose(plant_context, station.object_bodies["tape_box"], moved)
+    pc = planner.GetMyMutableContextFromRoot(context)
+    request = PlanRequest(1, PICK, "approach", Goal(GOAL_GRASP, "tape_box"))
+    planner.GetInputPort("plan_request").FixValue(pc, request)
+    planner.GetInputPort("arm_state").FixValue(pc, np.concatenate([Q0, np.zeros(7)]))
+    planner.GetInputPort("human_alice").FixValue(pc, _human())
+    planner.GetInputPort("held_by").FixValue(pc, {})
+    Simulator(diagram, context).AdvanceTo(0.005)  # the t = 0 update only
+    state = pc.get_abstract_state(0).get_value()
+    result = state.published
+    assert result.status == READY, result.reason
+    tool = planner.core.scene.X_W_tool(result.trajectory.end).translation()
+    assert np.linalg.norm(tool[:2] - [0.65, 0.20]) < 0.005
+    assert dict(state.grasps)["tape_box"] is not None  # remembered for carrying it
 
 
 def test_planner_config_validate_names_field():
