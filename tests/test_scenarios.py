@@ -14,16 +14,22 @@ def test_default_scenario_is_shipped():
     assert DEFAULT_SCENARIO in NAMES
 
 
+@pytest.fixture(scope="module")
+def meshcat():
+    return Meshcat()
+
+
 @pytest.mark.parametrize("name", NAMES)
-def test_scenario_simulates_briefly(name):
+def test_scenario_simulates_briefly(name, meshcat):
+    """With a Meshcat, as `simulate` builds it (the interactive driver needs one)."""
     _, scenario = load_scenario(name)
-    simulator = Simulator(build_diagram(scenario))
+    simulator = Simulator(build_diagram(scenario, meshcat=meshcat))
     simulator.AdvanceTo(0.1)
     assert simulator.get_context().get_time() == pytest.approx(0.1)
 
 
 def test_meshcat_has_the_workcell():
-    meshcat = Meshcat()
+    meshcat = Meshcat()  # a fresh one: nothing left from other scenarios
     _, scenario = load_scenario(DEFAULT_SCENARIO)
     simulator = Simulator(build_diagram(scenario, meshcat=meshcat))
     simulator.AdvanceTo(0.05)
