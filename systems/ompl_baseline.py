@@ -1,10 +1,10 @@
 """Baseline planner: OMPL's RRTConnect (PyPI `ompl` 2.0.1) on the planner's own checkers.
 
-It solves the same problem as `attn_drake.planning.trrt.plan_trrt` (same box, same `is_free`,
-OMPL's discrete motion validation at `edge_resolution` rad, here the max-norm resolution of
-the checker is matched by OMPL's resolution fraction of the space extent) and returns the
-same `PlanOutcome`, so the planner smooths and times both alike. RRTConnect knows no cost:
-it is the human-unaware reference of the benchmark. Determinism: OMPL's global RNG is
+It solves the same problem as `attn_drake.planning.trrt.plan_trrt` (same joint box, same
+`is_free`; OMPL validates motions every `edge_resolution` rad, given to OMPL as a fraction of
+the space's extent; the solution's edges are re-checked with the planner's `edge_free`) and
+returns the same `PlanOutcome`, so the planner smooths and times both alike. RRTConnect knows
+no cost: it is the human-unaware reference of the benchmark. Determinism: OMPL's global RNG is
 seeded with `seed` before each solve (`ompl.util.RNG.setSeed` is process-wide, so calls
 must not interleave across threads).
 """
