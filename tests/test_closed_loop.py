@@ -1,0 +1,43 @@
+"""Every shipped scenario with success criteria runs to its end headless and meets them."""
+
+import json
+
+import pytest
+
+from attn_drake.sims.run import simulate
+from attn_drake.sims.scenario import Criteria, list_scenarios, load_scenario
+
+# Scenarios whose criteria are not met yet, with the reason (kept honest in the README).
+KNOWN_FAILING: dict[str, str] = {
+    "pick_give": "the scripted human does not reach for the presented object",
+    "look_away_during_give": "as pick_give",
+    "two_humans": "as pick_give",
+    "mocap_handover": "as pick_give",
+    "receive_place": "RECEIVE reaches a transfer point, not the object in the hand",
+    "handover_demo": "GIVE and RECEIVE as above",
+}
+
+CLOSED_LOOP = [
+    name for name, _ in list_scenarios() if load_scenario(name)[1].criteria != Criteria()
+]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "name",
+    [
+        pytest.param(n, marks=pytest.mark.xfail(reason=KNOWN_FAILING[n], strict=False))
+        if n in KNOWN_FAILING
+        else n
+        for n in CLOSED_LOOP
+    ],
+)
+def test_scenario_meets_its_criteria(name, tmp_path):
+    _, scenario = load_scenario(name)
+    summary = simulate(scenario, name, tmp_path, live_meshcat=False, progress=False)
+    written = json.loads((tmp_path / "summary.json").read_text())
+    assert written["success"] == summary["success"]
+    failed = {k: v for k, v in summary["criteria"].items() if not v}
+    assert summary["success"], f"{name}: criteria not met: {failed}; phases {summary['phases']}"
+    assert summary["contacts"] == 0
+    assert summary["sim_time_s"] <= scenario.duration + 1e-6
