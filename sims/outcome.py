@@ -106,9 +106,12 @@ def evaluate(diagram, context, scenario: Scenario, signals: dict) -> dict:
     for name in c.released:
         key = f"behavior.{name}"
         results[f"{name} released"] = bool(key in signals and np.any(signals[key][:, 2] > 0.5))
-    if c.alpha_below is not None:
-        alpha = signals["executive"][:, 1] if "executive" in signals else np.array([np.inf])
-        results[f"alpha below {c.alpha_below}"] = bool(np.min(alpha) < c.alpha_below)
+    if c.backed_off:
+        alpha = signals.get("executive", np.zeros((1, 2)))[:, 1]
+        results["backed off (alpha < 0)"] = bool(np.any(alpha < 0.0))
+    if c.avoid_stopped:
+        avoid = signals.get("behavior.avoid", np.zeros((1, 4)))
+        results["AVOID stopped the arm"] = bool(np.any((avoid[:, 2] > 0.5) & (avoid[:, 3] <= 0.0)))
     results["robot-human contacts"] = contacts <= c.max_contacts
     if c.min_separation_m is not None:
         results["minimum separation"] = bool(min_sep >= c.min_separation_m)

@@ -64,7 +64,8 @@ class Criteria:
     max_contacts: int = 0  # robot-human geometry contacts allowed
     min_separation_m: float | None = None  # closest robot-human distance allowed
     released: list[str] = field(default_factory=list)  # behaviours released at some time
-    alpha_below: float | None = None  # the executive's alpha went below this at some time
+    backed_off: bool = False  # the arm moved backwards along its path (alpha < 0) at some time
+    avoid_stopped: bool = False  # AVOID, released, demanded a stop (alpha_avoid = 0) at some time
 
 
 @dataclass

@@ -15,4 +15,4 @@ humans:
 criteria:
   in_hand: {tape_box: alice/right}
   phases: [PICK, GIVE]
-  alpha_below: -0.5
+  backed_off: true

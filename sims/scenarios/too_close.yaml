@@ -15,4 +15,4 @@ humans:
 criteria:
   in_basket: [tape_box]
   phases: [PICK, PLACE]
-  alpha_below: 0.01
+  avoid_stopped: true
