@@ -1,15 +1,18 @@
 """Object transfer point for GIVE / RECEIVE (Mainprice et al. 2011), Drake-free.
 
 The transfer point is the point within the robot's reach that minimises the human's combined
-cost for the target hand: w_r c_reach + w_v c_visib + w_d c_dist. Candidates are a regular grid
-over the box spanned by the robot's shoulder and the human's shoulder (widened by `margin`),
-kept when inside the robot's tool reach, above the table and out of the human's body.
+cost for the target hand: w_r c_reach + w_v c_visib + w_d c_dist + w_h c_hand. Candidates are
+a regular grid over the box spanned by the robot's shoulder and the human's shoulder (widened
+by `margin`), kept when inside the robot's tool reach, above the table and out of the human's
+body.
 
 Decisions (the paper only names the costmaps):
-- c_reach of the human hand is the comfort proxy `hand_reach_cost`: the squared distance from
-  the hand's current position over the arm length, plus the distance beyond the arm's reach
-  from the shoulder over the arm length. It is unbounded on purpose: the transfer point follows
-  the hand the human holds out, also when that hand is beyond the robot's reach.
+- c_reach (eq. 7) is passed in (the planner binds the human reachability grid); it saturates
+  at 1 where the human cannot reach, so it alone cannot rank points the human cannot reach.
+- c_hand is the comfort proxy `hand_reach_cost`: the squared distance from the hand's current
+  position over the arm length, plus the distance beyond the arm's reach from the shoulder
+  over the arm length. It is unbounded on purpose: the transfer point follows the hand the
+  human holds out, also when that hand is beyond the robot's reach.
 - c_dist and c_visib are the paper's eqs. (1)-(3), passed in as callables so that this module
   stays free of the costmap implementation (the planner binds `attn_drake.costmaps`).
 - `ranked_transfer_points` returns all candidates best first: the planner takes the first one
@@ -35,7 +38,8 @@ ROBOT_SHOULDER_W = np.array([0.0, 0.0, 0.75 + lwr.JOINT_ORIGINS[1][2]])
 class TransferConfig:
     """Weights (reach, visibility, distance), candidate grid and feasibility bounds."""
 
-    weights: list[float] = field(default_factory=lambda: [1.0, 0.5, 0.5])
+    weights: list[float] = field(default_factory=lambda: [1.0, 0.5, 0.5])  # reach, visib, dist
+    hand_weight: float = 1.0
     grid_step: float = 0.05  # metres
     margin: float = 0.25  # widening of the shoulder-to-shoulder box, metres
     robot_reach: float = 0.80  # tool distance from the robot shoulder (J2), metres
@@ -44,7 +48,7 @@ class TransferConfig:
     min_body_distance: float = 0.30  # horizontal distance from the human's pelvis, metres
 
     def validate(self) -> None:
-        if len(self.weights) != 3 or min(self.weights) < 0.0:
+        if len(self.weights) != 3 or min(self.weights) < 0.0 or self.hand_weight < 0.0:
             raise ValueError(f"TransferConfig.weights must be 3 non-negative, got {self.weights}")
         for name in ("grid_step", "robot_reach", "min_body_distance"):
             value = getattr(self, name)
@@ -89,16 +93,14 @@ def ranked_transfer_points(
     points = candidate_points(human, side, config, shoulder_r)
     if len(points) == 0:
         return points, np.zeros(0)
-    if reach is None:
-        lengths = segment_lengths(human.height)
-        arm = lengths["upper_arm"] + lengths["forearm"] + 0.5 * lengths["hand"]
-        hand = np.asarray(human.hands[side], dtype=float)
-        shoulder = np.asarray(human.shoulders[side], dtype=float)
-
-        def reach(p):
-            return hand_reach_cost(p, shoulder, hand, arm)
-
+    lengths = segment_lengths(human.height)
+    arm = lengths["upper_arm"] + lengths["forearm"] + 0.5 * lengths["hand"]
+    hand = np.asarray(human.hands[side], dtype=float)
+    shoulder = np.asarray(human.shoulders[side], dtype=float)
     w_r, w_v, w_d = config.weights
-    cost = w_r * reach(points) + w_v * visibility(points) + w_d * distance(points)
+    cost = w_v * visibility(points) + w_d * distance(points)
+    cost = cost + config.hand_weight * hand_reach_cost(points, shoulder, hand, arm)
+    if reach is not None:
+        cost = cost + w_r * reach(points)
     order = np.argsort(cost, kind="stable")
     return points[order], cost[order]

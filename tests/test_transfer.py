@@ -65,3 +65,17 @@ def test_transfer_point_within_reach_and_follows_hand():
 def test_transfer_config_validate_names_field():
     with pytest.raises(ValueError, match="grid_step"):
         TransferConfig(grid_step=0.0).validate()
+
+
+def test_saturated_reach_still_follows_the_hand():
+    # a human too far for eq. (7) (c_reach = 1 everywhere): the hand term still ranks points
+    def saturated(p):
+        return np.ones(len(p))
+
+    best = [
+        ranked_transfer_points(
+            _human(y), "right", _distance, _visibility, TransferConfig(), reach=saturated
+        )[0][0]
+        for y in (0.0, 0.25)
+    ]
+    assert best[1][1] - best[0][1] >= 0.05
