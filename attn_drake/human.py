@@ -6,6 +6,7 @@ the tracker, the spatial reasoning, the planner and the holder read.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -123,6 +124,15 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     )
 
 
+def _unit3(x: float, y: float, z: float) -> tuple[float, float, float]:
+    n = math.sqrt(x * x + y * y + z * z)
+    return x / n, y / n, z / n
+
+
+def _clip1(x: float) -> float:
+    return -1.0 if x < -1.0 else (1.0 if x > 1.0 else x)
+
+
 class HumanModel:
     """Kinematic human computing a full `HumanState` from a compact posture.
 
@@ -142,6 +152,11 @@ class HumanModel:
       (direction −u + o/2); if that breaks `ARM_RANGES_DEG`, the least-violating swivel of 72
       is taken, and the remaining violation is clamped joint by joint (the hand then misses
       the target).
+
+    Speed (the driver calls this every 10 ms): the preferred swivel is solved in scalar float
+    math and the 72-swivel search runs only when it breaks a range; the last arm per side is
+    memoised, keyed by (shoulder, target), since a still human asks the same arm every cycle.
+    The memo holds a pure function's value, not state: results never depend on call order.
     """
 
     def __init__(self, height: float = 1.75, body_mass: float = 75.0):
@@ -154,9 +169,24 @@ class HumanModel:
         self._ranges = {k: np.radians(v) for k, v in ARM_RANGES_DEG.items()}
         self._lo = np.array([r[0] for r in self._ranges.values()])
         self._hi = np.array([r[1] for r in self._ranges.values()])
+        self._bounds = tuple(zip(self._lo.tolist(), self._hi.tolist()))
+        l1, l2 = self.upper_arm, self.forearm
+        theta_max = self._ranges["elbow_flexion"][1]
+        self._d_min = math.sqrt(l1**2 + l2**2 - 2 * l1 * l2 * math.cos(math.pi - theta_max))
+        self._shoulder_up = (SHOULDER_HEIGHT - PELVIS_HEIGHT) * height
+        self._shoulder_out = SHOULDER_HALF_WIDTH * height
+        self._head_up = (HEAD_HEIGHT - PELVIS_HEIGHT) * height
+        self._eye_forward = EYE_FORWARD * height
+        self._head_yaw_limit = math.radians(HEAD_YAW_LIMIT_DEG)
+        self._head_pitch_range = tuple(math.radians(v) for v in HEAD_PITCH_RANGE_DEG)
         rest = np.radians([REST_ARM_DEG[k] for k in ("flexion", "abduction", "rotation", "elbow")])
         # Rest arms at yaw 0, shoulder at the origin: rotated and shifted per posture.
         self._rest = {side: self._forward(np.zeros(3), 0.0, side, *rest) for side in SIDES}
+        self._rest_points = {
+            side: tuple(tuple(p.tolist()) for p in (r.elbow, r.wrist, r.hand))
+            for side, r in self._rest.items()
+        }
+        self._memo: dict = {}
 
     @property
     def reach(self) -> float:
@@ -173,43 +203,112 @@ class HumanModel:
         left = np.array([-np.sin(yaw), np.cos(yaw), 0.0])
         return f, np.array([0.0, 0.0, 1.0]), left if side == "left" else -left
 
-    def shoulder(self, pelvis: np.ndarray, yaw: float, side: str) -> np.ndarray:
-        _, u, o = self.trunk_axes(yaw, side)
-        up = (SHOULDER_HEIGHT - PELVIS_HEIGHT) * self.height
-        return np.asarray(pelvis, float) + up * u + SHOULDER_HALF_WIDTH * self.height * o
+    def shoulder(self, pelvis, yaw: float, side: str) -> np.ndarray:
+        return np.array(self._shoulder(pelvis, math.cos(yaw), math.sin(yaw), side))
 
-    def head_center(self, pelvis: np.ndarray) -> np.ndarray:
-        return np.asarray(pelvis, float) + [0.0, 0.0, (HEAD_HEIGHT - PELVIS_HEIGHT) * self.height]
+    def _shoulder(self, pelvis, c: float, s: float, side: str) -> tuple[float, float, float]:
+        """Shoulder point of a trunk with yaw cosine c and sine s (outward o = ±(−s, c, 0))."""
+        w = self._shoulder_out if side == "left" else -self._shoulder_out
+        px, py, pz = pelvis
+        return px - w * s, py + w * c, pz + self._shoulder_up
 
-    def look_at(self, pelvis: np.ndarray, yaw: float, point: np.ndarray) -> tuple[float, float]:
+    def head_center(self, pelvis) -> np.ndarray:
+        return np.asarray(pelvis, float) + [0.0, 0.0, self._head_up]
+
+    def look_at(self, pelvis, yaw: float, point) -> tuple[float, float]:
         """Head yaw and pitch (relative to the trunk, unclamped) pointing the gaze at `point`."""
-        d = np.asarray(point, float) - self.head_center(pelvis)
-        head_yaw = np.arctan2(d[1], d[0]) - yaw
-        head_yaw = (head_yaw + np.pi) % (2 * np.pi) - np.pi
-        return float(head_yaw), float(np.arctan2(-d[2], np.hypot(d[0], d[1])))
+        dx, dy = point[0] - pelvis[0], point[1] - pelvis[1]
+        dz = point[2] - pelvis[2] - self._head_up
+        head_yaw = (math.atan2(dy, dx) - yaw + math.pi) % (2 * math.pi) - math.pi
+        return float(head_yaw), float(math.atan2(-dz, math.hypot(dx, dy)))
 
-    def arm(self, pelvis: np.ndarray, yaw: float, side: str, target=None) -> ArmPose:
+    def arm(self, pelvis, yaw: float, side: str, target=None) -> ArmPose:
         """The arm reaching for `target` (None: at rest), within `ARM_RANGES_DEG`."""
-        s = self.shoulder(pelvis, yaw, side)
+        c, s = math.cos(yaw), math.sin(yaw)
+        pose = self._arm(pelvis, c, s, yaw, side, target)
+        if not isinstance(pose, tuple):
+            return pose
+        points, angles = pose
+        return ArmPose(*(np.array(p) for p in points), *angles)
+
+    def _arm(self, pelvis, c: float, s: float, yaw: float, side: str, target):
+        """`arm` as (4 point tuples, 4 angles), or an `ArmPose` from the swivel search."""
+        sh = self._shoulder(pelvis, c, s, side)
         if target is None:
             r = self._rest[side]
-            c, sn = np.cos(yaw), np.sin(yaw)
-            rot = np.array([[c, -sn, 0.0], [sn, c, 0.0], [0.0, 0.0, 1.0]])
-            points = [s + rot @ p for p in (r.elbow, r.wrist, r.hand)]
-            return ArmPose(s, *points, r.flexion, r.abduction, r.rotation, r.elbow_flexion)
-        t = np.asarray(target, float)
-        d_vec = t - s
-        d = np.linalg.norm(d_vec)
+            points = [sh]
+            for x, y, z in self._rest_points[side]:
+                points.append((sh[0] + c * x - s * y, sh[1] + s * x + c * y, sh[2] + z))
+            return points, (r.flexion, r.abduction, r.rotation, r.elbow_flexion)
+        t = (float(target[0]), float(target[1]), float(target[2]))
+        key = (sh, yaw, t)
+        memo = self._memo.get(side)
+        if memo is not None and memo[0] == key:
+            return memo[1]
+        pose = self._solve(sh, t, c, s, yaw, side)
+        self._memo[side] = (key, pose)
+        return pose
+
+    def _solve(self, sh, target, c: float, s: float, yaw: float, side: str):
+        """Preferred-swivel IK in scalar math; the vectorised search if it breaks a range."""
         l1, l2 = self.upper_arm, self.forearm
-        theta_max = self._ranges["elbow_flexion"][1]
-        d_min = np.sqrt(l1**2 + l2**2 - 2 * l1 * l2 * np.cos(np.pi - theta_max))
-        n = _unit(d_vec) if d > 1e-9 else self.trunk_axes(yaw, side)[0]
-        d = float(np.clip(d, d_min, l1 + l2))
-        t = s + d * n
+        dx, dy, dz = target[0] - sh[0], target[1] - sh[1], target[2] - sh[2]
+        d = math.sqrt(dx * dx + dy * dy + dz * dz)
+        n = (dx / d, dy / d, dz / d) if d > 1e-9 else (c, s, 0.0)
+        d = min(max(d, self._d_min), l1 + l2)
+        t = (sh[0] + d * n[0], sh[1] + d * n[1], sh[2] + d * n[2])
+        a = (l1 * l1 - l2 * l2 + d * d) / (2 * d)
+        radius = math.sqrt(max(l1 * l1 - a * a, 0.0))
+        ox, oy = (-s, c) if side == "left" else (s, -c)
+        # Preferred swivel b0: (-u + o/2) without its component along n.
+        px, py, pz = 0.5 * ox, 0.5 * oy, -1.0
+        k = px * n[0] + py * n[1] + pz * n[2]
+        bx, by, bz = px - k * n[0], py - k * n[1], pz - k * n[2]
+        if math.sqrt(bx * bx + by * by + bz * bz) < 1e-6:
+            return self._search(sh, t, yaw, side)
+        b = _unit3(bx, by, bz)
+        e = tuple(sh[i] + a * n[i] + radius * b[i] for i in range(3))
+        angles = self._angles1(sh, e, t, c, s, ox, oy, side)
+        if any(not lo <= x <= hi for x, (lo, hi) in zip(angles, self._bounds)):
+            return self._search(sh, t, yaw, side)
+        g = self.lengths["forearm"] / l2  # the wrist lies on the forearm link
+        wrist = tuple(e[i] + g * (t[i] - e[i]) for i in range(3))
+        return (sh, e, wrist, t), angles
+
+    def _angles1(self, sh, e, t, c, s, ox, oy, side) -> tuple[float, float, float, float]:
+        """`_angles` of one elbow, in scalar math."""
+        e1 = _unit3(e[0] - sh[0], e[1] - sh[1], e[2] - sh[2])
+        e2 = _unit3(t[0] - e[0], t[1] - e[1], t[2] - e[2])
+        flex = math.atan2(e1[0] * c + e1[1] * s, -e1[2])
+        abd = math.asin(_clip1(e1[0] * ox + e1[1] * oy))
+        cos_elbow = e1[0] * e2[0] + e1[1] * e2[1] + e1[2] * e2[2]
+        elbow = math.acos(_clip1(cos_elbow))
+        if elbow < 1e-6:
+            return flex, abd, 0.0, elbow
+        cf, sf = math.cos(flex), math.sin(flex)
+        w0 = (cf * c, cf * s, sf)
+        k = w0[0] * e1[0] + w0[1] * e1[1] + w0[2] * e1[2]
+        w0 = _unit3(w0[0] - k * e1[0], w0[1] - k * e1[1], w0[2] - k * e1[2])
+        sign = 1.0 if side == "right" else -1.0
+        kx = sign * (w0[1] * e1[2] - w0[2] * e1[1])
+        ky = sign * (w0[2] * e1[0] - w0[0] * e1[2])
+        kz = sign * (w0[0] * e1[1] - w0[1] * e1[0])
+        w = tuple(e2[i] - cos_elbow * e1[i] for i in range(3))
+        rot = math.atan2(
+            w[0] * kx + w[1] * ky + w[2] * kz, w[0] * w0[0] + w[1] * w0[1] + w[2] * w0[2]
+        )
+        return flex, abd, rot, elbow
+
+    def _search(self, s, t, yaw: float, side: str) -> ArmPose:
+        """Least-violating of 72 swivels (and the preferred one), clamped if none is in range."""
+        s, t = np.array(s), np.array(t)
+        d_vec = t - s
+        d = float(np.linalg.norm(d_vec))
+        n = d_vec / d
+        l1, l2 = self.upper_arm, self.forearm
         a = (l1**2 - l2**2 + d**2) / (2 * d)
         radius = np.sqrt(max(l1**2 - a**2, 0.0))
         f, u, o = self.trunk_axes(yaw, side)
-        # Swivel basis of the elbow circle: b0 the preferred (down and outward) direction.
         pref = -u + 0.5 * o
         b0 = pref - (pref @ n) * n
         if np.linalg.norm(b0) < 1e-6:
@@ -223,8 +322,7 @@ class HumanModel:
         # Prefer in-range swivels closest to the preferred one (index 0 is phi = 0).
         best = int(np.argmin(violation + 1e-3 * np.abs(phis)))
         if violation[best] == 0.0:
-            e = elbows[best]
-            return self._pose(s, e, t, *angles[best])
+            return self._pose(s, elbows[best], t, *angles[best])
         return self._forward(s, yaw, side, *self._clamp(angles[best]))
 
     def _angles(self, s, elbows, t, yaw, side) -> np.ndarray:
@@ -282,31 +380,53 @@ class HumanModel:
         intents: dict | None = None,
         velocity=None,
         hand_velocities: dict | None = None,
+        previous: HumanState | None = None,
+        dt: float = 0.0,
     ) -> HumanState:
         """Full `HumanState` of the compact posture (head angles clamped to their limits, yaw
-        wrapped to [-pi, pi])."""
-        pelvis = np.asarray(pelvis, float)
-        yaw = float(np.arctan2(np.sin(yaw), np.cos(yaw)))
-        hy = np.clip(head_yaw, *np.radians([-HEAD_YAW_LIMIT_DEG, HEAD_YAW_LIMIT_DEG]))
-        hp = np.clip(head_pitch, *np.radians(HEAD_PITCH_RANGE_DEG))
-        gaze = np.array([np.cos(hp) * np.cos(yaw + hy), np.cos(hp) * np.sin(yaw + hy), -np.sin(hp)])
-        head = self.head_center(pelvis)
+        wrapped to [-pi, pi]). With `previous` (and its age `dt` > 0), the pelvis and hand
+        velocities are the finite differences from it (overriding `velocity`,
+        `hand_velocities`); else they are the given ones, zero by default."""
+        px, py, pz = (float(v) for v in pelvis)
+        yaw = math.atan2(math.sin(yaw), math.cos(yaw))
+        c, s = math.cos(yaw), math.sin(yaw)
+        lim, (lo, hi) = self._head_yaw_limit, self._head_pitch_range
+        hy = min(max(float(head_yaw), -lim), lim)
+        hp = min(max(float(head_pitch), lo), hi)
+        cp = math.cos(hp)
+        gaze = (cp * math.cos(yaw + hy), cp * math.sin(yaw + hy), -math.sin(hp))
+        hz = pz + self._head_up
+        k = self._eye_forward
         targets = hand_targets or {}
-        arms = {side: self.arm(pelvis, yaw, side, targets.get(side)) for side in SIDES}
+        arms = {}
+        for side in SIDES:
+            pose = self._arm((px, py, pz), c, s, yaw, side, targets.get(side))
+            if isinstance(pose, tuple):
+                arms[side] = [np.array(p) for p in pose[0]]  # fresh arrays: states share nothing
+            else:
+                arms[side] = [p.copy() for p in (pose.shoulder, pose.elbow, pose.wrist, pose.hand)]
+        left, right = arms["left"], arms["right"]
+        if previous is not None:
+            x, y, z = previous.pelvis.tolist()
+            velocity = ((px - x) / dt, (py - y) / dt, (pz - z) / dt)
+            hand_velocities = {
+                side: (arms[side][3] - previous.hands[side]) * (1.0 / dt) for side in SIDES
+            }
+        intents = intents or {}
         return HumanState(
             name=name,
-            pelvis=pelvis,
-            yaw=float(yaw),
-            velocity=np.zeros(3) if velocity is None else np.asarray(velocity, float),
-            head=head,
-            eye=head + EYE_FORWARD * self.height * gaze,
-            gaze=gaze,
-            feet=np.array([pelvis[0], pelvis[1], 0.0]),
-            shoulders={k: a.shoulder for k, a in arms.items()},
-            elbows={k: a.elbow for k, a in arms.items()},
-            wrists={k: a.wrist for k, a in arms.items()},
-            hands={k: a.hand for k, a in arms.items()},
-            hand_velocities=hand_velocities or {k: np.zeros(3) for k in SIDES},
-            intents={k: (intents or {}).get(k, INTENT_NONE) for k in SIDES},
+            pelvis=np.array((px, py, pz)),
+            yaw=yaw,
+            velocity=np.zeros(3) if velocity is None else np.array(velocity, dtype=float),
+            head=np.array((px, py, hz)),
+            eye=np.array((px + k * gaze[0], py + k * gaze[1], hz + k * gaze[2])),
+            gaze=np.array(gaze),
+            feet=np.array((px, py, 0.0)),
+            shoulders={"left": left[0], "right": right[0]},
+            elbows={"left": left[1], "right": right[1]},
+            wrists={"left": left[2], "right": right[2]},
+            hands={"left": left[3], "right": right[3]},
+            hand_velocities=hand_velocities or {side: np.zeros(3) for side in SIDES},
+            intents={side: intents.get(side, INTENT_NONE) for side in SIDES},
             height=self.height,
         )

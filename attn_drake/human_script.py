@@ -20,16 +20,15 @@ action acts on one channel: the body (walk, leave, stand), the head (look) or on
   target (or toward "tool") the hand goes there. reach has intent "none"; withdraw returns to rest.
 """
 
+import math
 from dataclasses import dataclass, field
-
-import numpy as np
 
 from attn_drake.human import INTENT_NONE, INTENT_OFFER, INTENT_TAKE, SIDES, HumanModel
 
 KINDS = ("walk", "stand", "look", "reach", "offer", "take", "withdraw", "leave")
 BODY_KINDS, HAND_KINDS = ("walk", "stand", "leave"), ("reach", "offer", "take", "withdraw")
 TOWARDS = ("point", "robot", "tool", "away")
-TURN_RATE = np.pi / 2  # rad/s, turning on the spot
+TURN_RATE = math.pi / 2  # rad/s, turning on the spot
 LEAVE_DISTANCE = 5.5  # m from the robot base: outside the 5 m interaction workspace
 HOLD_OUT = (0.25, 0.08, 0.66)  # hand held out: forward, outward, height (fractions of H)
 
@@ -78,9 +77,9 @@ class Action:
 
 @dataclass(frozen=True)
 class ScriptPosture:
-    """Compact posture: the input of `HumanModel.state`."""
+    """Compact posture: the input of `HumanModel.state` (points as (x, y, z) tuples)."""
 
-    pelvis: np.ndarray
+    pelvis: tuple
     yaw: float
     head_yaw: float
     head_pitch: float
@@ -88,18 +87,21 @@ class ScriptPosture:
     intents: dict
 
 
+def _wrap(angle: float) -> float:
+    return (angle + math.pi) % (2 * math.pi) - math.pi
+
+
 @dataclass(frozen=True)
 class _Walk:
     t0: float
     length: float
-    start: np.ndarray  # x, y, yaw
-    end: np.ndarray
+    start: tuple  # x, y, yaw
+    end: tuple
 
-    def pose(self, t: float) -> np.ndarray:
-        s = 1.0 if self.length <= 0.0 else float(np.clip((t - self.t0) / self.length, 0, 1))
-        dyaw = (self.end[2] - self.start[2] + np.pi) % (2 * np.pi) - np.pi
-        xy = self.start[:2] + s * (self.end[:2] - self.start[:2])
-        return np.array([xy[0], xy[1], self.start[2] + s * dyaw])
+    def pose(self, t: float) -> tuple[float, float, float]:
+        s = 1.0 if self.length <= 0.0 else min(max((t - self.t0) / self.length, 0.0), 1.0)
+        (x0, y0, yaw0), (x1, y1, yaw1) = self.start, self.end
+        return x0 + s * (x1 - x0), y0 + s * (y1 - y0), yaw0 + s * _wrap(yaw1 - yaw0)
 
 
 @dataclass(frozen=True)
@@ -108,22 +110,39 @@ class _Blend:
 
     t0: float
     duration: float
-    spec: tuple  # (toward, point or None)
+    spec: tuple  # (toward, point tuple or None)
     intent: str = INTENT_NONE
 
     def weight(self, t: float) -> float:
         if self.duration <= 0.0:
             return 1.0
-        s = float(np.clip((t - self.t0) / self.duration, 0.0, 1.0))
+        s = min(max((t - self.t0) / self.duration, 0.0), 1.0)
         return s**3 * (10 - 15 * s + 6 * s**2)  # minimum jerk
 
 
 def _rest() -> _Blend:
-    return _Blend(-np.inf, 0.0, ("rest", None))
+    return _Blend(-math.inf, 0.0, ("rest", None))
+
+
+def _current(segments: list, t: float) -> int:
+    """Index of the last-listed segment started by t (the first is always started)."""
+    for i in range(len(segments) - 1, 0, -1):
+        if segments[i].t0 <= t:
+            return i
+    return 0
+
+
+def _point3(p) -> tuple[float, float, float]:
+    return float(p[0]), float(p[1]), float(p[2])
 
 
 class Timeline:
-    """A compiled script: `posture(t, tool)` gives the compact posture at time t."""
+    """A compiled script: `posture(t, tool)` gives the compact posture at time t;
+    `uses_tool` says whether any target is the tool (else `tool` is never read).
+
+    Evaluated lazily: a query finds the running segment of each channel and computes only it
+    (and, while blending, the previous one), in scalar float math.
+    """
 
     def __init__(
         self,
@@ -133,10 +152,12 @@ class Timeline:
         robot_point=(0.0, 0.0, 1.1),
     ):
         self.model = model
-        self.robot_point = np.asarray(robot_point, float)
-        self.walks: list[_Walk] = [_Walk(0.0, 0.0, np.asarray(start, float), np.asarray(start))]
-        self.heads: list[_Blend] = [_Blend(-np.inf, 0.0, ("robot", None))]
+        self.robot_point = _point3(robot_point)
+        self.walks: list[_Walk] = [_Walk(0.0, 0.0, _point3(start), _point3(start))]
+        self.heads: list[_Blend] = [_Blend(-math.inf, 0.0, ("robot", None))]
         self.hands = {side: [_rest()] for side in SIDES}
+        self._pelvis_z = model.standing_pelvis_height
+        self._hold = tuple(f * model.height for f in HOLD_OUT)
         t = 0.0
         for action in actions:
             action.validate()
@@ -145,6 +166,8 @@ class Timeline:
                 raise ValueError(f"Action.at: {action.at} is before an earlier action's start")
             t = max(t, t0 + self._add(action, t0))
         self.end_time = t
+        specs = [b.spec for b in self.heads] + [b.spec for v in self.hands.values() for b in v]
+        self.uses_tool = any(spec[0] == "tool" for spec in specs)
 
     def _add(self, a: Action, t0: float) -> float:
         """Adds the action's segment; returns its length (s)."""
@@ -153,15 +176,16 @@ class Timeline:
         if a.kind in ("walk", "leave"):
             here = self.body(t0)
             if a.kind == "walk" or a.target:
-                end = np.asarray(a.target, float)
+                end = _point3(a.target)
             else:
-                away = np.arctan2(here[1], here[0])
-                end = np.array([*(LEAVE_DISTANCE * np.array([np.cos(away), np.sin(away)])), away])
-            dyaw = abs((end[2] - here[2] + np.pi) % (2 * np.pi) - np.pi)
-            length = max(np.linalg.norm(end[:2] - here[:2]) / a.speed, dyaw / TURN_RATE)
+                away = math.atan2(here[1], here[0])
+                end = (LEAVE_DISTANCE * math.cos(away), LEAVE_DISTANCE * math.sin(away), away)
+            dyaw = abs(_wrap(end[2] - here[2]))
+            distance = math.hypot(end[0] - here[0], end[1] - here[1])
+            length = max(distance / a.speed, dyaw / TURN_RATE)
             self.walks.append(_Walk(t0, length, here, end))
             return length
-        point = np.asarray(a.target, float) if a.target else None
+        point = _point3(a.target) if a.target else None
         if a.kind == "look":
             self.heads.append(_Blend(t0, a.duration, (a.toward, point)))
         elif a.kind == "withdraw":
@@ -173,63 +197,61 @@ class Timeline:
             self.hands[a.side].append(_Blend(t0, a.duration, (toward, point), intent))
         return a.duration
 
-    def body(self, t: float) -> np.ndarray:
+    def body(self, t: float) -> tuple[float, float, float]:
         """Pelvis x, y and trunk yaw at time t."""
-        walk = [w for w in self.walks if w.t0 <= t][-1]
-        return walk.pose(t)
+        return self.walks[_current(self.walks, t)].pose(t)
 
-    def _point(self, spec, tool) -> np.ndarray:
+    def _point(self, spec, tool) -> tuple:
         toward, point = spec
         if toward == "point":
             return point
         if toward == "tool" and tool is not None:
-            return np.asarray(tool, float)
+            return _point3(tool)
         return self.robot_point
 
-    def _head_angles(self, spec, pelvis, yaw, tool) -> np.ndarray:
-        m = self.model
-        if spec[0] == "away":
-            eye = m.head_center(pelvis)
-            return np.array(m.look_at(pelvis, yaw, 2 * eye - self.robot_point))
-        return np.array(m.look_at(pelvis, yaw, self._point(spec, tool)))
+    def _head_angles(self, spec, pelvis, yaw, tool) -> tuple[float, float]:
+        if spec[0] == "away":  # the robot point mirrored through the head centre
+            mirror = 2 * self.model.head_center(pelvis) - self.robot_point
+            return self.model.look_at(pelvis, yaw, mirror)
+        return self.model.look_at(pelvis, yaw, self._point(spec, tool))
 
     def _hand_point(self, spec, side, pelvis, yaw, tool):
         """Target point of a hand spec (None: at rest)."""
         if spec[0] == "rest":
             return None
         if spec[0] == "hold":
-            f, u, o = self.model.trunk_axes(yaw, side)
-            fw, out, up = np.array(HOLD_OUT) * self.model.height
-            return np.array([pelvis[0], pelvis[1], 0.0]) + fw * f + out * o + up * u
+            fw, out, up = self._hold
+            c, s = math.cos(yaw), math.sin(yaw)
+            ox, oy = (-s, c) if side == "left" else (s, -c)
+            return (pelvis[0] + fw * c + out * ox, pelvis[1] + fw * s + out * oy, up)
         return self._point(spec, tool)
+
+    def _hand(self, side, pelvis, yaw, tool, t):
+        """Hand target and intent of one side at time t."""
+        segments = self.hands[side]
+        i = _current(segments, t)
+        cur = segments[i]
+        new = self._hand_point(cur.spec, side, pelvis, yaw, tool)
+        w = cur.weight(t)
+        if w >= 1.0 or i == 0:
+            return new, cur.intent
+        old = self._hand_point(segments[i - 1].spec, side, pelvis, yaw, tool)
+        if old is None or new is None:
+            rest = tuple(self.model.arm(pelvis, yaw, side).hand.tolist())
+            old, new = old or rest, new or rest
+        return tuple(a + w * (b - a) for a, b in zip(old, new)), cur.intent
 
     def posture(self, t: float, tool=None) -> ScriptPosture:
         x, y, yaw = self.body(t)
-        pelvis = np.array([x, y, self.model.standing_pelvis_height])
-
-        def blended(segments, value, combine):
-            i = max(k for k, s in enumerate(segments) if s.t0 <= t)
-            cur = segments[i]
-            new = value(cur.spec)
-            w = cur.weight(t)
-            if w >= 1.0 or i == 0:
-                return new, cur.intent
-            return combine(value(segments[i - 1].spec), new, w), cur.intent
-
-        head, _ = blended(
-            self.heads,
-            lambda spec: self._head_angles(spec, pelvis, yaw, tool),
-            lambda a, b, w: a + w * ((b - a + np.pi) % (2 * np.pi) - np.pi),
-        )
+        pelvis = (x, y, self._pelvis_z)
+        i = _current(self.heads, t)
+        cur = self.heads[i]
+        hy, hp = self._head_angles(cur.spec, pelvis, yaw, tool)
+        w = cur.weight(t)
+        if w < 1.0 and i > 0:
+            oy, op = self._head_angles(self.heads[i - 1].spec, pelvis, yaw, tool)
+            hy, hp = oy + w * _wrap(hy - oy), op + w * _wrap(hp - op)
         targets, intents = {}, {}
         for side in SIDES:
-
-            def rest_or(p, side=side):
-                return self.model.arm(pelvis, yaw, side).hand if p is None else p
-
-            targets[side], intents[side] = blended(
-                self.hands[side],
-                lambda spec, side=side: self._hand_point(spec, side, pelvis, yaw, tool),
-                lambda a, b, w, r=rest_or: r(a) + w * (r(b) - r(a)),
-            )
-        return ScriptPosture(pelvis, float(yaw), float(head[0]), float(head[1]), targets, intents)
+            targets[side], intents[side] = self._hand(side, pelvis, yaw, tool, t)
+        return ScriptPosture(pelvis, float(yaw), hy, hp, targets, intents)

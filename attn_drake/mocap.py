@@ -5,18 +5,22 @@ The CSV (120 Hz) has, per person (giver / taker) and segment, `<person>_<seg>_{x
 `HumanState`: pelvis ← hip, head and eye ← head (no eye offset), gaze ← head local −y,
 yaw ← hip local −y projected on the floor, shoulders ← L/RUArm, elbows ← L/RFArm,
 wrists and hands ← L/RHand (the hand segment origin; the recording has no finger points).
-Velocities are the central differences of the recording. Decision: a right hand held more
+Velocities are the central differences of the recording. Every point of a replayed state is
+a view into one interpolated table row (one allocation per query). Decision: a right hand held more
 than `HOLD_OUT_DISTANCE` in front of the hip (along the facing) gets the person's intent,
 "offer" for the giver, "take" for the taker; else "none".
 """
 
 from __future__ import annotations
 
+import math
+from bisect import bisect_right
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+import attn_drake.models
 from attn_drake.human import INTENT_NONE, INTENT_OFFER, INTENT_TAKE, SIDES, HumanState
 
 PERSONS = ("giver", "taker")
@@ -27,13 +31,13 @@ DEFAULT_CSV = "kth_handover/kth_handover_sample_merged.csv"
 
 
 def default_data_dir() -> Path:
-    """The project's own copy `models/human_motion/` if it holds the sample, else the shared
-    `../shared/data/human_motion/` next to the project root (absent in a user checkout)."""
-    root = Path(__file__).resolve().parents[1]
-    shipped = root / "models" / "human_motion"
+    """The project's shipped copy (package data `attn_drake.models`, `human_motion/`) if it
+    holds the sample, else the shared `../shared/data/human_motion/` next to the project root
+    (a development checkout without the copy)."""
+    shipped = Path(attn_drake.models.__file__).resolve().parent / "human_motion"
     if (shipped / DEFAULT_CSV).exists():
         return shipped
-    return root.parent / "shared" / "data" / "human_motion"
+    return Path(__file__).resolve().parents[1].parent / "shared" / "data" / "human_motion"
 
 
 @dataclass(frozen=True)
@@ -73,9 +77,20 @@ def facing(q: np.ndarray) -> np.ndarray:
     return rotate(q, np.array([0.0, -1.0, 0.0]))
 
 
+# Columns of the replay table: points of every segment, velocities of these, gaze, yaw.
+_VELOCITY_SEGMENTS = ("hip", "LHand", "RHand")
+_COL = {seg: 3 * i for i, seg in enumerate(SEGMENTS)}
+_VEL = {seg: 3 * (len(SEGMENTS) + i) for i, seg in enumerate(_VELOCITY_SEGMENTS)}
+_GAZE = 3 * (len(SEGMENTS) + len(_VELOCITY_SEGMENTS))
+_YAW = _GAZE + 3
+
+
 class MocapReplay:
     """A track placed in the workcell (rotation `yaw` about z, then translation `xyz`), played
-    at `time_scale` recorded seconds per simulated second, looped or held at the last frame."""
+    at `time_scale` recorded seconds per simulated second, looped or held at the last frame.
+
+    Every per-frame quantity is packed in one table row at construction, so a query is one
+    bisection and one row interpolation (the driver asks every 10 ms)."""
 
     def __init__(self, track: MocapTrack, xyz=(0.0, 0.0, 0.0), yaw=0.0, time_scale=1.0, loop=False):
         if not time_scale > 0.0:
@@ -94,47 +109,60 @@ class MocapReplay:
         self.gaze = facing(track.quaternions["head"]) @ self.R.T
         hip_facing = facing(track.quaternions["hip"]) @ self.R.T
         self.yaw = np.unwrap(np.arctan2(hip_facing[:, 1], hip_facing[:, 0]))
+        columns = [self.points[seg] for seg in SEGMENTS]
+        columns += [self.velocities[seg] for seg in _VELOCITY_SEGMENTS]
+        self._table = np.hstack([*columns, self.gaze, self.yaw[:, None]])
+        self._times = self.times.tolist()
+        self._role = INTENT_OFFER if track.person == "giver" else INTENT_TAKE
 
     def recording_time(self, t: float) -> float:
         """Recording time shown at simulation time t."""
         tr = t * self.time_scale
         return tr % self.duration if self.loop else min(max(tr, 0.0), self.duration)
 
-    def _interp(self, arr: np.ndarray, tr: float) -> np.ndarray:
-        i = int(np.clip(np.searchsorted(self.times, tr, side="right") - 1, 0, len(self.times) - 2))
-        w = (tr - self.times[i]) / (self.times[i + 1] - self.times[i])
-        w = float(np.clip(w, 0.0, 1.0))
-        return (1.0 - w) * arr[i] + w * arr[i + 1]
+    def _row(self, tr: float) -> np.ndarray:
+        """The table interpolated linearly at recording time tr."""
+        times = self._times
+        i = min(max(bisect_right(times, tr) - 1, 0), len(times) - 2)
+        w = min(max((tr - times[i]) / (times[i + 1] - times[i]), 0.0), 1.0)
+        a = self._table[i]
+        return a + w * (self._table[i + 1] - a)
 
     def state(self, name: str, t: float, height: float = 1.75) -> HumanState:
         """The replayed human at simulation time t."""
         tr = self.recording_time(t)
         held = not self.loop and tr >= self.duration
-        pt = {seg: self._interp(self.points[seg], tr) for seg in SEGMENTS}
-        vel = {
-            seg: np.zeros(3) if held else self._interp(self.velocities[seg], tr)
-            for seg in ("hip", "LHand", "RHand")
-        }
-        gaze = self._interp(self.gaze, tr)
-        yaw = float(self._interp(self.yaw, tr))
-        forward = np.array([np.cos(yaw), np.sin(yaw), 0.0])
-        hand = {side: pt[SIDE_PREFIX[side] + "Hand"] for side in SIDES}
-        extended = (hand["right"] - pt["hip"]) @ forward > HOLD_OUT_DISTANCE
-        role = INTENT_OFFER if self.track.person == "giver" else INTENT_TAKE
+        row = self._row(tr)
+        r = row.tolist()
+
+        def point(seg: str) -> np.ndarray:
+            return row[_COL[seg] : _COL[seg] + 3]
+
+        def velocity(seg: str) -> np.ndarray:
+            return np.zeros(3) if held else row[_VEL[seg] : _VEL[seg] + 3]
+
+        yaw = r[_YAW]
+        hip, hand = _COL["hip"], _COL["RHand"]
+        reach = (r[hand] - r[hip]) * math.cos(yaw) + (r[hand + 1] - r[hip + 1]) * math.sin(yaw)
+        gaze = row[_GAZE : _GAZE + 3]
+        hands = {side: point(SIDE_PREFIX[side] + "Hand") for side in SIDES}
         return HumanState(
             name=name,
-            pelvis=pt["hip"],
-            yaw=(yaw + np.pi) % (2 * np.pi) - np.pi,
-            velocity=vel["hip"],
-            head=pt["head"],
-            eye=pt["head"],
-            gaze=gaze / np.linalg.norm(gaze),
-            feet=np.array([pt["hip"][0], pt["hip"][1], 0.0]),
-            shoulders={side: pt[SIDE_PREFIX[side] + "UArm"] for side in SIDES},
-            elbows={side: pt[SIDE_PREFIX[side] + "FArm"] for side in SIDES},
-            wrists=dict(hand),
-            hands=hand,
-            hand_velocities={side: vel[SIDE_PREFIX[side] + "Hand"] for side in SIDES},
-            intents={"left": INTENT_NONE, "right": role if extended else INTENT_NONE},
+            pelvis=point("hip"),
+            yaw=(yaw + math.pi) % (2 * math.pi) - math.pi,
+            velocity=velocity("hip"),
+            head=point("head"),
+            eye=point("head"),
+            gaze=gaze / math.sqrt(sum(g * g for g in r[_GAZE : _GAZE + 3])),
+            feet=np.array([r[hip], r[hip + 1], 0.0]),
+            shoulders={side: point(SIDE_PREFIX[side] + "UArm") for side in SIDES},
+            elbows={side: point(SIDE_PREFIX[side] + "FArm") for side in SIDES},
+            wrists=dict(hands),
+            hands=hands,
+            hand_velocities={side: velocity(SIDE_PREFIX[side] + "Hand") for side in SIDES},
+            intents={
+                "left": INTENT_NONE,
+                "right": self._role if reach > HOLD_OUT_DISTANCE else INTENT_NONE,
+            },
             height=height,
         )

@@ -170,15 +170,24 @@ class HumanConfig:
 
 
 def _noise(seed: int, cycle: int, stream: int) -> np.random.Generator:
-    return np.random.default_rng((seed, cycle, stream))
+    """A generator that is a pure function of its arguments: Philox keyed by the seed, its
+    counter set by (cycle, stream); far cheaper to make than a SeedSequence-seeded one."""
+    return np.random.Generator(np.random.Philox(key=seed % 2**64, counter=[0, cycle, stream, 0]))
 
 
-def _with_velocities(state: HumanState, previous: HumanState) -> HumanState:
-    return dataclasses.replace(
-        state,
-        velocity=(state.pelvis - previous.pelvis) / PERIOD,
-        hand_velocities={s: (state.hands[s] - previous.hands[s]) / PERIOD for s in SIDES},
-    )
+@dataclass(frozen=True)
+class _DriverState(Immutable):
+    """A driver's abstract state: shared, not deep-copied, on every update (see Immutable)."""
+
+    clean: HumanState  # noise-free, for the velocities
+    output: HumanState
+    extra: Immutable | None = None  # the driver's own, e.g. the interactive controls
+
+
+@dataclass(frozen=True)
+class _TrackerState(Immutable):
+    buffer: tuple  # of HumanState, oldest first
+    perceived: HumanState
 
 
 class _HumanDriver(LeafSystem):
@@ -187,7 +196,8 @@ class _HumanDriver(LeafSystem):
 
     def __init__(self, initial: HumanState, extra=None):
         super().__init__()
-        self._state_index = self.DeclareAbstractState(AbstractValue.Make((initial, initial, extra)))
+        value = _DriverState(initial, initial, extra)
+        self._state_index = self.DeclareAbstractState(AbstractValue.Make(value))
         self.DeclareAbstractOutputPort(
             "human_state",
             lambda: AbstractValue.Make(initial),
@@ -197,16 +207,17 @@ class _HumanDriver(LeafSystem):
         self.DeclarePeriodicUnrestrictedUpdateEvent(PERIOD, 0.0, self._update)
 
     def _calc_state(self, context, output):
-        output.set_value(context.get_abstract_state(self._state_index).get_value()[1])
+        output.set_value(context.get_abstract_state(self._state_index).get_value().output)
 
     def _update(self, context, state):
-        clean, _, extra = context.get_abstract_state(self._state_index).get_value()
-        value = self._next(context, clean, extra)
+        s = context.get_abstract_state(self._state_index).get_value()
+        value = _DriverState(*self._next(context, s.clean, s.extra))
         state.get_mutable_abstract_state(self._state_index).set_value(value)
 
 
 class ScriptedHuman(_HumanDriver):
-    """Plays a `ScriptedDriver` timeline.
+    """Plays a `ScriptedDriver` timeline. `tool_position` is read only if a script action
+    targets the tool.
 
     .. pydrake_system::
 
@@ -221,33 +232,39 @@ class ScriptedHuman(_HumanDriver):
         config.validate()
         self._name, self._model, self._config, self._seed = name, model, config, random_seed
         self._timeline = Timeline(config.actions, model, config.start, config.robot_point)
-        clean = self._posture_state(0.0, None)
-        super().__init__(clean)
+        super().__init__(self._posture_state(self._timeline.posture(0.0)))
         self._tool = self.DeclareVectorInputPort("tool_position", 3)
 
-    def _posture_state(self, t, tool, rng=None):
-        p = self._timeline.posture(t, tool)
+    def _posture_state(self, p, rng=None, **velocities):
         pelvis, targets = p.pelvis, p.hand_targets
         if rng is not None:
-            std = self._config.noise_std
-            pelvis = pelvis + np.r_[rng.normal(0.0, std, 2), 0.0]
+            n = (self._config.noise_std * rng.standard_normal(8)).tolist()
+            pelvis = (pelvis[0] + n[0], pelvis[1] + n[1], pelvis[2])
             targets = {
-                s: None if v is None else v + rng.normal(0.0, std, 3) for s, v in targets.items()
+                side: None if v is None else (v[0] + n[k], v[1] + n[k + 1], v[2] + n[k + 2])
+                for (side, v), k in zip(targets.items(), (2, 5))
             }
         return self._model.state(
-            self._name, pelvis, p.yaw, p.head_yaw, p.head_pitch, targets, p.intents
+            self._name, pelvis, p.yaw, p.head_yaw, p.head_pitch, targets, p.intents, **velocities
         )
 
     def _next(self, context, clean, extra):
         t = context.get_time() + PERIOD
-        tool = self._tool.Eval(context) if self._tool.HasValue(context) else None
-        new_clean = _with_velocities(self._posture_state(t, tool), clean)
+        tool = None
+        if self._timeline.uses_tool and self._tool.HasValue(context):
+            tool = self._tool.Eval(context)
+        posture = self._timeline.posture(t, tool)
+        new_clean = self._posture_state(posture, previous=clean, dt=PERIOD)
         if self._config.noise_std == 0.0:
             return new_clean, new_clean, None
         rng = _noise(self._seed, round(t / PERIOD), 0)
-        noisy = self._posture_state(t, tool, rng)
-        velocities = dict(velocity=new_clean.velocity, hand_velocities=new_clean.hand_velocities)
-        return new_clean, dataclasses.replace(noisy, **velocities), None
+        noisy = self._posture_state(
+            posture,
+            rng,
+            velocity=new_clean.velocity,
+            hand_velocities=new_clean.hand_velocities,
+        )
+        return new_clean, noisy, None
 
 
 class MocapHuman(_HumanDriver):
@@ -329,12 +346,12 @@ class InteractiveHuman(_HumanDriver):
 
     def _ignore_earlier_clicks(self, context, state):
         """A new simulation starts from the clicks made so far (Meshcat counts from its start)."""
-        clean, out, c = context.get_abstract_state(self._state_index).get_value()
+        s = context.get_abstract_state(self._state_index).get_value()
         clicks = tuple(self._meshcat.GetButtonClicks(b) for b in self._buttons)
-        value = (clean, out, dataclasses.replace(c, clicks=clicks))
+        value = dataclasses.replace(s, extra=dataclasses.replace(s.extra, clicks=clicks))
         state.get_mutable_abstract_state(self._state_index).set_value(value)
 
-    def _compose(self, c: _Controls) -> HumanState:
+    def _compose(self, c: _Controls, previous: HumanState | None = None) -> HumanState:
         m, (x, y, yaw) = self._model, c.pose
         pelvis = np.array([x, y, m.standing_pelvis_height])
         robot = np.asarray(self._config.robot_point, float)
@@ -346,7 +363,17 @@ class InteractiveHuman(_HumanDriver):
             fw, out, up = (self._meshcat.GetSliderValue(s) * m.height for s in self._sliders)
             targets["right"] = np.array([x, y, 0.0]) + fw * f + out * o + up * u
             intents["right"] = INTENT_TAKE if c.take else INTENT_OFFER
-        return m.state(self._name, pelvis, yaw, head_yaw, head_pitch, targets, intents)
+        return m.state(
+            self._name,
+            pelvis,
+            yaw,
+            head_yaw,
+            head_pitch,
+            targets,
+            intents,
+            previous=previous,
+            dt=PERIOD,
+        )
 
     def _next(self, context, clean, c):
         clicks = tuple(self._meshcat.GetButtonClicks(b) for b in self._buttons)
@@ -365,7 +392,7 @@ class InteractiveHuman(_HumanDriver):
             take=c.take ^ bool(new["take/offer"] % 2),
             clicks=clicks,
         )
-        human = _with_velocities(self._compose(c), clean)
+        human = self._compose(c, clean)
         return human, human, c
 
     def _walk(self, pose, target):
@@ -401,7 +428,7 @@ class Tracker(LeafSystem):
         self._config, self._seed = config, random_seed
         self._input = self.DeclareAbstractInputPort("human_state", AbstractValue.Make(initial))
         buffer = (initial,) * (config.latency_cycles + 1)
-        self._index = self.DeclareAbstractState(AbstractValue.Make((buffer, initial)))
+        self._index = self.DeclareAbstractState(AbstractValue.Make(_TrackerState(buffer, initial)))
         self.DeclareAbstractOutputPort(
             "perceived_human",
             lambda: AbstractValue.Make(initial),
@@ -411,14 +438,14 @@ class Tracker(LeafSystem):
         self.DeclarePeriodicUnrestrictedUpdateEvent(PERIOD, 0.0, self._update)
 
     def _calc(self, context, output):
-        output.set_value(context.get_abstract_state(self._index).get_value()[1])
+        output.set_value(context.get_abstract_state(self._index).get_value().perceived)
 
     def _update(self, context, state):
-        buffer, _ = context.get_abstract_state(self._index).get_value()
+        buffer = context.get_abstract_state(self._index).get_value().buffer
         buffer = buffer[1:] + (self._input.Eval(context),)
         t = context.get_time()
         perceived = self.perceive(buffer[0], t, round(t / PERIOD))
-        state.get_mutable_abstract_state(self._index).set_value((buffer, perceived))
+        state.get_mutable_abstract_state(self._index).set_value(_TrackerState(buffer, perceived))
 
     def perceive(self, truth: HumanState, t: float, cycle: int) -> HumanState:
         """The sensed version of `truth` at cycle `cycle` (time t)."""
@@ -434,19 +461,24 @@ class Tracker(LeafSystem):
         if c.noise_std == 0.0 and c.gaze_noise_std == 0.0:
             return truth
         rng = _noise(self._seed, cycle, 2)
-        n = lambda: rng.normal(0.0, c.noise_std, 3)  # noqa: E731 - a local shorthand
+        sides = list(truth.shoulders)
+        noise = iter(rng.normal(0.0, c.noise_std, (4 + 4 * len(sides), 3)))
         gaze = truth.gaze + rng.normal(0.0, c.gaze_noise_std, 3)
+
+        def per_side(points: dict) -> dict:
+            return {side: points[side] + next(noise) for side in sides}
+
         return dataclasses.replace(
             truth,
-            pelvis=truth.pelvis + n(),
-            head=truth.head + n(),
-            eye=truth.eye + n(),
+            pelvis=truth.pelvis + next(noise),
+            head=truth.head + next(noise),
+            eye=truth.eye + next(noise),
             gaze=gaze / np.linalg.norm(gaze),
-            feet=truth.feet + n() * [1.0, 1.0, 0.0],
-            shoulders={s: v + n() for s, v in truth.shoulders.items()},
-            elbows={s: v + n() for s, v in truth.elbows.items()},
-            wrists={s: v + n() for s, v in truth.wrists.items()},
-            hands={s: v + n() for s, v in truth.hands.items()},
+            feet=truth.feet + next(noise) * [1.0, 1.0, 0.0],
+            shoulders=per_side(truth.shoulders),
+            elbows=per_side(truth.elbows),
+            wrists=per_side(truth.wrists),
+            hands=per_side(truth.hands),
         )
 
 
@@ -454,21 +486,16 @@ SKIN_RGBA = (0.87, 0.70, 0.58, 1.0)
 TROUSERS_RGBA = (0.25, 0.25, 0.3, 1.0)
 
 
-def _segments(state: HumanState) -> dict:
-    """Capsule end points per segment name (None for spheres: centre only)."""
-    h = state.height
-    left = np.array([-np.sin(state.yaw), np.cos(state.yaw), 0.0])
-    neck = 0.5 * (state.shoulders["left"] + state.shoulders["right"])
-    seg = {"trunk": (state.pelvis, neck), "head": (state.head, None)}
-    for s, sign in (("left", 1.0), ("right", -1.0)):
-        hip = state.pelvis + sign * 0.05 * h * left
-        seg[f"{s}_leg"] = (hip, np.array([hip[0], hip[1], 0.0]) + [0, 0, 0.04 * h])
-        seg[f"{s}_upper_arm"] = (state.shoulders[s], state.elbows[s])
-        seg[f"{s}_forearm"] = (state.elbows[s], state.wrists[s])
-        seg[f"{s}_hand"] = (state.hands[s], None)
-    return seg
-
-
+CAPSULES = (
+    "trunk",
+    "left_leg",
+    "right_leg",
+    "left_upper_arm",
+    "right_upper_arm",
+    "left_forearm",
+    "right_forearm",
+)
+SPHERES = ("head", "left_hand", "right_hand")
 # Radii as fractions of H, and colours (shirt = the human's own).
 _RADII = {
     "trunk": 0.075,
@@ -478,6 +505,38 @@ _RADII = {
     "forearm": 0.022,
     "hand": 0.025,
 }
+
+
+def _segments(state: HumanState) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """End points a, b (7, 3) of the `CAPSULES` and centres (3, 3) of the `SPHERES`."""
+    h = state.height
+    px, py, pz = state.pelvis.tolist()
+    dx, dy = -0.05 * h * np.sin(state.yaw), 0.05 * h * np.cos(state.yaw)  # to the left hip
+    sh, el, wr = state.shoulders, state.elbows, state.wrists
+    foot = 0.04 * h
+    a = np.array(
+        [
+            state.pelvis,
+            (px + dx, py + dy, pz),
+            (px - dx, py - dy, pz),
+            sh["left"],
+            sh["right"],
+            el["left"],
+            el["right"],
+        ]
+    )
+    b = np.array(
+        [
+            0.5 * (sh["left"] + sh["right"]),
+            (px + dx, py + dy, foot),
+            (px - dx, py - dy, foot),
+            el["left"],
+            el["right"],
+            wr["left"],
+            wr["right"],
+        ]
+    )
+    return a, b, np.array([state.head, state.hands["left"], state.hands["right"]])
 
 
 class HumanGeometry(LeafSystem):
@@ -502,38 +561,50 @@ class HumanGeometry(LeafSystem):
     def __init__(self, scene_graph, initial: HumanState, shirt_rgba=(0.2, 0.35, 0.7, 1.0)):
         super().__init__()
         self.source_id = scene_graph.RegisterSource(f"human_{initial.name}")
-        self._frames, self.geometry_ids = {}, []
+        self.geometry_ids = []
         h = initial.height
-        for name, (a, b) in _segments(initial).items():
-            kind = name.split("_", 1)[-1] if "_" in name else name
+        a, b, _ = _segments(initial)
+        lengths = np.linalg.norm(b - a, axis=1)
+        shapes = [Capsule(_RADII[_kind(n)] * h, float(x)) for n, x in zip(CAPSULES, lengths)]
+        shapes += [Sphere(_RADII[_kind(n)] * h) for n in SPHERES]
+        self._capsules, self._spheres = [], []
+        for name, shape in zip(CAPSULES + SPHERES, shapes):
+            kind = _kind(name)
             frame = scene_graph.RegisterFrame(
                 self.source_id, GeometryFrame(f"{initial.name}/{name}")
             )
-            radius = _RADII[kind] * h
-            shape = Sphere(radius) if b is None else Capsule(radius, np.linalg.norm(b - a))
             gi = GeometryInstance(RigidTransform(), shape, name)
             rgba = shirt_rgba if kind in ("trunk", "upper_arm") else SKIN_RGBA
             rgba = TROUSERS_RGBA if kind == "leg" else rgba
             gi.set_illustration_properties(MakePhongIllustrationProperties(list(rgba)))
             gi.set_proximity_properties(ProximityProperties())
             self.geometry_ids.append(scene_graph.RegisterGeometry(self.source_id, frame, gi))
-            self._frames[name] = frame
+            (self._capsules if name in CAPSULES else self._spheres).append(frame)
         self._input = self.DeclareAbstractInputPort("human_state", AbstractValue.Make(initial))
         self.DeclareAbstractOutputPort(
             "geometry_pose", lambda: AbstractValue.Make(FramePoseVector()), self._calc
         )
 
     def _calc(self, context, output):
+        """Capsule frames: z along the segment (RotationMatrix.MakeFromOneVector), origin at
+        its middle; sphere frames: unrotated, at the centre."""
         poses = output.get_mutable_value()
-        poses.clear()
-        for name, (a, b) in _segments(self._input.Eval(context)).items():
-            if b is None:
-                X = RigidTransform(a)
-            else:
-                axis = b - a
-                R = RotationMatrix.MakeFromOneVector(axis, 2)
-                X = RigidTransform(R, 0.5 * (a + b))
-            poses.set_value(self._frames[name], X)
+        a, b, centres = _segments(self._input.Eval(context))
+        axes, middles = b - a, 0.5 * (a + b)
+        for frame, axis, middle in zip(self._capsules, axes, middles):
+            poses.set_value(
+                frame, RigidTransform(RotationMatrix.MakeFromOneVector(axis, 2), middle)
+            )
+        for frame, centre in zip(self._spheres, centres):
+            poses.set_value(frame, RigidTransform(_IDENTITY, centre))
+
+
+def _kind(name: str) -> str:
+    """Segment kind: the name without its side ("left_upper_arm" -> "upper_arm")."""
+    return name.split("_", 1)[-1] if "_" in name else name
+
+
+_IDENTITY = RotationMatrix()
 
 
 @dataclass
