@@ -97,8 +97,7 @@ def _dispatch(args) -> int:
         from attn_drake.sims import costmaps_cli
 
         if args.action == "build":
-            for name, seconds in costmaps_cli.build_costmaps().items():
-                print(f"{name:32s} {seconds:8.2f} s")
+            costmaps_cli.build_costmaps()  # prints one line per grid
         else:
             for path in costmaps_cli.plot_costmaps(args.out):
                 print(path)
