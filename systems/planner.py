@@ -90,7 +90,7 @@ class PlannerConfig:
     interaction_distance: float = 3.0  # metres, c_dist(r, p) of the interaction area
     step: float = 0.2  # rad, tree extension step
     check_dt: float = 0.04  # s; at the fastest bound (0.785 rad/s) ≤ 0.031 rad apart
-    handover_tries: int = 10
+    handover_tries: int = 30
     attempts: int = 3  # new searches (other seeds) when the timed polyline still collides
     trrt: TRRTConfig = field(default_factory=TRRTConfig)
     collision: CollisionConfig = field(default_factory=CollisionConfig)
