@@ -20,6 +20,7 @@ profile is a trapezoid), else after 2/√a; α_s falls symmetrically, so τ adva
 time (`stop_advance`), plus at most one step for the discretisation.
 """
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -47,10 +48,14 @@ class ScalingState(Immutable):
     alpha_rate: float = 0.0
 
 
+def _clip(x: float, lo: float, hi: float) -> float:
+    return lo if x < lo else hi if x > hi else x
+
+
 def _braking_rate(distance: float, dt: float, accel: float) -> float:
     """Largest rate from which n decrements of accel·dt stop within `distance` (≥ 0)."""
     h = accel * dt * dt
-    n = (-1.0 + np.sqrt(1.0 + 8.0 * distance / h)) / 2.0
+    n = (-1.0 + math.sqrt(1.0 + 8.0 * distance / h)) / 2.0
     return accel * dt * n
 
 
@@ -58,24 +63,38 @@ def smooth_alpha(
     alpha_s: float, rate: float, alpha: float, dt: float, config: TimeScalingConfig
 ) -> tuple[float, float]:
     """One step of the tracker: the new (α_s, α̇_s) toward the command α ∈ [−1, 1]."""
-    alpha = float(np.clip(alpha, -1.0, 1.0))
+    alpha = _clip(float(alpha), -1.0, 1.0)
     a, r = config.max_accel, config.max_rate
     err = alpha - alpha_s
     if abs(err) <= 1e-12 and abs(rate) <= a * dt:
         return alpha, 0.0
-    target_rate = np.sign(err) * min(r, _braking_rate(abs(err), dt, a), abs(err) / dt)
-    new_rate = rate + np.clip(target_rate - rate, -a * dt, a * dt)
-    new_rate = float(np.clip(new_rate, -r, r))
-    return float(np.clip(alpha_s + new_rate * dt, -1.0, 1.0)), new_rate
+    speed = min(r, _braking_rate(abs(err), dt, a), abs(err) / dt)
+    target_rate = speed if err > 0.0 else -speed if err < 0.0 else 0.0
+    new_rate = _clip(rate + _clip(target_rate - rate, -a * dt, a * dt), -r, r)
+    return _clip(alpha_s + new_rate * dt, -1.0, 1.0), new_rate
+
+
+def advance(
+    tau: float,
+    alpha_s: float,
+    rate: float,
+    alpha: float,
+    dt: float,
+    duration: float,
+    config: TimeScalingConfig,
+) -> tuple[float, float, float]:
+    """Eq. (20) on plain floats: smooth α, then τ ← clamp(τ + α_s Δt, 0, duration)."""
+    alpha_s, rate = smooth_alpha(alpha_s, rate, alpha, dt, config)
+    return _clip(tau + alpha_s * dt, 0.0, duration), alpha_s, rate
 
 
 def step(
     state: ScalingState, alpha: float, dt: float, duration: float, config: TimeScalingConfig
 ) -> ScalingState:
-    """Eq. (20): smooth α, then τ ← clamp(τ + α_s Δt, 0, duration)."""
-    alpha_s, rate = smooth_alpha(state.alpha_s, state.alpha_rate, alpha, dt, config)
-    tau = float(np.clip(state.tau + alpha_s * dt, 0.0, duration))
-    return ScalingState(tau, alpha_s, rate)
+    """`advance` on a `ScalingState`."""
+    return ScalingState(
+        *advance(state.tau, state.alpha_s, state.alpha_rate, alpha, dt, duration, config)
+    )
 
 
 def stop_advance(config: TimeScalingConfig, alpha_s: float = 1.0) -> float:

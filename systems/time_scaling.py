@@ -5,28 +5,23 @@ seen before starts its trajectory at τ = 0 (the planner planned it from the cur
 α_s and its rate carry over, so a new trajectory never makes α_s jump. Without a trajectory
 (or after it ends) the system holds the last desired configuration, initially `initial_q`
 (when `initial_q` is None, the measured `arm_state` position of the first update).
+
+The trajectory is evaluated once per cycle, in the update: the desired state and the progress
+are discrete state groups and the outputs are Drake state output ports (copies made in C++),
+because the plant reads the desired state on every step and loggers read both.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import LeafSystem
 
-from attn_drake.planning.trajectory import JointTrajectory
 from attn_drake.tasks import PLANNING, READY, PlanResult
-from attn_drake.time_scaling import ScalingState, TimeScalingConfig, step
+from attn_drake.time_scaling import TimeScalingConfig, advance
 
-TAU, ALPHA_S, RATE = 0, 1, 2
-
-
-@dataclass(frozen=True)
-class _Motion:
-    request_id: int = -1  # of the last trajectory started
-    trajectory: JointTrajectory | None = None
-    hold: tuple[float, ...] | None = None  # where to stay without a trajectory
+# Discrete state group `tracker`: α̇_s, id of the last plan started, whether a hold q is set.
+RATE, REQUEST_ID, HELD = 0, 1, 2
 
 
 class TimeScaling(LeafSystem):
@@ -60,65 +55,56 @@ class TimeScaling(LeafSystem):
         self._config = (config or TimeScalingConfig()).validate()
         if initial_q is not None and len(initial_q) != num_joints:
             raise ValueError(f"initial_q needs {num_joints} values, got {len(initial_q)}")
-        hold = None if initial_q is None else tuple(float(x) for x in initial_q)
         self._plan = self.DeclareAbstractInputPort(
             "plan", AbstractValue.Make(PlanResult(request_id=-1, status=PLANNING))
         )
         self._alpha = self.DeclareVectorInputPort("alpha", 1)
         self._arm_state = self.DeclareVectorInputPort("arm_state", 2 * num_joints)
-        self._scaling = self.DeclareDiscreteState(np.array([0.0, 1.0, 0.0]))
-        self._motion = self.DeclareAbstractState(AbstractValue.Make(_Motion(hold=hold)))
+        desired = np.zeros(2 * num_joints)
+        if initial_q is not None:
+            desired[:num_joints] = initial_q
+        self._desired = self.DeclareDiscreteState(desired)
+        self._progress = self.DeclareDiscreteState(np.array([0.0, 0.0, 1.0, 1.0]))
+        held = 0.0 if initial_q is None else 1.0
+        self._tracker = self.DeclareDiscreteState(np.array([0.0, -1.0, held]))
+        self._trajectory = self.DeclareAbstractState(AbstractValue.Make(None))
         self.DeclarePeriodicUnrestrictedUpdateEvent(dt, 0.0, self._update)
-        state = {self.all_state_ticket()}
-        self.DeclareVectorOutputPort(
-            "desired_state", 2 * num_joints, self._calc_desired, prerequisites_of_calc=state
-        )
-        self.DeclareVectorOutputPort(
-            "progress", BasicVector(4), self._calc_progress, prerequisites_of_calc=state
-        )
+        self.DeclareStateOutputPort("desired_state", self._desired)
+        self.DeclareStateOutputPort("progress", self._progress)
 
     def _update(self, context, state) -> None:
-        motion = context.get_abstract_state(self._motion).get_value()
-        x = context.get_discrete_state(self._scaling).get_value()
-        scaling = ScalingState(float(x[TAU]), float(x[ALPHA_S]), float(x[RATE]))
-        if motion.hold is None and motion.trajectory is None and self._arm_state.HasValue(context):
-            q = self._arm_state.Eval(context)[: self._n]
-            motion = _Motion(motion.request_id, None, tuple(float(v) for v in q))
+        tau, duration, alpha_s, _ = context.get_discrete_state(self._progress).get_value().tolist()
+        tracker = context.get_discrete_state(self._tracker).get_value().tolist()
+        rate, request_id, held = tracker
+        trajectory = context.get_abstract_state(self._trajectory).get_value()
+        if not held and self._arm_state.HasValue(context):
+            hold = np.zeros(2 * self._n)
+            hold[: self._n] = self._arm_state.Eval(context)[: self._n]
+            state.get_mutable_discrete_state(self._desired).set_value(hold)
+            held = 1.0
         plan = self._plan.Eval(context) if self._plan.HasValue(context) else None
+        started = False
         if (
             plan is not None
             and plan.status == READY
             and plan.trajectory is not None
-            and plan.request_id != motion.request_id
+            and plan.request_id != request_id
         ):
-            motion = _Motion(plan.request_id, plan.trajectory, motion.hold)
-            scaling = ScalingState(0.0, scaling.alpha_s, scaling.alpha_rate)
+            trajectory, request_id, started = plan.trajectory, float(plan.request_id), True
+            tau, duration = 0.0, trajectory.duration
+            state.get_mutable_abstract_state(self._trajectory).set_value(trajectory)
         alpha = float(self._alpha.Eval(context)[0]) if self._alpha.HasValue(context) else 1.0
-        if motion.trajectory is not None:
-            scaling = step(scaling, alpha, self._dt, motion.trajectory.duration, self._config)
-            hold = tuple(float(v) for v in motion.trajectory.value(scaling.tau))
-            motion = _Motion(motion.request_id, motion.trajectory, hold)
-        else:
-            scaling = step(scaling, alpha, self._dt, 0.0, self._config)
-        state.get_mutable_abstract_state(self._motion).set_value(motion)
-        state.get_mutable_discrete_state(self._scaling).set_value(
-            [scaling.tau, scaling.alpha_s, scaling.alpha_rate]
+        new_tau, new_alpha_s, rate = advance(
+            tau, alpha_s, rate, alpha, self._dt, duration, self._config
         )
-
-    def _calc_desired(self, context, output) -> None:
-        motion = context.get_abstract_state(self._motion).get_value()
-        x = context.get_discrete_state(self._scaling).get_value()
-        out = np.zeros(2 * self._n)
-        if motion.trajectory is not None:
-            out[: self._n] = motion.trajectory.value(x[TAU])
-            out[self._n :] = motion.trajectory.derivative(x[TAU], 1) * x[ALPHA_S]
-        elif motion.hold is not None:
-            out[: self._n] = motion.hold
-        output.SetFromVector(out)
-
-    def _calc_progress(self, context, output) -> None:
-        motion = context.get_abstract_state(self._motion).get_value()
-        x = context.get_discrete_state(self._scaling).get_value()
-        duration = motion.trajectory.duration if motion.trajectory is not None else 0.0
-        done = 1.0 if x[TAU] >= duration else 0.0
-        output.SetFromVector([x[TAU], duration, x[ALPHA_S], done])
+        if started or new_tau != tau or new_alpha_s != alpha_s:  # else nothing moves or changes
+            tau, alpha_s = new_tau, new_alpha_s
+            if trajectory is not None:
+                desired = trajectory.state(tau, alpha_s)
+                state.get_mutable_discrete_state(self._desired).set_value(desired)
+            done = 1.0 if tau >= duration else 0.0
+            state.get_mutable_discrete_state(self._progress).set_value(
+                [tau, duration, alpha_s, done]
+            )
+        if [rate, request_id, held] != tracker:
+            state.get_mutable_discrete_state(self._tracker).set_value([rate, request_id, held])

@@ -194,3 +194,20 @@ def test_config_loads_from_yaml():
 
     cfg = yaml_load_typed(schema=TimeScalingConfig, data="max_rate: 1.0")
     assert (cfg.max_rate, cfg.max_accel) == (1.0, 8.0)
+
+
+def test_system_starts_a_new_plan_while_stopped():
+    # α = 0 long enough for α_s to reach 0: a plan arriving then still becomes the motion
+    # (duration reported, desired = its start at rest) though τ and α_s do not change.
+    from attn_drake.tasks import READY, PlanResult
+
+    system, sim, ctx = _system_sim(initial_q=np.full(7, 0.2), alpha=0.0)
+    sim.AdvanceTo(1.0)
+    assert _outputs(system, ctx)[1][2] == 0.0
+    back = time_parametrize(PATH[::-1], lwr.PLAN_VELOCITY, lwr.PLAN_ACCELERATION)
+    plan = PlanResult(request_id=5, status=READY, trajectory=back)
+    system.GetInputPort("plan").FixValue(ctx, plan)
+    sim.AdvanceTo(1.1)
+    desired, progress = _outputs(system, ctx)
+    np.testing.assert_allclose(progress, [0.0, back.duration, 0.0, 0.0])
+    np.testing.assert_allclose(desired, np.concatenate([PATH[-1], np.zeros(7)]), atol=1e-9)

@@ -120,3 +120,29 @@ def test_stop_at_via_points_follows_the_polyline():
     np.testing.assert_allclose(traj.value(t_via), PATH[1], atol=1e-9)
     np.testing.assert_allclose(traj.derivative(t_via, 1), 0.0, atol=1e-6)
     assert np.all(traj.peak(1) <= V * (1 + 1e-9)) and np.all(traj.peak(3) <= J * (1 + 1e-9))
+
+
+def test_one_time_evaluation_matches_the_vectorised_one_at_breaks_and_outside():
+    traj = time_parametrize(PATH, V, A, j_max=J)
+    ts = [-1.0, 0.0, *traj.breaks[1:-1], 0.37, traj.duration, traj.duration + 2.0]
+    for order in range(5):
+        one = np.array([traj.derivative(t, order) for t in ts])
+        np.testing.assert_allclose(one, traj.sample(ts, order), atol=1e-12)
+    # state(t, speed) = [q(t), speed·q'(t)]; held at rest outside [0, duration].
+    for t in ts:
+        x = traj.state(t, -0.5)
+        np.testing.assert_allclose(x[:7], traj.value(t), atol=1e-12)
+        np.testing.assert_allclose(x[7:], -0.5 * traj.derivative(t, 1), atol=1e-12)
+    np.testing.assert_allclose(traj.state(-1.0, 1.0), np.concatenate([PATH[0], np.zeros(7)]))
+
+
+def test_hand_checked_cubic_state():
+    # Two segments of q = t³ (breaks 0, 1, 2): at t = 1.5, q = 3.375, q' = 6.75.
+    c = np.zeros((4, 2, 1))
+    c[:, 0, 0] = [1.0, 0.0, 0.0, 0.0]
+    c[:, 1, 0] = [1.0, 3.0, 3.0, 1.0]  # (1 + u)³ with u = t − 1
+    traj = JointTrajectory(np.array([0.0, 1.0, 2.0]), c)
+    np.testing.assert_allclose(traj.state(1.5, 2.0), [3.375, 13.5])
+    np.testing.assert_allclose(traj.derivative(1.5, 2), [9.0])
+    np.testing.assert_allclose(traj.derivative(1.5, 3), [6.0])
+    assert traj.value(1.0)[0] == 1.0 and traj.value(3.0)[0] == 8.0

@@ -4,10 +4,16 @@ A `JointTrajectory` is immutable, picklable and cheap to copy (two small arrays)
 holds its start and after `duration` its end, at rest: derivatives there are zero. Peaks of the
 velocity, acceleration and jerk are exact per segment (a cubic's velocity is a parabola, its
 acceleration a line, its jerk a constant), so limit checks need no sampling.
+
+One time is evaluated without vectorised numpy (its fixed cost dominates on 7×4 numbers): the
+segment is found by `bisect` on the breaks as a Python list, and the Horner sums of that one
+segment become one (rows × 4) @ (4 × n) product with the monomial weights of each row.
+`state(t, speed)` gives q and q'·speed in one such product (≈3 µs).
 """
 
 from __future__ import annotations
 
+from bisect import bisect_right
 from dataclasses import dataclass
 
 import numpy as np
@@ -31,10 +37,16 @@ class JointTrajectory:
             raise ValueError(f"breaks must start at 0 and increase strictly, got {b}")
         if c.ndim != 3 or c.shape[0] != 4 or c.shape[1] != b.size - 1:
             raise ValueError(f"coeffs must have shape (4, {b.size - 1}, n), got {c.shape}")
-        b.setflags(write=False)
-        c.setflags(write=False)
+        segments = np.ascontiguousarray(c.transpose(1, 0, 2))  # (M, 4, n): one block per segment
+        for array in (b, c, segments):
+            array.setflags(write=False)
         object.__setattr__(self, "breaks", b)
         object.__setattr__(self, "coeffs", c)
+        object.__setattr__(self, "_segments", segments)
+        object.__setattr__(self, "_break_list", b.tolist())
+
+    def __reduce__(self):
+        return JointTrajectory, (self.breaks, self.coeffs)
 
     def __copy__(self) -> JointTrajectory:
         return self  # immutable: Drake's deep copies of abstract state cost nothing
@@ -99,15 +111,36 @@ class JointTrajectory:
             out[(ts < 0.0) | (ts > self.duration)] = 0.0
         return out
 
+    def _locate(self, t: float) -> tuple[int, float, bool]:
+        """(segment, time into it, whether t lies in [0, duration]) with t clamped to the ends."""
+        b = self._break_list
+        if t <= 0.0:
+            return 0, 0.0, t == 0.0
+        if t >= b[-1]:
+            return len(b) - 2, b[-1] - b[-2], t == b[-1]
+        i = bisect_right(b, t) - 1
+        return i, t - b[i], True
+
     def value(self, t: float) -> np.ndarray:
         """q(t) (n,), held at the ends outside [0, duration]."""
-        return self._eval(np.array([t]), 0)[0]
+        i, h, _ = self._locate(float(t))
+        return np.dot((h * h * h, h * h, h, 1.0), self._segments[i])
 
     def derivative(self, t: float, order: int = 1) -> np.ndarray:
         """The `order`-th time derivative at t (n,); zero outside [0, duration]."""
         if order < 0:
             raise ValueError(f"derivative order must be >= 0, got {order}")
-        return self._eval(np.array([t]), order)[0]
+        i, h, inside = self._locate(float(t))
+        if order >= 4 or (order > 0 and not inside):
+            return np.zeros(self.num_joints)
+        return np.dot(_monomial_derivative(h, order), self._segments[i])
+
+    def state(self, t: float, speed: float = 1.0) -> np.ndarray:
+        """[q(t), q'(t)·speed] (2n,): the arm state when the time τ = t advances at `speed`."""
+        i, h, inside = self._locate(float(t))
+        hh = h * h
+        w1 = (3.0 * hh * speed, 2.0 * h * speed, speed, 0.0) if inside else (0.0, 0.0, 0.0, 0.0)
+        return np.dot(((hh * h, hh, h, 1.0), w1), self._segments[i]).ravel()
 
     def sample(self, ts: np.ndarray, order: int = 0) -> np.ndarray:
         """Values (or `order`-th derivatives) at the times `ts` (T,) -> (T, n)."""
@@ -143,3 +176,14 @@ class JointTrajectory:
             raise ValueError(f"time scale must be positive, got {k}")
         powers = k ** -np.arange(3, -1, -1, dtype=float)
         return JointTrajectory(self.breaks * k, self.coeffs * powers[:, None, None])
+
+
+def _monomial_derivative(h: float, order: int) -> tuple[float, ...]:
+    """d^order/dh^order of (h³, h², h, 1), the weights of one segment's rows (order 0…3)."""
+    if order == 0:
+        return (h * h * h, h * h, h, 1.0)
+    if order == 1:
+        return (3.0 * h * h, 2.0 * h, 1.0, 0.0)
+    if order == 2:
+        return (6.0 * h, 2.0, 0.0, 0.0)
+    return (6.0, 0.0, 0.0, 0.0)
