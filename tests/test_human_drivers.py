@@ -317,3 +317,23 @@ def test_geometry_in_meshcat_and_filtered(meshcat):
     own = set(human.geometry.geometry_ids)
     pairs = scene_graph.model_inspector().GetCollisionCandidates()
     assert len([p for p in pairs if own & set(p)]) == 45 + 10  # C(10, 2) + 10 with the box
+
+
+def test_geometry_poses_follow_the_segments():
+    diagram, human, scene_graph = _build(HumanConfig(name="bob", driver=_walk_script()))
+    sim = Simulator(diagram)
+    sim.AdvanceTo(2.5)  # walking done, right hand held out
+    state = _truth(sim, human)
+    context = human.geometry.GetMyContextFromRoot(sim.get_context())
+    poses = human.geometry.get_output_port().Eval(context)
+    inspector = scene_graph.model_inspector()
+    frames = {inspector.GetName(f): f for f in poses.ids()}
+    # The right forearm capsule: z along elbow -> wrist, origin at the middle.
+    X = poses.value(frames["bob/right_forearm"])
+    elbow, wrist = state.elbows["right"], state.wrists["right"]
+    np.testing.assert_allclose(X.translation(), 0.5 * (elbow + wrist), atol=1e-12)
+    axis = (wrist - elbow) / np.linalg.norm(wrist - elbow)
+    np.testing.assert_allclose(X.rotation().matrix()[:, 2], axis, atol=1e-12)
+    hand = poses.value(frames["bob/right_hand"])
+    np.testing.assert_allclose(hand.translation(), state.hands["right"])
+    np.testing.assert_allclose(hand.rotation().matrix(), np.eye(3))

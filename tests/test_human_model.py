@@ -129,3 +129,33 @@ def test_left_arm_mirrors_the_right(model):
     np.testing.assert_allclose(
         a.elbow, left_shoulder + [0.179313, 0.121492, -0.242984], atol=1e-5
     )  # elbow outward is +y on the left
+
+
+def test_velocities_from_the_previous_state(model):
+    # Pelvis 1 cm along +x in 10 ms: 1 m/s; the held-out hand moves with it.
+    a = model.state("h", PELVIS, hand_targets={"right": RIGHT_SHOULDER + [0.4, 0, 0]})
+    b = model.state(
+        "h",
+        PELVIS + [0.01, 0, 0],
+        hand_targets={"right": RIGHT_SHOULDER + [0.41, 0, 0]},
+        previous=a,
+        dt=0.01,
+    )
+    np.testing.assert_allclose(b.velocity, [1.0, 0.0, 0.0], atol=1e-9)
+    np.testing.assert_allclose(b.hand_velocities["right"], [1.0, 0.0, 0.0], atol=1e-9)
+    np.testing.assert_allclose(b.hand_velocities["left"], [1.0, 0.0, 0.0], atol=1e-9)
+
+
+def test_memoised_arm_equals_a_fresh_solve(model):
+    near, far = RIGHT_SHOULDER + [0.4, 0, 0], RIGHT_SHOULDER + [0.3, -0.2, -0.1]
+    first = model.arm(PELVIS, 0.0, "right", near)
+    model.arm(PELVIS, 0.0, "right", far)
+    again = model.arm(PELVIS, 0.0, "right", near)
+    np.testing.assert_array_equal(again.elbow, first.elbow)
+    # A turned trunk is solved for itself, not served the memoised arm.
+    turned = HumanModel(H).arm(PELVIS, 0.3, "right", near)
+    np.testing.assert_allclose(model.arm(PELVIS, 0.3, "right", near).elbow, turned.elbow)
+    # States never share arrays, so a consumer's in-place change cannot leak into the next one.
+    s1 = model.state("h", PELVIS, hand_targets={"right": near})
+    s2 = model.state("h", PELVIS, hand_targets={"right": near})
+    assert s1.hands["right"] is not s2.hands["right"]

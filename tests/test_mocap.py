@@ -1,5 +1,7 @@
 """Recorded-motion reader and replay (KTH handover sample) and the MocapDriver."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
@@ -20,6 +22,16 @@ def _raw(column):
     with open(CSV) as f:
         header = f.readline().strip().split(",")
     return np.loadtxt(CSV, delimiter=",", skiprows=1, usecols=header.index(column))
+
+
+def test_default_data_is_the_shipped_copy():
+    import attn_drake.models
+
+    shipped = Path(attn_drake.models.__file__).parent / "human_motion"
+    if not (shipped / DEFAULT_CSV).exists():
+        pytest.skip(f"no shipped copy at {shipped}: the shared fallback is used")
+    assert default_data_dir() == shipped.resolve()
+    assert (shipped / "kth_handover" / "LICENSE").exists()
 
 
 def test_quaternion_rotation():
