@@ -214,10 +214,18 @@ def rotation_vector(R: Sequence[float]) -> tuple[float, float, float]:
 
 def matmul(A: Sequence[float], B: Sequence[float]) -> tuple[float, ...]:
     """Product of two row-major 3x3 matrices."""
-    return tuple(
-        A[3 * i] * B[j] + A[3 * i + 1] * B[3 + j] + A[3 * i + 2] * B[6 + j]
-        for i in range(3)
-        for j in range(3)
+    a0, a1, a2, a3, a4, a5, a6, a7, a8 = A
+    b0, b1, b2, b3, b4, b5, b6, b7, b8 = B
+    return (
+        a0 * b0 + a1 * b3 + a2 * b6,
+        a0 * b1 + a1 * b4 + a2 * b7,
+        a0 * b2 + a1 * b5 + a2 * b8,
+        a3 * b0 + a4 * b3 + a5 * b6,
+        a3 * b1 + a4 * b4 + a5 * b7,
+        a3 * b2 + a4 * b5 + a5 * b8,
+        a6 * b0 + a7 * b3 + a8 * b6,
+        a6 * b1 + a7 * b4 + a8 * b7,
+        a6 * b2 + a7 * b5 + a8 * b8,
     )
 
 
@@ -244,7 +252,7 @@ def apply_transposed(R: Sequence[float], v: Vec) -> tuple[float, float, float]:
     )
 
 
-def _capped(a: tuple[float, float, float], cap: float) -> tuple[float, float, float]:
+def _capped(a: Vec, cap: float) -> Vec:
     n = math.sqrt(a[0] ** 2 + a[1] ** 2 + a[2] ** 2)
     if n <= cap:
         return a
@@ -274,13 +282,13 @@ def pin_wrench(
     dt = config.period
     omega = 2.0 * math.pi * config.frequency
     kp, kd = omega * omega, 2.0 * config.damping_ratio * omega
-    accel = tuple(
+    accel = [
         kp * ((p_WT[i] + v_T[i] * dt) - (p_WC[i] + v_C[i] * dt)) + kd * (v_T[i] - v_C[i])
-        for i in range(3)
-    )
+        for i in (0, 1, 2)
+    ]
     rot = rotation_vector(matmul(R_WT, transpose(R_WO)))
-    alpha = tuple(kp * (rot[i] - (w_O[i] - w_T[i]) * dt) + kd * (w_T[i] - w_O[i]) for i in range(3))
+    alpha = [kp * (rot[i] - (w_O[i] - w_T[i]) * dt) + kd * (w_T[i] - w_O[i]) for i in (0, 1, 2)]
     accel = _capped(accel, config.max_acceleration)
     alpha = _capped(alpha, 10.0 * config.max_acceleration)
     torque = apply(R_WO, apply(I_C, apply_transposed(R_WO, alpha)))
-    return (*torque, *(mass * (accel[i] - gravity[i]) for i in range(3)))
+    return (*torque, *[mass * (accel[i] - gravity[i]) for i in (0, 1, 2)])

@@ -1,23 +1,33 @@
-"""Real-time factor of the station holding its initial configuration for 10 s of sim time.
+"""Station and Holder speed: real-time factors of the workcell, µs per Holder update.
 
-Runs the default workcell (arm, gripper, three objects resting on the table) headless, the
-same with a Meshcat visualizer, and the bare arm without objects, in one process, and prints
-the real-time factors and their ratios. Usage: `python -m attn_drake.sims.bench_station`.
+Runs, in one process: the default workcell (arm, gripper, three objects resting on the table)
+holding its initial configuration headless, with a Meshcat visualizer, and in variants (one
+object, no objects, no gravity compensation, point contact, lagged contact approximation),
+printing real-time factors and ratios to the default; then the Holder's 10 ms update with
+three objects and one human (inputs fixed): idle, robot carrying, hand holding, net of the
+simulator's cost of dispatching a periodic event to a do-nothing system.
+Usage: `python -m attn_drake.sims.bench_station [--sim-time 10]`.
 """
 
 from __future__ import annotations
 
 import argparse
 import time
+from dataclasses import replace
 
 import numpy as np
+from pydrake.common.value import AbstractValue
 from pydrake.geometry import Meshcat, MeshcatVisualizer, StartMeshcat
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import ConstantVectorSource
 
+from attn_drake.human import HumanState
 from attn_drake.systems.gripper import GripperCommand
+from attn_drake.systems.holder import HoldConfig, Holder, HolderConfig
 from attn_drake.systems.station import StationConfig, add_station
+
+HOLDER_STEPS = 2000
 
 
 def real_time_factor(config: StationConfig, sim_time: float, meshcat: Meshcat | None) -> float:
@@ -39,23 +49,95 @@ def real_time_factor(config: StationConfig, sim_time: float, meshcat: Meshcat | 
     return sim_time / (time.perf_counter() - start)
 
 
+class _Idle(LeafSystem):
+    """Baseline: a periodic unrestricted update that does nothing."""
+
+    def __init__(self):
+        super().__init__()
+        self.DeclareAbstractState(AbstractValue.Make(0))
+        self.DeclarePeriodicUnrestrictedUpdateEvent(0.01, 0.0, lambda context, state: None)
+
+
+def _us_per_step(system: LeafSystem, context_setup) -> float:
+    """Wall µs per 10 ms step of `system` alone (best of 3 runs of HOLDER_STEPS steps)."""
+    simulator = Simulator(system)
+    context_setup(simulator.get_mutable_context())
+    simulator.AdvanceTo(0.1)
+    best = np.inf
+    for _ in range(3):
+        t0 = simulator.get_context().get_time()
+        start = time.perf_counter()
+        simulator.AdvanceTo(t0 + HOLDER_STEPS * 0.01)
+        best = min(best, (time.perf_counter() - start) / HOLDER_STEPS)
+    return best * 1e6
+
+
+def holder_update_us(initial: list[HoldConfig], intent: str) -> float:
+    """Wall µs per Holder update (3 objects, 1 human, inputs fixed) and dispatch baseline."""
+    builder = DiagramBuilder()
+    station = add_station(builder, StationConfig())
+    plant = station.plant
+    holder = Holder(
+        plant,
+        station.object_bodies,
+        station.tool_frame,
+        ["alice"],
+        HolderConfig(initial=initial),
+        station.scene_graph.model_inspector(),
+    )
+    plant_context = plant.CreateDefaultContext()
+    robot = any(h.holder == "robot" for h in initial)
+    hands = {"left": np.array([1.8, 0.2, 1.0]), "right": np.array([1.8, -0.2, 1.0])}
+    if not robot and initial:  # the hand holds the object where it lies
+        hands["left"] = station.X_WO(plant_context, initial[0].object).translation()
+    human = HumanState("alice", hands=hands, intents={"left": intent, "right": "none"})
+
+    def setup(context):
+        holder.GetInputPort("body_poses").FixValue(
+            context, plant.get_body_poses_output_port().Eval(plant_context)
+        )
+        holder.GetInputPort("body_spatial_velocities").FixValue(
+            context, plant.get_body_spatial_velocities_output_port().Eval(plant_context)
+        )
+        holder.GetInputPort("grip").FixValue(context, [float(robot)])
+        holder.GetInputPort("human_alice").FixValue(context, human)
+
+    return _us_per_step(holder, setup)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sim-time", type=float, default=10.0)
     args = parser.parse_args()
     config = StationConfig()
     headless = real_time_factor(config, args.sim_time, None)
-    meshcat = StartMeshcat()
-    with_meshcat = real_time_factor(config, args.sim_time, meshcat)
-    bare = real_time_factor(StationConfig(objects=[]), args.sim_time, None)
+    with_meshcat = real_time_factor(config, args.sim_time, StartMeshcat())
     print(
         f"plant step {config.time_step * 1e3:.0f} ms, {len(config.objects)} objects, "
         f"{args.sim_time:.0f} s sim"
     )
-    print(f"real-time factor headless      {headless:7.1f}")
-    print(f"real-time factor with Meshcat  {with_meshcat:7.1f}")
-    print(f"ratio headless / Meshcat       {headless / with_meshcat:7.2f}")
-    print(f"real-time factor, no objects   {bare:7.1f}  (objects cost x{bare / headless:.1f})")
+    print(f"real-time factor headless      {headless:7.1f}  ({1e4 / headless:.0f} us per step)")
+    print(f"real-time factor with Meshcat  {with_meshcat:7.1f}  (x{headless / with_meshcat:.2f})")
+    variants = {
+        "one object": replace(config, objects=config.objects[:1]),
+        "no objects": replace(config, objects=[]),
+        "no gravity compensation": replace(config, gravity_compensation=False),
+        "point contact": replace(config, contact_model="point"),
+        "lagged approximation": replace(config, discrete_contact_approximation="lagged"),
+    }
+    for label, variant in variants.items():
+        rtf = real_time_factor(variant, args.sim_time, None)
+        print(f"real-time factor {label:24s} {rtf:7.1f}  (x{rtf / headless:.2f} of default)")
+    idle = _us_per_step(_Idle(), lambda context: None)
+    print(f"periodic event dispatch, do-nothing system {idle:6.1f} us per step")
+    cases = {
+        "idle": ([], "none"),
+        "robot carries tape_box": ([HoldConfig("tape_box", "robot")], "none"),
+        "hand holds cube (take)": ([HoldConfig("cube", "alice/left")], "take"),
+    }
+    for label, (initial, intent) in cases.items():
+        net = holder_update_us(initial, intent) - idle
+        print(f"Holder update, 3 objects 1 human, {label:24s} {net:6.1f} us")
 
 
 if __name__ == "__main__":

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 
@@ -37,7 +36,7 @@ def step_opening(q: float, grip: float, config: GripperConfig) -> tuple[float, f
     """One rate-limited step of a finger opening `q`; returns (new q, finger velocity)."""
     target = 0.0 if grip > 0.5 else config.open_width / 2.0
     max_step = config.speed * config.period
-    new_q = q + float(np.clip(target - q, -max_step, max_step))
+    new_q = q + min(max(target - q, -max_step), max_step)
     return new_q, (new_q - q) / config.period
 
 
@@ -62,19 +61,20 @@ class GripperCommand(LeafSystem):
         self._config = config or GripperConfig()
         self._config.validate()
         self._grip = self.DeclareVectorInputPort("grip", 1)
-        self._state = self.DeclareDiscreteState(np.array([initial_width / 2.0, 0.0]))
+        self._state = self.DeclareDiscreteState([initial_width / 2.0, 0.0])
         self.DeclarePeriodicDiscreteUpdateEvent(self._config.period, 0.0, self._update)
         ticket = {self.discrete_state_ticket(self._state)}
         self.DeclareVectorOutputPort("desired_state", 4, self._calc_desired, ticket)
         self.DeclareVectorOutputPort("width", 1, self._calc_width, ticket)
 
     def _update(self, context, discrete_state):
-        q = context.get_discrete_state(self._state).GetAtIndex(0)
-        grip = self._grip.Eval(context)[0]
-        discrete_state.set_value(self._state, np.array(step_opening(q, grip, self._config)))
+        q, v = context.get_discrete_state(self._state).value().tolist()
+        new = step_opening(q, self._grip.Eval(context)[0], self._config)
+        if new != (q, v):
+            discrete_state.get_mutable_vector(self._state).SetFromVector(new)
 
     def _calc_desired(self, context, output: BasicVector):
-        q, v = context.get_discrete_state(self._state).value()
+        q, v = context.get_discrete_state(self._state).value().tolist()
         output.SetFromVector([q, q, v, v])
 
     def _calc_width(self, context, output: BasicVector):

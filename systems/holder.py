@@ -120,11 +120,13 @@ class Holder(LeafSystem):
         self._gravity = tuple(plant.gravity_field().gravity_vector().tolist())
         self._bounds = {}
         self._inertia = {}
+        self._com = {}
         for name, body in object_bodies.items():
             M = body.default_spatial_inertia()
             com = M.get_com()
             I_C = M.Shift(com).CalcRotationalInertia().CopyToFullMatrix3()
             mass = body.default_mass()
+            self._com[name] = com
             self._inertia[name] = (mass, tuple(com.tolist()), tuple(I_C.ravel().tolist()))
             self._bounds[name] = (
                 collision_bounds(plant, inspector, body)
@@ -287,16 +289,16 @@ class Holder(LeafSystem):
         return Pin(matmul(transpose(R_WH), R_WO), apply_transposed(R_WH, d))
 
     def _calc_forces(self, context, output):
-        wrenches = context.get_discrete_state(self._wrenches).value().tolist()
+        wrenches = context.get_discrete_state(self._wrenches).value()
         forces = []
         for name, k in self._order.items():
-            w = wrenches[6 * k : 6 * k + 6]
-            if not any(w):
+            wrench = wrenches[6 * k : 6 * k + 6]
+            if not wrench.any():
                 continue
             force = ExternallyAppliedSpatialForce()
             force.body_index = self._body_index[name]
-            force.p_BoBq_B = self._inertia[name][1]
-            force.F_Bq_W = SpatialForce(tau=w[:3], f=w[3:])
+            force.p_BoBq_B = self._com[name]
+            force.F_Bq_W = SpatialForce(wrench)
             forces.append(force)
         output.set_value(forces)
 
