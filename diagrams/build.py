@@ -30,6 +30,7 @@ from attn_drake.sims.scenario import Scenario
 from attn_drake.systems.attention import AttentionalBehavior, Executive
 from attn_drake.systems.gripper import GripperCommand
 from attn_drake.systems.holder import HoldConfig, Holder
+from attn_drake.systems.hud import Hud
 from attn_drake.systems.human import add_human, exclude_human_collisions
 from attn_drake.systems.planner import Planner
 from attn_drake.systems.probe import FramePosition, Probe
@@ -142,6 +143,12 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram
 
     _add_loggers(builder, dt, arm_state, behaviors, executive, scaling, spatial, names)
     if meshcat is not None:
+        hud = builder.AddNamedSystem("hud", Hud(meshcat, list(behaviors)))
+        connect(executive.GetOutputPort("task"), hud.GetInputPort("task"))
+        connect(executive.GetOutputPort("alpha"), hud.GetInputPort("alpha"))
+        connect(assessment, hud.GetInputPort("assessment"))
+        for name, behavior in behaviors.items():
+            connect(behavior.GetOutputPort("status"), hud.GetInputPort(f"status_{name}"))
         MeshcatVisualizer.AddToBuilder(
             builder,
             scene_graph.get_query_output_port(),

@@ -38,3 +38,6 @@ def test_meshcat_has_the_workcell():
         assert meshcat.HasPath(f"{prefix}/{path}"), path
     for obj in scenario.station.objects:
         assert meshcat.HasPath(f"{prefix}/{obj.name}"), obj.name
+    for human in scenario.humans:
+        assert meshcat.HasPath(f"{prefix}/{human.name}"), human.name
+    assert meshcat.HasPath("/hud")
