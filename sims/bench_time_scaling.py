@@ -10,7 +10,8 @@ System: µs per simulated 10 ms cycle of a Simulator running TimeScaling alone o
 trajectory with α switching between 1, 0.3, 0 and −1, then with loggers reading both outputs
 every cycle (as the diagram's plant and loggers do), each minus the same diagram built around a
 no-op system with the same ports and events (Drake's own cost of one Python event and two state
-output ports), so the figure is what TimeScaling's Python costs.
+output ports): the figure is what TimeScaling's Python costs. Times are process CPU time: other
+jobs share this machine's two cores, and CPU time is far less disturbed by them than wall time.
 """
 
 import argparse
@@ -54,13 +55,13 @@ class _NoOp(LeafSystem):
         pass
 
 
-def _per_call_us(fn, times: np.ndarray) -> float:
+def _per_call_us(fn, times: list[float]) -> float:
     best = np.inf
-    for _ in range(5):
-        start = time.perf_counter()
+    for _ in range(9):
+        start = time.process_time()
         for t in times:
             fn(t)
-        best = min(best, time.perf_counter() - start)
+        best = min(best, time.process_time() - start)
     return 1e6 * best / len(times)
 
 
@@ -78,7 +79,7 @@ def bench_eval(traj, n: int = 4000) -> dict[str, float]:
 
 
 def _cycle_us(system, traj, cycles: int, log: bool) -> float:
-    """Wall µs per cycle of `cycles` cycles, α cycling through 1, 0.3, 0, −1 every 0.5 s."""
+    """CPU µs per cycle of `cycles` cycles, α cycling through 1, 0.3, 0, −1 every 0.5 s."""
     builder = DiagramBuilder()
     builder.AddSystem(system)
     if log:
@@ -98,21 +99,25 @@ def _cycle_us(system, traj, cycles: int, log: bool) -> float:
     for k in range(cycles // 50):
         alpha.GetMutableData().set_value([(1.0, 0.3, 0.0, -1.0)[k % 4]])
         t += 50 * DT
-        start = time.perf_counter()
+        start = time.process_time()
         simulator.AdvanceTo(t)
-        elapsed += time.perf_counter() - start
+        elapsed += time.process_time() - start
     return 1e6 * elapsed / (50 * (cycles // 50))
 
 
-def bench_system(traj, cycles: int) -> dict[str, float]:
+def bench_system(traj, cycles: int, repeats: int = 5) -> dict[str, tuple[float, float]]:
+    """(TimeScaling, no-op floor) µs per cycle, each the best of `repeats` interleaved runs."""
     rows = {}
     for log in (False, True):
-        floor = min(_cycle_us(_NoOp(), traj, cycles, log) for _ in range(3))
-        total = min(
-            _cycle_us(TimeScaling(initial_q=np.zeros(7)), traj, cycles, log) for _ in range(3)
-        )
+        runs = [
+            (
+                _cycle_us(TimeScaling(initial_q=np.zeros(7)), traj, cycles, log),
+                _cycle_us(_NoOp(), traj, cycles, log),
+            )
+            for _ in range(repeats)
+        ]
         label = "update + both outputs read" if log else "update only"
-        rows[label] = (total, floor)
+        rows[label] = (min(r[0] for r in runs), min(r[1] for r in runs))
     return rows
 
 

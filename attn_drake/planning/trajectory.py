@@ -7,8 +7,9 @@ acceleration a line, its jerk a constant), so limit checks need no sampling.
 
 One time is evaluated without vectorised numpy (its fixed cost dominates on 7×4 numbers): the
 segment is found by `bisect` on the breaks as a Python list, and the Horner sums of that one
-segment become one (rows × 4) @ (4 × n) product with the monomial weights of each row.
-`state(t, speed)` gives q and q'·speed in one such product (≈3 µs).
+segment become one (rows × 4) @ (4 × n) product with the monomial weights of each row (built
+as an explicit array: numpy converts that faster than a tuple operand). `state(t, speed)` gives
+q and q'·speed in one such product, ≈2 µs (`sample` of one time costs ≈40 µs).
 """
 
 from __future__ import annotations
@@ -124,7 +125,7 @@ class JointTrajectory:
     def value(self, t: float) -> np.ndarray:
         """q(t) (n,), held at the ends outside [0, duration]."""
         i, h, _ = self._locate(float(t))
-        return np.dot((h * h * h, h * h, h, 1.0), self._segments[i])
+        return np.array((h * h * h, h * h, h, 1.0)) @ self._segments[i]
 
     def derivative(self, t: float, order: int = 1) -> np.ndarray:
         """The `order`-th time derivative at t (n,); zero outside [0, duration]."""
@@ -133,14 +134,14 @@ class JointTrajectory:
         i, h, inside = self._locate(float(t))
         if order >= 4 or (order > 0 and not inside):
             return np.zeros(self.num_joints)
-        return np.dot(_monomial_derivative(h, order), self._segments[i])
+        return np.array(_monomial_derivative(h, order)) @ self._segments[i]
 
     def state(self, t: float, speed: float = 1.0) -> np.ndarray:
         """[q(t), q'(t)·speed] (2n,): the arm state when the time τ = t advances at `speed`."""
         i, h, inside = self._locate(float(t))
         hh = h * h
         w1 = (3.0 * hh * speed, 2.0 * h * speed, speed, 0.0) if inside else (0.0, 0.0, 0.0, 0.0)
-        return np.dot(((hh * h, hh, h, 1.0), w1), self._segments[i]).ravel()
+        return (np.array(((hh * h, hh, h, 1.0), w1)) @ self._segments[i]).ravel()
 
     def sample(self, ts: np.ndarray, order: int = 0) -> np.ndarray:
         """Values (or `order`-th derivatives) at the times `ts` (T,) -> (T, n)."""
