@@ -87,14 +87,27 @@ _YAW = _GAZE + 3
 
 class MocapReplay:
     """A track placed in the workcell (rotation `yaw` about z, then translation `xyz`), played
-    at `time_scale` recorded seconds per simulated second, looped or held at the last frame.
+    from recording time `start_s` at `time_scale` recorded seconds per simulated second, looped
+    (back to the recording's start) or held at the last frame.
 
     Every per-frame quantity is packed in one table row at construction, so a query is one
     bisection and one row interpolation (the driver asks every 10 ms)."""
 
-    def __init__(self, track: MocapTrack, xyz=(0.0, 0.0, 0.0), yaw=0.0, time_scale=1.0, loop=False):
+    def __init__(
+        self,
+        track: MocapTrack,
+        xyz=(0.0, 0.0, 0.0),
+        yaw=0.0,
+        time_scale=1.0,
+        loop=False,
+        start_s=0.0,
+    ):
         if not time_scale > 0.0:
             raise ValueError(f"mocap time_scale: must be > 0, got {time_scale}")
+        duration = float(track.times[-1] - track.times[0])
+        if not 0.0 <= start_s < duration:
+            raise ValueError(f"mocap start_s: must lie in [0, {duration:.3f}) s, got {start_s}")
+        self.start_s = start_s
         c, s = np.cos(yaw), np.sin(yaw)
         self.R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
         self.p = np.asarray(xyz, float)
@@ -117,7 +130,7 @@ class MocapReplay:
 
     def recording_time(self, t: float) -> float:
         """Recording time shown at simulation time t."""
-        tr = t * self.time_scale
+        tr = self.start_s + t * self.time_scale
         return tr % self.duration if self.loop else min(max(tr, 0.0), self.duration)
 
     def _row(self, tr: float) -> np.ndarray:

@@ -64,12 +64,14 @@ class ScriptedDriver:
 class MocapDriver:
     """Replays one person of the KTH handover CSV. csv: file ("" = the shared sample);
     xyz, yaw: placement of the recording frame in the world (rotation about z first);
-    time_scale: recorded seconds per simulated second; loop, else hold the last frame."""
+    start_s: recording time shown at simulation time 0; time_scale: recorded seconds per
+    simulated second; loop, else hold the last frame."""
 
     csv: str = ""
     person: str = "giver"
     xyz: list[float] = field(default_factory=lambda: [0.82, -0.16, 0.0])
     yaw: float = np.pi  # with xyz: the giver's hip starts at (1.40, 0.00), facing the robot
+    start_s: float = 0.0
     time_scale: float = 1.0
     loop: bool = False
 
@@ -79,6 +81,8 @@ class MocapDriver:
             raise ValueError(f"MocapDriver.person: {self.person!r} is not giver or taker")
         if not self.time_scale > 0.0:
             raise ValueError(f"MocapDriver.time_scale: must be > 0, got {self.time_scale}")
+        if not self.start_s >= 0.0:
+            raise ValueError(f"MocapDriver.start_s: must be >= 0, got {self.start_s}")
 
     def path(self) -> str:
         return self.csv or str(default_data_dir() / DEFAULT_CSV)
@@ -280,7 +284,8 @@ class MocapHuman(_HumanDriver):
     def __init__(self, name: str, height: float, config: MocapDriver):
         config.validate()
         track = load_track(config.path(), config.person)
-        self._replay = MocapReplay(track, config.xyz, config.yaw, config.time_scale, config.loop)
+        c = config
+        self._replay = MocapReplay(track, c.xyz, c.yaw, c.time_scale, c.loop, c.start_s)
         self._name, self._height = name, height
         initial = self._replay.state(name, 0.0, height)
         super().__init__(initial)

@@ -92,6 +92,11 @@ def test_time_scale_loop_and_hold():
     assert looped.state("t", later).head[2] == pytest.approx(z[60], abs=1e-9)
     assert held.state("t", later).head[2] == pytest.approx(z[-1])
     np.testing.assert_array_equal(held.state("t", later).velocity, 0.0)
+    # From 1 s in, at half speed: simulated 2 s shows recorded 1 + 2 * 0.5 = 2 s (row 240).
+    late = MocapReplay(track, time_scale=0.5, start_s=1.0)
+    assert late.state("t", 2.0).head[2] == pytest.approx(z[240])
+    with pytest.raises(ValueError, match="start_s"):
+        MocapReplay(track, start_s=held.duration)
 
 
 @needs_data
