@@ -22,7 +22,12 @@ avoid:
   gamma: 1.08
   delta: 0.33
   lam: 1.67
-  stop_distance: 0.1
+  pelvis_stop_distance: 0.1  # eq. (13) as printed: sigma[1], pelvis distance
+  # ours, after ISO/TS 15066 speed-and-separation monitoring (protective stop): stop while
+  # sigma[2], the minimal robot-human body distance, is below stop_distance; resume only once
+  # it exceeds resume_distance (hysteresis).
+  stop_distance: 0.2
+  resume_distance: 0.3
 pick:
   d_max: 0.7
   d_release: 3.0

@@ -25,6 +25,13 @@ Readings of the paper (decisions):
 - GIVE/RECEIVE need visibility to be released, but once released for a target they stay
   released while it looks away, so eq. (18)'s alpha = -1 (move backwards) can act.
 - AVOID's eq. (13) stop uses sigma[1] < 0.1 m as printed (pelvis distance) or not visible.
+  Our addition (ISO/TS 15066 speed-and-separation monitoring: a protective stop when the
+  separation falls below the protective distance): alpha_avoid = 0 also while
+  sigma[2] = c_dist(h, r), the minimal robot-human body distance, is below
+  `avoid.stop_distance`; the stop holds, with hysteresis, until sigma[2] exceeds
+  `avoid.resume_distance` (previous activation's alpha 0 = stopped). Without it a hand reaching
+  into the moving arm never stops it. A stop for an unseen robot or a near pelvis ends as soon
+  as its cause does, unless the body is then within the resume distance.
 """
 
 from __future__ import annotations
@@ -91,7 +98,8 @@ def step(behavior, clock: Clock, status: BehaviorStatus, a: Assessment) -> Behav
         last = status.sigma if same and status.sigma else None
         level = phi(behavior.monitor(sigma, last, elapsed_s), behavior.p_min, behavior.p_max)
         released = behavior.releaser(a, sigma, target, same and status.released)
-        alpha = behavior.alpha(sigma, level) if released else 1.0
+        stopped = status.released and status.alpha == 0.0
+        alpha = behavior.alpha(sigma, level, stopped) if released else 1.0
         out.update(sigma=sigma, target=target, released=released, alpha=alpha)
         return level
 
@@ -123,8 +131,8 @@ class _Behavior:
         """SEARCH and TRACK: released whenever the schema senses a target."""
         return True
 
-    def alpha(self, sigma, level) -> float:
-        """SEARCH and TRACK do not modulate the arm speed."""
+    def alpha(self, sigma, level, stopped: bool = False) -> float:
+        """SEARCH and TRACK do not modulate the arm speed (`stopped`: the last alpha was 0)."""
         return 1.0
 
     def _scale(self, d: float | None, d_max: float) -> float:
@@ -199,9 +207,12 @@ class Avoid(_Behavior):
         v = _velocity(sigma, last, elapsed_s)
         return p.beta * sigma[0] + p.gamma * d_hr + p.delta * v + p.lam
 
-    def alpha(self, sigma, level):
+    def alpha(self, sigma, level, stopped=False):
+        p = self.params.avoid
         visible = sigma[2] is not None and sigma[2] < self.params.k_visibility
-        if sigma[0] < self.params.avoid.stop_distance or not visible:
+        d_hr = sigma[1] or 0.0
+        near = d_hr < (p.resume_distance if stopped else p.stop_distance)
+        if sigma[0] < p.pelvis_stop_distance or not visible or near:
             return 0.0
         return level / self.p_max
 
@@ -238,7 +249,7 @@ class Pick(_Behavior):
     def releaser(self, a, sigma, target, was_released):
         return a.holding is None
 
-    def alpha(self, sigma, level):
+    def alpha(self, sigma, level, stopped=False):
         return level / self.p_max
 
 
@@ -259,7 +270,7 @@ class Place(_Behavior):
     def releaser(self, a, sigma, target, was_released):
         return a.holding is not None
 
-    def alpha(self, sigma, level):
+    def alpha(self, sigma, level, stopped=False):
         return level / self.p_max
 
 
@@ -303,7 +314,7 @@ class _Handover(_Behavior):
     def _visible(self, sigma) -> bool:
         return sigma[1] is not None and sigma[1] < self.params.k_visibility
 
-    def alpha(self, sigma, level):
+    def alpha(self, sigma, level, stopped=False):
         return level / self.p_max if self._visible(sigma) else -1.0
 
 

@@ -12,6 +12,11 @@ Values not given by the paper (our choices, documented here):
 - Table 1's gamma_tr = 0.33 is the 1/v_max velocity scale and delta_tr = -11.5 the offset (the
   text of Section 3.1.1 names gamma_tr twice); with beta_tr = 4.5 this maps the far workspace
   3..5 m onto periods 2..10.
+- AVOID's protective stop on the minimal robot-human body distance sigma[2] (not in eq. 13;
+  ISO/TS 15066 speed-and-separation monitoring): stop below 0.2 m, resume above 0.3 m. 0.2 m
+  is about the separation the arm needs to come to rest from its slowed speed (alpha ~ 0.3 of
+  the LWR's 0.475 rad/s near a human) plus a hand's approach in one sensing period; the
+  0.1 m band keeps a hand hovering at the threshold from toggling stop and go.
 - The executive's repeated-indication filter (3 cycles), the d_go at which an object counts as
   between the fingers (0.03 m, the Holder's grasp tolerance), the timeouts of the gripper
   and handover sub-steps, and the pause after a failed task (1 s).
@@ -39,7 +44,9 @@ class AvoidParams:
     gamma: float = 1.08  # per metre of minimal body distance sigma[2]
     delta: float = 0.33  # 1/v_max, per m/s of pelvis speed
     lam: float = 1.67  # offset (lambda_av)
-    stop_distance: float = 0.1  # eq. (13): stop when sigma[1] < this
+    pelvis_stop_distance: float = 0.1  # eq. (13): stop when sigma[1] (pelvis) < this
+    stop_distance: float = 0.2  # ours (ISO/TS 15066): stop when sigma[2] (body) < this ...
+    resume_distance: float = 0.3  # ... and resume only once sigma[2] > this
 
 
 @dataclass
@@ -119,6 +126,7 @@ class AttentionParams:
             "avoid.beta": self.avoid.beta,
             "avoid.gamma": self.avoid.gamma,
             "avoid.delta": self.avoid.delta,
+            "avoid.pelvis_stop_distance": self.avoid.pelvis_stop_distance,
             "avoid.stop_distance": self.avoid.stop_distance,
             "give.gamma": self.give.gamma,
             "receive.gamma": self.receive.gamma,
@@ -139,6 +147,13 @@ class AttentionParams:
         for name in ("give", "receive"):
             beta = getattr(self, name).beta
             _check(0.0 <= beta <= 1.0, f"{name}.beta", beta, "must lie in [0, 1]")
+        resume = self.avoid.resume_distance
+        _check(
+            resume > self.avoid.stop_distance,
+            "avoid.resume_distance",
+            resume,
+            f"must exceed avoid.stop_distance = {self.avoid.stop_distance} (hysteresis)",
+        )
         repeat = self.executive.repeat_cycles
         _check(repeat >= 1, "executive.repeat_cycles", repeat, "must be >= 1")
         offset = self.executive.lift_offset

@@ -43,6 +43,8 @@ def test_shipped_yaml_is_table_1():
         ({"k_visibility": 1.5}, "k_visibility = 1.5 must lie in [0, 1]"),
         ({"receive": {"beta": 2.0}}, "receive.beta = 2.0"),
         ({"executive": {"repeat_cycles": 0}}, "executive.repeat_cycles = 0"),
+        ({"avoid": {"stop_distance": -0.1}}, "avoid.stop_distance = -0.1 must be >= 0"),
+        ({"avoid": {"resume_distance": 0.2}}, "avoid.resume_distance = 0.2 must exceed"),
         ({"search": {"period": 12}}, "search.period = 12"),
         ({"nonsense": 1}, "nonsense: unknown field"),
     ],

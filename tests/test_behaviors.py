@@ -98,8 +98,30 @@ def test_avoid_interaction_space_and_most_dangerous():
 
 
 def test_avoid_stop_below_stop_distance():
-    s = first("avoid", Assessment(humans=(human(0.05, 0.0),)))
+    s = first("avoid", Assessment(humans=(human(0.05, 0.5),)))  # pelvis < 0.1 m (eq. 13)
     assert s.released and s.alpha == 0.0
+    s = first("avoid", Assessment(humans=(human(1.0, None),)))  # unknown body distance: 0
+    assert s.released and s.alpha == 0.0
+
+
+def test_avoid_protective_stop_on_body_distance_with_hysteresis():
+    # pelvis 1 m, visible, sensing every cycle; body distance sigma[2] per cycle:
+    # 0.5: f = 2.01 + 0.54 + 1.67 = 4.22 -> 4, alpha 0.4; 0.15 < 0.2: stop;
+    # 0.25: still stopped (< resume 0.3); 0.35: f = 2.01 + 0.378 + 1.67 = 4.058 -> 0.4;
+    # 0.25 again, not stopped before and >= 0.2: f = 2.01 + 0.27 + 1.67 = 3.95 -> 3, alpha 0.3;
+    # 0.19: stop.
+    d_hr = [0.5, 0.15, 0.25, 0.35, 0.25, 0.19]
+    fired = run("avoid", [Assessment(humans=(human(1.0, d),)) for d in d_hr], clock=FixedPeriod(1))
+    assert [f.alpha for f in fired] == pytest.approx([0.4, 0.0, 0.0, 0.4, 0.3, 0.0])
+    assert all(f.released for f in fired)
+
+
+def test_avoid_resumes_once_visible_beyond_resume_distance():
+    # stopped for an unseen robot (visib 0.7), then seen at d_hr 0.25: inside the resume
+    # band, still stopped; at 0.5: f = 4.22 -> 4, alpha 0.4
+    seq = [human(1.0, 0.5, visib=0.7), human(1.0, 0.25), human(1.0, 0.5)]
+    fired = run("avoid", [Assessment(humans=(h,)) for h in seq], clock=FixedPeriod(1))
+    assert [f.alpha for f in fired] == pytest.approx([0.0, 0.0, 0.4])
 
 
 def test_avoid_approach_speeds_up():
