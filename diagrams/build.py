@@ -15,8 +15,9 @@ from __future__ import annotations
 
 from dataclasses import replace
 
+import numpy as np
 from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams
-from pydrake.math import RigidTransform
+from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import VectorLogSink
 
@@ -41,6 +42,9 @@ from attn_drake.tasks import IDLE, TASKS
 
 LOG_PREFIX = "log."
 VISUALIZER_PERIOD_S = 1.0 / 32.0
+# The view: from the robot's right (-y) across the table; the HUD faces the camera.
+CAMERA = ([0.9, -2.2, 1.7], [0.6, 0.0, 1.05])
+X_W_HUD = RigidTransform(RotationMatrix.MakeZRotation(-np.pi / 2), [-0.2, 0.4, 1.75])
 TASK_INDEX = {IDLE: 0, **{task: i + 1 for i, task in enumerate(TASKS)}}
 
 
@@ -143,7 +147,8 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram
 
     _add_loggers(builder, dt, arm_state, behaviors, executive, scaling, spatial, names)
     if meshcat is not None:
-        hud = builder.AddNamedSystem("hud", Hud(meshcat, list(behaviors)))
+        meshcat.SetCameraPose(camera_in_world=CAMERA[0], target_in_world=CAMERA[1])
+        hud = builder.AddNamedSystem("hud", Hud(meshcat, list(behaviors), X_WH=X_W_HUD))
         connect(executive.GetOutputPort("task"), hud.GetInputPort("task"))
         connect(executive.GetOutputPort("alpha"), hud.GetInputPort("alpha"))
         connect(assessment, hud.GetInputPort("assessment"))
