@@ -30,8 +30,11 @@ from attn_drake.systems.station import StationConfig, add_station
 HOLDER_STEPS = 2000
 
 
-def real_time_factor(config: StationConfig, sim_time: float, meshcat: Meshcat | None) -> float:
-    """Build the station holding `config.initial_q`, simulate `sim_time`, return sim/wall."""
+def real_time_factor(
+    config: StationConfig, sim_time: float, meshcat: Meshcat | None
+) -> tuple[float, float]:
+    """Build the station holding `config.initial_q`, simulate `sim_time`; return sim/wall and
+    the CPU µs per plant step (robust to other processes sharing the cores)."""
     builder = DiagramBuilder()
     station = add_station(builder, config)
     hold = builder.AddSystem(ConstantVectorSource(np.concatenate([config.initial_q, np.zeros(7)])))
@@ -44,9 +47,10 @@ def real_time_factor(config: StationConfig, sim_time: float, meshcat: Meshcat | 
         MeshcatVisualizer.AddToBuilder(builder, station.scene_graph, meshcat)
     simulator = Simulator(builder.Build())
     simulator.Initialize()
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     simulator.AdvanceTo(sim_time)
-    return sim_time / (time.perf_counter() - start)
+    steps = sim_time / config.time_step
+    return sim_time / (time.perf_counter() - start), (time.process_time() - cpu) / steps * 1e6
 
 
 class _Idle(LeafSystem):
@@ -59,21 +63,21 @@ class _Idle(LeafSystem):
 
 
 def _us_per_step(system: LeafSystem, context_setup) -> float:
-    """Wall µs per 10 ms step of `system` alone (best of 3 runs of HOLDER_STEPS steps)."""
+    """CPU µs per 10 ms step of `system` alone (best of 3 runs of HOLDER_STEPS steps)."""
     simulator = Simulator(system)
     context_setup(simulator.get_mutable_context())
     simulator.AdvanceTo(0.1)
     best = np.inf
     for _ in range(3):
         t0 = simulator.get_context().get_time()
-        start = time.perf_counter()
+        start = time.process_time()
         simulator.AdvanceTo(t0 + HOLDER_STEPS * 0.01)
-        best = min(best, (time.perf_counter() - start) / HOLDER_STEPS)
+        best = min(best, (time.process_time() - start) / HOLDER_STEPS)
     return best * 1e6
 
 
 def holder_update_us(initial: list[HoldConfig], intent: str) -> float:
-    """Wall µs per Holder update (3 objects, 1 human, inputs fixed) and dispatch baseline."""
+    """CPU µs per step of a Holder (3 objects, 1 human, inputs fixed) alone."""
     builder = DiagramBuilder()
     station = add_station(builder, StationConfig())
     plant = station.plant
@@ -110,13 +114,13 @@ def main() -> None:
     parser.add_argument("--sim-time", type=float, default=10.0)
     args = parser.parse_args()
     config = StationConfig()
-    headless = real_time_factor(config, args.sim_time, None)
-    with_meshcat = real_time_factor(config, args.sim_time, StartMeshcat())
+    headless, cpu = real_time_factor(config, args.sim_time, None)
+    with_meshcat, _ = real_time_factor(config, args.sim_time, StartMeshcat())
     print(
         f"plant step {config.time_step * 1e3:.0f} ms, {len(config.objects)} objects, "
         f"{args.sim_time:.0f} s sim"
     )
-    print(f"real-time factor headless      {headless:7.1f}  ({1e4 / headless:.0f} us per step)")
+    print(f"real-time factor headless      {headless:7.1f}  ({cpu:.0f} us CPU per step)")
     print(f"real-time factor with Meshcat  {with_meshcat:7.1f}  (x{headless / with_meshcat:.2f})")
     variants = {
         "one object": replace(config, objects=config.objects[:1]),
@@ -126,8 +130,11 @@ def main() -> None:
         "lagged approximation": replace(config, discrete_contact_approximation="lagged"),
     }
     for label, variant in variants.items():
-        rtf = real_time_factor(variant, args.sim_time, None)
-        print(f"real-time factor {label:24s} {rtf:7.1f}  (x{rtf / headless:.2f} of default)")
+        rtf, variant_cpu = real_time_factor(variant, args.sim_time, None)
+        print(
+            f"{label:24s} real-time factor {rtf:6.1f}, {variant_cpu:4.0f} us CPU per step "
+            f"(x{variant_cpu / cpu:.2f} of default)"
+        )
     idle = _us_per_step(_Idle(), lambda context: None)
     print(f"periodic event dispatch, do-nothing system {idle:6.1f} us per step")
     cases = {
