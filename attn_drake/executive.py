@@ -21,9 +21,12 @@ Decisions (our readings):
 - alpha = min(alpha_avoid, alpha_task) (alpha of a behaviour that is not released: 1); AVOID's
   stop alpha_avoid = 0 wins over everything, also over GIVE's -1. alpha = 0 while a motion
   sub-step waits for its plan, which stops the previous motion on a task switch.
-- A motion sub-step is done when the plan of the current request is READY, a later cycle
-  reports `done` and the progress duration matches the trajectory's (so a stale `done` of the
-  previous trajectory is not taken). FAILED ends the task with the planner's reason.
+- A motion sub-step is done when the plan of the current request is READY and a later cycle
+  reports `done`: TimeScaling loads the plan in the cycle the executive first sees it READY,
+  so from the next cycle on its progress is the new trajectory's (the READY cycle's own
+  progress, possibly a stale `done`, is ignored). The progress duration may exceed the plan's
+  (TimeScaling stretches a trajectory that would break the jerk bound) but is never shorter,
+  which rejects a stale `done` of a shorter trajectory. FAILED ends the task with the reason.
 - The handover waits (GIVE: the human takes; RECEIVE: the object comes between the fingers)
   fail at once with "human withdrew" when the human is lost or stops offering that hand.
 - After a failure the executive stays IDLE for `retry_delay_s` before it starts a task again
@@ -323,7 +326,7 @@ class Executive:
         if state.ready_s is None:
             return replace(state, ready_s=t)
         duration = getattr(plan.trajectory, "duration", None)
-        same = duration is None or abs(progress[1] - duration) < 1e-6
+        same = duration is None or progress[1] >= duration - 1e-6
         if t > state.ready_s and progress[3] >= 0.5 and same:
             return self._next(state, a, t)
         return state

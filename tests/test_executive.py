@@ -211,9 +211,18 @@ def test_stale_done_is_ignored():
     d.step(s, scene(), n=3)
     d.step(s, scene(), d.ready(), DONE)  # first sight of READY: progress is the old one
     assert d.state.step == "approach"
-    d.step(s, scene(), d.ready(), (5.0, 5.0, 1.0, 1.0))  # other trajectory's duration
+    d.step(s, scene(), d.ready(), (1.0, 1.0, 1.0, 1.0))  # shorter than the plan: stale
     assert d.state.step == "approach"
     d.step(s, scene(), d.ready(), DONE)
+    assert d.state.step == "close"
+
+
+def test_jerk_stretched_trajectory_completes():
+    # TimeScaling may run the plan stretched (duration 3.0 for the plan's 2.0)
+    d, s = Driver(), statuses(st("pick", 5, 0.5, BOX))
+    d.step(s, scene(), n=3)
+    d.step(s, scene(), d.ready(), RUNNING)
+    d.step(s, scene(), d.ready(), (3.0, 3.0, 1.0, 1.0))
     assert d.state.step == "close"
 
 
