@@ -13,7 +13,26 @@ Jerk bound. With q(t) = TR(τ(t)), τ̇ = α_s:
     q̇ = q' α_s,   q̈ = q'' α_s² + q' α̇_s,   q⃛ = q''' α_s³ + 3 q'' α_s α̇_s + q' α̈_s,
 so per joint |q̇| ≤ V, |q̈| ≤ A + V r and |q⃛| ≤ J + 3 A r + V a, where V, A, J are the
 trajectory's peak |q'|, |q''|, |q'''| (`jerk_bound`). At the ends q' = 0, so the clamp of τ
-adds no velocity step.
+adds no velocity step; planned (toppra) trajectories start and end with q'' ≠ 0, though (≈1
+rad/s² on LWR paths), an acceleration step of the plan itself that no time scaling removes.
+
+Jerk within the LWR's bound (decision). A plan timed with j_max = `lwr.PLAN_JERK` may use all
+of it (2.85 rad/s³) where q' ≠ 0, and α_s can only leave 1 with α̈_s ≠ 0, so no r, a > 0 keep
+the time-scaled jerk within that bound while α = 1 runs the plan on time: the α terms need a
+share of the budget. On planned LWR paths, max_t (|q'''| + 3 r |q''| + a |q'|) / 2.85 is
+≈3.1–3.5 with r = 2, a = 8 (the former defaults) and still 1.1–1.3 with r = 0.25, a = 1 (a
+4.25 s stop). So `executable` runs each plan slowed down, TR(t / k), with the smallest k ≥ 1
+for which, on every segment s and joint, |q'''|_s / k³ + 3 r |q''|_s / k² + a |q'|_s / k ≤
+`jerk_limit` (segment peaks are exact, so the bound holds at every time, for every α
+sequence). The trade-off, stopping time against slowing every motion (k on the same paths):
+
+    r, a      stop time (τ advance)   k
+    2, 8      0.75 s (0.38 s)         1.84–2.02
+    1, 4      1.25 s (0.62 s)         1.38–1.48
+    1, 2      1.50 s (0.75 s)         1.25–1.35   <- defaults
+    0.5, 2    2.25 s (1.12 s)         1.15–1.22
+
+`jerk_limit: None` runs plans unchanged (α = 1 then reproduces the plan's own timing).
 
 Stopping. From α_s = 1 at rest rate, α = 0 is reached after 1/r + r/a when r² ≤ a (the rate
 profile is a trapezoid), else after 2/√a; α_s falls symmetrically, so τ advances by half that
@@ -21,23 +40,32 @@ time (`stop_advance`), plus at most one step for the discretisation.
 """
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
+from attn_drake import lwr
 from attn_drake.immutable import Immutable
+from attn_drake.planning.trajectory import JointTrajectory
 
 
 @dataclass
 class TimeScalingConfig:
-    max_rate: float = 2.0  # r, 1/s: α_s from 1 to 0 in ≥ 0.5 s
-    max_accel: float = 8.0  # a, 1/s²
+    max_rate: float = 1.0  # r, 1/s: α_s from 1 to 0 in ≥ 1 s
+    max_accel: float = 2.0  # a, 1/s²
+    # Per-joint bound (rad/s³) on the time-scaled jerk; None runs plans unchanged.
+    jerk_limit: list[float] | None = field(default_factory=lambda: lwr.PLAN_JERK.tolist())
 
     def validate(self) -> "TimeScalingConfig":
         for name in ("max_rate", "max_accel"):
             value = getattr(self, name)
             if not value > 0.0:
                 raise ValueError(f"TimeScalingConfig.{name} must be > 0, got {value!r}")
+        limit = self.jerk_limit
+        if limit is not None and not (limit and all(x > 0.0 for x in limit)):
+            raise ValueError(
+                f"TimeScalingConfig.jerk_limit must be None or positive values, got {limit!r}"
+            )
         return self
 
 
@@ -110,3 +138,34 @@ def jerk_bound(
     """Per-joint bound on |d³q/dt³| of TR(τ(t)): J + 3 A r + V a (see module docstring)."""
     r, a = config.max_rate, config.max_accel
     return np.asarray(j_peak) + 3.0 * np.asarray(a_peak) * r + np.asarray(v_peak) * a
+
+
+def jerk_stretch(trajectory: JointTrajectory, config: TimeScalingConfig) -> float:
+    """Smallest k ≥ 1 for which TR(t / k) keeps the time-scaled jerk within `jerk_limit`
+    (segment-wise bound of the module docstring); 1 without a limit."""
+    if config.jerk_limit is None:
+        return 1.0
+    limit = np.asarray(config.jerk_limit, dtype=float)
+    if limit.shape != (trajectory.num_joints,):
+        raise ValueError(
+            f"jerk_limit has {limit.size} values for a {trajectory.num_joints}-joint trajectory"
+        )
+    p1, p2, p3 = (trajectory.segment_peaks(order) for order in (1, 2, 3))
+    c2, c1 = 3.0 * config.max_rate * p2, config.max_accel * p1
+
+    def excess(x: float) -> float:  # increasing in x = 1/k
+        return float(np.max(((p3 * x + c2) * x + c1) * x - limit))
+
+    if excess(1.0) <= 0.0:
+        return 1.0
+    lo, hi = 0.0, 1.0  # excess(lo) ≤ 0 < excess(hi)
+    for _ in range(50):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if excess(mid) <= 0.0 else (lo, mid)
+    return 1.0 / lo
+
+
+def executable(trajectory: JointTrajectory, config: TimeScalingConfig) -> JointTrajectory:
+    """The trajectory TimeScaling runs for a plan: slowed by `jerk_stretch` when needed."""
+    k = jerk_stretch(trajectory, config)
+    return trajectory if k == 1.0 else trajectory.time_scaled(k)

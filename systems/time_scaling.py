@@ -1,7 +1,8 @@
 """TimeScaling LeafSystem: runs the planner's trajectory at the executive's speed α (eq. 20).
 
-A thin adapter over `attn_drake.time_scaling.step`. A READY `PlanResult` with a request id not
-seen before starts its trajectory at τ = 0 (the planner planned it from the current state);
+A thin adapter over `attn_drake.time_scaling`. A READY `PlanResult` with a request id not
+seen before starts its trajectory at τ = 0 (the planner planned it from the current state),
+slowed down by `executable` so that the time-scaled jerk stays within `config.jerk_limit`;
 α_s and its rate carry over, so a new trajectory never makes α_s jump. Without a trajectory
 (or after it ends) the system holds the last desired configuration, initially `initial_q`
 (when `initial_q` is None, the measured `arm_state` position of the first update).
@@ -18,7 +19,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem
 
 from attn_drake.tasks import PLANNING, READY, PlanResult
-from attn_drake.time_scaling import TimeScalingConfig, advance
+from attn_drake.time_scaling import TimeScalingConfig, advance, executable
 
 # Discrete state group `tracker`: α̇_s, id of the last plan started, whether a hold q is set.
 RATE, REQUEST_ID, HELD = 0, 1, 2
@@ -27,20 +28,21 @@ RATE, REQUEST_ID, HELD = 0, 1, 2
 class TimeScaling(LeafSystem):
     """Executes TR(τ(t)), τ(t) = τ(t − Δt) + α_s(t) Δt, for the arm's PD controller.
 
-    .. pydrake_system::
+        .. pydrake_system::
 
-        name: TimeScaling
-        input_ports:
-        - plan
-        - alpha
-        - arm_state
-        output_ports:
-        - desired_state
-        - progress
+            name: TimeScaling
+            input_ports:
+            - plan
+            - alpha
+            - arm_state
+            output_ports:
+            - desired_state
+            - progress
 
-    ``plan``: abstract `PlanResult`; ``alpha`` (1): commanded speed ratio in [−1, 1] (1 when
-    unconnected); ``arm_state`` (2n): measured positions and velocities. ``desired_state``
-    (2n): q(τ), q'(τ)·α_s. ``progress`` (4): τ, duration, α_s, done (1 when τ ≥ duration).
+        ``plan``: abstract `PlanResult`; ``alpha`` (1): commanded speed ratio in [−1, 1] (1 when
+        unconnected); ``arm_state`` (2n): measured positions and velocities. ``desired_state``
+        (2n): q(τ), q'(τ)·α_s. ``progress`` (4): τ, duration, α_s, done (1 when τ ≥ duration) of
+    the trajectory being run (the plan slowed down by `jerk_stretch`).
     """
 
     def __init__(
@@ -90,7 +92,8 @@ class TimeScaling(LeafSystem):
             and plan.trajectory is not None
             and plan.request_id != request_id
         ):
-            trajectory, request_id, started = plan.trajectory, float(plan.request_id), True
+            trajectory = executable(plan.trajectory, self._config)
+            request_id, started = float(plan.request_id), True
             tau, duration = 0.0, trajectory.duration
             state.get_mutable_abstract_state(self._trajectory).set_value(trajectory)
         alpha = float(self._alpha.Eval(context)[0]) if self._alpha.HasValue(context) else 1.0

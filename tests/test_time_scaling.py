@@ -5,25 +5,29 @@ import pytest
 
 from attn_drake import lwr
 from attn_drake.planning.timing import time_parametrize
+from attn_drake.planning.trajectory import JointTrajectory
 from attn_drake.time_scaling import (
     ScalingState,
     TimeScalingConfig,
+    executable,
     jerk_bound,
+    jerk_stretch,
     step,
     stop_advance,
 )
 
 DT = 0.01
 CFG = TimeScalingConfig()
+FREE = TimeScalingConfig(jerk_limit=None)  # plans run unchanged
 PATH = np.array([np.zeros(7), np.full(7, 0.5), [1.0, 0.0, 0.3, 0.2, 0.1, 0.0, 0.0]])
 TRAJ = time_parametrize(PATH, lwr.PLAN_VELOCITY, lwr.PLAN_ACCELERATION)
 
 
-def run(alphas, state=None, duration=TRAJ.duration):
+def run(alphas, state=None, duration=TRAJ.duration, config=CFG):
     state = state or ScalingState()
     out = []
     for a in alphas:
-        state = step(state, a, DT, duration, CFG)
+        state = step(state, a, DT, duration, config)
         out.append(state)
     return out
 
@@ -53,9 +57,9 @@ def test_half_speed_from_full_speed_converges():
 
 
 def test_stop_distance():
-    # Defaults r = 2, a = 8: r² ≤ a, stop time 1/2 + 1/4 = 0.75 s, τ advances 0.375 s.
-    assert stop_advance(CFG) == pytest.approx(0.375)
-    states = run([1.0] * 50 + [0.0] * 150)
+    # Defaults r = 1, a = 2: r² ≤ a, stop time 1/1 + 1/2 = 1.5 s, τ advances 0.75 s.
+    assert stop_advance(CFG) == pytest.approx(0.75)
+    states = run([1.0] * 50 + [0.0] * 200)
     tau_cmd, tau_end = states[49].tau, states[-1].tau
     assert states[-1].alpha_s == 0.0
     assert abs((tau_end - tau_cmd) - stop_advance(CFG)) <= DT + 1e-9
@@ -67,7 +71,8 @@ def test_stop_distance():
 
 
 def test_alpha_minus_one_runs_backwards_to_the_start():
-    states = run([1.0] * 100 + [-1.0] * 300)
+    # α_s from 1 to −1 takes 2/r + r/a = 2.5 s with τ back where it turned, then 1 s to 0.
+    states = run([1.0] * 100 + [-1.0] * 400)
     taus = np.array([s.tau for s in states])
     # It turns around smoothly: τ goes on for at most the stop advance, then only decreases.
     turn = int(np.argmax(taus))
@@ -90,7 +95,7 @@ def test_smoothing_limits_hold():
 def test_jerk_within_the_stated_bound():
     v, a, j = TRAJ.peak(1), TRAJ.peak(2), TRAJ.peak(3)
     bound = jerk_bound(v, a, j, CFG)
-    np.testing.assert_allclose(bound, j + 3 * a * 2.0 + v * 8.0)
+    np.testing.assert_allclose(bound, j + 3 * a * 1.0 + v * 2.0)
     alphas = [1.0] * 80 + [0.0] * 60 + [-1.0] * 70 + [1.0] * 60 + [0.3] * 200
     taus = np.array([0.0] + [s.tau for s in run(alphas)])
     q = TRAJ.sample(taus)
@@ -103,17 +108,70 @@ def test_jerk_within_the_stated_bound():
 def test_config_validation():
     with pytest.raises(ValueError, match="max_rate"):
         TimeScalingConfig(max_rate=0.0).validate()
+    with pytest.raises(ValueError, match="jerk_limit"):
+        TimeScalingConfig(jerk_limit=[2.85] * 6 + [0.0]).validate()
+    with pytest.raises(ValueError, match="jerk_limit"):
+        jerk_stretch(TRAJ, TimeScalingConfig(jerk_limit=[1.0]))
+
+
+def test_jerk_stretch_hand_checked():
+    # q = t³/6 on [0, 1]: peaks |q'''| 1, |q''| 1, |q'| 1/2. With r = 1/3, a = 2 the bound of
+    # TR(t/k) is x³ + x² + x with x = 1/k: a limit of 0.875 needs x = 1/2 (k = 2), 3 needs none.
+    c = np.zeros((4, 1, 1))
+    c[0, 0, 0] = 1.0 / 6.0
+    cubic = JointTrajectory(np.array([0.0, 1.0]), c)
+    cfg = TimeScalingConfig(max_rate=1.0 / 3.0, max_accel=2.0, jerk_limit=[0.875])
+    assert jerk_stretch(cubic, cfg) == pytest.approx(2.0)
+    assert executable(cubic, cfg).duration == pytest.approx(2.0)
+    cfg.jerk_limit = [3.0]
+    assert jerk_stretch(cubic, cfg) == 1.0 and executable(cubic, cfg) is cubic
+    assert jerk_stretch(cubic, FREE) == 1.0
+
+
+def _fd_jerk(traj, alphas, config=CFG):
+    # Windows reaching τ = duration are left out: planned trajectories end with q'' ≠ 0 (toppra),
+    # an acceleration step at the end that the time scaling neither causes nor can remove.
+    taus = np.array([0.0] + [s.tau for s in run(alphas, duration=traj.duration, config=config)])
+    jerk = np.abs(np.diff(traj.sample(taus), n=3, axis=0)) / DT**3
+    interior = np.convolve(taus < traj.duration, np.ones(4), "valid") == 4
+    assert interior.mean() > 0.5
+    return jerk[interior].max(axis=0)
+
+
+PLANNED = [
+    time_parametrize(p, lwr.PLAN_VELOCITY, lwr.PLAN_ACCELERATION, j_max=lwr.PLAN_JERK)
+    for p in (PATH, np.array([np.zeros(7), [0.6, -0.4, 0.5, -0.6, 0.8, 0.3, -0.5]]), PATH[::-1])
+]
+
+
+@pytest.mark.parametrize("plan", PLANNED)
+def test_time_scaled_jerk_stays_within_the_lwr_bound(plan):
+    # Plans timed with j_max = PLAN_JERK; α switched hard and often. With the former defaults
+    # (r = 2, a = 8) the α terms pushed the jerk above PLAN_JERK, and as planned even the new
+    # ones have no guarantee; run as `executable`, the jerk stays within PLAN_JERK.
+    alphas = ([1.0] * 25 + [0.0] * 40 + [-1.0] * 30 + [1.0] * 50 + [0.3] * 30) * 4
+    former = TimeScalingConfig(max_rate=2.0, max_accel=8.0)
+    assert np.any(_fd_jerk(plan, alphas, former) > lwr.PLAN_JERK)
+    peaks = [plan.segment_peaks(order) for order in (1, 2, 3)]
+    assert np.any(jerk_bound(*peaks, CFG) > lwr.PLAN_JERK)
+    k = jerk_stretch(plan, CFG)
+    assert 1.0 < k < 1.5  # the price: every motion ≤ 50 % longer (docstring table)
+    run_traj = executable(plan, CFG)
+    assert run_traj.duration == pytest.approx(k * plan.duration)
+    assert np.all(_fd_jerk(run_traj, alphas) <= lwr.PLAN_JERK)
+    peaks = [run_traj.segment_peaks(order) for order in (1, 2, 3)]
+    assert np.all(jerk_bound(*peaks, CFG) <= lwr.PLAN_JERK * (1 + 1e-9))
 
 
 # --- TimeScaling LeafSystem --------------------------------------------------------------------
 
 
-def _system_sim(initial_q=None, alpha=1.0, plan=None):
+def _system_sim(initial_q=None, alpha=1.0, plan=None, config=FREE):
     from pydrake.systems.analysis import Simulator
 
     from attn_drake.systems.time_scaling import TimeScaling
 
-    system = TimeScaling(initial_q=initial_q)
+    system = TimeScaling(initial_q=initial_q, config=config)
     sim = Simulator(system)
     ctx = sim.get_mutable_context()
     system.GetInputPort("alpha").FixValue(ctx, [alpha])
@@ -192,8 +250,10 @@ def test_system_alpha_zero_stops_and_scales_velocity():
 def test_config_loads_from_yaml():
     from pydrake.common.yaml import yaml_load_typed
 
-    cfg = yaml_load_typed(schema=TimeScalingConfig, data="max_rate: 1.0")
-    assert (cfg.max_rate, cfg.max_accel) == (1.0, 8.0)
+    cfg = yaml_load_typed(schema=TimeScalingConfig, data="max_rate: 0.5")
+    assert (cfg.max_rate, cfg.max_accel, cfg.jerk_limit) == (0.5, 2.0, lwr.PLAN_JERK.tolist())
+    cfg = yaml_load_typed(schema=TimeScalingConfig, data="jerk_limit: null")
+    assert cfg.jerk_limit is None
 
 
 def test_system_starts_a_new_plan_while_stopped():
@@ -201,13 +261,16 @@ def test_system_starts_a_new_plan_while_stopped():
     # (duration reported, desired = its start at rest) though τ and α_s do not change.
     from attn_drake.tasks import READY, PlanResult
 
-    system, sim, ctx = _system_sim(initial_q=np.full(7, 0.2), alpha=0.0)
-    sim.AdvanceTo(1.0)
+    # With the default jerk limit the trajectory run is the plan slowed by jerk_stretch.
+    system, sim, ctx = _system_sim(initial_q=np.full(7, 0.2), alpha=0.0, config=CFG)
+    sim.AdvanceTo(2.0)
     assert _outputs(system, ctx)[1][2] == 0.0
     back = time_parametrize(PATH[::-1], lwr.PLAN_VELOCITY, lwr.PLAN_ACCELERATION)
     plan = PlanResult(request_id=5, status=READY, trajectory=back)
     system.GetInputPort("plan").FixValue(ctx, plan)
-    sim.AdvanceTo(1.1)
+    sim.AdvanceTo(2.1)
     desired, progress = _outputs(system, ctx)
-    np.testing.assert_allclose(progress, [0.0, back.duration, 0.0, 0.0])
+    k = jerk_stretch(back, CFG)
+    assert k > 1.5  # this plan has no jerk bound (≈20 rad/s³)
+    np.testing.assert_allclose(progress, [0.0, k * back.duration, 0.0, 0.0])
     np.testing.assert_allclose(desired, np.concatenate([PATH[-1], np.zeros(7)]), atol=1e-9)

@@ -147,14 +147,14 @@ class JointTrajectory:
         """Values (or `order`-th derivatives) at the times `ts` (T,) -> (T, n)."""
         return self._eval(np.atleast_1d(ts), order)
 
-    def peak(self, order: int) -> np.ndarray:
-        """Exact max over t of |d^order q / dt^order| per joint (n,), for order 1, 2 or 3."""
+    def segment_peaks(self, order: int) -> np.ndarray:
+        """Exact max over each segment of |d^order q / dt^order| (M, n), for order 1, 2 or 3."""
         if order not in (1, 2, 3):
             raise ValueError(f"peak order must be 1, 2 or 3, got {order}")
         c = self._derivative_coeffs(order)
         h = np.diff(self.breaks)[:, None]
         if order == 3:
-            return np.max(np.abs(c[0]), axis=0)
+            return np.abs(c[0])
         start = c[-1]
         end = c[0] * h + c[1] if order == 2 else (c[0] * h + c[1]) * h + c[2]
         peak = np.maximum(np.abs(start), np.abs(end))
@@ -165,7 +165,11 @@ class JointTrajectory:
             inside = (tv > 0.0) & (tv < h)
             vertex = np.abs(c[2] - b * b / np.where(a != 0.0, 4.0 * a, 1.0))
             peak = np.maximum(peak, np.where(inside, vertex, 0.0))
-        return np.max(peak, axis=0)
+        return peak
+
+    def peak(self, order: int) -> np.ndarray:
+        """Exact max over t of |d^order q / dt^order| per joint (n,), for order 1, 2 or 3."""
+        return np.max(self.segment_peaks(order), axis=0)
 
     def peak_jerk(self) -> float:
         """Largest |jerk| over all joints and times (rad/s³)."""
