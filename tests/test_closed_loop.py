@@ -15,7 +15,6 @@ KNOWN_FAILING: dict[str, str] = {
     "mocap_handover": "as pick_give",
     "receive_place": "RECEIVE reaches a transfer point, not the object in the hand",
     "handover_demo": "GIVE and RECEIVE as above",
-    "too_close": "AVOID stops only for a pelvis within 0.1 m or an unseen robot (eq. 13 as printed)",
 }
 
 CLOSED_LOOP = [
