@@ -153,16 +153,16 @@ def jerk_stretch(trajectory: JointTrajectory, config: TimeScalingConfig) -> floa
     p1, p2, p3 = (trajectory.segment_peaks(order) for order in (1, 2, 3))
     c2, c1 = 3.0 * config.max_rate * p2, config.max_accel * p1
 
-    def excess(x: float) -> float:  # increasing in x = 1/k
-        return float(np.max(((p3 * x + c2) * x + c1) * x - limit))
-
-    if excess(1.0) <= 0.0:
-        return 1.0
-    lo, hi = 0.0, 1.0  # excess(lo) ≤ 0 < excess(hi)
-    for _ in range(50):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if excess(mid) <= 0.0 else (lo, mid)
-    return 1.0 / lo
+    # Per segment and joint, g(x) = ((p3 x + c2) x + c1) x − limit with x = 1/k is convex and
+    # increasing for x > 0, so Newton from x = 1 falls monotonically onto its root.
+    x = np.ones_like(p1)
+    for _ in range(40):
+        g = ((p3 * x + c2) * x + c1) * x - limit
+        if np.max(g) <= 1e-12 * np.max(limit):
+            break
+        slope = (3.0 * p3 * x + 2.0 * c2) * x + c1
+        x = np.where(g > 0.0, x - g / np.where(slope > 0.0, slope, 1.0), x)
+    return 1.0 / float(np.min(x))
 
 
 def executable(trajectory: JointTrajectory, config: TimeScalingConfig) -> JointTrajectory:
