@@ -182,7 +182,7 @@ class Holder(LeafSystem):
         )
 
     def _hands(self, context) -> dict[str, tuple]:
-        """ "<human>/<side>" -> (HumanState, side, intent) of every hand."""
+        """Every hand, keyed "<human>/<side>": (its HumanState, side, intent)."""
         hands = {}
         for name, port in self._humans:
             human: HumanState = port.Eval(context)

@@ -2,7 +2,9 @@
 
 import math
 
+import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 
 from attn_drake.holding import (
     Bounds,
@@ -103,6 +105,16 @@ def test_rotation_vector():
     c, s = math.cos(a), math.sin(a)
     assert rotation_vector((1, 0, 0, 0, c, -s, 0, s, c)) == pytest.approx((a, 0, 0))
     assert rotation_vector((1, 0, 0, 0, 1, 0, 0, 0, 1)) == (0.0, 0.0, 0.0)
+
+
+def test_rotation_vector_matches_scipy_on_random_rotations():
+    rng = np.random.default_rng(0)
+    for k in range(300):
+        angle = math.pi - 1e-4 if k % 10 == 0 else rng.uniform(0.0, math.pi)
+        axis = rng.normal(size=3)
+        rotvec = angle * axis / np.linalg.norm(axis)
+        R = Rotation.from_rotvec(rotvec).as_matrix().ravel().tolist()
+        np.testing.assert_allclose(rotation_vector(R), rotvec, atol=1e-9)
 
 
 IDENTITY = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
