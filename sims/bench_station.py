@@ -1,12 +1,13 @@
 """Station and Holder speed: real-time factors of the workcell, µs per Holder update.
 
-Runs, in one process: the default workcell (arm, gripper, three objects resting on the table)
+Runs, in one process (each figure the best of several runs or chunks, the least disturbed by
+other processes): the default workcell (arm, gripper, three objects resting on the table)
 holding its initial configuration headless, with a Meshcat visualizer, and in variants (one
 object, no objects, no gravity compensation, point contact, lagged contact approximation),
-printing real-time factors and ratios to the default; then the Holder's 10 ms update with
-three objects and one human (inputs fixed): idle, robot carrying, hand holding, net of the
-simulator's cost of dispatching a periodic event to a do-nothing system.
-Usage: `python -m attn_drake.sims.bench_station [--sim-time 10]`.
+printing real-time factors, CPU µs per plant step and ratios to the default; then the
+Holder's 10 ms update with three objects and one human (inputs fixed): idle, robot carrying,
+hand holding, net of the simulator's cost of dispatching a periodic event to a do-nothing
+system. Usage: `python -m attn_drake.sims.bench_station [--sim-time 10]`.
 """
 
 from __future__ import annotations
@@ -31,10 +32,11 @@ HOLDER_STEPS = 2000
 
 
 def real_time_factor(
-    config: StationConfig, sim_time: float, meshcat: Meshcat | None
+    config: StationConfig, sim_time: float, meshcat: Meshcat | None, chunks: int = 5
 ) -> tuple[float, float]:
-    """Build the station holding `config.initial_q`, simulate `sim_time`; return sim/wall and
-    the CPU µs per plant step (robust to other processes sharing the cores)."""
+    """Build the station holding `config.initial_q` and simulate `sim_time` in `chunks`; return
+    sim/wall and CPU µs per plant step of the fastest chunk (the least disturbed by other
+    processes sharing the cores)."""
     builder = DiagramBuilder()
     station = add_station(builder, config)
     hold = builder.AddSystem(ConstantVectorSource(np.concatenate([config.initial_q, np.zeros(7)])))
@@ -47,10 +49,14 @@ def real_time_factor(
         MeshcatVisualizer.AddToBuilder(builder, station.scene_graph, meshcat)
     simulator = Simulator(builder.Build())
     simulator.Initialize()
-    start, cpu = time.perf_counter(), time.process_time()
-    simulator.AdvanceTo(sim_time)
-    steps = sim_time / config.time_step
-    return sim_time / (time.perf_counter() - start), (time.process_time() - cpu) / steps * 1e6
+    chunk = sim_time / chunks
+    wall, cpu = np.inf, np.inf
+    for i in range(chunks):
+        start, cpu_start = time.perf_counter(), time.process_time()
+        simulator.AdvanceTo((i + 1) * chunk)
+        wall = min(wall, time.perf_counter() - start)
+        cpu = min(cpu, time.process_time() - cpu_start)
+    return chunk / wall, cpu / (chunk / config.time_step) * 1e6
 
 
 class _Idle(LeafSystem):
