@@ -25,7 +25,7 @@ avoid:
   pelvis_stop_distance: 0.1  # eq. (13) as printed: sigma[1], pelvis distance
   # ours, after ISO/TS 15066 speed-and-separation monitoring (protective stop): stop while
   # sigma[2], the minimal robot-human body distance, is below stop_distance; resume only once
-  # it exceeds resume_distance (hysteresis).
+  # it exceeds resume_distance (hysteresis). Waived while that human offers a hand (handover).
   stop_distance: 0.2
   resume_distance: 0.3
 pick:

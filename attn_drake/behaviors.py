@@ -31,7 +31,11 @@ Readings of the paper (decisions):
   `avoid.stop_distance`; the stop holds, with hysteresis, until sigma[2] exceeds
   `avoid.resume_distance` (previous activation's alpha 0 = stopped). Without it a hand reaching
   into the moving arm never stops it. A stop for an unseen robot or a near pelvis ends as soon
-  as its cause does, unless the body is then within the resume distance.
+  as its cause does, unless the body is then within the resume distance. The body-distance
+  stop is waived while that human holds a hand out (offering): the hand invites the robot
+  (a handover brings the tool to it, ISO/TS 15066's hand-over collaborative operation, where
+  the speed is limited instead: AVOID's alpha still slows the arm). A hand held into the
+  workspace without offering (e.g. below the pelvis) is an intrusion and stops the arm.
 """
 
 from __future__ import annotations
@@ -186,7 +190,10 @@ class Track(_Behavior):
 
 
 class Avoid(_Behavior):
-    """Eqs. (12), (13): the most dangerous human within 3 m slows or stops the arm."""
+    """Eqs. (12), (13): the most dangerous human within 3 m slows or stops the arm.
+
+    sigma = (c_dist_rp, c_dist_hr, c_visib_hr, 1.0 if a hand is offered else 0.0).
+    """
 
     name = AVOID
 
@@ -199,7 +206,8 @@ class Avoid(_Behavior):
         if not near:
             return None
         h = min(near, key=self._position_term)
-        return (h.c_dist_rp, h.c_dist_hr, h.c_visib_hr), Target(human=h.name)
+        offering = 1.0 if any(hand.offering for hand in h.hands) else 0.0
+        return (h.c_dist_rp, h.c_dist_hr, h.c_visib_hr, offering), Target(human=h.name)
 
     def monitor(self, sigma, last, elapsed_s):
         p = self.params.avoid
@@ -211,7 +219,8 @@ class Avoid(_Behavior):
         p = self.params.avoid
         visible = sigma[2] is not None and sigma[2] < self.params.k_visibility
         d_hr = sigma[1] or 0.0
-        near = d_hr < (p.resume_distance if stopped else p.stop_distance)
+        limit = p.resume_distance if stopped else p.stop_distance
+        near = d_hr < limit and not sigma[3]
         if sigma[0] < p.pelvis_stop_distance or not visible or near:
             return 0.0
         return level / self.p_max

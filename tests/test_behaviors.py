@@ -116,6 +116,16 @@ def test_avoid_protective_stop_on_body_distance_with_hysteresis():
     assert all(f.released for f in fired)
 
 
+def test_avoid_body_stop_waived_for_an_offered_hand():
+    # the same 0.15 m with the right hand held out (offering): f = 2.01 + 0.162 + 1.67 = 3.842
+    # -> 3, alpha 0.3 (slowed, not stopped); not offering: stop
+    out = HandAssessment("right", offering=True)
+    s = first("avoid", Assessment(humans=(human(1.0, 0.15, hands=(out,)),)))
+    assert s.sigma == (1.0, 0.15, 0.2, 1.0) and s.alpha == pytest.approx(0.3)
+    s = first("avoid", Assessment(humans=(human(1.0, 0.15, hands=(HandAssessment("right"),)),)))
+    assert s.sigma[3] == 0.0 and s.alpha == 0.0
+
+
 def test_avoid_resumes_once_visible_beyond_resume_distance():
     # stopped for an unseen robot (visib 0.7), then seen at d_hr 0.25: inside the resume
     # band, still stopped; at 0.5: f = 4.22 -> 4, alpha 0.4
