@@ -19,11 +19,13 @@ needs. Decisions (measured with `sims/bench_station.py` and `tests/test_station.
   0.3 mm, drops land. Object-object and arm-object contacts use the full shapes.
 - Finger squeeze: closing on an object the finger PD (kp 50 N/m) presses ~1.5 N per finger;
   stiffer fingers make friction fight the holder's pin and the object creeps in the grasp.
-- Cost (`sims/bench_station.py`, 2 shared cores, so ±30 %): 250-350 µs CPU per 10 ms step
-  with three resting objects, ×0.5-0.65 without objects (each adds 4-8 support contacts to
-  SAP), ×0.7-0.8 with one. Geometry queries take ≈30 µs of it (11 µs without objects); the
-  gravity compensation ≈21 µs (InverseDynamics on the whole plant; on an arm + gripper plant
-  ≈14 µs, not worth a second plant); the rest is the SAP solve in C++.
+- Cost (`sims/bench_station.py`, best of 5 chunks): ≈210 µs CPU per 10 ms step with three
+  resting objects (real-time factor ≈48 headless), ×0.66 with one object, ×0.56 with none:
+  each free object adds its SAP contact problem (halving the bottle's support spheres gains
+  nothing measurable). Geometry queries take ≈30 µs (11 µs without objects); gravity
+  compensation ≈8 % (InverseDynamics on the whole plant ≈21 µs; on an arm + gripper plant
+  ≈14 µs, not worth a second plant); point contact or the lagged approximation gain nothing.
+  The rest is the SAP solve in C++.
 - Graspable bodies have their frame at the geometric centre; `ObjectConfig.xyz` is that centre
   (tape box on the table: z = 0.75 + 0.05). Obstacles are boxes welded to the world.
 """
