@@ -98,7 +98,8 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram
         "executive", Executive(params, list(behaviors), scenario.station.initial_q, dt)
     )
     planner = builder.AddNamedSystem(
-        "planner", Planner(names, scenario.station, scenario.planner, period=dt)
+        "planner",
+        Planner(names, scenario.station, scenario.planner, period=dt, station_plant=plant),
     )
     scaling = builder.AddNamedSystem(
         "time_scaling",
@@ -140,6 +141,7 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram
     connect(executive.GetOutputPort("plan_request"), planner.GetInputPort("plan_request"))
     connect(arm_state, planner.GetInputPort("arm_state"))
     connect(held_by, planner.GetInputPort("held_by"))
+    connect(body_poses, planner.GetInputPort("body_poses"))
     connect(planner.GetOutputPort("plan"), scaling.GetInputPort("plan"))
     connect(executive.GetOutputPort("alpha"), scaling.GetInputPort("alpha"))
     connect(arm_state, scaling.GetInputPort("arm_state"))
