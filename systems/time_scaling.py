@@ -57,6 +57,9 @@ class TimeScaling(LeafSystem):
         self._config = (config or TimeScalingConfig()).validate()
         if initial_q is not None and len(initial_q) != num_joints:
             raise ValueError(f"initial_q needs {num_joints} values, got {len(initial_q)}")
+        limit = self._config.jerk_limit
+        if limit is not None and len(limit) != num_joints:
+            raise ValueError(f"jerk_limit needs {num_joints} values, got {len(limit)}")
         self._plan = self.DeclareAbstractInputPort(
             "plan", AbstractValue.Make(PlanResult(request_id=-1, status=PLANNING))
         )
@@ -75,8 +78,9 @@ class TimeScaling(LeafSystem):
         self.DeclareStateOutputPort("progress", self._progress)
 
     def _update(self, context, state) -> None:
-        tau, duration, alpha_s, _ = context.get_discrete_state(self._progress).get_value().tolist()
-        tracker = context.get_discrete_state(self._tracker).get_value().tolist()
+        discrete = context.get_discrete_state()
+        tau, duration, alpha_s, _ = discrete.value(self._progress).tolist()
+        tracker = discrete.value(self._tracker).tolist()
         rate, request_id, held = tracker
         trajectory = context.get_abstract_state(self._trajectory).get_value()
         if not held and self._arm_state.HasValue(context):
@@ -88,9 +92,9 @@ class TimeScaling(LeafSystem):
         started = False
         if (
             plan is not None
+            and plan.request_id != request_id
             and plan.status == READY
             and plan.trajectory is not None
-            and plan.request_id != request_id
         ):
             trajectory = executable(plan.trajectory, self._config)
             request_id, started = float(plan.request_id), True

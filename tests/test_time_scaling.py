@@ -112,6 +112,10 @@ def test_config_validation():
         TimeScalingConfig(jerk_limit=[2.85] * 6 + [0.0]).validate()
     with pytest.raises(ValueError, match="jerk_limit"):
         jerk_stretch(TRAJ, TimeScalingConfig(jerk_limit=[1.0]))
+    from attn_drake.systems.time_scaling import TimeScaling
+
+    with pytest.raises(ValueError, match="jerk_limit"):
+        TimeScaling(config=TimeScalingConfig(jerk_limit=[1.0]))
 
 
 def test_jerk_stretch_hand_checked():
