@@ -38,6 +38,7 @@ from attn_drake.systems.probe import FramePosition, Probe
 from attn_drake.systems.spatial_reasoning import SpatialReasoning
 from attn_drake.systems.station import add_station
 from attn_drake.systems.time_scaling import TimeScaling
+from attn_drake.systems.views import CostmapView, PlanView
 from attn_drake.tasks import IDLE, TASKS
 
 LOG_PREFIX = "log."
@@ -69,11 +70,20 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram
     initial_holds = [HoldConfig(h.holding, f"{h.name}/right") for h in scenario.humans if h.holding]
     holder_config = replace(scenario.holder, initial=[*scenario.holder.initial, *initial_holds])
     holder = builder.AddNamedSystem(
-        "holder", Holder(plant, station.object_bodies, station.tool_frame, names, holder_config)
+        "holder",
+        Holder(
+            plant,
+            station.object_bodies,
+            station.tool_frame,
+            names,
+            holder_config,
+            inspector=scene_graph.model_inspector(),
+        ),
     )
     gripper = builder.AddNamedSystem(
         "gripper", GripperCommand(scenario.gripper, scenario.station.initial_gripper_width)
     )
+    costmaps = load_costmaps()
     spatial = builder.AddNamedSystem(
         "spatial_reasoning",
         SpatialReasoning(
@@ -82,7 +92,7 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram
             list(station.object_bodies),
             PlaceTarget(center=list(scenario.station.basket_xyz)),
             RigidTransform(scenario.station.base_xyz),
-            load_costmaps(),
+            costmaps,
             scenario.spatial,
         ),
     )
@@ -150,6 +160,14 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram
     _add_loggers(builder, dt, arm_state, behaviors, executive, scaling, spatial, names)
     if meshcat is not None:
         meshcat.SetCameraPose(camera_in_world=CAMERA[0], target_in_world=CAMERA[1])
+        X_WB = RigidTransform(scenario.station.base_xyz).GetAsMatrix4()
+        plan_view = builder.AddNamedSystem("plan_view", PlanView(meshcat, X_WB, dt))
+        connect(planner.GetOutputPort("plan"), plan_view.get_input_port())
+        costmap_view = builder.AddNamedSystem(
+            "costmap_view", CostmapView(meshcat, costmaps, names, X_WB)
+        )
+        for human in humans:
+            connect(human.perceived_human, costmap_view.GetInputPort(f"human_{human.config.name}"))
         hud = builder.AddNamedSystem("hud", Hud(meshcat, list(behaviors), X_WH=X_W_HUD))
         connect(executive.GetOutputPort("task"), hud.GetInputPort("task"))
         connect(executive.GetOutputPort("alpha"), hud.GetInputPort("alpha"))

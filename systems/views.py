@@ -1,0 +1,150 @@
+"""Meshcat views of the planner and the costmaps (visualisation only; nothing reads them back).
+
+- `PlanView` draws the tool trace of each new planned trajectory under `/plan`.
+- `CostmapView` draws the costmaps as coloured point clouds under `/costmaps/<map>`: the
+  robot's reachability once, and each human's distance, visibility and right-arm reachability
+  around them, refreshed at `period_s`. Each map is a separate scene-tree path, so the
+  Meshcat controls panel toggles them one by one ("Open Controls", scene tree); all start
+  hidden. Colours: green = low cost, red = high; distance shown as the planner's cost
+  1 - c_dist / 1 m.
+"""
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.geometry import Meshcat, Rgba
+from pydrake.perception import BaseField, Fields, PointCloud
+from pydrake.systems.framework import LeafSystem
+
+from attn_drake import lwr
+from attn_drake.costmaps.exact import distance_cost, visibility_cost
+from attn_drake.human import HumanState
+from attn_drake.tasks import READY, PlanResult
+
+TRACE_SAMPLES = 60
+DISTANCE_RANGE = 1.0  # metres at which the distance map reads "far" (the planner's scale)
+
+
+def tool_trace(trajectory, X_WB: np.ndarray, samples: int = TRACE_SAMPLES) -> np.ndarray:
+    """World positions (3, samples) of the tool along a joint trajectory; X_WB is 4x4."""
+    q = trajectory.sample(np.linspace(0.0, trajectory.duration, samples))
+    points, _ = lwr.fk(q)
+    return (X_WB[:3, :3] @ points[:, lwr.TOOL].T) + X_WB[:3, 3:4]
+
+
+def cost_colors(costs: np.ndarray) -> np.ndarray:
+    """Green (0) through yellow to red (1), uint8 (3, N), as the paper's figures colour costs."""
+    c = np.clip(np.nan_to_num(costs, nan=1.0), 0.0, 1.0)
+    red = np.clip(2.0 * c, 0.0, 1.0)
+    green = np.clip(2.0 * (1.0 - c), 0.0, 1.0)
+    return (255 * np.stack([red, green, 0.2 * np.ones_like(c)])).astype(np.uint8)
+
+
+def _cloud(points: np.ndarray, costs: np.ndarray) -> PointCloud:
+    cloud = PointCloud(points.shape[0], Fields(BaseField.kXYZs | BaseField.kRGBs))
+    cloud.mutable_xyzs()[:] = points.T
+    cloud.mutable_rgbs()[:] = cost_colors(costs)
+    return cloud
+
+
+class PlanView(LeafSystem):
+    """Draws the tool trace of each new READY plan.
+
+    .. pydrake_system::
+
+        name: PlanView
+        input_ports:
+        - plan
+    """
+
+    def __init__(self, meshcat: Meshcat, X_WB: np.ndarray, period_s: float = 0.01):
+        super().__init__()
+        self._meshcat, self._X_WB = meshcat, np.asarray(X_WB)
+        self._plan = self.DeclareAbstractInputPort(
+            "plan", AbstractValue.Make(PlanResult(-1, "failed"))
+        )
+        self._drawn = self.DeclareDiscreteState([-1.0])
+        self.DeclarePeriodicDiscreteUpdateEvent(period_s, 0.0, self._update)
+
+    def _update(self, context, state) -> None:
+        plan = self._plan.Eval(context)
+        if plan.request_id == int(context.get_discrete_state(self._drawn).GetAtIndex(0)):
+            return
+        state.get_mutable_vector(self._drawn).SetAtIndex(0, plan.request_id)
+        if plan.status == READY and plan.trajectory is not None:
+            trace = tool_trace(plan.trajectory, self._X_WB)
+            self._meshcat.SetLine("/plan/tool_trace", trace, 3.0, Rgba(0.1, 0.4, 0.9, 1.0))
+
+
+class CostmapView(LeafSystem):
+    """Coloured point clouds of the costmaps around the robot and each human.
+
+    .. pydrake_system::
+
+        name: CostmapView
+        input_ports:
+        - human_<name> (one per human)
+    """
+
+    def __init__(
+        self,
+        meshcat: Meshcat,
+        costmaps,
+        human_names: list[str],
+        X_WB: np.ndarray,
+        spacing: float = 0.15,
+        period_s: float = 0.5,
+    ):
+        super().__init__()
+        self._meshcat, self._costmaps = meshcat, costmaps
+        axis = np.arange(-1.0, 1.0 + 1e-9, spacing)
+        self._around = np.stack(np.meshgrid(axis, axis, axis + 0.6, indexing="ij"), -1).reshape(
+            -1, 3
+        )  # a 2 m cube around a standing human, from the shins to above the head
+        self._humans = {
+            name: self.DeclareAbstractInputPort(
+                f"human_{name}", AbstractValue.Make(HumanState(name))
+            )
+            for name in human_names
+        }
+        for name in human_names:  # initial visibility only: the controls panel owns it after
+            for layer, visible in (
+                ("distance", True),
+                ("visibility", False),
+                ("reachability", False),
+            ):
+                meshcat.SetProperty(f"/costmaps/{name}/{layer}", "visible", visible)
+        meshcat.SetProperty("/costmaps/robot_reachability", "visible", False)
+        self._draw_robot_reach(np.asarray(X_WB), spacing)
+        self.DeclarePeriodicPublishEvent(period_s, 0.0, self._publish)
+
+    def _draw_robot_reach(self, X_WB: np.ndarray, spacing: float) -> None:
+        axis = np.arange(-1.0, 1.0 + 1e-9, spacing)
+        p_B = np.stack(np.meshgrid(axis, axis, axis + 0.3, indexing="ij"), -1).reshape(-1, 3)
+        cost = self._costmaps.robot_reach.lookup(p_B)
+        keep = cost < 1.0
+        p_W = p_B[keep] @ X_WB[:3, :3].T + X_WB[:3, 3]
+        self._set("/costmaps/robot_reachability", p_W, cost[keep])
+
+    def _set(self, path: str, points: np.ndarray, costs: np.ndarray) -> None:
+        self._meshcat.SetObject(path, _cloud(points, costs), point_size=0.02)
+
+    def _publish(self, context) -> None:
+        for name, port in self._humans.items():
+            h = port.Eval(context)
+            if not h.tracked or not np.all(np.isfinite(h.pelvis)):
+                continue
+            points = self._around + np.array([h.pelvis[0], h.pelvis[1], 0.0])
+            distance = distance_cost(points, h.head, h.feet)
+            near = distance < DISTANCE_RANGE
+            cost = 1.0 - distance[near] / DISTANCE_RANGE  # the planner's distance cost
+            self._set(f"/costmaps/{name}/distance", points[near], cost)
+            visibility = visibility_cost(points, h.eye, h.gaze)
+            self._set(f"/costmaps/{name}/visibility", points, visibility)
+            reach = self._reach(h, points)
+            ok = reach < 1.0
+            self._set(f"/costmaps/{name}/reachability", points[ok], reach[ok])
+
+    def _reach(self, h: HumanState, points: np.ndarray) -> np.ndarray:
+        c, s = np.cos(h.yaw), np.sin(h.yaw)
+        p_A = (points - h.pelvis) @ np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        return self._costmaps.human_reach_cost(p_A, "right", h.height)
