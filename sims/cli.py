@@ -117,7 +117,7 @@ def _dispatch(args) -> int:
     if args.command == "plan":
         from attn_drake.sims.plan_once import plan_once
 
-        return plan_once(scenario, args.goal, meshcat=not args.no_meshcat)
+        return plan_once(scenario, name, args.goal, not args.no_meshcat, Path("out"))
     from attn_drake.sims.run import simulate
 
     if args.duration is not None:

@@ -77,3 +77,28 @@ def test_console_script_exits_nonzero_without_traceback(tmp_path):
     assert result.returncode == 2
     assert "duration must be positive" in result.stderr
     assert "Traceback" not in result.stderr
+
+
+def test_plan_prints_a_ready_trajectory(capsys):
+    assert main(["plan", "pick_place", "--goal", "grasp", "--no-meshcat"]) == 0
+    out = capsys.readouterr().out
+    assert "PICK grasp -> ready" in out and "grasp: " in out and "peak jerk" in out
+
+
+def test_plan_without_human_is_a_clear_error(capsys):
+    assert main(["plan", "pick_place", "--goal", "handover", "--no-meshcat"]) == 2
+    assert "no human" in capsys.readouterr().err
+
+
+def test_diagram_command_writes_svg(tmp_path, capsys):
+    out = tmp_path / "d.svg"
+    assert main(["diagram", "pick_give", "--out", str(out)]) == 0
+    text = out.read_text()
+    for system in ("spatial_reasoning", "executive", "planner", "time_scaling", "holder"):
+        assert system in text
+
+
+def test_costmaps_plot_writes_the_paper_figures(tmp_path):
+    assert main(["costmaps", "plot", "--out", str(tmp_path)]) == 0
+    names = {p.name for p in tmp_path.glob("*.png")}
+    assert {"fig2a_distance.png", "fig2b_visibility.png", "fig3b_reachability.png"} <= names
