@@ -29,6 +29,10 @@ Decisions (our readings):
   which rejects a stale `done` of a shorter trajectory. FAILED ends the task with the reason.
 - The handover waits (GIVE: the human takes; RECEIVE: the object comes between the fingers)
   fail at once with "human withdrew" when the human is lost or stops offering that hand.
+  A failed wait does not end the task at the hand: the arm first retracts home (GIVE keeps
+  the object closed in the gripper, RECEIVE carries nothing) and the task then ends failed
+  with the wait's reason. Left at the transfer point, next to the hand, every later plan
+  would start inside the planner's human clearance.
 - After a failure the executive stays IDLE for `retry_delay_s` before it starts a task again
   (a planner that keeps failing would otherwise be asked again every few cycles).
 - Success checks at the end: PICK and RECEIVE hold the object, PLACE finds it `placed`.
@@ -98,6 +102,7 @@ class ExecutiveState(Immutable):
     alpha: float = 0.0
     grip: float = 0.0
     idle_until_s: float = 0.0  # after a failure no task starts before this time
+    failure: str = ""  # a failed handover wait: retracting, then the task ends with this
     phases: tuple[PhaseRecord, ...] = ()
 
 
@@ -226,10 +231,14 @@ class Executive:
         state = replace(state, step=step, step_start_s=t, ready_s=None)
         if step in MOTIONS:
             goal, holding = self._goal(state.task, step, state.target)
+            if state.failure:
+                holding = state.target.object if state.task == GIVE else None
             next_id = state.request.request_id + 1 if state.request is not None else 1
             request = PlanRequest(next_id, state.task, step, goal, holding)
             state = replace(state, request=request)
         grip = {"close": 1.0, "open": 0.0, "wait_object": 0.0}.get(step, state.grip)
+        if state.failure:
+            grip = 1.0 if state.task == GIVE else 0.0
         return replace(state, grip=grip)
 
     def _goal(self, task, step, target: Target) -> tuple[Goal, str | None]:
@@ -265,6 +274,7 @@ class Executive:
             candidate="",
             candidate_count=0,
             grip=grip,
+            failure="",
             phases=state.phases + (record,),
         )
 
@@ -273,6 +283,8 @@ class Executive:
         index = steps.index(state.step)
         if index + 1 < len(steps):
             return self._enter(state, steps[index + 1], t)
+        if state.failure:
+            return self._end(state, a, t, False, state.failure)
         ok, reason = self._final_check(state, a)
         return self._end(state, a, t, ok, reason)
 
@@ -304,11 +316,18 @@ class Executive:
             timeout, reason = self.ex.handover_timeout_s, "object not between the fingers"
         if done:
             return self._next(state, a, t)
-        if state.step in ("wait_take", "wait_object") and not self._offering(state.target, a):
-            return self._end(state, a, t, False, "human withdrew")
+        waiting = state.step in ("wait_take", "wait_object")
+        if waiting and not self._offering(state.target, a):
+            return self._retract_failed(state, t, "human withdrew")
         if timeout is not None and waited >= timeout:
+            if waiting:
+                return self._retract_failed(state, t, reason)
             return self._end(state, a, t, False, reason)
         return state
+
+    def _retract_failed(self, state, t, reason) -> ExecutiveState:
+        """A failed handover wait: retract home first, then end the task with `reason`."""
+        return self._enter(replace(state, failure=reason), "retract", t)
 
     def _offering(self, target: Target, a: Assessment) -> bool:
         """The task's human is tracked and still holds out the task's hand."""

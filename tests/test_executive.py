@@ -315,9 +315,41 @@ def test_handover_wait_fails_when_human_withdraws():
     d.step(s, a, n=100)
     assert d.state.step == "wait_take"  # still offering: keeps waiting
     withdrawn = HumanAssessment("bob", tracked=True, hands=(HandAssessment("right"),))
-    d.step(s, scene(holding="tape_box", held_by="robot", d_go=0.0, humans=(withdrawn,)))
+    a = scene(holding="tape_box", held_by="robot", d_go=0.0, humans=(withdrawn,))
+    n_phases = len(d.state.phases)
+    d.step(s, a)
+    # not ended at the hand: retract home with the object still gripped, then fail
+    assert (d.state.task, d.state.step, d.out.grip) == (GIVE, "retract", 1.0)
+    req = d.out.plan_request
+    assert (req.step, req.goal.kind, req.goal.q, req.holding) == (
+        "retract",
+        GOAL_CONFIG,
+        HOME,
+        "tape_box",
+    )
+    assert len(d.state.phases) == n_phases
+    d.finish_motion(s, a)
     r = d.state.phases[-1]
     assert (d.state.task, r.task, r.reason, d.out.grip) == (IDLE, GIVE, "human withdrew", 1.0)
+    assert not r.success and d.state.failure == ""
+
+
+def test_receive_wait_timeout_retracts_empty_then_fails():
+    d = Driver()
+    s = statuses(st("receive", 4, 0.4, CUP))
+    a = scene(obj="cup", d_go=0.2, humans=(BOB_OFFERS,))
+    d.step(s, a, n=3)
+    assert (d.state.task, d.state.step) == (RECEIVE, "reach")
+    d.finish_motion(s, a)
+    assert (d.state.step, d.out.grip) == ("wait_object", 0.0)
+    d.step(s, a, n=999)  # 10 s handover timeout: 1000 cycles after entering the wait
+    assert d.state.step == "wait_object"
+    d.step(s, a)
+    assert (d.state.step, d.out.plan_request.holding, d.out.grip) == ("retract", None, 0.0)
+    d.finish_motion(s, a)
+    r = d.state.phases[-1]
+    assert (d.state.task, r.task, r.success) == (IDLE, RECEIVE, False)
+    assert r.reason == "object not between the fingers"
 
 
 def test_rules():

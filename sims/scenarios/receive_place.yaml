@@ -12,7 +12,7 @@ humans:
     - {kind: walk, target: [1.25, 0.0, 3.14159], speed: 1.0}
     - {kind: look, toward: robot, duration: 0.5}
     - {kind: offer, side: right, duration: 1.0}
-    - {kind: stand, duration: 12.0}
+    - {kind: stand, duration: 40.0}
     - {kind: withdraw, side: right, duration: 1.0}
     - {kind: leave, speed: 1.0}
 criteria:
