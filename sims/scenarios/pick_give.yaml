@@ -6,7 +6,7 @@ station:
 humans:
 - name: alice
   driver: !ScriptedDriver
-    start: [1.25, 0.0, 3.14159]
+    start: [1.25, -0.25, 3.14159]
     actions:
     - {kind: look, toward: robot, duration: 0.5}
     - {kind: take, side: right, duration: 1.0}
