@@ -71,13 +71,17 @@ def simulate(
         progress = not live_meshcat and sys.stderr.isatty()
     bar = _progress_bar(scenario.duration, progress)
     start = time.perf_counter()
-    t = 0.0
-    while t < scenario.duration - 1e-9:
-        t = min(t + CHUNK_S, scenario.duration)
-        simulator.AdvanceTo(t)
-        bar(t)
-        if scenario.stop_when_done and criteria_met(diagram, context, scenario):
-            break
+    t, interrupted = 0.0, False
+    try:
+        while t < scenario.duration - 1e-9:
+            t = min(t + CHUNK_S, scenario.duration)
+            simulator.AdvanceTo(t)
+            bar(t)
+            if scenario.stop_when_done and criteria_met(diagram, context, scenario):
+                break
+    except KeyboardInterrupt:  # keep what was simulated: the outputs are written below
+        interrupted = True
+        print("\nattn-drake: interrupted; writing what was simulated", file=sys.stderr)
     wall = time.perf_counter() - start
     bar(None)
     sim_time = context.get_time()
@@ -94,6 +98,7 @@ def simulate(
         "sim_time_s": round(sim_time, 6),
         "wall_time_s": round(wall, 4),
         "real_time_factor": round(sim_time / wall, 3) if wall > 0 else None,
+        "interrupted": interrupted,
     }
     summary.update(evaluate(diagram, context, scenario, signals))
     (out_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
