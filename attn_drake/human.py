@@ -172,6 +172,7 @@ class HumanModel:
         self._bounds = tuple(zip(self._lo.tolist(), self._hi.tolist()))
         l1, l2 = self.upper_arm, self.forearm
         theta_max = self._ranges["elbow_flexion"][1]
+        self._wrist_fraction = self.lengths["forearm"] / l2
         self._d_min = math.sqrt(l1**2 + l2**2 - 2 * l1 * l2 * math.cos(math.pi - theta_max))
         self._shoulder_up = (SHOULDER_HEIGHT - PELVIS_HEIGHT) * height
         self._shoulder_out = SHOULDER_HALF_WIDTH * height
@@ -266,14 +267,18 @@ class HumanModel:
         bx, by, bz = px - k * n[0], py - k * n[1], pz - k * n[2]
         if math.sqrt(bx * bx + by * by + bz * bz) < 1e-6:
             return self._search(sh, t, yaw, side)
-        b = _unit3(bx, by, bz)
-        e = tuple(sh[i] + a * n[i] + radius * b[i] for i in range(3))
-        angles = self._angles1(sh, e, t, c, s, ox, oy, side)
-        if any(not lo <= x <= hi for x, (lo, hi) in zip(angles, self._bounds)):
+        bx, by, bz = _unit3(bx, by, bz)
+        ex = sh[0] + a * n[0] + radius * bx
+        ey = sh[1] + a * n[1] + radius * by
+        ez = sh[2] + a * n[2] + radius * bz
+        angles = self._angles1(sh, (ex, ey, ez), t, c, s, ox, oy, side)
+        (f0, f1), (a0, a1), (r0, r1), (k0, k1) = self._bounds
+        flex, abd, rot, elbow = angles
+        if not (f0 <= flex <= f1 and a0 <= abd <= a1 and r0 <= rot <= r1 and k0 <= elbow <= k1):
             return self._search(sh, t, yaw, side)
-        g = self.lengths["forearm"] / l2  # the wrist lies on the forearm link
-        wrist = tuple(e[i] + g * (t[i] - e[i]) for i in range(3))
-        return (sh, e, wrist, t), angles
+        g = self._wrist_fraction  # the wrist lies on the forearm link
+        wrist = (ex + g * (t[0] - ex), ey + g * (t[1] - ey), ez + g * (t[2] - ez))
+        return (sh, (ex, ey, ez), wrist, t), angles
 
     def _angles1(self, sh, e, t, c, s, ox, oy, side) -> tuple[float, float, float, float]:
         """`_angles` of one elbow, in scalar math."""
@@ -293,10 +298,8 @@ class HumanModel:
         kx = sign * (w0[1] * e1[2] - w0[2] * e1[1])
         ky = sign * (w0[2] * e1[0] - w0[0] * e1[2])
         kz = sign * (w0[0] * e1[1] - w0[1] * e1[0])
-        w = tuple(e2[i] - cos_elbow * e1[i] for i in range(3))
-        rot = math.atan2(
-            w[0] * kx + w[1] * ky + w[2] * kz, w[0] * w0[0] + w[1] * w0[1] + w[2] * w0[2]
-        )
+        wx, wy, wz = e2[0] - cos_elbow * e1[0], e2[1] - cos_elbow * e1[1], e2[2] - cos_elbow * e1[2]
+        rot = math.atan2(wx * kx + wy * ky + wz * kz, wx * w0[0] + wy * w0[1] + wz * w0[2])
         return flex, abd, rot, elbow
 
     def _search(self, s, t, yaw: float, side: str) -> ArmPose:
@@ -398,19 +401,23 @@ class HumanModel:
         hz = pz + self._head_up
         k = self._eye_forward
         targets = hand_targets or {}
-        arms = {}
+        arms = {}  # side -> shoulder, elbow, wrist, hand as float tuples
         for side in SIDES:
             pose = self._arm((px, py, pz), c, s, yaw, side, targets.get(side))
             if isinstance(pose, tuple):
-                arms[side] = [np.array(p) for p in pose[0]]  # fresh arrays: states share nothing
+                arms[side] = pose[0]
             else:
-                arms[side] = [p.copy() for p in (pose.shoulder, pose.elbow, pose.wrist, pose.hand)]
-        left, right = arms["left"], arms["right"]
+                arms[side] = [tuple(p.tolist()) for p in (pose.shoulder, pose.elbow, pose.wrist)]
+                arms[side].append(tuple(pose.hand.tolist()))
+        (ls, le, lw, lh), (rs, re, rw, rh) = arms["left"], arms["right"]
         if previous is not None:
+            k_dt = 1.0 / dt
             x, y, z = previous.pelvis.tolist()
-            velocity = ((px - x) / dt, (py - y) / dt, (pz - z) / dt)
+            velocity = ((px - x) * k_dt, (py - y) * k_dt, (pz - z) * k_dt)
+            (ax, ay, az), (bx, by, bz) = (previous.hands[k].tolist() for k in SIDES)
             hand_velocities = {
-                side: (arms[side][3] - previous.hands[side]) * (1.0 / dt) for side in SIDES
+                "left": np.array(((lh[0] - ax) * k_dt, (lh[1] - ay) * k_dt, (lh[2] - az) * k_dt)),
+                "right": np.array(((rh[0] - bx) * k_dt, (rh[1] - by) * k_dt, (rh[2] - bz) * k_dt)),
             }
         intents = intents or {}
         return HumanState(
@@ -422,11 +429,14 @@ class HumanModel:
             eye=np.array((px + k * gaze[0], py + k * gaze[1], hz + k * gaze[2])),
             gaze=np.array(gaze),
             feet=np.array((px, py, 0.0)),
-            shoulders={"left": left[0], "right": right[0]},
-            elbows={"left": left[1], "right": right[1]},
-            wrists={"left": left[2], "right": right[2]},
-            hands={"left": left[3], "right": right[3]},
-            hand_velocities=hand_velocities or {side: np.zeros(3) for side in SIDES},
-            intents={side: intents.get(side, INTENT_NONE) for side in SIDES},
+            shoulders={"left": np.array(ls), "right": np.array(rs)},
+            elbows={"left": np.array(le), "right": np.array(re)},
+            wrists={"left": np.array(lw), "right": np.array(rw)},
+            hands={"left": np.array(lh), "right": np.array(rh)},
+            hand_velocities=hand_velocities or {"left": np.zeros(3), "right": np.zeros(3)},
+            intents={
+                "left": intents.get("left", INTENT_NONE),
+                "right": intents.get("right", INTENT_NONE),
+            },
             height=self.height,
         )

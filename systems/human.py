@@ -431,6 +431,16 @@ class Tracker(LeafSystem):
         super().__init__()
         config.validate()
         self._config, self._seed = config, random_seed
+        pairs = config.dropout_intervals
+        self._intervals = list(zip(pairs[::2], pairs[1::2]))
+        # An ideal sensor (no dropout, noise or range) passes the truth through unchanged.
+        self._ideal = not (
+            self._intervals
+            or config.dropout_probability > 0.0
+            or config.max_range is not None
+            or config.noise_std > 0.0
+            or config.gaze_noise_std > 0.0
+        )
         self._input = self.DeclareAbstractInputPort("human_state", AbstractValue.Make(initial))
         buffer = (initial,) * (config.latency_cycles + 1)
         self._index = self.DeclareAbstractState(AbstractValue.Make(_TrackerState(buffer, initial)))
@@ -454,9 +464,10 @@ class Tracker(LeafSystem):
 
     def perceive(self, truth: HumanState, t: float, cycle: int) -> HumanState:
         """The sensed version of `truth` at cycle `cycle` (time t)."""
+        if self._ideal:
+            return truth
         c = self._config
-        pairs = zip(c.dropout_intervals[::2], c.dropout_intervals[1::2])
-        dropped = any(a <= t < b for a, b in pairs)
+        dropped = any(a <= t < b for a, b in self._intervals)
         if c.dropout_probability > 0.0:
             dropped |= _noise(self._seed, cycle, 1).uniform() < c.dropout_probability
         if c.max_range is not None:
