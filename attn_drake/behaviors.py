@@ -215,6 +215,16 @@ class Avoid(_Behavior):
         v = _velocity(sigma, last, elapsed_s)
         return p.beta * sigma[0] + p.gamma * d_hr + p.delta * v + p.lam
 
+    def blind_only(self, sigma) -> bool:
+        """The arm is stopped only because the robot is not visible: no pelvis within
+        `pelvis_stop_distance` and no body within `resume_distance` (unless offering)."""
+        if len(sigma) < 4 or sigma[0] is None:
+            return False
+        p = self.params.avoid
+        visible = sigma[2] is not None and sigma[2] < self.params.k_visibility
+        body = (sigma[1] or 0.0) < p.resume_distance and not sigma[3]
+        return not visible and sigma[0] >= p.pelvis_stop_distance and not body
+
     def alpha(self, sigma, level, stopped=False):
         p = self.params.avoid
         visible = sigma[2] is not None and sigma[2] < self.params.k_visibility

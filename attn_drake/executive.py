@@ -19,7 +19,11 @@ Decisions (our readings):
 - The task's target (human, hand, object) is the dominant behaviour's target when the task
   starts and stays fixed for the task (no re-targeting, which would mean re-planning).
 - alpha = min(alpha_avoid, alpha_task) (alpha of a behaviour that is not released: 1); AVOID's
-  stop alpha_avoid = 0 wins over everything, also over GIVE's -1. alpha = 0 while a motion
+  protective stop alpha_avoid = 0 (pelvis within 0.1 m, body too near) wins over everything,
+  also over GIVE's / RECEIVE's -1. When AVOID stops only because the human does not see the
+  robot (eq. 13's visibility clause) the min holds as printed: eq. (18)'s -1 is the
+  handover's own answer to that same cause (the arm backs off along its path, away from the
+  human), so a look-away during a handover backs off instead of freezing. alpha = 0 while a motion
   sub-step waits for its plan, which stops the previous motion on a task switch.
 - A motion sub-step is done when the plan of the current request is READY and a later cycle
   reports `done`: TimeScaling loads the plan in the cycle the executive first sees it READY,
@@ -45,7 +49,15 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 
 from attn_drake.assessment import Assessment
-from attn_drake.behaviors import AVOID, PICK_B, PLACE_B, RECEIVE_B, BehaviorStatus, Target
+from attn_drake.behaviors import (
+    AVOID,
+    PICK_B,
+    PLACE_B,
+    RECEIVE_B,
+    Avoid,
+    BehaviorStatus,
+    Target,
+)
 from attn_drake.behaviors import GIVE_B as GIVE_BEHAVIOR
 from attn_drake.immutable import Immutable
 from attn_drake.params import AttentionParams
@@ -136,6 +148,7 @@ class Executive:
         self.params = params
         self.ex = params.executive
         self.home_q = tuple(float(q) for q in home_q)
+        self._avoid = Avoid(params)
 
     # --- decision --------------------------------------------------------------------------
 
@@ -169,7 +182,7 @@ class Executive:
     def _alpha(self, state: ExecutiveState, statuses) -> float:
         avoid = statuses.get(AVOID)
         a_avoid = avoid.alpha if avoid is not None and avoid.released else 1.0
-        if a_avoid == 0.0:
+        if a_avoid == 0.0 and not self._avoid.blind_only(avoid.sigma):
             return 0.0
         dom = statuses.get(DOMINANT.get(state.task, ""))
         a_task = dom.alpha if dom is not None and dom.released else 1.0

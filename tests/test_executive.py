@@ -174,6 +174,24 @@ def test_give_looking_away_backwards_unless_avoid_stops():
     assert d.out.alpha == 0.0
 
 
+@pytest.mark.parametrize(
+    "sigma, alpha",
+    [
+        ((1.2, 0.5, 0.8, 1.0), -1.0),  # only unseen: eq. (18) backs off (min(0, -1))
+        ((1.2, 0.5, 0.8, 0.0), -1.0),  # body 0.5 m >= resume 0.3 m: still only unseen
+        ((1.2, 0.25, 0.8, 0.0), 0.0),  # body within the resume distance: protective stop
+        ((1.2, 0.25, 0.8, 1.0), -1.0),  # ... waived for an offered hand
+        ((0.05, 0.5, 0.8, 1.0), 0.0),  # pelvis within 0.1 m (eq. 13)
+        ((1.2, None, 0.8, 1.0), -1.0),  # unknown body distance, offering: waived
+    ],
+)
+def test_avoid_blind_stop_lets_give_back_off(sigma, alpha):
+    d, a = giving()
+    avoid = BehaviorStatus("avoid", released=True, level=4, alpha=0.0, sigma=sigma)
+    d.step({"give": st("give", 5, -1.0, BOB)[1], "avoid": avoid}, a)
+    assert d.out.alpha == alpha
+
+
 def test_abort_when_dominant_no_longer_released():
     d, a = giving()
     d.step(statuses(st("give", 10, 1.0, BOB, released=False)), a)
