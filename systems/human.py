@@ -10,6 +10,7 @@ without an RNG in the context.
 """
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -527,32 +528,35 @@ def _segments(state: HumanState) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """End points a, b (7, 3) of the `CAPSULES` and centres (3, 3) of the `SPHERES`."""
     h = state.height
     px, py, pz = state.pelvis.tolist()
-    dx, dy = -0.05 * h * np.sin(state.yaw), 0.05 * h * np.cos(state.yaw)  # to the left hip
-    sh, el, wr = state.shoulders, state.elbows, state.wrists
+    dx, dy = -0.05 * h * math.sin(state.yaw), 0.05 * h * math.cos(state.yaw)  # to the left hip
+    sl, sr = state.shoulders["left"].tolist(), state.shoulders["right"].tolist()
+    el, er = state.elbows["left"].tolist(), state.elbows["right"].tolist()
+    wl, wr = state.wrists["left"].tolist(), state.wrists["right"].tolist()
     foot = 0.04 * h
-    a = np.array(
+    neck = (0.5 * (sl[0] + sr[0]), 0.5 * (sl[1] + sr[1]), 0.5 * (sl[2] + sr[2]))
+    left_hip, right_hip = (px + dx, py + dy), (px - dx, py - dy)
+    points = np.array(
         [
-            state.pelvis,
-            (px + dx, py + dy, pz),
-            (px - dx, py - dy, pz),
-            sh["left"],
-            sh["right"],
-            el["left"],
-            el["right"],
+            (px, py, pz),
+            (*left_hip, pz),
+            (*right_hip, pz),
+            sl,
+            sr,
+            el,
+            er,
+            neck,
+            (*left_hip, foot),
+            (*right_hip, foot),
+            el,
+            er,
+            wl,
+            wr,
+            state.head.tolist(),
+            state.hands["left"].tolist(),
+            state.hands["right"].tolist(),
         ]
     )
-    b = np.array(
-        [
-            0.5 * (sh["left"] + sh["right"]),
-            (px + dx, py + dy, foot),
-            (px - dx, py - dy, foot),
-            el["left"],
-            el["right"],
-            wr["left"],
-            wr["right"],
-        ]
-    )
-    return a, b, np.array([state.head, state.hands["left"], state.hands["right"]])
+    return points[:7], points[7:14], points[14:]
 
 
 class HumanGeometry(LeafSystem):
