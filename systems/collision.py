@@ -17,6 +17,14 @@ Decisions:
   `attn_drake.lwr.fk`, the gripper, and a sphere bounding the held object) are checked against
   each tracked human's capsules with a clearance `human_clearance`. Pure numpy, vectorised
   over configurations; no SceneGraph round trip for a geometry that moves every cycle.
+- A handover hand (`set_humans(..., exempt=[(human, side)])`: its hand sphere and forearm) is
+  exempt from `human_clearance`: the held object may enter it (that is the handover), and
+  the arm only must not touch it: the links up to the flange (0.07 m capsules), the palm and
+  the two finger pads (capsules bounding the boxes of models/gripper.sdf, fingers at
+  `finger_opening`) keep `hand_clearance` from it. The held object is not checked against it.
+- A held object's shapes are attached at the grasp pose the caller measures (the Planner
+  takes it from the plant's body poses); `hold(..., margin)` shrinks them further when the
+  object, pressed onto its support by the grasp, starts a lift in contact (planner's choice).
 - Edges are checked at points at most `edge_step` rad apart (max-norm), humans first (cheap).
 """
 
@@ -26,7 +34,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.geometry import Box, Capsule, Cylinder
+from pydrake.geometry import Box, Capsule, Cylinder, Sphere
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import CoulombFriction, MultibodyPlant
 from pydrake.planning import RobotDiagramBuilder, SceneGraphCollisionChecker
@@ -44,15 +52,31 @@ from attn_drake.systems.station import StationConfig, make_parser
 
 PARKED = RigidTransform([0.0, 0.0, -10.0])  # where a held object's free body waits
 HELD_MARGIN = 0.005  # a held object's shapes shrink by this (metres) on every side
+# models/gripper.sdf in the tool frame (0.1 m beyond the palm origin), metres:
+PALM = (0.04, -0.08, 0.036)  # bar half length (y), centre z, radius: the 0.06x0.14x0.04 box
+FINGER_PAD = (0.006, -0.05, 0.02, 0.0117)  # y beyond the opening, z from, z to, radius
+
+
+def _hand_parts(caps: Capsules, h: HumanState, side: str) -> np.ndarray:
+    """Mask of the capsules of `h`'s `side` hand sphere and forearm (wrist end)."""
+    mask = np.zeros(len(caps.r), dtype=bool)
+    for point in (h.hands.get(side), h.wrists.get(side)):
+        if point is not None:
+            mask |= np.all(np.isclose(caps.b, np.asarray(point, dtype=float)), axis=1)
+    return mask
 
 
 def _shrunk(shape, margin: float):
-    """`shape` shrunk by `margin` on every side (box, cylinder; others unchanged), so that
-    an object just grasped where it rests is not in contact with its support."""
+    """`shape` shrunk by `margin` on every side (box, cylinder, sphere; None for a sphere no
+    larger than `margin`, such as the support rims of models/tape_box.sdf, which stick out
+    1 mm below the box: unshrunk they keep a just-grasped object in contact with its support;
+    others unchanged)."""
     if isinstance(shape, Box):
         return Box(*(np.asarray(shape.size()) - 2 * margin))
     if isinstance(shape, Cylinder):
         return Cylinder(shape.radius() - margin, shape.length() - 2 * margin)
+    if isinstance(shape, Sphere):
+        return Sphere(shape.radius() - margin) if shape.radius() > margin else None
     return shape
 
 
@@ -61,12 +85,13 @@ class CollisionConfig:
     """Clearances (metres) and the edge check resolution (radians)."""
 
     human_clearance: float = 0.10
+    hand_clearance: float = 0.0  # arm and fingers to an exempt (handover) hand, metres
     edge_step: float = 0.03
     env_padding: float = 0.0
     finger_opening: float = 0.045  # each finger, metres (max 0.05)
 
     def validate(self) -> None:
-        for name in ("human_clearance", "env_padding"):
+        for name in ("human_clearance", "hand_clearance", "env_padding"):
             if getattr(self, name) < 0.0:
                 raise ValueError(f"CollisionConfig.{name} must be >= 0, got {getattr(self, name)}")
         if not self.edge_step > 0.0:
@@ -136,6 +161,7 @@ class PlanningScene:
         self._shapes = {name: self._collision_shapes(body) for name, body in self.objects.items()}
         self.humans: list[Capsules] = []
         self.all_humans: list[Capsules] = []
+        self.exempt = Capsules(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0))
         self.held: str | None = None
         self.X_tool_held = RigidTransform()
         self.held_radius = 0.0
@@ -197,21 +223,68 @@ class PlanningScene:
             return np.array([d, d, shape.length() + d])
         return np.array([d, d, d])  # sphere
 
-    def set_humans(self, humans: Sequence[HumanState]) -> None:
+    def set_humans(self, humans: Sequence[HumanState], exempt=()) -> None:
         """The tracked humans' capsules to keep `human_clearance` from; only those the arm
         can come near (within its reach plus tool, object and clearance of the shoulder) are
-        kept, the others cannot constrain any configuration."""
+        kept, the others cannot constrain any configuration. `exempt`: (human name, side)
+        pairs whose hand and forearm only must not be touched (see the module docstring)."""
         shoulder = self.X_WB.translation() + lwr.JOINT_ORIGINS[1]
         reach = lwr.REACH + lwr.FLANGE_TO_TOOL + 0.3 + self.config.human_clearance
-        self.all_humans = [human_capsules(h) for h in humans if h.tracked]
+        self.all_humans, parts = [], []
+        for h in humans:
+            if not h.tracked:
+                continue
+            caps = human_capsules(h)
+            mask = np.zeros(len(caps.r), dtype=bool)
+            for side in (s for name, s in exempt if name == h.name):
+                mask |= _hand_parts(caps, h, side)
+            self.all_humans.append(Capsules(caps.a[~mask], caps.b[~mask], caps.r[~mask]))
+            parts.append(Capsules(caps.a[mask], caps.b[mask], caps.r[mask]))
+        self.exempt = Capsules(
+            np.concatenate([np.zeros((0, 3))] + [c.a for c in parts]),
+            np.concatenate([np.zeros((0, 3))] + [c.b for c in parts]),
+            np.concatenate([np.zeros(0)] + [c.r for c in parts]),
+        )
         self.humans = []
         for caps in self.all_humans:
             d = segment_segment_distance(shoulder, shoulder, caps.a, caps.b) - caps.r
-            if np.min(d) < reach:
+            if len(d) and np.min(d) < reach:
                 self.humans.append(caps)
 
-    def hold(self, name: str | None, X_tool_object: RigidTransform | None = None) -> None:
-        """Carry object `name` at `X_tool_object` (None: carry nothing)."""
+    def hand_clearance(self, qs: np.ndarray) -> np.ndarray:
+        """Smallest surface distance (N,) between the arm's links, palm and finger pads and
+        the exempt hands; inf without any."""
+        qs = np.atleast_2d(qs)
+        h = self.exempt
+        if len(h.r) == 0:
+            return np.full(len(qs), np.inf)
+        points, R = lwr.fk(qs)
+        p_WB = self.X_WB.translation()
+        chain = np.concatenate(
+            [np.broadcast_to(p_WB, (len(qs), 1, 3)), points[:, : lwr.FLANGE + 1] + p_WB], axis=1
+        )
+        tool = points[:, lwr.TOOL] + p_WB
+        w = self.config.finger_opening + FINGER_PAD[0]
+        ends = np.array(  # palm bar, left pad, right pad: (3, 2, 3) in the tool frame
+            [[[0, -PALM[0], PALM[1]], [0, PALM[0], PALM[1]]]]
+            + [[[0, y, FINGER_PAD[1]], [0, y, FINGER_PAD[2]]] for y in (w, -w)]
+        )
+        g = tool[:, None, None] + np.einsum("nij,skj->nski", R, ends)
+        a = np.concatenate([chain[:, :-1], g[:, :, 0]], axis=1)
+        b = np.concatenate([chain[:, 1:], g[:, :, 1]], axis=1)
+        r = np.array([ROBOT_LINK_RADIUS] * (chain.shape[1] - 1) + [PALM[2]] + [FINGER_PAD[3]] * 2)
+        d = segment_segment_distance(a[:, :, None], b[:, :, None], h.a[None, None], h.b[None, None])
+        d = d - r[None, :, None] - h.r[None, None, :]
+        return d.reshape(len(qs), -1).min(axis=1)
+
+    def hold(
+        self,
+        name: str | None,
+        X_tool_object: RigidTransform | None = None,
+        margin: float = HELD_MARGIN,
+    ) -> None:
+        """Carry object `name` at `X_tool_object`, its shapes shrunk by `margin` (None: carry
+        nothing)."""
         if self.held is not None:
             self.checker.RemoveAllAddedCollisionShapes("held")
             self.plant.SetPositions(self.context, self.base_q)
@@ -224,8 +297,11 @@ class PlanningScene:
         self._held_return = self.object_pose(name)
         X_palm_object = self.X_palm_tool @ X_tool_object
         for shape, X_OG in self._shapes[name]:
-            shrunk = _shrunk(shape, HELD_MARGIN)
-            self.checker.AddCollisionShapeToBody("held", self.palm, shrunk, X_palm_object @ X_OG)
+            shrunk = _shrunk(shape, margin)
+            if shrunk is not None:
+                self.checker.AddCollisionShapeToBody(
+                    "held", self.palm, shrunk, X_palm_object @ X_OG
+                )
         self.plant.SetFreeBodyPose(self.context, self.objects[name], PARKED)
         self.base_q = self.plant.GetPositions(self.context)
         self.held, self.X_tool_held = name, X_tool_object
@@ -266,14 +342,17 @@ class PlanningScene:
         return out
 
     def human_free(self, qs: np.ndarray) -> np.ndarray:
-        return self.human_clearance(qs) >= self.config.human_clearance
+        c = self.config
+        return (self.human_clearance(qs) >= c.human_clearance) & (
+            self.hand_clearance(qs) >= c.hand_clearance
+        )
 
     def is_free(self, q: np.ndarray) -> bool:
         """Within the joint limits, clear of the workcell, itself and the humans."""
         q = np.asarray(q, dtype=float)
         if not lwr.within_limits(q):
             return False
-        if self.humans and not self.human_free(q)[0]:
+        if (self.humans or len(self.exempt.r)) and not self.human_free(q)[0]:
             return False
         return bool(self.checker.CheckConfigCollisionFree(self.full_q(q)))
 

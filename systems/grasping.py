@@ -17,6 +17,15 @@ next one win (Fig. 7).
 Also: place configurations above a target (the held object upright over it, several yaws),
 tool offsets (the tool translated, orientation kept) and handover poses at transfer points
 (tool z within `handover_cone_deg` of the horizontal direction to the human).
+
+Handovers at the hand (decisions): GIVE presents the held object's centre `hand_offsets`
+(first feasible, 5 cm first) before the hand point along the horizontal direction from the
+robot's shoulder to the hand, tool z within the cone about that direction, with a pre-pose
+`pregrasp_distance` back along it and the straight approach checked, so the object comes in
+from the robot's side. RECEIVE grasps the object in the hand with `choose_grasp(..., hand=)`:
+every grasp pays `hand_side_weight` · (max(0, −a·v) + |y·v|), a the approach (tool z), y the
+finger closing axis, v the unit vector from the object centre to the hand: grasps whose
+gripper and fingers come from the side away from the hand win.
 """
 
 from __future__ import annotations
@@ -56,6 +65,8 @@ class GraspConfig:
     angle_tolerance: float = 0.02  # radians
     max_side_angle_deg: float = 100.0  # side approach vs the base-to-object direction
     handover_cone_deg: float = 30.0
+    hand_offsets: list[float] = field(default_factory=lambda: [0.05, 0.04, 0.06, 0.03, 0.07])
+    hand_side_weight: float = 1.0  # RECEIVE: grasps towards the holding hand pay this
     place_clearance: float = 0.05  # object bottom above the target top, metres
     place_yaws_deg: list[float] = field(default_factory=lambda: [0.0, 90.0, 180.0, 270.0])
     ik_seeds: int = 2  # initial guesses per IK: q_ref, then the fixed seeds
@@ -69,6 +80,8 @@ class GraspConfig:
                 raise ValueError(f"GraspConfig.{name} must be > 0, got {value}")
         if self.ik_seeds < 1:
             raise ValueError(f"GraspConfig.ik_seeds must be >= 1, got {self.ik_seeds}")
+        if not self.hand_offsets or min(self.hand_offsets) < 0.0:
+            raise ValueError(f"GraspConfig.hand_offsets must be >= 0, got {self.hand_offsets}")
         if self.joint_weight < 0.0:
             raise ValueError(f"GraspConfig.joint_weight must be >= 0, got {self.joint_weight}")
 
@@ -137,14 +150,20 @@ class GoalSolver:
         self.shoulder = scene.X_WB.translation() + lwr.JOINT_ORIGINS[1]
 
     def ik(
-        self, X_WT: RigidTransform, q_ref: np.ndarray, cone_deg: float | None = None
+        self,
+        X_WT: RigidTransform,
+        q_ref: np.ndarray,
+        cone_deg: float | None = None,
+        p_TQ: np.ndarray | None = None,
     ) -> np.ndarray | None:
         """Arm q placing the tool at `X_WT` (or, with `cone_deg`, at its position with tool z
-        within that cone of X_WT's z), nearest `q_ref`; None if no seed converges."""
+        within that cone of X_WT's z), nearest `q_ref`; None if no seed converges. `p_TQ`: the
+        point (tool frame) placed at X_WT's position instead of the tool origin."""
         scene, plant, c = self.scene, self.scene.ik_plant, self.config
         arm = slice(scene.ik_arm_start, scene.ik_arm_start + lwr.NUM_JOINTS)
         others = np.setdiff1d(np.arange(plant.num_positions()), np.arange(arm.start, arm.stop))
         p = X_WT.translation()
+        p_TQ = np.zeros(3) if p_TQ is None else np.asarray(p_TQ, dtype=float)
         wrist = p - WRIST_TO_TOOL * X_WT.rotation().col(2) - self.shoulder
         if cone_deg is None and not WRIST_RANGE[0] <= np.linalg.norm(wrist) <= WRIST_RANGE[1]:
             return None  # the wrist centre (J6) is out of the arm's reach: no IK can exist
@@ -153,7 +172,7 @@ class GoalSolver:
             qv = ik.q()
             tol = c.position_tolerance
             ik.AddPositionConstraint(
-                scene.ik_tool_frame, np.zeros(3), plant.world_frame(), p - tol, p + tol
+                scene.ik_tool_frame, p_TQ, plant.world_frame(), p - tol, p + tol
             )
             if cone_deg is None:
                 ik.AddOrientationConstraint(
@@ -177,13 +196,20 @@ class GoalSolver:
                 return np.asarray(result.GetSolution(qv))[arm]
         return None
 
-    def choose_grasp(self, name: str, q_now: np.ndarray) -> GraspChoice | None:
-        """The cheapest feasible grasp of object `name` from `q_now`, or None.
+    def choose_grasp(
+        self, name: str, q_now: np.ndarray, hand: np.ndarray | None = None
+    ) -> GraspChoice | None:
+        """The cheapest feasible grasp of object `name` from `q_now`, or None; `hand`: the
+        point of a hand holding the object (grasps towards it pay, module docstring).
 
         Lazy: every grasp's pre-grasp IK gives its cost; then, cheapest first, the grasp IK
         and the collision checks run until one grasp passes them all."""
         scene, c = self.scene, self.config
         X_WO = scene.object_pose(name)
+        v = None
+        if hand is not None:
+            v = np.asarray(hand, dtype=float) - X_WO.translation()
+            v /= max(np.linalg.norm(v), 1e-9)
         toward = X_WO.translation() - scene.X_WB.translation()
         toward[2] = 0.0
         toward /= max(np.linalg.norm(toward), 1e-9)
@@ -201,6 +227,9 @@ class GoalSolver:
             q_pre = self.ik(X_WP, q_now)
             if q_pre is not None:
                 cost = grasp.preference + c.joint_weight * float(np.linalg.norm(q_pre - q_now))
+                if v is not None:
+                    y = X_WT.rotation().col(1)
+                    cost += c.hand_side_weight * (max(0.0, -approach @ v) + abs(y @ v))
                 ranked.append((cost, grasp.name, X_WT, q_pre, grasp))
         for cost, _, X_WT, q_pre, grasp in sorted(ranked, key=lambda r: (r[0], r[1])):
             if not scene.is_free(q_pre):
@@ -247,4 +276,25 @@ class GoalSolver:
             q = self.ik(RigidTransform(R, p_tool), q_now, cone_deg=self.config.handover_cone_deg)
             if q is not None and scene.is_free(q):
                 return q, p
+        return None
+
+    def at_hand(self, hand: np.ndarray, q_now: np.ndarray):
+        """(q_pre, q, object centre) presenting the held object at the hand point `hand`, or
+        None when no offset is reachable and free (module docstring)."""
+        scene, c = self.scene, self.config
+        u = np.asarray(hand, dtype=float) - self.shoulder
+        u[2] = 0.0
+        u /= max(np.linalg.norm(u), 1e-9)
+        R = _frame(u, np.array([-u[1], u[0], 0.0]))
+        p_TQ = scene.X_tool_held.translation() if scene.held else np.zeros(3)
+        for d in c.hand_offsets:
+            p = np.asarray(hand, dtype=float) - d * u
+            q = self.ik(RigidTransform(R, p), q_now, c.handover_cone_deg, p_TQ)
+            if q is None or not scene.is_free(q):
+                continue
+            X = scene.X_W_tool(q)
+            back = RigidTransform(X.rotation(), X.translation() - c.pregrasp_distance * u)
+            q_pre = self.ik(back, q)
+            if q_pre is not None and scene.is_free(q_pre) and scene.edge_free(q_pre, q):
+                return q_pre, q, p
         return None

@@ -27,6 +27,19 @@ Decisions:
   search is run again with another seed, up to `attempts` times.
 - Each request is seeded with (`seed`, request_id): runs are reproducible unless a time
   limit (`time_limit_s` of the search, `smoothing_time_s` cap) cuts a loop short.
+- Handovers at the hand: GIVE (the request holds the object) presents the object's centre a
+  few cm before the target hand point (`GoalSolver.at_hand`: pre-pose, then the straight
+  approach from the robot's side); RECEIVE (the request holds nothing, the target hand holds
+  `goal.object`: `held_by` names "<human>/<side>", or, without `held_by`, the object's centre
+  lies within `in_hand_distance` of the hand point) grasps the object where it is, grasps
+  away from the hand preferred. The target hand and its forearm are exempt from
+  `human_clearance` for that goal (the arm and fingers must still not touch them, the object
+  may enter them); so is any hand within `handover_zone` of the tool at the start (the
+  retract after a handover starts at the hand). A hand the object cannot be brought to fails
+  "hand out of reach", naming the best transfer point (where the human should come); with
+  nothing to give and nothing in the hand the robot goes to the transfer point as before.
+- Start in collision while holding (the object pressed into its support by the grasp): the
+  held shapes are shrunk by `HELD_MARGINS` in turn until the start is free.
 - Latency `instant`: the result is published at the next 10 ms cycle; `measured`: only once
   the wall time the planning took has elapsed in simulated time (PLANNING until then).
 """
@@ -50,7 +63,7 @@ from attn_drake.planning.smoothing import mechanical_work, path_cost, smooth
 from attn_drake.planning.timing import TimingError, time_parametrize
 from attn_drake.planning.trajectory import JointTrajectory
 from attn_drake.planning.trrt import PlanOutcome, TRRTConfig, plan_trrt
-from attn_drake.systems.collision import CollisionConfig, PlanningScene
+from attn_drake.systems.collision import HELD_MARGIN, CollisionConfig, PlanningScene
 from attn_drake.systems.grasping import GoalSolver, GraspConfig
 from attn_drake.systems.station import StationConfig
 from attn_drake.tasks import (
@@ -72,6 +85,7 @@ ALGORITHMS = ("trrt", "rrtconnect")
 LATENCIES = ("instant", "measured")
 IN_COLLISION = "timed trajectory in collision"
 BASKET_WALL = 0.12  # basket wall height above its base, metres (models/basket.sdf)
+HELD_MARGINS = (HELD_MARGIN, 0.01, 0.02)  # metres, tried in turn for a start in collision
 
 
 @dataclass
@@ -91,6 +105,8 @@ class PlannerConfig:
     step: float = 0.2  # rad, tree extension step
     check_dt: float = 0.04  # s; at the fastest bound (0.785 rad/s) ≤ 0.031 rad apart
     handover_tries: int = 30
+    in_hand_distance: float = 0.10  # object centre to hand point: in the hand, metres
+    handover_zone: float = 0.15  # a hand this close to the tool at the start is exempt, m
     attempts: int = 3  # new searches (other seeds) when the timed polyline still collides
     trrt: TRRTConfig = field(default_factory=TRRTConfig)
     collision: CollisionConfig = field(default_factory=CollisionConfig)
@@ -216,13 +232,41 @@ class HumanAwarePlanner:
         return reach
 
     # --- goals -----------------------------------------------------------------------------
-    def resolve(self, request: PlanRequest, q_now: np.ndarray, humans: dict) -> Problem:
-        goal, scene, c = request.goal, self.scene, self.config
-        target_hand = None
+    @staticmethod
+    def target_hand(request: PlanRequest, humans: dict) -> tuple[HumanState, str] | None:
+        goal = request.goal
         if request.task in (GIVE, RECEIVE) and goal.human in humans:
             h = humans[goal.human]
             if h.tracked and goal.hand in h.hands:
-                target_hand = (h, goal.hand)
+                return h, goal.hand
+        return None
+
+    def exempt_hands(self, request: PlanRequest, q_now: np.ndarray, humans: dict) -> list:
+        """(human, side) exempt from the clearance: the handover's target hand, and every
+        hand within `handover_zone` of the tool at `q_now`."""
+        target = self.target_hand(request, humans)
+        out = [(target[0].name, target[1])] if target and request.goal.kind == GOAL_HANDOVER else []
+        tool = self.scene.X_W_tool(q_now).translation()
+        for h in humans.values():
+            for side, p in h.hands.items() if h.tracked else ():
+                if np.linalg.norm(np.asarray(p) - tool) <= self.config.handover_zone:
+                    out.append((h.name, side))
+        return out
+
+    def in_hand(self, obj: str | None, h: HumanState, side: str, held_by: dict | None) -> bool:
+        """Whether `h`'s `side` hand holds object `obj` (module docstring)."""
+        if obj not in self.scene.objects or obj == self.scene.held:
+            return False
+        if held_by is not None:
+            return held_by.get(obj) == f"{h.name}/{side}"
+        p = self.scene.object_pose(obj).translation()
+        return bool(np.linalg.norm(p - h.hands[side]) <= self.config.in_hand_distance)
+
+    def resolve(
+        self, request: PlanRequest, q_now: np.ndarray, humans: dict, held_by: dict | None = None
+    ) -> Problem:
+        goal, scene = request.goal, self.scene
+        target_hand = self.target_hand(request, humans)
         tail, info = None, ()
         if goal.kind == GOAL_GRASP:
             if goal.object not in scene.objects:
@@ -239,17 +283,7 @@ class HumanAwarePlanner:
         elif goal.kind == GOAL_HANDOVER:
             if target_hand is None:
                 raise PlanFailure(f"human {goal.human!r} hand {goal.hand!r} not tracked")
-            h, side = target_hand
-            points, _ = ranked_transfer_points(
-                h, side,
-                self._distance_map(h),
-                lambda p: visibility_cost(p, h.eye, h.gaze),
-                c.transfer, reach=self._hand_reach(h, side),
-            )  # fmt: skip
-            found = self.goals.handover(points, h.pelvis, q_now, c.handover_tries)
-            q_goal = None if found is None else found[0]
-            if found is not None:
-                info = (("transfer_point", tuple(float(x) for x in found[1])),)
+            q_goal, tail, info = self._handover(request, target_hand, q_now, held_by)
         elif goal.kind == GOAL_CONFIG:
             q_goal = np.asarray(goal.q, dtype=float)
         else:  # GOAL_OFFSET
@@ -259,6 +293,46 @@ class HumanAwarePlanner:
         return Problem(
             q_now, np.asarray(q_goal), tail, self.cost_function(humans.values(), target_hand), info
         )
+
+    def _handover(self, request, target_hand, q_now, held_by):
+        """(goal q, approach tail, info) of a handover goal (module docstring)."""
+        (h, side), obj, scene = target_hand, request.goal.object, self.scene
+        hand = np.asarray(h.hands[side], dtype=float)
+        if request.holding is None and self.in_hand(obj, h, side, held_by):
+            choice = self.goals.choose_grasp(obj, q_now, hand=hand)
+            if choice is None:
+                raise PlanFailure("no grasp of the object in the hand")
+            self.grasps[obj] = choice.X_tool_object
+            return choice.q_pregrasp, choice.q_grasp[None], (("grasp", choice.name),)
+        if scene.held is not None:
+            found = self.goals.at_hand(hand, q_now)
+            if found is not None:
+                q_pre, q, p = found
+                return q_pre, q[None], (("transfer_point", tuple(float(x) for x in p)),)
+            offset = min(self.goals.config.hand_offsets)
+            if (
+                np.linalg.norm(hand - self.goals.shoulder) - offset
+                <= self.config.transfer.robot_reach
+            ):
+                raise PlanFailure("no free pose at the hand")
+            found = self._transfer_point(h, side, q_now)
+            where = "" if found is None else ", transfer point ({:.2f}, {:.2f}, {:.2f})"
+            raise PlanFailure("hand out of reach" + where.format(*(found or [None, ()])[1]))
+        found = self._transfer_point(h, side, q_now)
+        if found is None:
+            raise PlanFailure("no IK for goal")
+        return found[0], None, (("transfer_point", tuple(float(x) for x in found[1])),)
+
+    def _transfer_point(self, h: HumanState, side: str, q_now: np.ndarray):
+        """(q, point) at the best reachable transfer point for `h`'s `side` hand, or None."""
+        c = self.config
+        points, _ = ranked_transfer_points(
+            h, side,
+            self._distance_map(h),
+            lambda p: visibility_cost(p, h.eye, h.gaze),
+            c.transfer, reach=self._hand_reach(h, side),
+        )  # fmt: skip
+        return self.goals.handover(points, h.pelvis, q_now, c.handover_tries)
 
     def _place_target(self, target: str | None) -> tuple[np.ndarray, float]:
         if target == "basket":
@@ -340,24 +414,28 @@ class HumanAwarePlanner:
         return path, traj, samples, outcome
 
     def plan(
-        self, request: PlanRequest, q_now: np.ndarray, humans: dict, held: str | None = None
+        self,
+        request: PlanRequest,
+        q_now: np.ndarray,
+        humans: dict,
+        held: str | None = None,
+        held_by: dict | None = None,
     ) -> PlanResult:
-        """Plan `request` from arm configuration `q_now` with `humans` (name -> HumanState)."""
+        """Plan `request` from arm configuration `q_now` with `humans` (name -> HumanState);
+        `held_by` (object -> "robot" or "<human>/<side>") tells which hand holds what."""
         t0 = time.perf_counter()
         scene, c = self.scene, self.config
         holding = request.holding if request.holding is not None else held
         try:
-            scene.set_humans([h for h in humans.values() if h.tracked])
-            if holding != scene.held:
-                if holding is not None and holding not in scene.objects:
-                    raise PlanFailure(f"unknown held object {holding!r}")
-                scene.hold(None)
-                if holding is not None:
-                    scene.hold(holding, self.grasps.get(holding, RigidTransform()))
             q_now = np.asarray(q_now, dtype=float)
+            tracked = [h for h in humans.values() if h.tracked]
+            scene.set_humans(tracked, self.exempt_hands(request, q_now, humans))
+            if holding is not None and holding not in scene.objects:
+                raise PlanFailure(f"unknown held object {holding!r}")
+            self._hold(holding, q_now)
             if not scene.is_free(q_now):
                 raise PlanFailure("start in collision")
-            problem = self.resolve(request, q_now, humans)
+            problem = self.resolve(request, q_now, humans, held_by)
             seed = c.seed * 1_000_003 + request.request_id
             for attempt in range(c.attempts):
                 try:
@@ -387,6 +465,18 @@ class HumanAwarePlanner:
             return PlanResult(
                 request.request_id, FAILED, f"planner error: {e}", None, time.perf_counter() - t0
             )
+
+    def _hold(self, holding: str | None, q_now: np.ndarray) -> None:
+        """Carry `holding` at its grasp, shrunk by the first of `HELD_MARGINS` with which
+        `q_now` is free (the last one if none is)."""
+        scene = self.scene
+        scene.hold(None)
+        if holding is None:
+            return
+        for margin in HELD_MARGINS:
+            scene.hold(holding, self.grasps.get(holding, RigidTransform()), margin)
+            if scene.is_free(q_now):
+                return
 
 
 def concatenate(pieces: list[JointTrajectory]) -> JointTrajectory:
@@ -486,13 +576,17 @@ class Planner(LeafSystem):
             humans = {n: p.Eval(context) for n, p in self.human_ports.items()}
             held_by = self.held_port.Eval(context) or {}
             held = next((o for o, who in held_by.items() if who == "robot"), None)
+            self.core.grasps = dict(s.grasps)
             if self.body_poses_port is not None:
                 poses = self.body_poses_port.Eval(context)
-                self.core.scene.hold(None)
+                scene = self.core.scene
+                scene.hold(None)
                 for name, index in self.object_bodies.items():
-                    self.core.scene.set_object_pose(name, poses[index])
-            self.core.grasps = dict(s.grasps)
-            result = self.core.plan(request, q, humans, held)
+                    scene.set_object_pose(name, poses[index])
+                if held is not None:  # the grasp as it is, not as it was planned
+                    X = scene.X_W_tool(q).inverse() @ poses[self.object_bodies[held]]
+                    self.core.grasps[held] = X
+            result = self.core.plan(request, q, humans, held, held_by)
             delay = result.plan_time_s if self.core.config.latency == "measured" else 0.0
             pending = PlanResult(request.request_id, PLANNING)
             grasps = tuple(self.core.grasps.items())

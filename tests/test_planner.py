@@ -16,9 +16,11 @@ from attn_drake.tasks import (
     GOAL_CONFIG,
     GOAL_GRASP,
     GOAL_HANDOVER,
+    GOAL_OFFSET,
     PICK,
     PLANNING,
     READY,
+    RECEIVE,
     Goal,
     PlanRequest,
 )
@@ -70,8 +72,9 @@ def test_pick_then_give_respect_limits_and_are_collision_free(planner):
     )
     assert give.status == READY, give.reason
     _check_trajectory(planner, give.trajectory)  # with the box carried at its grasp
+    # the hand is 1.06 m from the shoulder, at the arm's reach: the farthest offset (7 cm)
     p = np.array(dict(give.info)["transfer_point"])
-    assert np.linalg.norm(p - [0.0, 0.0, 1.06]) <= planner.config.transfer.robot_reach
+    np.testing.assert_allclose(np.linalg.norm(p - humans["alice"].hands["right"]), 0.07, atol=1e-6)
     assert dict(give.info)["min_human_clearance"] >= planner.config.collision.human_clearance
 
 
@@ -199,3 +202,105 @@ def test_leaf_system_takes_object_poses_from_the_plant():
 def test_planner_config_validate_names_field():
     with pytest.raises(ValueError, match="algorithm"):
         PlannerConfig(algorithm="prm").validate()
+
+
+def _held_centre(planner, q):
+    X = planner.scene.X_W_tool(q)
+    return X.translation() + X.rotation().matrix() @ planner.scene.X_tool_held.translation()
+
+
+def _give(planner, humans, request_id=20):
+    pick = planner.plan(
+        PlanRequest(request_id, PICK, "approach", Goal(GOAL_GRASP, "tape_box")), Q0, humans
+    )
+    goal = Goal(GOAL_HANDOVER, object="tape_box", human="alice", hand="right")
+    request = PlanRequest(request_id + 1, GIVE, "reach", goal, "tape_box")
+    return planner.plan(request, pick.trajectory.end, humans)
+
+
+def test_give_brings_the_object_into_the_hand(planner):
+    # hand at (0.95, 0.15, 1.1): u (shoulder to hand, horizontal) = (0.95, 0.15)/0.962; the
+    # first offset, 5 cm, puts the object centre at hand - 0.05 u = (0.901, 0.142, 1.1)
+    humans = {"alice": _human(hand=[0.95, 0.15, 1.1])}
+    hand = humans["alice"].hands["right"]
+    give = _give(planner, humans)
+    assert give.status == READY, give.reason
+    _check_trajectory(planner, give.trajectory)
+    centre = _held_centre(planner, give.trajectory.end)
+    u = np.array([0.95, 0.15, 0.0]) / np.hypot(0.95, 0.15)
+    np.testing.assert_allclose(centre, hand - 0.05 * u, atol=0.004)  # 2 mm IK tolerance
+    assert 0.03 <= np.linalg.norm(centre - hand) <= 0.055 <= planner.config.in_hand_distance
+    # approached from the robot's side: the last 10 cm straight along u
+    path = dict(give.info)["path"]
+    step = _held_centre(planner, path[-1]) - _held_centre(planner, path[-2])
+    np.testing.assert_allclose(step, 0.10 * u, atol=0.01)
+    # the fingers do not touch the hand; every other body part keeps the 0.10 m clearance
+    qs = give.trajectory.sample(np.linspace(0.0, give.trajectory.duration, 50))
+    assert np.all(planner.scene.hand_clearance(qs) >= 0.0)
+    assert dict(give.info)["min_human_clearance"] >= 0.10
+    # the retract starts at the hand (exempt: within handover_zone of the tool)
+    retract = planner.plan(
+        PlanRequest(22, GIVE, "retract", Goal(GOAL_CONFIG, q=tuple(Q0))),
+        give.trajectory.end,
+        humans,
+    )
+    assert retract.status == READY, retract.reason
+
+
+def test_give_to_a_hand_out_of_reach_fails_naming_the_transfer_point(planner):
+    # hand at (1.63, 0.11, 1.12): 1.63 m from the shoulder, twice the reach
+    humans = {"alice": _human(hand=[1.6, 0.1, 1.1], x=2.2)}
+    give = _give(planner, humans, 30)
+    assert give.status == FAILED and give.reason.startswith("hand out of reach, transfer point")
+
+
+def test_receive_grasps_the_object_in_the_hand(planner):
+    # the tape box (0.06 x 0.06 x 0.10) stands on the palm of the hand at (0.8, 0.1, 1.05):
+    # hand below the object (v = (0, 0, -1)): a top grasp (a.v = 1) or the side grasp from
+    # the robot (a.v = 0); never from below
+    h = MODEL.state("alice", [1.3, 0.05, MODEL.standing_pelvis_height], yaw=np.pi,
+                    hand_targets={"right": np.array([0.8, 0.1, 1.05])})  # fmt: skip
+    hand = h.hands["right"]
+    centre = hand + [0.0, 0.0, 0.08]
+    planner.scene.hold(None)  # as the Planner system does before taking the plant's poses
+    planner.scene.set_object_pose("tape_box", RigidTransform(centre))
+    try:
+        goal = Goal(GOAL_HANDOVER, object="tape_box", human="alice", hand="right")
+        request = PlanRequest(40, RECEIVE, "reach", goal, None)
+        r = planner.plan(request, Q0, {"alice": h}, held_by={"tape_box": "alice/right"})
+        assert r.status == READY, r.reason
+        assert dict(r.info)["grasp"].startswith(("top", "side180"))
+        X = planner.scene.X_W_tool(r.trajectory.end)
+        dz = 0.03 if dict(r.info)["grasp"].endswith("dz3") else 0.0
+        np.testing.assert_allclose(X.translation(), centre + [0, 0, dz], atol=0.004)
+        assert X.rotation().col(2) @ [0.0, 0.0, -1.0] >= -0.03
+        qs = r.trajectory.sample(np.linspace(0.0, r.trajectory.duration, 50))
+        assert np.all(planner.scene.hand_clearance(qs) >= 0.0)
+        # not in the hand (held_by says so): the robot goes to a transfer point instead
+        r = planner.plan(
+            PlanRequest(41, RECEIVE, "reach", goal, None), Q0, {"alice": h}, held_by={}
+        )
+        assert r.status == READY and "grasp" not in dict(r.info)
+    finally:
+        planner.scene.set_object_pose("tape_box", StationConfig().objects[0].pose())
+
+
+def test_lift_of_an_object_pressed_into_the_table(planner):
+    # the tape box rests on the table (centre 0.80, box bottom 0.75, its support spheres
+    # 1 mm lower); grasped where it rests (the Planner measures the grasp from the plant), its
+    # 5 mm-shrunk box is 5 mm clear and the spheres (r 4 mm < 5 mm) are left out: free.
+    # Pressed 8 mm into the table, the 5 mm shrink leaves the bottom 3 mm in it, "start in
+    # collision"; the planner shrinks it by 10 mm (2 mm clear) and lifts.
+    pick = planner.plan(PlanRequest(50, PICK, "approach", Goal(GOAL_GRASP, "tape_box")), Q0, {})
+    q = pick.trajectory.end
+    X_W_tool = planner.scene.X_W_tool(q)
+    lift = PlanRequest(51, PICK, "lift", Goal(GOAL_OFFSET, offset=(0.0, 0.0, 0.15)), "tape_box")
+    for dz in (0.0, 0.008):
+        planner.grasps["tape_box"] = X_W_tool.inverse() @ RigidTransform([0.6, 0.1, 0.8 - dz])
+        planner.scene.hold("tape_box", planner.grasps["tape_box"])
+        assert planner.scene.is_free(q) == (dz == 0.0)  # the 5 mm shrink alone
+        r = planner.plan(lift, q, {})
+        assert r.status == READY, r.reason
+        tool = planner.scene.X_W_tool(r.trajectory.end).translation()
+        np.testing.assert_allclose(tool - X_W_tool.translation(), [0, 0, 0.15], atol=0.004)
+    planner.scene.hold(None)
