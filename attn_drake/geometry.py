@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -19,12 +20,18 @@ from attn_drake.human import SIDES, HumanState
 
 __all__ = [
     "Capsules",
+    "PairTerms",
     "capsule_distance",
     "human_capsules",
+    "human_terms",
     "lwr_chain",
+    "lwr_chain_points",
+    "pair_terms",
     "point_segment_distance",
     "robot_capsules",
+    "robot_terms",
     "segment_segment_distance",
+    "terms_distance",
 ]
 
 ROBOT_LINK_RADIUS = 0.07
@@ -70,73 +77,133 @@ class Capsules:
     r: np.ndarray
 
 
-def capsule_distance(x: Capsules, y: Capsules) -> float:
+class PairTerms(NamedTuple):
+    """One capsule set's share of the all-pairs distance (`pair_terms`, `terms_distance`).
+
+    `M`: as the first set of a pair (side 0, (2N, 5)) rows [a, |a|^2, 1] and [d, 2 d.a, 0]
+    (d = b - a); as the second (side 1, (5, 2N)) columns [-2a, 1, |a|^2] and [2d, 0, -2 d.a].
+    `sq`, `sq2`, `sq4`: |d|^2 floored at 1e-12, times 1, 2, 4; `r` the radii; all (N, 1) for
+    side 0, (1, N) for side 1."""
+
+    M: np.ndarray
+    sq: np.ndarray
+    sq2: np.ndarray
+    sq4: np.ndarray
+    r: np.ndarray
+
+
+def pair_terms(a, b, r, side: int) -> PairTerms:
+    """The `PairTerms` of segments a-b (N, 3), radii r (N,), as the first (0) or second (1) set."""
+    a, b = np.asarray(a, dtype=float).tolist(), np.asarray(b, dtype=float).tolist()
+    return _terms(a, b, np.asarray(r, dtype=float).tolist(), side)
+
+
+def _terms(a: list, b: list, r: list, side: int) -> PairTerms:
+    """`pair_terms` from ends and radii as lists of floats: plain float math, one array built."""
+    n = len(r)
+    m0, m1, sq = [], [], []
+    for (ax, ay, az), (bx, by, bz) in zip(a, b):
+        dx, dy, dz = bx - ax, by - ay, bz - az
+        aa, da = ax * ax + ay * ay + az * az, dx * ax + dy * ay + dz * az
+        if side == 0:
+            m0 += (ax, ay, az, aa, 1.0)
+            m1 += (dx, dy, dz, 2.0 * da, 0.0)
+        else:
+            m0 += (-2.0 * ax, -2.0 * ay, -2.0 * az, 1.0, aa)
+            m1 += (2.0 * dx, 2.0 * dy, 2.0 * dz, 0.0, -2.0 * da)
+        sq.append(max(dx * dx + dy * dy + dz * dz, 1e-12))
+    flat = m0 + m1 + sq + [2.0 * v for v in sq] + [4.0 * v for v in sq] + list(r)
+    buf = np.fromiter(flat, float, 14 * n)
+    M = buf[: 10 * n].reshape(2 * n, 5)
+    q = buf[10 * n :].reshape(4, n, 1) if side == 0 else buf[10 * n :].reshape(4, 1, n)
+    return PairTerms(M if side == 0 else M.T, q[0], q[1], q[2], q[3])
+
+
+def terms_distance(x: PairTerms, y: PairTerms) -> float:
     """Minimal surface distance between two capsule sets (negative when they overlap).
 
-    All pairs at once (Ericson's 5.1.9, as `segment_segment_distance`): every dot product
-    comes out of one Gram matrix and the squared distance is expanded in them, so the call
-    costs a fixed ~35 numpy ufuncs whatever the number of capsules (the per-cycle c_dist(h, r)).
+    All pairs at once, Ericson's clamped closest-point parameters (Real-Time Collision
+    Detection 5.1.9, as `segment_segment_distance`). One product x.M @ y.M gives every
+    needed dot product already combined, scaled by 2: |r|^2, F = 2 d2.r, C = 2 d1.r and
+    B = 2 d1.d2 (r = a0 - b0); the squared distance is expanded in them. About 30 numpy calls
+    whatever the number of capsules (the per-cycle c_dist(h, r)).
     """
-    n, m = len(x.r), len(y.r)
-    d1, d2 = x.b - x.a, y.b - y.a
-    P = np.concatenate([x.a, d1])  # (2n, 3)
-    Q = np.concatenate([y.a, d2])  # (2m, 3)
-    G = P @ Q.T
-    ab, a_d2, d1_b, b = G[:n, :m], G[:n, m:], G[n:, :m], G[n:, m:]
-    pp = np.einsum("ij,ij->i", P, P)
-    qq = np.einsum("ij,ij->i", Q, Q)
-    a = np.maximum(pp[n:], 1e-12)[:, None]
-    e = np.maximum(qq[m:], 1e-12)[None, :]
-    c = np.einsum("ij,ij->i", d1, x.a)[:, None] - d1_b  # d1 . r, r = a0 - b0
-    f = a_d2 - np.einsum("ij,ij->i", d2, y.a)[None, :]  # d2 . r
-    rr = pp[:n, None] + qq[None, :m] - 2.0 * ab
+    n, m = x.sq.shape[0], y.sq.shape[1]
+    G = x.M @ y.M
+    rr, F, C, B = G[:n, :m], G[:n, m:], G[n:, :m], G[n:, m:]
     mx, mn = np.maximum, np.minimum
-    s = mn(mx((b * f - c * e) / mx(a * e - b * b, 1e-12), 0.0), 1.0)
-    t = mn(mx((b * s + f) / e, 0.0), 1.0)
-    s = mn(mx((t * b - c) / a, 0.0), 1.0)  # re-solved for the clamped t (no-op if inside)
-    d2_min = rr + s * (s * a + 2.0 * (c - t * b)) + t * (t * e - 2.0 * f)
-    return float(np.min(np.sqrt(mx(d2_min, 0.0)) - x.r[:, None] - y.r[None]))
+    s = mn(mx((B * F - C * y.sq2) / mx(x.sq4 * y.sq - B * B, 4e-12), 0.0), 1.0)
+    t = mn(mx((B * s + F) / y.sq2, 0.0), 1.0)
+    tB = t * B
+    s = mn(mx((tB - C) / x.sq2, 0.0), 1.0)  # re-solved for the clamped t (no-op if inside)
+    d2 = rr + s * (s * x.sq + C - tB) + t * (t * y.sq - F)
+    return float((np.sqrt(mx(d2, 0.0)) - (x.r + y.r)).min())
+
+
+def capsule_distance(x: Capsules, y: Capsules) -> float:
+    """Minimal surface distance between two capsule sets (negative when they overlap)."""
+    return terms_distance(pair_terms(x.a, x.b, x.r, 0), pair_terms(y.a, y.b, y.r, 1))
 
 
 def lwr_chain(q) -> np.ndarray:
-    """Base origin, J1..J7, flange and tool points (10, 3) of one configuration, base frame.
+    """Base origin, J1..J7, flange and tool points (10, 3) of one configuration, base frame."""
+    return np.array(lwr_chain_points(q))
+
+
+def lwr_chain_points(q, R_WB=None, p_WB=None) -> list[tuple[float, float, float]]:
+    """`lwr_chain` as 10 float tuples, in the world frame of the base pose (R_WB, p_WB).
 
     The kinematics of `attn_drake.lwr.fk` specialised to one configuration in plain floats (its
-    joint axes are +-z and +-y, so each joint mixes two columns of the rotation): several
-    times faster than the batched numpy version for a single call.
+    joint axes are +-z and +-y, so each joint mixes two columns of the rotation), starting
+    from the base pose: several times faster than the batched numpy version for one call.
     """
-    x, y, z = [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]  # rotation columns
-    pos = [0.0, 0.0, 0.0]
-    out = [tuple(pos)]
-    for i in range(lwr.NUM_JOINTS):
-        off = float(lwr.LINK_OFFSETS_Z[i])
-        pos = [pos[k] + z[k] * off for k in range(3)]
-        out.append(tuple(pos))
-        c, s = math.cos(q[i]), math.sin(q[i])
-        ax = _AXES[i]
-        if ax[2] != 0.0:  # about +-z: x' = c x + s y, y' = -s x + c y
-            s *= ax[2]
-            x, y = [c * x[k] + s * y[k] for k in range(3)], [c * y[k] - s * x[k] for k in range(3)]
-        else:  # about +-y: x' = c x - s z, z' = s x + c z
-            s *= ax[1]
-            x, z = [c * x[k] - s * z[k] for k in range(3)], [s * x[k] + c * z[k] for k in range(3)]
-    flange = [pos[k] + z[k] * _FLANGE for k in range(3)]
-    out.append(tuple(flange))
-    out.append(tuple(flange[k] + z[k] * lwr.FLANGE_TO_TOOL for k in range(3)))
-    return np.array(out)
+    if R_WB is None:
+        x0, x1, x2, y0, y1, y2, z0, z1, z2 = 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
+    else:
+        (x0, y0, z0), (x1, y1, z1), (x2, y2, z2) = np.asarray(R_WB, dtype=float).tolist()
+    px, py, pz = (0.0, 0.0, 0.0) if p_WB is None else (float(v) for v in p_WB)
+    out = [(px, py, pz)]
+    q = q.tolist() if isinstance(q, np.ndarray) else q
+    for off, about_z, sign, qi in zip(_OFFSETS, _ABOUT_Z, _SIGNS, q):
+        px, py, pz = px + z0 * off, py + z1 * off, pz + z2 * off
+        out.append((px, py, pz))
+        c, s = math.cos(qi), sign * math.sin(qi)
+        if about_z:  # x' = c x + s y, y' = -s x + c y
+            x0, x1, x2, y0, y1, y2 = (
+                c * x0 + s * y0, c * x1 + s * y1, c * x2 + s * y2,
+                c * y0 - s * x0, c * y1 - s * x1, c * y2 - s * x2,
+            )  # fmt: skip
+        else:  # about y: x' = c x - s z, z' = s x + c z
+            x0, x1, x2, z0, z1, z2 = (
+                c * x0 - s * z0, c * x1 - s * z1, c * x2 - s * z2,
+                s * x0 + c * z0, s * x1 + c * z1, s * x2 + c * z2,
+            )  # fmt: skip
+    px, py, pz = px + z0 * _FLANGE, py + z1 * _FLANGE, pz + z2 * _FLANGE
+    out.append((px, py, pz))
+    t = lwr.FLANGE_TO_TOOL
+    out.append((px + z0 * t, py + z1 * t, pz + z2 * t))
+    return out
 
 
-_AXES = [tuple(float(v) for v in a) for a in lwr.JOINT_AXES]
+_OFFSETS = [float(v) for v in lwr.LINK_OFFSETS_Z[: lwr.NUM_JOINTS]]
+_ABOUT_Z = [bool(a[2] != 0.0) for a in lwr.JOINT_AXES]
+_SIGNS = [float(a[2] if a[2] != 0.0 else a[1]) for a in lwr.JOINT_AXES]
 _FLANGE = float(lwr.LINK_OFFSETS_Z[-1])
+_ROBOT_RADII = [ROBOT_LINK_RADIUS] * 4 + [GRIPPER_RADIUS]
 
 
 def robot_capsules(chain_W: np.ndarray) -> Capsules:
     """The LWR as capsules from the world-frame chain points (10, 3) `lwr_chain(q) @ R_WB.T +
     p_WB`: base-J2, J2-J4, J4-J6, J6-flange (each pair of links is collinear whatever q, as J1,
     J3, J5, J7 turn about the link axis) and the gripper flange-tool."""
-    ends = chain_W[[0, 2, 4, 6, 8, 9]]
-    r = np.array([ROBOT_LINK_RADIUS] * 4 + [GRIPPER_RADIUS])
-    return Capsules(ends[:-1], ends[1:], r)
+    ends = np.asarray(chain_W, dtype=float)[[0, 2, 4, 6, 8, 9]]
+    return Capsules(ends[:-1], ends[1:], np.array(_ROBOT_RADII))
+
+
+def robot_terms(chain_W: list[tuple[float, float, float]]) -> PairTerms:
+    """The first-set `PairTerms` of `robot_capsules`, from `lwr_chain_points` (world)."""
+    ends = [chain_W[i] for i in (0, 2, 4, 6, 8, 9)]
+    return _terms(ends[:-1], ends[1:], _ROBOT_RADII, 0)
 
 
 def human_capsules(h: HumanState) -> Capsules:
@@ -147,26 +214,58 @@ def human_capsules(h: HumanState) -> Capsules:
     0.04 H above the feet, upper arms, forearms (elbow to wrist), spheres at the head and hands,
     radii `HUMAN_RADIUS_FRACTIONS` of the height.
     """
+    a, b, r = _human_segments(h)
+    return Capsules(np.array(a).reshape(-1, 3), np.array(b).reshape(-1, 3), np.array(r))
+
+
+def human_terms(h: HumanState) -> PairTerms | None:
+    """The second-set `PairTerms` of `human_capsules(h)`; None if it has no capsule."""
+    a, b, r = _human_segments(h)
+    return _terms(a, b, r, 1) if r else None
+
+
+def _human_segments(h: HumanState) -> tuple[list, list, list]:
+    """Finite segment ends a, b and radii of `human_capsules`, as lists of plain floats."""
     H = h.height
     c, s = math.cos(h.yaw), math.sin(h.yaw)
-    pelvis = np.asarray(h.pelvis, dtype=float)
-    hip = np.array([-0.05 * H * s, 0.05 * H * c, 0.0])
-    foot_z = float(np.asarray(h.feet, dtype=float)[2]) + 0.04 * H
-    segs = [("head", h.head, h.head)]
-    for sign in (1.0, -1.0):  # left, right hip
-        p = pelvis + sign * hip
-        segs.append(("leg", p, (p[0], p[1], foot_z)))
-    if "left" in h.shoulders and "right" in h.shoulders:
-        neck = 0.5 * (np.asarray(h.shoulders["left"]) + np.asarray(h.shoulders["right"]))
-        segs.append(("trunk", pelvis, neck))
+    px, py, pz = _xyz(h.pelvis)
+    hx, hy = -0.05 * H * s, 0.05 * H * c
+    foot_z = _xyz(h.feet)[2] + 0.04 * H
+    head = _xyz(h.head)
+    segs = [(_RADII["head"], head, head)]
+    for x, y in ((px + hx, py + hy), (px - hx, py - hy)):  # left, right hip
+        segs.append((_RADII["leg"], (x, y, pz), (x, y, foot_z)))
+    shoulders = h.shoulders
+    if "left" in shoulders and "right" in shoulders:
+        (lx, ly, lz), (rx, ry, rz) = _xyz(shoulders["left"]), _xyz(shoulders["right"])
+        neck = (0.5 * (lx + rx), 0.5 * (ly + ry), 0.5 * (lz + rz))
+        segs.append((_RADII["trunk"], (px, py, pz), neck))
     for side in SIDES:
-        chain = [h.shoulders.get(side), h.elbows.get(side), h.wrists.get(side)]
-        for name, a, b in zip(("upper_arm", "forearm"), chain[:-1], chain[1:]):
+        chain = [shoulders.get(side), h.elbows.get(side), h.wrists.get(side)]
+        for kind, a, b in zip(("upper_arm", "forearm"), chain[:-1], chain[1:]):
             if a is not None and b is not None:
-                segs.append((name, a, b))
-        if h.hands.get(side) is not None:
-            segs.append(("hand", h.hands[side], h.hands[side]))
-    ab = np.array([p for s in segs for p in s[1:]], dtype=float).reshape(-1, 2, 3)
-    r = np.array([HUMAN_RADIUS_FRACTIONS[s[0]] * H for s in segs])
-    ok = np.isfinite(ab).all(axis=(1, 2))
-    return Capsules(ab[ok, 0], ab[ok, 1], r[ok])
+                segs.append((_RADII[kind], _xyz(a), _xyz(b)))
+        hand = h.hands.get(side)
+        if hand is not None:
+            hand = _xyz(hand)
+            segs.append((_RADII["hand"], hand, hand))
+    a_out, b_out, r_out = [], [], []
+    for r, a, b in segs:
+        if _finite(a, b):
+            a_out.append(a)
+            b_out.append(b)
+            r_out.append(r * H)
+    return a_out, b_out, r_out
+
+
+def _xyz(p) -> list[float]:
+    return p.tolist() if isinstance(p, np.ndarray) else [float(v) for v in p]
+
+
+def _finite(a, b) -> bool:
+    if math.isfinite(a[0] + a[1] + a[2] + b[0] + b[1] + b[2]):
+        return True
+    return all(math.isfinite(v) for v in (*a, *b))  # a sum may overflow
+
+
+_RADII = HUMAN_RADIUS_FRACTIONS

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -33,7 +34,13 @@ from attn_drake.assessment import (
     space_of,
 )
 from attn_drake.costmaps.maps import Costmaps
-from attn_drake.geometry import capsule_distance, human_capsules, lwr_chain, robot_capsules
+from attn_drake.geometry import (
+    PairTerms,
+    human_terms,
+    lwr_chain_points,
+    robot_terms,
+    terms_distance,
+)
 from attn_drake.human import SIDES, HumanState
 
 ROBOT = "robot"
@@ -96,7 +103,12 @@ class SpatialReasoningParams:
 
 @dataclass(frozen=True)
 class Scene:
-    """Everything `assess` needs that does not change: maps, frames, names, parameters."""
+    """Everything `assess` needs that does not change: maps, frames, names, parameters.
+
+    It also keeps, per human name, the last human-only part of the assessment and the last
+    `HumanAssessment` with the inputs they were computed from (held by reference, compared by
+    identity): a memo of pure functions, so results never depend on call order.
+    """
 
     costmaps: Costmaps
     R_WB: np.ndarray
@@ -113,6 +125,20 @@ class Scene:
         p = self.params
         ws = (float(self.p_WB[0]), float(self.p_WB[1]), float(p.workspace_radius) ** 2)
         object.__setattr__(self, "_workspace", ws + tuple(float(z) for z in p.workspace_z))
+        object.__setattr__(self, "_R_WB", np.asarray(self.R_WB, dtype=float).tolist())
+        object.__setattr__(self, "_p_WB", _tuple(self.p_WB))
+        target = _tuple(self.target.point())
+        object.__setattr__(self, "_target", target)
+        object.__setattr__(self, "_target_reach", self.robot_reach(target))
+        object.__setattr__(self, "_memo", {})
+
+    def robot_reach(self, p_W) -> float:
+        """c_reach(r, p) of a world point: the robot grid at R_WB^T (p - p_WB), plain floats."""
+        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = self._R_WB
+        x, y, z = p_W[0] - self._p_WB[0], p_W[1] - self._p_WB[1], p_W[2] - self._p_WB[2]
+        return self.costmaps.robot_reach.lookup_point(
+            (r00 * x + r10 * y + r20 * z, r01 * x + r11 * y + r21 * z, r02 * x + r12 * y + r22 * z)
+        )
 
 
 def _tuple(p) -> tuple[float, float, float]:
@@ -135,15 +161,22 @@ def _known(scene: Scene, p) -> tuple[float, float, float] | None:
     return (x, y, z)
 
 
-def _visibility(tool, eye, gaze) -> float | None:
-    """Eq. (3) rescaled (as `exact.visibility_cost`), in plain floats; None if unknown."""
+def _gaze(scene: Scene, h: HumanState) -> tuple[tuple, tuple, float] | None:
+    """Eye, gaze and gaze norm for eq. (3), None if unknown."""
+    eye, gaze = _known(scene, h.eye), h.gaze
     if eye is None or gaze is None or len(gaze) != 3:
         return None
-    g = [float(v) for v in gaze]
+    g = tuple(float(v) for v in gaze)
     ng = math.sqrt(g[0] ** 2 + g[1] ** 2 + g[2] ** 2)
-    if not (math.isfinite(ng) and ng > 0.0):
+    return (eye, g, ng) if math.isfinite(ng) and ng > 0.0 else None
+
+
+def _visibility(tool, gaze) -> float | None:
+    """Eq. (3) rescaled (as `exact.visibility_cost`), in plain floats; None if unknown."""
+    if gaze is None:
         return None
-    d = [tool[k] - eye[k] for k in range(3)]
+    eye, g, ng = gaze
+    d = (tool[0] - eye[0], tool[1] - eye[1], tool[2] - eye[2])
     nd = math.sqrt(d[0] ** 2 + d[1] ** 2 + d[2] ** 2)
     if nd == 0.0:
         return 0.0
@@ -151,31 +184,29 @@ def _visibility(tool, eye, gaze) -> float | None:
     return math.acos(max(-1.0, min(1.0, cos))) / math.pi
 
 
-def assess_human(scene: Scene, h: HumanState, tool: tuple, robot, holders: dict) -> HumanAssessment:
-    """One human's entry of the poster (robot: the robot's capsules; holders: holder -> object)."""
-    pelvis = _known(scene, h.pelvis) if h.tracked else None
-    if pelvis is None or not math.isfinite(h.yaw):
-        return HumanAssessment(name=h.name, tracked=False)
+class _Body(NamedTuple):
+    """The human-only part of one tracked human's assessment (no robot, no holders)."""
+
+    c_dist_rp: float
+    terms: PairTerms | None  # body capsules, for c_dist(h, r)
+    gaze: tuple | None  # `_gaze`
+    hands: tuple  # per side: (side, None) or (side, position, c_reach_ht, speed, offering)
+
+
+def _body(scene: Scene, h: HumanState, pelvis: tuple) -> _Body:
     c_dist_rp = math.hypot(pelvis[0] - scene.workspace[0], pelvis[1] - scene.workspace[1])
-    body = human_capsules(h)
-    c_dist_hr = max(0.0, capsule_distance(robot, body)) if len(body.r) else None
-    c_visib = _visibility(tool, _known(scene, h.eye), h.gaze)
     c, s = math.cos(h.yaw), math.sin(h.yaw)
-    known = [(side, _known(scene, h.hands.get(side))) for side in SIDES]
-    # Hands in the pelvis frame (x facing), left ones mirrored onto the right-arm grid.
-    local = [
-        (c * (p[0] - pelvis[0]) + s * (p[1] - pelvis[1]),
-         (-s * (p[0] - pelvis[0]) + c * (p[1] - pelvis[1])) * (-1.0 if side == "left" else 1.0),
-         p[2] - pelvis[2])
-        for side, p in known if p is not None
-    ]  # fmt: skip
-    grid = scene.costmaps.human_reach_cost(np.array(local), "right", h.height) if local else []
-    reach = iter(grid)
     hands = []
-    for side, p in known:
+    for side in SIDES:
+        p = _known(scene, h.hands.get(side))
         if p is None:
-            hands.append(HandAssessment(name=side))
+            hands.append((side, None))
             continue
+        # The hand in the pelvis frame (x facing), a left one mirrored onto the right-arm grid.
+        dx, dy = p[0] - pelvis[0], p[1] - pelvis[1]
+        reach = scene.costmaps.human_reach_point(
+            c * dx + s * dy, -s * dx + c * dy, p[2] - pelvis[2], side, h.height
+        )
         v = h.hand_velocities.get(side)
         speed = math.sqrt(sum(float(x) ** 2 for x in v)) if v is not None else None
         shoulder = _known(scene, h.shoulders.get(side))
@@ -184,26 +215,53 @@ def assess_human(scene: Scene, h: HumanState, tool: tuple, robot, holders: dict)
             and c * (p[0] - shoulder[0]) + s * (p[1] - shoulder[1]) > scene.params.offer_reach
             and p[2] > pelvis[2]
         )
-        hands.append(
-            HandAssessment(
+        speed = speed if speed is not None and math.isfinite(speed) else None
+        hands.append((side, p, float(reach), speed, bool(offering)))
+    return _Body(c_dist_rp, human_terms(h), _gaze(scene, h), tuple(hands))
+
+
+def assess_human(scene: Scene, h: HumanState, chain: list, robot, holders: dict) -> HumanAssessment:
+    """One human's entry of the poster (chain: `lwr_chain_points` in the world, the tool last;
+    robot: a callable giving the robot's `PairTerms`; holders: holder -> object)."""
+    memo = scene._memo.get(h.name)
+    holding = tuple(holders.get(f"{h.name}/{side}") for side in SIDES)
+    if memo is not None and memo[0] is h:
+        if memo[2] == chain and memo[3] == holding:
+            return memo[4]
+        body = memo[1]
+    else:
+        pelvis = _known(scene, h.pelvis) if h.tracked else None
+        body = _body(scene, h, pelvis) if pelvis is not None and math.isfinite(h.yaw) else None
+    if body is None:
+        value = HumanAssessment(name=h.name, tracked=False)
+    else:
+        tool = chain[-1]
+        c_dist_hr = max(0.0, terms_distance(robot(), body.terms)) if body.terms else None
+        hands = tuple(
+            HandAssessment(name=side)
+            if len(hand) == 2
+            else HandAssessment(
                 name=side,
-                position=p,
-                c_dist_rt=math.dist(tool, p),
-                c_reach_ht=float(next(reach)),
-                speed=speed if speed is not None and math.isfinite(speed) else None,
-                holding=holders.get(f"{h.name}/{side}"),
-                offering=bool(offering),
+                position=hand[1],
+                c_dist_rt=math.dist(tool, hand[1]),
+                c_reach_ht=hand[2],
+                speed=hand[3],
+                holding=held,
+                offering=hand[4],
             )
+            for hand, held, side in zip(body.hands, holding, SIDES)
         )
-    return HumanAssessment(
-        name=h.name,
-        tracked=True,
-        c_dist_rp=c_dist_rp,
-        c_dist_hr=c_dist_hr,
-        c_visib_hr=c_visib,
-        space=space_of(c_dist_rp),
-        hands=tuple(hands),
-    )
+        value = HumanAssessment(
+            name=h.name,
+            tracked=True,
+            c_dist_rp=body.c_dist_rp,
+            c_dist_hr=c_dist_hr,
+            c_visib_hr=_visibility(tool, body.gaze),
+            space=space_of(body.c_dist_rp),
+            hands=hands,
+        )
+    scene._memo[h.name] = (h, body, chain, holding, value)
+    return value
 
 
 def assess(
@@ -221,21 +279,24 @@ def assess(
     `grip` is the gripper command (1 close, 0 open); None: the gripper is taken as closed iff
     the robot holds an object.
     """
-    chain = lwr_chain(q) @ scene.R_WB.T + scene.p_WB
-    robot = robot_capsules(chain)
-    tool = _tuple(chain[-1])
-    names = list(objects)
-    target = scene.target.point()
-    pts = np.array([objects[n] for n in names] + [target], dtype=float)
-    reach = scene.costmaps.robot_reach.lookup((pts - scene.p_WB) @ scene.R_WB).tolist()
+    chain = lwr_chain_points(q, scene.R_WB, scene.p_WB)
+    tool = chain[-1]
+    robot = []  # the robot's capsule terms, built once and only if a human needs them
+
+    def robot_terms_once() -> PairTerms:
+        if not robot:
+            robot.append(robot_terms(chain))
+        return robot[0]
+
     dt = time - previous.time if previous is not None else 0.0
-    positions = pts.tolist()
+    before = {o.name: o for o in previous.objects} if previous is not None and dt > 0 else {}
     objs = []
-    for i, name in enumerate(names):
-        p = tuple(positions[i])
-        before = previous.object(name) if previous is not None and dt > 0 else None
-        if before is not None and before.position is not None:
-            vel = tuple((p[k] - before.position[k]) / dt for k in range(3))
+    for name, position in objects.items():
+        p = _tuple(position.tolist() if isinstance(position, np.ndarray) else position)
+        old = before.get(name)
+        if old is not None and old.position is not None:
+            q0 = old.position
+            vel = ((p[0] - q0[0]) / dt, (p[1] - q0[1]) / dt, (p[2] - q0[2]) / dt)
         else:
             vel = (0.0, 0.0, 0.0)
         objs.append(
@@ -244,20 +305,20 @@ def assess(
                 position=p,
                 velocity=vel,
                 d_go=math.dist(tool, p),
-                c_reach_ro=reach[i],
+                c_reach_ro=scene.robot_reach(p),
                 held_by=held_by.get(name),
                 placed=scene.target.contains(p),
             )
         )
-    holding = next((n for n in names if held_by.get(n) == ROBOT), None)
+    holding = next((n for n in objects if held_by.get(n) == ROBOT), None)
     holders = {v: k for k, v in held_by.items() if v is not None}
     return Assessment(
         time=float(time),
-        humans=tuple(assess_human(scene, h, tool, robot, holders) for h in humans),
+        humans=tuple(assess_human(scene, h, chain, robot_terms_once, holders) for h in humans),
         objects=tuple(objs),
         gripper_closed=holding is not None if grip is None else bool(grip > 0.5),
         holding=holding,
-        d_gt=math.dist(tool, positions[-1]),
-        c_reach_rt=reach[-1],
+        d_gt=math.dist(tool, scene._target),
+        c_reach_rt=scene._target_reach,
         tool_position=tool,
     )

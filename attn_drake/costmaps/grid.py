@@ -68,13 +68,14 @@ class CostGrid:
         """Trilinear interpolation at agent-frame points p (N, 3); outside -> far value."""
         p = np.atleast_2d(np.asarray(p, dtype=float))
         if len(p) <= 8:  # per-cycle queries: plain floats beat ~25 numpy calls
-            return np.array([self._lookup_point(x) for x in p.tolist()])
+            return np.array([self.lookup_point(x) for x in p.tolist()])
         out = np.empty(len(p))
         for s in range(0, len(p), chunk):
             out[s : s + chunk] = self._lookup_chunk(p[s : s + chunk])
         return out
 
-    def _lookup_point(self, x: list[float]) -> float:
+    def lookup_point(self, x) -> float:
+        """`lookup` of one agent-frame point (3 floats), in plain float math."""
         inv, (nx, ny, nz), (lx, ly, lz) = 1.0 / self.spacing, self._cells_list, self._lower_list
         u, v, w = (x[0] - lx) * inv, (x[1] - ly) * inv, (x[2] - lz) * inv
         if not (0.0 <= u <= nx and 0.0 <= v <= ny and 0.0 <= w <= nz):

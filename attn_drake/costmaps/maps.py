@@ -80,6 +80,11 @@ class Costmaps:
             p = p * np.array([1.0, -1.0, 1.0])
         return self.human_reach.lookup(p)
 
+    def human_reach_point(self, x: float, y: float, z: float, side: str, height: float) -> float:
+        """`human_reach_cost` of one pelvis-frame point, in plain float math."""
+        k = self.params.human.height / height
+        return self.human_reach.lookup_point((x * k, (-y if side == "left" else y) * k, z * k))
+
 
 def nominal_distance(p_A: np.ndarray, params: CostmapParams) -> np.ndarray:
     """Eq. (1) in the pelvis frame for the nominal standing posture of the reference height."""
