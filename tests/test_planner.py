@@ -7,7 +7,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
 from attn_drake import lwr
-from attn_drake.human import HumanModel
+from attn_drake.human import HumanModel, HumanState
 from attn_drake.systems.planner import HumanAwarePlanner, Planner, PlannerConfig
 from attn_drake.systems.station import StationConfig, add_station
 from attn_drake.tasks import (
@@ -304,3 +304,29 @@ def test_lift_of_an_object_pressed_into_the_table(planner):
         tool = planner.scene.X_W_tool(r.trajectory.end).translation()
         np.testing.assert_allclose(tool - X_W_tool.translation(), [0, 0, 0.15], atol=0.004)
     planner.scene.hold(None)
+
+
+def test_exempt_hand_keeps_only_the_no_touch_check(planner):
+    # a hand sphere (r 0.025 x 1.75 = 0.04375) on the tool axis 6 cm beyond the tool, the
+    # wrist 15 cm and the elbow 40 cm beyond: nearest robot part is a finger pad's end
+    # (tool frame y 0.045 + 0.006, z 0.02, r 0.0117):
+    # sqrt(0.051^2 + 0.04^2) - 0.0117 - 0.04375 = 0.00937 m; the gripper capsule (r 0.05 to
+    # the tool) would overlap it: 0.06 - 0.05 - 0.04375 = -0.03375
+    scene = planner.scene
+    X = scene.X_W_tool(Q0)
+    z = X.rotation().col(2)
+    far = X.translation() + 2.0 * z + [0.0, 0.0, 0.5]
+    h = HumanState(
+        "alice", pelvis=far, head=far, eye=far, feet=far, shoulders={"right": far},
+        elbows={"right": X.translation() + 0.40 * z},
+        wrists={"right": X.translation() + 0.15 * z},
+        hands={"right": X.translation() + 0.06 * z},
+    )  # fmt: skip
+    scene.set_humans([h])
+    np.testing.assert_allclose(scene.human_clearance(Q0, everyone=True), -0.03375, atol=1e-4)
+    assert scene.hand_clearance(Q0)[0] == np.inf
+    scene.set_humans([h], exempt=[("alice", "right")])
+    np.testing.assert_allclose(scene.hand_clearance(Q0), 0.00937, atol=1e-4)
+    assert scene.human_clearance(Q0, everyone=True)[0] > 0.10  # the upper arm, far
+    assert scene.human_free(Q0)[0]
+    scene.set_humans([])
