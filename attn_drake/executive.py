@@ -23,7 +23,9 @@ Decisions (our readings):
   also over GIVE's / RECEIVE's -1. When AVOID stops only because the human does not see the
   robot (eq. 13's visibility clause) the min holds as printed: eq. (18)'s -1 is the
   handover's own answer to that same cause (the arm backs off along its path, away from the
-  human), so a look-away during a handover backs off instead of freezing. alpha = 0 while a motion
+  human), so a look-away during a handover backs off instead of freezing. alpha = 0 in IDLE
+  (an aborted task's trajectory must not run on) and while the gripper opens or closes (the
+  arm holds still). alpha = 0 while a motion
   sub-step waits for its plan, which stops the previous motion on a task switch.
 - A motion sub-step is done when the plan of the current request is READY and a later cycle
   reports `done`: TimeScaling loads the plan in the cycle the executive first sees it READY,
@@ -39,6 +41,11 @@ Decisions (our readings):
   would start inside the planner's human clearance.
 - After a failure the executive stays IDLE for `retry_delay_s` before it starts a task again
   (a planner that keeps failing would otherwise be asked again every few cycles).
+- A handover can complete before its reach does: when, during GIVE's reach, the target
+  human already holds the object, the task goes straight to "open" (the gripper lets go, the
+  arm holds); when, during RECEIVE's reach, the object is already between the fingers, it
+  goes straight to "close". Without this the reach would run on into the hand, and GIVE's
+  releaser (the robot holds an object) would abort the task as a failure.
 - Success checks at the end: PICK and RECEIVE hold the object, PLACE finds it `placed`.
 - Outside a task the gripper is closed exactly when the robot holds an object.
 """
@@ -180,6 +187,8 @@ class Executive:
         return s.level if s is not None else self.params.p_max
 
     def _alpha(self, state: ExecutiveState, statuses) -> float:
+        if state.task == IDLE or state.step in ("open", "close"):
+            return 0.0
         avoid = statuses.get(AVOID)
         a_avoid = avoid.alpha if avoid is not None and avoid.released else 1.0
         if a_avoid == 0.0 and not self._avoid.blind_only(avoid.sigma):
@@ -216,6 +225,9 @@ class Executive:
             return self._filtered(state, ind, a, t, reason="")
         if state.step != STEPS[state.task][0]:
             return state  # committed
+        early = self._early_handover(state, a)
+        if early:
+            return self._enter(state, early, t)
         dom = statuses.get(DOMINANT[state.task])
         if dom is None or not dom.released:
             return self._end(state, a, t, False, "dominant behaviour no longer released")
@@ -341,6 +353,19 @@ class Executive:
     def _retract_failed(self, state, t, reason) -> ExecutiveState:
         """A failed handover wait: retract home first, then end the task with `reason`."""
         return self._enter(replace(state, failure=reason), "retract", t)
+
+    def _early_handover(self, state, a) -> str:
+        """The step to jump to when the handover happened during the reach, else ""."""
+        if state.step != "reach" or state.target.object is None:
+            return ""
+        obj = a.object(state.target.object)
+        if obj is None:
+            return ""
+        if state.task == GIVE and (obj.held_by or "").startswith(f"{state.target.human}/"):
+            return "open"
+        if state.task == RECEIVE and obj.d_go is not None and obj.d_go <= self.ex.d_go_held:
+            return "close"
+        return ""
 
     def _offering(self, target: Target, a: Assessment) -> bool:
         """The task's human is tracked and still holds out the task's hand."""

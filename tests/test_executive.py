@@ -98,7 +98,7 @@ def test_idle_to_pick_after_repeated_indication():
 def test_no_task_stays_idle_and_search_alone_does_nothing():
     d = Driver()
     d.step(statuses(st("search", 10, target=Target())), Assessment(), n=10)
-    assert d.state.task == IDLE and d.out.plan_request is None and d.out.alpha == 1.0
+    assert d.state.task == IDLE and d.out.plan_request is None and d.out.alpha == 0.0
 
 
 def placing(place_level=8):
@@ -190,6 +190,32 @@ def test_avoid_blind_stop_lets_give_back_off(sigma, alpha):
     avoid = BehaviorStatus("avoid", released=True, level=4, alpha=0.0, sigma=sigma)
     d.step({"give": st("give", 5, -1.0, BOB)[1], "avoid": avoid}, a)
     assert d.out.alpha == alpha
+
+
+def test_give_taken_during_the_reach_opens_at_once():
+    d, a = giving()
+    s = statuses(st("give", 5, 0.5, BOB))
+    d.step(s, a, d.ready(), RUNNING)
+    assert (d.state.step, d.out.alpha) == ("reach", 0.5)
+    taken = scene(held_by="bob/right", d_go=0.0, humans=(BOB_OFFERS,))
+    d.step(statuses(st("give", 5, 0.5, BOB, released=False)), taken, d.ready(), RUNNING)
+    # not aborted although GIVE is no longer released; the arm holds while the gripper opens
+    assert (d.state.task, d.state.step, d.out.grip, d.out.alpha) == (GIVE, "open", 0.0, 0.0)
+    d.step(s, taken, n=50)
+    assert d.state.step == "retract"
+    d.finish_motion(s, taken)
+    r = d.state.phases[-1]
+    assert (r.task, r.success, r.reason) == (GIVE, True, "done")
+
+
+def test_receive_object_between_fingers_during_the_reach_closes_at_once():
+    d = Driver()
+    s = statuses(st("receive", 4, 0.4, CUP))
+    d.step(s, scene(obj="cup", d_go=0.2, humans=(BOB_OFFERS,)), n=3)
+    d.step(s, scene(obj="cup", d_go=0.2, humans=(BOB_OFFERS,)), d.ready(), RUNNING)
+    assert d.state.step == "reach"
+    d.step(s, scene(obj="cup", d_go=0.02, humans=(BOB_OFFERS,)), d.ready(), RUNNING)
+    assert (d.state.step, d.out.grip, d.out.alpha) == ("close", 1.0, 0.0)
 
 
 def test_abort_when_dominant_no_longer_released():
