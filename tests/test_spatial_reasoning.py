@@ -1,5 +1,6 @@
 """SpatialReasoning: a scripted scene against independently computed values."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -10,10 +11,20 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import SpatialInertia
 from pydrake.systems.analysis import Simulator
 
-from attn_drake.costmaps.assess import PlaceTarget, SpatialReasoningParams
+from attn_drake import lwr
+from attn_drake.assessment import (
+    Assessment,
+    HandAssessment,
+    HumanAssessment,
+    ObjectAssessment,
+    space_of,
+)
+from attn_drake.costmaps.assess import PlaceTarget, Scene, SpatialReasoningParams, assess
+from attn_drake.costmaps.exact import visibility_cost
 from attn_drake.costmaps.maps import CostmapParams, load_costmaps
 from attn_drake.costmaps.reach import HumanReachParams
-from attn_drake.human import HumanState
+from attn_drake.geometry import segment_segment_distance
+from attn_drake.human import HumanModel, HumanState
 from attn_drake.systems.spatial_reasoning import SpatialReasoning
 
 BASE = np.array([0.0, 0.0, 0.75])
@@ -176,3 +187,166 @@ def test_params_validate():
     assert target.point() == pytest.approx([0.55, -0.40, 0.75 + 0.12 + 0.10])
     assert target.contains((0.6, -0.35, 0.80)) and not target.contains((0.6, -0.35, 0.95))
     assert not target.contains((0.75, -0.40, 0.80))  # outside the footprint
+
+
+def _reference(scene, t, q, humans, objects, held_by, grip, previous):
+    """The poster computed independently of `assess`'s fast paths: batched `lwr.fk`, the
+    broadcast segment distance over the capsules of the HumanGeometry shapes, array lookups."""
+    R, p_WB, maps, params = scene.R_WB, scene.p_WB, scene.costmaps, scene.params
+    chain = np.vstack([np.zeros(3), lwr.fk(q[None])[0][0]]) @ R.T + p_WB
+    tool, ends = chain[-1], chain[[0, 2, 4, 6, 8, 9]]
+    robot = (ends[:-1], ends[1:], np.array([0.07] * 4 + [0.05]))
+
+    def known(p):
+        if p is None or not np.all(np.isfinite(p)):
+            return None
+        ok = np.hypot(*(p[:2] - p_WB[:2])) <= params.workspace_radius
+        return (
+            tuple(map(float, p))
+            if ok and params.workspace_z[0] <= p[2] <= params.workspace_z[1]
+            else None
+        )
+
+    def body(h):
+        H, f = h.height, np.array([math.cos(h.yaw), math.sin(h.yaw), 0.0])
+        hip, foot = 0.05 * H * np.array([-f[1], f[0], 0.0]), h.feet[2] + 0.04 * H
+        segs = [(h.head, h.head, 0.062)]
+        segs += [(p, [p[0], p[1], foot], 0.035) for p in (h.pelvis + hip, h.pelvis - hip)]
+        if "left" in h.shoulders and "right" in h.shoulders:
+            segs.append((h.pelvis, (h.shoulders["left"] + h.shoulders["right"]) / 2, 0.075))
+        for side in ("left", "right"):
+            arm = [h.shoulders.get(side), h.elbows.get(side), h.wrists.get(side)]
+            segs += [
+                (a, b, r)
+                for a, b, r in zip(arm, arm[1:], (0.028, 0.022))
+                if b is not None and a is not None
+            ]
+            segs += [(h.hands[side], h.hands[side], 0.025)] if side in h.hands else []
+        segs = [s for s in segs if np.all(np.isfinite(s[0])) and np.all(np.isfinite(s[1]))]
+        return [np.array([s[k] for s in segs], float) for k in range(2)] + [
+            H * np.array([s[2] for s in segs])
+        ]
+
+    def human(h):
+        pelvis = known(h.pelvis) if h.tracked else None
+        if pelvis is None:
+            return HumanAssessment(name=h.name)
+        a, b, r = body(h)
+        d = segment_segment_distance(robot[0][:, None], robot[1][:, None], a[None], b[None])
+        eye, g = known(h.eye), h.gaze
+        f = np.array([math.cos(h.yaw), math.sin(h.yaw)])
+        hands = []
+        for side in ("left", "right"):
+            p = known(h.hands.get(side))
+            if p is None:
+                hands.append(HandAssessment(name=side))
+                continue
+            rel = np.subtract(p, pelvis)
+            local = [f @ rel[:2], f[0] * rel[1] - f[1] * rel[0], rel[2]]
+            sh = known(h.shoulders.get(side))
+            out = sh is not None and f @ np.subtract(p, sh)[:2] > params.offer_reach
+            hands.append(HandAssessment(
+                name=side, position=p, c_dist_rt=float(np.linalg.norm(tool - p)),
+                c_reach_ht=float(maps.human_reach_cost(np.array([local]), side, h.height)[0]),
+                speed=float(np.linalg.norm(h.hand_velocities[side])),
+                holding=holders.get(f"{h.name}/{side}"), offering=bool(out and p[2] > pelvis[2]),
+            ))  # fmt: skip
+        dist = float(np.hypot(pelvis[0] - p_WB[0], pelvis[1] - p_WB[1]))
+        return HumanAssessment(
+            name=h.name, tracked=True, c_dist_rp=dist, space=space_of(dist), hands=tuple(hands),
+            c_dist_hr=max(0.0, float(np.min(d - robot[2][:, None] - r[None]))) if len(r) else None,
+            c_visib_hr=None if eye is None else float(visibility_cost(tool, eye, g)),
+        )  # fmt: skip
+
+    holders = {v: k for k, v in held_by.items() if v is not None}
+    target = scene.target.point()
+    pts = np.array(list(objects.values()) + [target])
+    reach = maps.robot_reach.lookup((pts - p_WB) @ R)
+    objs = []
+    for (name, p), c in zip(objects.items(), reach):
+        old = previous.object(name) if previous is not None else None
+        v = (np.subtract(p, old.position) / (t - previous.time)) if old else np.zeros(3)
+        objs.append(ObjectAssessment(
+            name=name, position=tuple(map(float, p)), velocity=tuple(map(float, v)),
+            d_go=float(np.linalg.norm(tool - p)), c_reach_ro=float(c), held_by=held_by.get(name),
+            placed=scene.target.contains(p),
+        ))  # fmt: skip
+    holding = next((n for n in objects if held_by.get(n) == "robot"), None)
+    return Assessment(
+        time=t, humans=tuple(human(h) for h in humans), objects=tuple(objs), holding=holding,
+        gripper_closed=holding is not None if grip is None else grip > 0.5,
+        d_gt=float(np.linalg.norm(tool - target)), c_reach_rt=float(reach[-1]),
+        tool_position=tuple(map(float, tool)),
+    )  # fmt: skip
+
+
+def _same(x, y, path="assessment"):
+    """Equal values: floats to 1e-9, everything else exactly, recursing into dataclasses."""
+    if dataclasses.is_dataclass(x):
+        assert type(x) is type(y), path
+        for f in dataclasses.fields(x):
+            _same(getattr(x, f.name), getattr(y, f.name), f"{path}.{f.name}")
+    elif isinstance(x, tuple):
+        assert isinstance(y, tuple) and len(x) == len(y), path
+        for i, (a, b) in enumerate(zip(x, y)):
+            _same(a, b, f"{path}[{i}]")
+    elif isinstance(x, float) and not isinstance(y, bool):
+        assert isinstance(y, float) and abs(x - y) <= 1e-9, f"{path}: {x} != {y}"
+    else:
+        assert x == y and type(x) is type(y), f"{path}: {x!r} != {y!r}"
+
+
+def _random_human(rng, model, name):
+    pelvis = np.array([rng.uniform(0.3, 3.0), rng.uniform(-1.5, 1.5), 0.95])
+    targets = {
+        s: rng.uniform([0.3, -0.6, 0.7], [1.6, 0.6, 1.6])
+        for s in ("left", "right")
+        if rng.random() < 0.7
+    }
+    h = model.state(
+        name, pelvis, yaw=rng.uniform(-np.pi, np.pi), head_yaw=rng.uniform(-1, 1),
+        head_pitch=rng.uniform(-0.5, 0.5), hand_targets=targets,
+        hand_velocities={"left": rng.normal(size=3), "right": rng.normal(size=3)},
+    )  # fmt: skip
+    k = rng.integers(8)
+    if k == 0:
+        return dataclasses.replace(h, tracked=False)
+    if k == 1:
+        return dataclasses.replace(h, pelvis=np.array([9.0, 0.0, 0.95]))  # out of the workspace
+    if k == 2:
+        return dataclasses.replace(h, hands={"left": np.full(3, np.nan), "right": h.hands["right"]})
+    if k == 3:
+        return dataclasses.replace(
+            h, eye=np.array([np.nan, 0.0, 1.6]), elbows={"right": h.elbows["right"]}
+        )
+    return h
+
+
+def test_assess_equals_reference_on_random_scenes(maps):
+    """`assess` (plain-float chain, one-product capsule distance, per-human memo) equals the
+    reference computation, also when a human's input object is reused across cycles."""
+    rng, model = np.random.default_rng(7), HumanModel()
+    for _ in range(40):
+        yaw = rng.uniform(-0.5, 0.5)
+        R = np.array(
+            [[math.cos(yaw), -math.sin(yaw), 0], [math.sin(yaw), math.cos(yaw), 0], [0, 0, 1]]
+        )
+        scene = Scene(
+            maps, R, BASE + rng.uniform(-0.1, 0.1, 3), PlaceTarget(), SpatialReasoningParams()
+        )
+        humans = [_random_human(rng, model, n) for n in ("alice", "bob")]
+        previous, t = None, 0.0
+        for cycle in range(4):
+            t += 0.01
+            if cycle != 2:  # cycle 2: same humans and arm, the holders change
+                q = rng.uniform(-lwr.POSITION_LIMITS, lwr.POSITION_LIMITS)
+            objects = {n: rng.uniform([0.3, -0.6, 0.7], [1.0, 0.6, 0.9]) for n in ("box", "cup")}
+            held = {
+                "box": str(rng.choice(["robot", "alice/right", "bob/left", "none"])),
+                "cup": None,
+            }
+            held = {k: (None if v == "none" else v) for k, v in held.items()}
+            grip = None if cycle % 2 else float(rng.integers(2))
+            a = assess(scene, t, q, humans, objects, held, grip, previous)
+            _same(a, _reference(scene, t, q, humans, objects, held, grip, previous))
+            previous = a
