@@ -38,10 +38,12 @@ give:
   beta: 0.8
   gamma: 0.5      # ours
   d_max: 1.5      # ours: robot reach + human arm reach
+  still_speed: 0.1  # ours, m/s: first released only once the offered hand is still
 receive:
   beta: 0.75
   gamma: 0.5      # ours
   d_max: 1.5      # ours: robot reach + human arm reach
+  still_speed: 0.1  # ours, m/s: first released only once the offered hand is still
 executive:
   k_new_old: 3
   repeat_cycles: 3          # ours

@@ -24,6 +24,10 @@ Readings of the paper (decisions):
   object with c_reach_ht < K_r, visible.
 - GIVE/RECEIVE need visibility to be released, but once released for a target they stay
   released while it looks away, so eq. (18)'s alpha = -1 (move backwards) can act.
+  They also need the offered hand to be still (speed <= `still_speed`; unknown speed counts
+  as still) before they are first released: the planner plans the handover to the hand's
+  (and the held object's) pose at the request, so a hand still on its way out would be
+  reached where it no longer is. Once released they stay released while the hand moves.
 - AVOID's eq. (13) stop uses sigma[1] < 0.1 m as printed (pelvis distance) or not visible.
   Our addition (ISO/TS 15066 speed-and-separation monitoring: a protective stop when the
   separation falls below the protective distance): alpha_avoid = 0 also while
@@ -333,6 +337,12 @@ class _Handover(_Behavior):
     def _visible(self, sigma) -> bool:
         return sigma[1] is not None and sigma[1] < self.params.k_visibility
 
+    def _engage(self, a, sigma, target) -> bool:
+        """First release: the human sees the robot and the offered hand is still."""
+        hand = a.human(target.human).hand(target.hand)
+        still = hand.speed is None or hand.speed <= self._hp().still_speed
+        return self._visible(sigma) and still
+
     def alpha(self, sigma, level, stopped=False):
         return level / self.p_max if self._visible(sigma) else -1.0
 
@@ -352,7 +362,7 @@ class Give(_Handover):
 
     def releaser(self, a, sigma, target, was_released):
         has_object = a.holding is not None or pickable(a, self.params) is not None
-        return has_object and (was_released or self._visible(sigma))
+        return has_object and (was_released or self._engage(a, sigma, target))
 
 
 class Receive(_Handover):
@@ -368,7 +378,7 @@ class Receive(_Handover):
         return hand.holding
 
     def releaser(self, a, sigma, target, was_released):
-        return was_released or self._visible(sigma)
+        return was_released or self._engage(a, sigma, target)
 
 
 _CLASSES = {c.name: c for c in (Search, Track, Avoid, Pick, Place, Give, Receive)}

@@ -64,6 +64,7 @@ class HandoverParams:
     beta: float = 0.8  # weight of the distance term f^1
     gamma: float = 0.5  # 1/max hand speed, per m/s
     d_max: float = 1.5
+    still_speed: float = 0.1  # ours: first release only once the offered hand is this still
 
 
 @dataclass
@@ -130,6 +131,8 @@ class AttentionParams:
             "avoid.stop_distance": self.avoid.stop_distance,
             "give.gamma": self.give.gamma,
             "receive.gamma": self.receive.gamma,
+            "give.still_speed": self.give.still_speed,
+            "receive.still_speed": self.receive.still_speed,
             "pick.d_release": self.pick.d_release,
             "place.d_release": self.place.d_release,
             "executive.k_new_old": self.executive.k_new_old,

@@ -1,5 +1,7 @@
 """The seven behaviours against values worked out by hand with Table 1."""
 
+from dataclasses import replace
+
 import pytest
 
 from attn_drake.assessment import Assessment, HandAssessment, HumanAssessment, ObjectAssessment
@@ -201,6 +203,24 @@ def test_give_period_velocity_and_looking_away():
     assert all(f.released for f in fired)
     assert fired[0].target == Target(human="bob", hand="right", object="tape_box")
     assert fired[0].sigma == (1.8, 0.2, 0.35, 0.3, 0.0)
+
+
+def moving(speed):
+    return HandAssessment(name="right", c_dist_rt=0.35, c_reach_ht=0.3, offering=True, speed=speed)
+
+
+def test_handover_first_release_waits_for_a_still_hand():
+    # a hand at 0.5 m/s (> still_speed 0.1) is on its way out: not released; at 0.05 it is.
+    # Once released, the hand may move again and the behaviour stays released.
+    scenes = [give_scene(hands=(moving(0.5),))] * 4 + [give_scene(hands=(moving(0.05),))] * 4
+    scenes += [give_scene(hands=(moving(0.5),))] * 4
+    fired = run("give", scenes, clock=FixedPeriod(4))
+    assert [f.released for f in fired] == [False, True, True]
+    bottle = offering(holding="bottle")
+    held = Assessment(humans=(human(1.2, 0.5, hands=(replace(bottle, speed=0.3),)),))
+    assert not first("receive", held).released
+    held = Assessment(humans=(human(1.2, 0.5, hands=(replace(bottle, speed=0.1),)),))
+    assert first("receive", held).released
 
 
 def test_give_releaser():
