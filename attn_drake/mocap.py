@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 import attn_drake.models
-from attn_drake.human import INTENT_NONE, INTENT_OFFER, INTENT_TAKE, SIDES, HumanState
+from attn_drake.human import INTENT_NONE, INTENT_OFFER, INTENT_TAKE, HumanState
 
 PERSONS = ("giver", "taker")
 SEGMENTS = ("hip", "head", "LUArm", "LFArm", "LHand", "RUArm", "RFArm", "RHand")
@@ -77,12 +77,13 @@ def facing(q: np.ndarray) -> np.ndarray:
     return rotate(q, np.array([0.0, -1.0, 0.0]))
 
 
-# Columns of the replay table: points of every segment, velocities of these, gaze, yaw.
+# Rows of 3 columns of the replay table: points of every segment, velocities of these, gaze,
+# and (yaw, 0, 0).
 _VELOCITY_SEGMENTS = ("hip", "LHand", "RHand")
-_COL = {seg: 3 * i for i, seg in enumerate(SEGMENTS)}
-_VEL = {seg: 3 * (len(SEGMENTS) + i) for i, seg in enumerate(_VELOCITY_SEGMENTS)}
-_GAZE = 3 * (len(SEGMENTS) + len(_VELOCITY_SEGMENTS))
-_YAW = _GAZE + 3
+_ROW = {seg: i for i, seg in enumerate(SEGMENTS)}
+_VEL = {seg: len(SEGMENTS) + i for i, seg in enumerate(_VELOCITY_SEGMENTS)}
+_GAZE = len(SEGMENTS) + len(_VELOCITY_SEGMENTS)
+_YAW = _GAZE + 1
 
 
 class MocapReplay:
@@ -124,7 +125,9 @@ class MocapReplay:
         self.yaw = np.unwrap(np.arctan2(hip_facing[:, 1], hip_facing[:, 0]))
         columns = [self.points[seg] for seg in SEGMENTS]
         columns += [self.velocities[seg] for seg in _VELOCITY_SEGMENTS]
-        self._table = np.hstack([*columns, self.gaze, self.yaw[:, None]])
+        yaw = np.zeros((len(self.yaw), 3))
+        yaw[:, 0] = self.yaw
+        self._table = np.hstack([*columns, self.gaze, yaw])
         self._times = self.times.tolist()
         self._role = INTENT_OFFER if track.person == "giver" else INTENT_TAKE
 
@@ -145,34 +148,29 @@ class MocapReplay:
         """The replayed human at simulation time t."""
         tr = self.recording_time(t)
         held = not self.loop and tr >= self.duration
-        row = self._row(tr)
-        r = row.tolist()
-
-        def point(seg: str) -> np.ndarray:
-            return row[_COL[seg] : _COL[seg] + 3]
-
-        def velocity(seg: str) -> np.ndarray:
-            return np.zeros(3) if held else row[_VEL[seg] : _VEL[seg] + 3]
-
-        yaw = r[_YAW]
-        hip, hand = _COL["hip"], _COL["RHand"]
-        reach = (r[hand] - r[hip]) * math.cos(yaw) + (r[hand + 1] - r[hip + 1]) * math.sin(yaw)
-        gaze = row[_GAZE : _GAZE + 3]
-        hands = {side: point(SIDE_PREFIX[side] + "Hand") for side in SIDES}
+        p = list(self._row(tr).reshape(-1, 3))  # views, one per point
+        hip, hand, yaw = p[_ROW["hip"]].tolist(), p[_ROW["RHand"]].tolist(), float(p[_YAW][0])
+        reach = (hand[0] - hip[0]) * math.cos(yaw) + (hand[1] - hip[1]) * math.sin(yaw)
+        gx, gy, gz = p[_GAZE].tolist()
+        zero = np.zeros(3)  # the velocities of a held last frame
+        hands = {"left": p[_ROW["LHand"]], "right": p[_ROW["RHand"]]}
         return HumanState(
             name=name,
-            pelvis=point("hip"),
+            pelvis=p[_ROW["hip"]],
             yaw=(yaw + math.pi) % (2 * math.pi) - math.pi,
-            velocity=velocity("hip"),
-            head=point("head"),
-            eye=point("head"),
-            gaze=gaze / math.sqrt(sum(g * g for g in r[_GAZE : _GAZE + 3])),
-            feet=np.array([r[hip], r[hip + 1], 0.0]),
-            shoulders={side: point(SIDE_PREFIX[side] + "UArm") for side in SIDES},
-            elbows={side: point(SIDE_PREFIX[side] + "FArm") for side in SIDES},
+            velocity=zero if held else p[_VEL["hip"]],
+            head=p[_ROW["head"]],
+            eye=p[_ROW["head"]],
+            gaze=p[_GAZE] / math.sqrt(gx * gx + gy * gy + gz * gz),
+            feet=np.array((hip[0], hip[1], 0.0)),
+            shoulders={"left": p[_ROW["LUArm"]], "right": p[_ROW["RUArm"]]},
+            elbows={"left": p[_ROW["LFArm"]], "right": p[_ROW["RFArm"]]},
             wrists=dict(hands),
             hands=hands,
-            hand_velocities={side: velocity(SIDE_PREFIX[side] + "Hand") for side in SIDES},
+            hand_velocities={
+                "left": zero if held else p[_VEL["LHand"]],
+                "right": zero if held else p[_VEL["RHand"]],
+            },
             intents={
                 "left": INTENT_NONE,
                 "right": self._role if reach > HOLD_OUT_DISTANCE else INTENT_NONE,
