@@ -1,21 +1,21 @@
 description: "The recorded KTH taker (motion capture) receives the tape box from the robot"
-duration: 60.0
+duration: 90.0
 station:
   objects:
   - {name: tape_box, model: tape_box.sdf, xyz: [0.60, 0.10, 0.80]}
 humans:
 - name: taker
-  # The recorded taker already faces -x: placed (no rotation) with the hip at (1.28, 0.04),
-  # across the table. Recording 2.0 s on at 1/20 speed: the right hand rises from sim 0 s, is
-  # held out ("take", and offering to the robot's eyes) from 10 s to 37 s, and still at
-  # (0.79-0.81, 0.02-0.06, 1.09-1.11) from 15 s to 30 s, while the robot picks (~13 s) and
-  # brings the box; it withdraws from 37 s ("take" ends at 40 s).
+  # The recorded taker already faces -x: placed unrotated with the hip at (1.28, 0.04), across
+  # the table. Replayed from recording time 2.25 s at 1/40 speed: the right hand is held out
+  # from sim 9 s to 65 s (intent "take" 6-72 s, "offering" to the robot's eyes 9-65 s), still
+  # at (0.79-0.81, 0.02-0.06, 1.09-1.11) from 20 s to 50 s, in front of the robot's shoulder
+  # and within its reach, while the robot picks the box (13-21 s) and brings it.
   driver: !MocapDriver
     person: taker
     xyz: [0.6, 0.16, 0.0]
     yaw: 0.0
-    start_s: 2.0
-    time_scale: 0.05
+    start_s: 2.25
+    time_scale: 0.025
 criteria:
   in_hand: {tape_box: taker/right}
   phases: [PICK, GIVE]
