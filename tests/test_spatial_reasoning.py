@@ -340,13 +340,17 @@ def test_assess_equals_reference_on_random_scenes(maps):
             t += 0.01
             if cycle != 2:  # cycle 2: same humans and arm, the holders change
                 q = rng.uniform(-lwr.POSITION_LIMITS, lwr.POSITION_LIMITS)
-            objects = {n: rng.uniform([0.3, -0.6, 0.7], [1.0, 0.6, 0.9]) for n in ("box", "cup")}
+            if cycle == 3:  # equal humans, new objects (as a still human's driver sends)
+                humans = [dataclasses.replace(h) for h in humans]
+            if cycle < 2:  # then the objects stay put
+                objects = {n: rng.uniform([0.3, -0.6, 0.7], [1, 0.6, 0.9]) for n in ("box", "cup")}
             held = {
                 "box": str(rng.choice(["robot", "alice/right", "bob/left", "none"])),
                 "cup": None,
             }
             held = {k: (None if v == "none" else v) for k, v in held.items()}
             grip = None if cycle % 2 else float(rng.integers(2))
+            objects = {n: p.copy() for n, p in objects.items()}
             a = assess(scene, t, q, humans, objects, held, grip, previous)
             _same(a, _reference(scene, t, q, humans, objects, held, grip, previous))
             previous = a

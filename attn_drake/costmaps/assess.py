@@ -106,8 +106,8 @@ class Scene:
     """Everything `assess` needs that does not change: maps, frames, names, parameters.
 
     It also keeps, per human name, the last human-only part of the assessment and the last
-    `HumanAssessment` with the inputs they were computed from (held by reference, compared by
-    identity): a memo of pure functions, so results never depend on call order.
+    `HumanAssessment` with the inputs they were computed from (`_posture`, robot chain,
+    holders): a memo of pure functions, so results never depend on call order.
     """
 
     costmaps: Costmaps
@@ -220,12 +220,32 @@ def _body(scene: Scene, h: HumanState, pelvis: tuple) -> _Body:
     return _Body(c_dist_rp, human_terms(h), _gaze(scene, h), tuple(hands))
 
 
+_POINTS = ("pelvis", "head", "eye", "gaze", "feet")
+_SIDE_POINTS = ("hands", "shoulders", "elbows", "wrists", "hand_velocities")
+
+
+def _posture(h: HumanState) -> list:
+    """Every field the human-only part of the assessment reads, as comparable lists (a still
+    human's driver makes a new, equal state every cycle; a NaN never compares equal)."""
+    key = [h.tracked, h.yaw, h.height]
+    for name in _POINTS:
+        key.append(_plain(getattr(h, name)))
+    for name in _SIDE_POINTS:
+        key.append([(side, _plain(p)) for side, p in getattr(h, name).items()])
+    return key
+
+
+def _plain(p):
+    return p.tolist() if isinstance(p, np.ndarray) else p
+
+
 def assess_human(scene: Scene, h: HumanState, chain: list, robot, holders: dict) -> HumanAssessment:
     """One human's entry of the poster (chain: `lwr_chain_points` in the world, the tool last;
     robot: a callable giving the robot's `PairTerms`; holders: holder -> object)."""
     memo = scene._memo.get(h.name)
     holding = tuple(holders.get(f"{h.name}/{side}") for side in SIDES)
-    if memo is not None and memo[0] is h:
+    posture = _posture(h)
+    if memo is not None and memo[0] == posture:
         if memo[2] == chain and memo[3] == holding:
             return memo[4]
         body = memo[1]
@@ -260,7 +280,7 @@ def assess_human(scene: Scene, h: HumanState, chain: list, robot, holders: dict)
             space=space_of(body.c_dist_rp),
             hands=hands,
         )
-    scene._memo[h.name] = (h, body, chain, holding, value)
+    scene._memo[h.name] = (posture, body, chain, holding, value)
     return value
 
 
@@ -293,21 +313,29 @@ def assess(
     objs = []
     for name, position in objects.items():
         p = _tuple(position.tolist() if isinstance(position, np.ndarray) else position)
-        old = before.get(name)
-        if old is not None and old.position is not None:
-            q0 = old.position
-            vel = ((p[0] - q0[0]) / dt, (p[1] - q0[1]) / dt, (p[2] - q0[2]) / dt)
-        else:
+        old, d_go, held = before.get(name), math.dist(tool, p), held_by.get(name)
+        if old is not None and old.position == p:  # still: reuse what depends on p alone
             vel = (0.0, 0.0, 0.0)
+            if old.velocity == vel and old.d_go == d_go and old.held_by == held:
+                objs.append(old)
+                continue
+            reach, placed = old.c_reach_ro, old.placed
+        else:
+            reach, placed = scene.robot_reach(p), scene.target.contains(p)
+            if old is not None and old.position is not None:
+                q0 = old.position
+                vel = ((p[0] - q0[0]) / dt, (p[1] - q0[1]) / dt, (p[2] - q0[2]) / dt)
+            else:
+                vel = (0.0, 0.0, 0.0)
         objs.append(
             ObjectAssessment(
                 name=name,
                 position=p,
                 velocity=vel,
-                d_go=math.dist(tool, p),
-                c_reach_ro=scene.robot_reach(p),
-                held_by=held_by.get(name),
-                placed=scene.target.contains(p),
+                d_go=d_go,
+                c_reach_ro=reach,
+                held_by=held,
+                placed=placed,
             )
         )
     holding = next((n for n in objects if held_by.get(n) == ROBOT), None)
