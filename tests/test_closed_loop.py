@@ -9,9 +9,7 @@ from attn_drake.sims.scenario import Criteria, list_scenarios, load_scenario
 
 # Scenarios whose criteria are not met yet, with the reason (kept honest in the README).
 KNOWN_FAILING: dict[str, str] = {
-    "pick_give": "the scripted human does not reach for the presented object",
-    "two_humans": "as pick_give",
-    "mocap_handover": "as pick_give",
+    "mocap_handover": "the scripted human does not reach for the presented object",
     "receive_place": "RECEIVE reaches a transfer point, not the object in the hand",
     "handover_demo": "GIVE and RECEIVE as above",
 }
