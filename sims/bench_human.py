@@ -18,7 +18,7 @@ from dataclasses import replace
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
+from pydrake.geometry import SceneGraph
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
@@ -67,9 +67,9 @@ def _cpu_per_cycle(system_or_diagram, n: int, t_start: float = 0.0) -> float:
 
 
 def _human(config: HumanConfig):
+    """Driver, tracker and geometry (`add_human`) with a bare SceneGraph (no plant)."""
     builder = DiagramBuilder()
-    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
-    plant.Finalize()
+    scene_graph = builder.AddSystem(SceneGraph())
     human = add_human(builder, scene_graph, config, random_seed=1)
     return builder.Build(), human
 
