@@ -80,39 +80,53 @@ class Capsules:
 class PairTerms(NamedTuple):
     """One capsule set's share of the all-pairs distance (`pair_terms`, `terms_distance`).
 
-    `M`: as the first set of a pair (side 0, (2N, 5)) rows [a, |a|^2, 1] and [d, 2 d.a, 0]
-    (d = b - a); as the second (side 1, (5, 2N)) columns [-2a, 1, |a|^2] and [2d, 0, -2 d.a].
-    `sq`, `sq2`, `sq4`: |d|^2 floored at 1e-12, times 1, 2, 4; `r` the radii; all (N, 1) for
-    side 0, (1, N) for side 1."""
+    With d = b - a: `M`, as the first set of a pair (side 0, (2N, 5)), rows [-2a, |a|^2, 1]
+    and [-2d, 2 d.a, 0]; as the second (side 1, (5, 2N)), columns [a, 1, |a|^2] and
+    [d, 0, 2 d.a]. `sq`: |d|^2 floored at 1e-12; `msq2`: -2 sq; `sq4`: 4 sq; `r`: the radii;
+    all (N, 1) for side 0, (1, N) for side 1."""
 
     M: np.ndarray
     sq: np.ndarray
-    sq2: np.ndarray
+    msq2: np.ndarray
     sq4: np.ndarray
     r: np.ndarray
 
 
-def pair_terms(a, b, r, side: int) -> PairTerms:
-    """The `PairTerms` of segments a-b (N, 3), radii r (N,), as the first (0) or second (1) set."""
+def pair_terms(a, b, r, side: int) -> PairTerms | None:
+    """The `PairTerms` of segments a-b (N, 3), radii r (N,), as the first (0) or second (1)
+    set; None if a segment end is not finite."""
     a, b = np.asarray(a, dtype=float).tolist(), np.asarray(b, dtype=float).tolist()
-    return _terms(a, b, np.asarray(r, dtype=float).tolist(), side)
+    return _terms(list(zip(np.asarray(r, dtype=float).tolist(), a, b)), side)
 
 
-def _terms(a: list, b: list, r: list, side: int) -> PairTerms:
-    """`pair_terms` from ends and radii as lists of floats: plain float math, one array built."""
-    n = len(r)
-    m0, m1, sq = [], [], []
-    for (ax, ay, az), (bx, by, bz) in zip(a, b):
+def _terms(segs: list, side: int) -> PairTerms | None:
+    """`pair_terms` of (radius, a, b) float triples (a is b: a sphere) in plain float math,
+    one array built; None if an end is not finite (or a square overflows)."""
+    m0, m1, sq, total = [], [], [], 0.0
+    for _, a, b in segs:
+        ax, ay, az = a
+        aa = ax * ax + ay * ay + az * az
+        if b is a:  # a sphere: d = 0
+            m0 += (-2.0 * ax, -2.0 * ay, -2.0 * az, aa, 1.0) if side == 0 else (ax, ay, az, 1.0, aa)
+            m1 += _ZERO5
+            sq.append(1e-12)
+            total += aa
+            continue
+        bx, by, bz = b
         dx, dy, dz = bx - ax, by - ay, bz - az
-        aa, da = ax * ax + ay * ay + az * az, dx * ax + dy * ay + dz * az
+        da, dd = dx * ax + dy * ay + dz * az, dx * dx + dy * dy + dz * dz
+        total += aa + dd
         if side == 0:
-            m0 += (ax, ay, az, aa, 1.0)
-            m1 += (dx, dy, dz, 2.0 * da, 0.0)
+            m0 += (-2.0 * ax, -2.0 * ay, -2.0 * az, aa, 1.0)
+            m1 += (-2.0 * dx, -2.0 * dy, -2.0 * dz, 2.0 * da, 0.0)
         else:
-            m0 += (-2.0 * ax, -2.0 * ay, -2.0 * az, 1.0, aa)
-            m1 += (2.0 * dx, 2.0 * dy, 2.0 * dz, 0.0, -2.0 * da)
-        sq.append(max(dx * dx + dy * dy + dz * dz, 1e-12))
-    flat = m0 + m1 + sq + [2.0 * v for v in sq] + [4.0 * v for v in sq] + list(r)
+            m0 += (ax, ay, az, 1.0, aa)
+            m1 += (dx, dy, dz, 0.0, 2.0 * da)
+        sq.append(dd if dd > 1e-12 else 1e-12)
+    if not math.isfinite(total):
+        return None
+    n = len(sq)
+    flat = m0 + m1 + sq + [-2.0 * v for v in sq] + [4.0 * v for v in sq] + [s[0] for s in segs]
     buf = np.fromiter(flat, float, 14 * n)
     M = buf[: 10 * n].reshape(2 * n, 5)
     q = buf[10 * n :].reshape(4, n, 1) if side == 0 else buf[10 * n :].reshape(4, 1, n)
@@ -124,25 +138,26 @@ def terms_distance(x: PairTerms, y: PairTerms) -> float:
 
     All pairs at once, Ericson's clamped closest-point parameters (Real-Time Collision
     Detection 5.1.9, as `segment_segment_distance`). One product x.M @ y.M gives every
-    needed dot product already combined, scaled by 2: |r|^2, F = 2 d2.r, C = 2 d1.r and
-    B = 2 d1.d2 (r = a0 - b0); the squared distance is expanded in them. About 30 numpy calls
-    whatever the number of capsules (the per-cycle c_dist(h, r)).
+    needed dot product already combined: |r|^2, nF = -2 d2.r, C = 2 d1.r and nB = -2 d1.d2
+    (r = a0 - b0); the squared distance is expanded in them. About 30 numpy calls whatever
+    the number of capsules (the per-cycle c_dist(h, r)).
     """
     n, m = x.sq.shape[0], y.sq.shape[1]
     G = x.M @ y.M
-    rr, F, C, B = G[:n, :m], G[:n, m:], G[n:, :m], G[n:, m:]
-    mx, mn = np.maximum, np.minimum
-    s = mn(mx((B * F - C * y.sq2) / mx(x.sq4 * y.sq - B * B, 4e-12), 0.0), 1.0)
-    t = mn(mx((B * s + F) / y.sq2, 0.0), 1.0)
-    tB = t * B
-    s = mn(mx((tB - C) / x.sq2, 0.0), 1.0)  # re-solved for the clamped t (no-op if inside)
-    d2 = rr + s * (s * x.sq + C - tB) + t * (t * y.sq - F)
-    return float((np.sqrt(mx(d2, 0.0)) - (x.r + y.r)).min())
+    rr, nF, C, nB = G[:n, :m], G[:n, m:], G[n:, :m], G[n:, m:]
+    s = ((nB * nF + C * y.msq2) / np.maximum(x.sq4 * y.sq - nB * nB, 4e-12)).clip(0.0, 1.0)
+    t = ((nB * s + nF) / y.msq2).clip(0.0, 1.0)
+    tnB = t * nB
+    s = ((tnB + C) / x.msq2).clip(0.0, 1.0)  # re-solved for the clamped t (no-op if inside)
+    d2 = rr + s * (s * x.sq + C + tnB) + t * (t * y.sq + nF)
+    return float((np.sqrt(np.maximum(d2, 0.0)) - (x.r + y.r)).min())
 
 
 def capsule_distance(x: Capsules, y: Capsules) -> float:
-    """Minimal surface distance between two capsule sets (negative when they overlap)."""
-    return terms_distance(pair_terms(x.a, x.b, x.r, 0), pair_terms(y.a, y.b, y.r, 1))
+    """Minimal surface distance between two capsule sets (negative when they overlap; NaN if
+    an end is not finite)."""
+    tx, ty = pair_terms(x.a, x.b, x.r, 0), pair_terms(y.a, y.b, y.r, 1)
+    return math.nan if tx is None or ty is None else terms_distance(tx, ty)
 
 
 def lwr_chain(q) -> np.ndarray:
@@ -200,10 +215,10 @@ def robot_capsules(chain_W: np.ndarray) -> Capsules:
     return Capsules(ends[:-1], ends[1:], np.array(_ROBOT_RADII))
 
 
-def robot_terms(chain_W: list[tuple[float, float, float]]) -> PairTerms:
+def robot_terms(chain_W: list[tuple[float, float, float]]) -> PairTerms | None:
     """The first-set `PairTerms` of `robot_capsules`, from `lwr_chain_points` (world)."""
     ends = [chain_W[i] for i in (0, 2, 4, 6, 8, 9)]
-    return _terms(ends[:-1], ends[1:], _ROBOT_RADII, 0)
+    return _terms(list(zip(_ROBOT_RADII, ends[:-1], ends[1:])), 0)
 
 
 def human_capsules(h: HumanState) -> Capsules:
@@ -214,48 +229,48 @@ def human_capsules(h: HumanState) -> Capsules:
     0.04 H above the feet, upper arms, forearms (elbow to wrist), spheres at the head and hands,
     radii `HUMAN_RADIUS_FRACTIONS` of the height.
     """
-    a, b, r = _human_segments(h)
-    return Capsules(np.array(a).reshape(-1, 3), np.array(b).reshape(-1, 3), np.array(r))
+    segs = [x for x in _human_segments(h) if _finite(x[1], x[2])]
+    a, b = (np.array([x[k] for x in segs], dtype=float).reshape(-1, 3) for k in (1, 2))
+    return Capsules(a, b, np.array([x[0] for x in segs]))
 
 
 def human_terms(h: HumanState) -> PairTerms | None:
     """The second-set `PairTerms` of `human_capsules(h)`; None if it has no capsule."""
-    a, b, r = _human_segments(h)
-    return _terms(a, b, r, 1) if r else None
+    segs = _human_segments(h)
+    terms = _terms(segs, 1)
+    if terms is None:  # some end is not finite: leave those segments out
+        segs = [x for x in segs if _finite(x[1], x[2])]
+        terms = _terms(segs, 1) if segs else None
+    return terms
 
 
-def _human_segments(h: HumanState) -> tuple[list, list, list]:
-    """Finite segment ends a, b and radii of `human_capsules`, as lists of plain floats."""
+def _human_segments(h: HumanState) -> list[tuple]:
+    """(radius, a, b) of every segment of `human_capsules` (unfiltered), plain floats; a
+    sphere has b is a."""
     H = h.height
     c, s = math.cos(h.yaw), math.sin(h.yaw)
     px, py, pz = _xyz(h.pelvis)
     hx, hy = -0.05 * H * s, 0.05 * H * c
     foot_z = _xyz(h.feet)[2] + 0.04 * H
     head = _xyz(h.head)
-    segs = [(_RADII["head"], head, head)]
+    segs = [(_RADII["head"] * H, head, head)]
     for x, y in ((px + hx, py + hy), (px - hx, py - hy)):  # left, right hip
-        segs.append((_RADII["leg"], (x, y, pz), (x, y, foot_z)))
+        segs.append((_RADII["leg"] * H, (x, y, pz), (x, y, foot_z)))
     shoulders = h.shoulders
     if "left" in shoulders and "right" in shoulders:
         (lx, ly, lz), (rx, ry, rz) = _xyz(shoulders["left"]), _xyz(shoulders["right"])
         neck = (0.5 * (lx + rx), 0.5 * (ly + ry), 0.5 * (lz + rz))
-        segs.append((_RADII["trunk"], (px, py, pz), neck))
+        segs.append((_RADII["trunk"] * H, (px, py, pz), neck))
     for side in SIDES:
         chain = [shoulders.get(side), h.elbows.get(side), h.wrists.get(side)]
         for kind, a, b in zip(("upper_arm", "forearm"), chain[:-1], chain[1:]):
             if a is not None and b is not None:
-                segs.append((_RADII[kind], _xyz(a), _xyz(b)))
+                segs.append((_RADII[kind] * H, _xyz(a), _xyz(b)))
         hand = h.hands.get(side)
         if hand is not None:
             hand = _xyz(hand)
-            segs.append((_RADII["hand"], hand, hand))
-    a_out, b_out, r_out = [], [], []
-    for r, a, b in segs:
-        if _finite(a, b):
-            a_out.append(a)
-            b_out.append(b)
-            r_out.append(r * H)
-    return a_out, b_out, r_out
+            segs.append((_RADII["hand"] * H, hand, hand))
+    return segs
 
 
 def _xyz(p) -> list[float]:
@@ -269,3 +284,4 @@ def _finite(a, b) -> bool:
 
 
 _RADII = HUMAN_RADIUS_FRACTIONS
+_ZERO5 = (0.0, 0.0, 0.0, 0.0, 0.0)

@@ -256,7 +256,10 @@ def assess_human(scene: Scene, h: HumanState, chain: list, robot, holders: dict)
         value = HumanAssessment(name=h.name, tracked=False)
     else:
         tool = chain[-1]
-        c_dist_hr = max(0.0, terms_distance(robot(), body.terms)) if body.terms else None
+        c_dist_hr = None
+        if body.terms is not None:  # a non-finite arm (no terms) gives max(0, NaN) = 0
+            arm = robot()
+            c_dist_hr = max(0.0, math.nan if arm is None else terms_distance(arm, body.terms))
         hands = tuple(
             HandAssessment(name=side)
             if len(hand) == 2
