@@ -9,8 +9,7 @@ from attn_drake.sims.scenario import Criteria, list_scenarios, load_scenario
 
 # Scenarios whose criteria are not met yet, with the reason (kept honest in the README).
 KNOWN_FAILING: dict[str, str] = {
-    "mocap_handover": "the scripted human does not reach for the presented object",
-    "receive_place": "RECEIVE reaches a transfer point, not the object in the hand",
+    "receive_place": "planner: 'no grasp of the object in the hand' for the bottle bob holds out",
     "handover_demo": "GIVE and RECEIVE as above",
 }
 

@@ -9,7 +9,7 @@ humans:
   driver: !ScriptedDriver
     start: [4.0, 0.5, 3.14159]
     actions:
-    - {kind: walk, target: [1.25, 0.0, 3.14159], speed: 1.0}
+    - {kind: walk, target: [1.15, 0.0, 3.14159], speed: 1.0}
     - {kind: look, toward: robot, duration: 0.5}
     - {kind: offer, side: right, duration: 1.0}
     - {kind: stand, duration: 40.0}
