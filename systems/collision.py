@@ -19,9 +19,14 @@ Decisions:
   over configurations; no SceneGraph round trip for a geometry that moves every cycle.
 - A handover hand (`set_humans(..., exempt=[(human, side)])`: its hand sphere and forearm) is
   exempt from `human_clearance`: the held object may enter it (that is the handover), and
-  the arm only must not touch it: the links up to the flange (0.07 m capsules), the palm and
-  the two finger pads (capsules bounding the boxes of models/gripper.sdf, fingers at
-  `finger_opening`) keep `hand_clearance` from it. The held object is not checked against it.
+  the arm only must not touch it: the links up to the flange (0.07 m capsules, the last
+  one's cap ending at the flange plane), the palm and the two finger pads (capsules
+  bounding the boxes of models/gripper.sdf, fingers at `finger_opening`) keep
+  `hand_clearance` from it. The held object is not checked against it.
+- A start in contact with an object a human holds (the hand brought it onto the gripper):
+  `allow_contacts` filters the robot-body/object-body pairs in contact at the start for the
+  rest of the request (the hand moves that object; the robot moves away from it or grasps
+  it), every other pair stays checked.
 - A held object's shapes are attached at the grasp pose the caller measures (the Planner
   takes it from the plant's body poses); `hold(..., margin)` shrinks them further when the
   object, pressed onto its support by the grasp, starts a lift in contact (planner's choice).
@@ -166,6 +171,7 @@ class PlanningScene:
         self.X_tool_held = RigidTransform()
         self.held_radius = 0.0
         self.base_q = plant.GetPositions(self.context)
+        self.allowed: list[tuple] = []  # (robot body, object body) pairs filtered
         self._build_ik_plant()
 
     def _build_ik_plant(self) -> None:
@@ -264,6 +270,7 @@ class PlanningScene:
             [np.broadcast_to(p_WB, (len(qs), 1, 3)), points[:, : lwr.FLANGE + 1] + p_WB], axis=1
         )
         tool = points[:, lwr.TOOL] + p_WB
+        chain[:, -1] -= ROBOT_LINK_RADIUS * R[:, :, 2]  # the last link's cap ends at the flange
         w = self.config.finger_opening + FINGER_PAD[0]
         ends = np.array(  # palm bar, left pad, right pad: (3, 2, 3) in the tool frame
             [[[0, -PALM[0], PALM[1]], [0, PALM[0], PALM[1]]]]
@@ -306,6 +313,23 @@ class PlanningScene:
         self.base_q = self.plant.GetPositions(self.context)
         self.held, self.X_tool_held = name, X_tool_object
         self.held_radius = 0.5 * float(np.linalg.norm(self.object_size(name)))
+
+    def allow_contacts(self, q: np.ndarray | None, names: Sequence[str] = ()) -> int:
+        """Filter the pairs (robot body, body of an object in `names`) in contact at arm
+        configuration `q`, after restoring those filtered before; returns how many."""
+        for pair in self.allowed:
+            self.checker.SetCollisionFilteredBetween(*pair, False)
+        self.allowed = []
+        if q is None or not names:
+            return 0
+        others = {self.objects[n].index() for n in names if n in self.objects and n != self.held}
+        res = self.checker.CalcRobotClearance(self.full_q(q), 0.01)
+        for i, j, d in zip(res.robot_indices(), res.other_indices(), res.distances()):
+            pair = (i, j)
+            if d < 0.0 and j in others and pair not in self.allowed:
+                self.checker.SetCollisionFilteredBetween(i, j, True)
+                self.allowed.append(pair)
+        return len(self.allowed)
 
     # --- queries ---------------------------------------------------------------------------
     def robot_capsules(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

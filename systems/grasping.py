@@ -24,13 +24,18 @@ robot's shoulder to the hand, tool z within the cone about that direction, with 
 `pregrasp_distance` back along it and the straight approach checked, so the object comes in
 from the robot's side. RECEIVE grasps the object in the hand with `choose_grasp(..., hand=)`:
 every grasp pays `hand_side_weight` · (max(0, −a·v) + |y·v|), a the approach (tool z), y the
-finger closing axis, v the unit vector from the object centre to the hand: grasps whose
-gripper and fingers come from the side away from the hand win.
+finger closing axis, v the unit vector from the grasp's tool point to the hand: grasps whose
+gripper and fingers come from the side away from the hand win. The Holder pulls an object a
+hand holds to the hand point, so the hand (a sphere of 0.025 H) sits at the object's centre:
+grasps at `hand_height_offsets` (above and below it) are added, and the arm's no-touch check
+against the hand (`PlanningScene.hand_clearance`) rejects those whose fingers meet it; of the
+others, those nearer the centre win (`centre_weight` per metre): they hold best and they are
+the ones the executive sees "between the fingers" (tool within d_go_held = 3 cm of the centre).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
@@ -67,6 +72,10 @@ class GraspConfig:
     handover_cone_deg: float = 30.0
     hand_offsets: list[float] = field(default_factory=lambda: [0.05, 0.04, 0.06, 0.03, 0.07])
     hand_side_weight: float = 1.0  # RECEIVE: grasps towards the holding hand pay this
+    hand_height_offsets: list[float] = field(  # RECEIVE, metres
+        default_factory=lambda: [0.025, -0.025, 0.06, -0.06]
+    )
+    centre_weight: float = 5.0  # RECEIVE: per metre of the tool from the object's centre
     place_clearance: float = 0.05  # object bottom above the target top, metres
     place_yaws_deg: list[float] = field(default_factory=lambda: [0.0, 90.0, 180.0, 270.0])
     ik_seeds: int = 2  # initial guesses per IK: q_ref, then the fixed seeds
@@ -206,15 +215,12 @@ class GoalSolver:
         and the collision checks run until one grasp passes them all."""
         scene, c = self.scene, self.config
         X_WO = scene.object_pose(name)
-        v = None
-        if hand is not None:
-            v = np.asarray(hand, dtype=float) - X_WO.translation()
-            v /= max(np.linalg.norm(v), 1e-9)
+        heights = c.height_offsets + (c.hand_height_offsets if hand is not None else [])
         toward = X_WO.translation() - scene.X_WB.translation()
         toward[2] = 0.0
         toward /= max(np.linalg.norm(toward), 1e-9)
         ranked = []
-        for grasp in grasp_list(scene.object_size(name), c):
+        for grasp in grasp_list(scene.object_size(name), replace(c, height_offsets=heights)):
             X_WT = X_WO @ grasp.X_O_tool
             approach = X_WT.rotation().col(2)
             if abs(approach[2]) < 0.5 and approach @ toward < np.cos(
@@ -227,9 +233,12 @@ class GoalSolver:
             q_pre = self.ik(X_WP, q_now)
             if q_pre is not None:
                 cost = grasp.preference + c.joint_weight * float(np.linalg.norm(q_pre - q_now))
-                if v is not None:
+                if hand is not None:
+                    v = np.asarray(hand, dtype=float) - X_WT.translation()
+                    v /= max(np.linalg.norm(v), 1e-9)
                     y = X_WT.rotation().col(1)
                     cost += c.hand_side_weight * (max(0.0, -approach @ v) + abs(y @ v))
+                    cost += c.centre_weight * float(np.linalg.norm(grasp.X_O_tool.translation()))
                 ranked.append((cost, grasp.name, X_WT, q_pre, grasp))
         for cost, _, X_WT, q_pre, grasp in sorted(ranked, key=lambda r: (r[0], r[1])):
             if not scene.is_free(q_pre):

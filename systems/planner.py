@@ -39,7 +39,9 @@ Decisions:
   "hand out of reach", naming the best transfer point (where the human should come); with
   nothing to give and nothing in the hand the robot goes to the transfer point as before.
 - Start in collision while holding (the object pressed into its support by the grasp): the
-  held shapes are shrunk by `HELD_MARGINS` in turn until the start is free.
+  held shapes are shrunk by `HELD_MARGINS` in turn until the start is free. Start in contact
+  with an object a human holds (`held_by`): those contacts are allowed for the request
+  (`PlanningScene.allow_contacts`).
 - Latency `instant`: the result is published at the next 10 ms cycle; `measured`: only once
   the wall time the planning took has elapsed in simulated time (PLANNING until then).
 """
@@ -56,6 +58,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from attn_drake import lwr
 from attn_drake.costmaps.exact import distance_cost, visibility_cost
+from attn_drake.holding import ROBOT
 from attn_drake.human import HumanState
 from attn_drake.immutable import Immutable
 from attn_drake.planning.cost import ConfigCost
@@ -433,8 +436,11 @@ class HumanAwarePlanner:
             if holding is not None and holding not in scene.objects:
                 raise PlanFailure(f"unknown held object {holding!r}")
             self._hold(holding, q_now)
+            scene.allow_contacts(None)
             if not scene.is_free(q_now):
-                raise PlanFailure("start in collision")
+                in_hands = [o for o, who in (held_by or {}).items() if who != ROBOT]
+                if not (scene.allow_contacts(q_now, in_hands) and scene.is_free(q_now)):
+                    raise PlanFailure("start in collision")
             problem = self.resolve(request, q_now, humans, held_by)
             seed = c.seed * 1_000_003 + request.request_id
             for attempt in range(c.attempts):

@@ -2,10 +2,12 @@
 
 import numpy as np
 import pytest
+from pydrake.math import RigidTransform
 
+from attn_drake.human import HumanModel
 from attn_drake.systems.collision import PlanningScene
 from attn_drake.systems.grasping import GoalSolver, GraspConfig, grasp_list
-from attn_drake.systems.station import ObstacleConfig, StationConfig
+from attn_drake.systems.station import ObjectConfig, ObstacleConfig, StationConfig
 
 Q0 = np.array(StationConfig().initial_q)
 TAPE_BOX = np.array([0.60, 0.10, 0.80])  # default centre
@@ -73,3 +75,30 @@ def test_unreachable_object_has_no_grasp():
 def test_grasp_config_validate_names_field():
     with pytest.raises(ValueError, match="pregrasp_distance"):
         GraspConfig(pregrasp_distance=0.0).validate()
+
+
+def test_grasp_of_a_bottle_in_a_hand_keeps_the_fingers_off_the_hand():
+    # The Holder pins a held object at the hand point: the hand sphere (r 0.025 x 1.75 =
+    # 0.04375) sits at the bottle's centre (bottle r 0.03, height 0.15). Side grasp from the
+    # robot, pads 0.045 + 0.006 to each side (r 0.0117): at the centre (dz 0) they are
+    # 0.051 - 0.0117 - 0.04375 = -0.0045 from the hand (touch); at dz 2.5 cm
+    # sqrt(0.025^2 + 0.051^2) - 0.0554 = +0.0013, at 3 cm +0.0037: the grasp leaves the centre
+    # by 2.5 cm or more, and the nearer to the centre the better (centre_weight).
+    model = HumanModel()
+    h = model.state("bob", [1.3, 0.05, model.standing_pelvis_height], yaw=np.pi,
+                    hand_targets={"right": np.array([0.8, 0.1, 1.15])})  # fmt: skip
+    hand = h.hands["right"]
+    scene = PlanningScene(StationConfig(objects=[ObjectConfig("bottle", "bottle.sdf")]))
+    scene.set_object_pose("bottle", RigidTransform(hand))
+    scene.set_humans([h], exempt=[("bob", "right")])
+    choice = GoalSolver(scene).choose_grasp("bottle", Q0, hand=hand)
+    assert choice is not None
+    dz = choice.X_tool_object.inverse().translation()[2]
+    assert 0.025 - 1e-9 <= abs(dz) <= 0.03 + 1e-9
+    assert scene.hand_clearance(choice.q_grasp)[0] >= 0.0
+    X = scene.X_W_tool(choice.q_grasp)
+    np.testing.assert_allclose(X.translation(), hand + [0, 0, dz], atol=0.004)
+    # without the hand (an ordinary pick of the same bottle) the centre grasp is allowed
+    scene.set_humans([])
+    plain = GoalSolver(scene).choose_grasp("bottle", Q0)
+    assert plain is not None and abs(plain.X_tool_object.translation()[2]) in (0.0, 0.03)

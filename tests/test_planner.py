@@ -330,3 +330,22 @@ def test_exempt_hand_keeps_only_the_no_touch_check(planner):
     assert scene.human_clearance(Q0, everyone=True)[0] > 0.10  # the upper arm, far
     assert scene.human_free(Q0)[0]
     scene.set_humans([])
+
+
+def test_start_touching_an_object_in_a_hand_is_allowed(planner):
+    # the tape box (half width 0.03) 4.5 cm along the tool y from the tool: it overlaps the
+    # open left pad (inner face at 0.045): a start in contact. Held by a hand (the human
+    # brought it there), the contact is allowed; lying there on its own it is not.
+    scene = planner.scene
+    scene.hold(None)
+    X = scene.X_W_tool(Q0)
+    scene.set_object_pose("tape_box", RigidTransform(X.translation() + 0.045 * X.rotation().col(1)))
+    try:
+        request = PlanRequest(60, PICK, "retract", Goal(GOAL_CONFIG, q=tuple(QA)))
+        r = planner.plan(request, Q0, {}, held_by={"tape_box": "alice/right"})
+        assert r.status == READY, r.reason
+        r = planner.plan(request, Q0, {}, held_by={})
+        assert r.status == FAILED and r.reason == "start in collision"
+    finally:
+        scene.allow_contacts(None)
+        scene.set_object_pose("tape_box", StationConfig().objects[0].pose())
