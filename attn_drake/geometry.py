@@ -4,7 +4,12 @@ c_dist(h, r) (the minimal robot-human body distance of AVOID) is computed from c
 and fast (no SceneGraph query): the robot links are capsules along the `attn_drake.lwr.fk`
 joint points, radius 0.07 m (the model's link collision shapes have radii 0.06-0.075 m), plus
 the gripper (flange to tool, 0.05 m); the human is the capsules and spheres that
-`HumanGeometry` shows (trunk, head, legs, upper arms, forearms, hands), from `HumanState`."""
+`HumanGeometry` shows (trunk, head, legs, upper arms, forearms, hands), from `HumanState`.
+
+Per-cycle speed: `lwr_chain_points` (plain floats, in the world frame), `robot_terms` and
+`human_terms` (each set's share of the all-pairs distance, `PairTerms`) and `terms_distance`
+(one matrix product and ~30 numpy calls for all pairs) serve the spatial reasoning;
+`capsule_distance` is the same computation from `Capsules`."""
 
 from __future__ import annotations
 

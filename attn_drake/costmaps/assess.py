@@ -14,8 +14,16 @@ Readings and decisions:
 - Unknown values are None: an untracked human gives a HumanAssessment with tracked=False and
   no hands; a non-finite or out-of-workspace pelvis does the same; a non-finite or
   out-of-workspace hand, eye or gaze makes only the fields that need it None.
-- The tool point comes from the LWR kinematics (`attn_drake.geometry.lwr_chain`) of the
-  measured joints and the base pose (the model's tool frame is built from the same numbers).
+- The tool point comes from the LWR kinematics (`attn_drake.geometry.lwr_chain_points`) of
+  the measured joints and the base pose (the model's tool frame is built from the same numbers).
+
+Speed (every 10 ms; sims/bench_spatial_reasoning.py): 3-vectors in plain floats, the arm
+chain once per cycle, c_dist(h, r) in one all-pairs numpy evaluation (`geometry.PairTerms`),
+grid lookups of single points in float math, the place target's reach once per `Scene`. A
+human whose posture equals the last cycle's (a still human's driver sends a new, equal state)
+reuses its human-only part, and its whole `HumanAssessment` when the arm and holders are also
+unchanged; a still object reuses its reach and placement (and its whole `ObjectAssessment`).
+tests/test_spatial_reasoning.py checks all of it against an independent reference.
 """
 
 from __future__ import annotations
@@ -208,7 +216,11 @@ def _body(scene: Scene, h: HumanState, pelvis: tuple) -> _Body:
             c * dx + s * dy, -s * dx + c * dy, p[2] - pelvis[2], side, h.height
         )
         v = h.hand_velocities.get(side)
-        speed = math.sqrt(sum(float(x) ** 2 for x in v)) if v is not None else None
+        if v is not None:
+            vx, vy, vz = _plain(v)
+            speed = math.sqrt(vx * vx + vy * vy + vz * vz)
+        else:
+            speed = None
         shoulder = _known(scene, h.shoulders.get(side))
         offering = (
             shoulder is not None
