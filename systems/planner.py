@@ -36,8 +36,10 @@ Decisions:
   `human_clearance` for that goal (the arm and fingers must still not touch them, the object
   may enter them); so is any hand within `handover_zone` of the tool at the start (the
   retract after a handover starts at the hand). A hand the object cannot be brought to fails
-  "hand out of reach", naming the best transfer point (where the human should come); with
-  nothing to give and nothing in the hand the robot goes to the transfer point as before.
+  "hand out of reach", naming the best transfer point (where the human should come), or,
+  with `hand_out_of_reach: transfer_point` (the Table 2 protocol of the benchmark), the
+  object is presented there; with nothing to give and nothing in the hand the robot goes to
+  the transfer point.
 - Start in collision while holding (the object pressed into its support by the grasp): the
   held shapes are shrunk by `HELD_MARGINS` in turn until the start is free. Start in contact
   with an object a human holds (`held_by`): those contacts are allowed for the request
@@ -86,6 +88,7 @@ from attn_drake.transfer import TransferConfig, ranked_transfer_points
 
 ALGORITHMS = ("trrt", "rrtconnect")
 LATENCIES = ("instant", "measured")
+OUT_OF_REACH = ("fail", "transfer_point")
 IN_COLLISION = "timed trajectory in collision"
 BASKET_WALL = 0.12  # basket wall height above its base, metres (models/basket.sdf)
 HELD_MARGINS = (HELD_MARGIN, 0.01, 0.02)  # metres, tried in turn for a start in collision
@@ -110,6 +113,7 @@ class PlannerConfig:
     handover_tries: int = 30
     in_hand_distance: float = 0.10  # object centre to hand point: in the hand, metres
     handover_zone: float = 0.15  # a hand this close to the tool at the start is exempt, m
+    hand_out_of_reach: str = "fail"  # GIVE to a hand out of reach: "fail" or "transfer_point"
     attempts: int = 3  # new searches (other seeds) when the timed polyline still collides
     trrt: TRRTConfig = field(default_factory=TRRTConfig)
     collision: CollisionConfig = field(default_factory=CollisionConfig)
@@ -124,6 +128,11 @@ class PlannerConfig:
         if self.latency not in LATENCIES:
             raise ValueError(
                 f"PlannerConfig.latency must be one of {LATENCIES}, got {self.latency!r}"
+            )
+        if self.hand_out_of_reach not in OUT_OF_REACH:
+            raise ValueError(
+                f"PlannerConfig.hand_out_of_reach must be one of {OUT_OF_REACH}, "
+                f"got {self.hand_out_of_reach!r}"
             )
         for name in ("time_limit_s", "distance_range", "step", "check_dt", "interaction_distance"):
             value = getattr(self, name)
@@ -301,6 +310,7 @@ class HumanAwarePlanner:
         """(goal q, approach tail, info) of a handover goal (module docstring)."""
         (h, side), obj, scene = target_hand, request.goal.object, self.scene
         hand = np.asarray(h.hands[side], dtype=float)
+        reach = self.config.transfer.robot_reach
         if request.holding is None and self.in_hand(obj, h, side, held_by):
             choice = self.goals.choose_grasp(obj, q_now, hand=hand)
             if choice is None:
@@ -312,15 +322,17 @@ class HumanAwarePlanner:
             if found is not None:
                 q_pre, q, p = found
                 return q_pre, q[None], (("transfer_point", tuple(float(x) for x in p)),)
-            offset = min(self.goals.config.hand_offsets)
-            if (
-                np.linalg.norm(hand - self.goals.shoulder) - offset
-                <= self.config.transfer.robot_reach
-            ):
+            near = np.linalg.norm(hand - self.goals.shoulder) - min(self.goals.config.hand_offsets)
+            point = None
+            if self.config.hand_out_of_reach == "transfer_point" or not near <= reach:
+                point = self._transfer_point(h, side, q_now)
+            if point is not None and self.config.hand_out_of_reach == "transfer_point":
+                info = (("transfer_point", tuple(float(x) for x in point[1])),)
+                return point[0], None, info + (("hand_out_of_reach", not near <= reach),)
+            if near <= reach:
                 raise PlanFailure("no free pose at the hand")
-            found = self._transfer_point(h, side, q_now)
-            where = "" if found is None else ", transfer point ({:.2f}, {:.2f}, {:.2f})"
-            raise PlanFailure("hand out of reach" + where.format(*(found or [None, ()])[1]))
+            where = "" if point is None else ", transfer point ({:.2f}, {:.2f}, {:.2f})"
+            raise PlanFailure("hand out of reach" + where.format(*(point or [None, ()])[1]))
         found = self._transfer_point(h, side, q_now)
         if found is None:
             raise PlanFailure("no IK for goal")

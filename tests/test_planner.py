@@ -202,6 +202,8 @@ def test_leaf_system_takes_object_poses_from_the_plant():
 def test_planner_config_validate_names_field():
     with pytest.raises(ValueError, match="algorithm"):
         PlannerConfig(algorithm="prm").validate()
+    with pytest.raises(ValueError, match="hand_out_of_reach"):
+        PlannerConfig(hand_out_of_reach="wait").validate()
 
 
 def _held_centre(planner, q):
@@ -252,6 +254,12 @@ def test_give_to_a_hand_out_of_reach_fails_naming_the_transfer_point(planner):
     humans = {"alice": _human(hand=[1.6, 0.1, 1.1], x=2.2)}
     give = _give(planner, humans, 30)
     assert give.status == FAILED and give.reason.startswith("hand out of reach, transfer point")
+    # the Table 2 protocol: the object is presented at that transfer point instead
+    config = PlannerConfig(hand_out_of_reach="transfer_point")
+    give = _give(HumanAwarePlanner(config=config, costmaps=planner._reach), humans, 30)
+    assert give.status == READY and dict(give.info)["hand_out_of_reach"]
+    p = np.array(dict(give.info)["transfer_point"])
+    assert np.linalg.norm(p - [0.0, 0.0, 1.06]) <= config.transfer.robot_reach
 
 
 def test_receive_grasps_the_object_in_the_hand(planner):
