@@ -296,6 +296,19 @@ def _same(x, y, path="assessment"):
         assert x == y and type(x) is type(y), f"{path}: {x!r} != {y!r}"
 
 
+def _copied(h: HumanState) -> HumanState:
+    """An equal state with every array copied."""
+
+    def copy(v):
+        if isinstance(v, dict):
+            return {k: copy(p) for k, p in v.items()}
+        return v.copy() if isinstance(v, np.ndarray) else v
+
+    return dataclasses.replace(
+        h, **{f.name: copy(getattr(h, f.name)) for f in dataclasses.fields(h)}
+    )  # noqa: E501
+
+
 def _random_human(rng, model, name):
     pelvis = np.array([rng.uniform(0.3, 3.0), rng.uniform(-1.5, 1.5), 0.95])
     targets = {
@@ -336,12 +349,14 @@ def test_assess_equals_reference_on_random_scenes(maps):
         )
         humans = [_random_human(rng, model, n) for n in ("alice", "bob")]
         previous, t = None, 0.0
-        for cycle in range(4):
+        for cycle in range(5):
             t += 0.01
             if cycle != 2:  # cycle 2: same humans and arm, the holders change
                 q = rng.uniform(-lwr.POSITION_LIMITS, lwr.POSITION_LIMITS)
             if cycle == 3:  # equal humans, new objects (as a still human's driver sends)
-                humans = [dataclasses.replace(h) for h in humans]
+                humans = [_copied(h) for h in humans]
+            if cycle == 4:  # the humans move
+                humans = [_random_human(rng, model, n) for n in ("alice", "bob")]
             if cycle < 2:  # then the objects stay put
                 objects = {n: rng.uniform([0.3, -0.6, 0.7], [1, 0.6, 0.9]) for n in ("box", "cup")}
             held = {

@@ -114,7 +114,7 @@ class Scene:
     """Everything `assess` needs that does not change: maps, frames, names, parameters.
 
     It also keeps, per human name, the last human-only part of the assessment and the last
-    `HumanAssessment` with the inputs they were computed from (`_posture`, robot chain,
+    `HumanAssessment` with the inputs they were computed from (`_same_posture`, robot chain,
     holders): a memo of pure functions, so results never depend on call order.
     """
 
@@ -232,19 +232,32 @@ def _body(scene: Scene, h: HumanState, pelvis: tuple) -> _Body:
     return _Body(c_dist_rp, human_terms(h), _gaze(scene, h), tuple(hands))
 
 
-_POINTS = ("pelvis", "head", "eye", "gaze", "feet")
-_SIDE_POINTS = ("hands", "shoulders", "elbows", "wrists", "hand_velocities")
+_POINTS = ("pelvis", "hands", "head", "eye", "gaze", "feet", "shoulders", "elbows", "wrists")
 
 
-def _posture(h: HumanState) -> list:
-    """Every field the human-only part of the assessment reads, as comparable lists (a still
-    human's driver makes a new, equal state every cycle; a NaN never compares equal)."""
-    key = [h.tracked, h.yaw, h.height]
-    for name in _POINTS:
-        key.append(_plain(getattr(h, name)))
-    for name in _SIDE_POINTS:
-        key.append([(side, _plain(p)) for side, p in getattr(h, name).items()])
-    return key
+def _same_posture(a: HumanState, b: HumanState) -> bool:
+    """Whether every field the human-only part of the assessment reads is equal (a still
+    human's driver makes a new, equal state every cycle; a NaN may compare unequal). Stops
+    at the first difference, the pelvis or hands for a moving human."""
+    if a is b:
+        return True
+    if a.tracked != b.tracked or a.yaw != b.yaw or a.height != b.height:
+        return False
+    for name in (*_POINTS, "hand_velocities"):
+        x, y = getattr(a, name), getattr(b, name)
+        if x is y:
+            continue
+        if not isinstance(x, dict):
+            if x is None or y is None or _plain(x) != _plain(y):
+                return False
+            continue
+        if not isinstance(y, dict) or x.keys() != y.keys():
+            return False
+        for side, p in x.items():
+            w = y[side]
+            if p is not w and (p is None or w is None or _plain(p) != _plain(w)):
+                return False
+    return True
 
 
 def _plain(p):
@@ -256,8 +269,7 @@ def assess_human(scene: Scene, h: HumanState, chain: list, robot, holders: dict)
     robot: a callable giving the robot's `PairTerms`; holders: holder -> object)."""
     memo = scene._memo.get(h.name)
     holding = tuple(holders.get(f"{h.name}/{side}") for side in SIDES)
-    posture = _posture(h)
-    if memo is not None and memo[0] == posture:
+    if memo is not None and _same_posture(memo[0], h):
         if memo[2] == chain and memo[3] == holding:
             return memo[4]
         body = memo[1]
@@ -295,7 +307,7 @@ def assess_human(scene: Scene, h: HumanState, chain: list, robot, holders: dict)
             space=space_of(body.c_dist_rp),
             hands=hands,
         )
-    scene._memo[h.name] = (posture, body, chain, holding, value)
+    scene._memo[h.name] = (h, body, chain, holding, value)
     return value
 
 
