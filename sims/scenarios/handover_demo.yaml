@@ -1,9 +1,11 @@
-description: "The paper's Section 3.2.2 story: pick, place, switch PLACE to GIVE, receive, place"
+description: "The paper's Section 3.2.2 story: pick, place, pick to give, give, receive, place"
 # Two objects lie on the table; nobody is there, so the robot picks the tape box and places it
-# in the basket. It picks the cube; while it carries it to the basket, alice arrives and holds
-# out her hand: GIVE's period drops below PLACE's by more than K_new,old, the executive
-# switches to GIVE, replans and hands her the cube. Then bob brings a bottle: RECEIVE, PLACE.
-duration: 140.0
+# in the basket. It picks the cube; while it does, alice arrives and holds out her hand, so
+# once the cube is picked GIVE (released, the robot holds an object) wins over PLACE and the
+# robot hands her the cube. Then bob brings a bottle: RECEIVE, PLACE.
+# Humans follow the clock, so their times come from measured phases (headless run):
+# PICK tape 0.1-13.5 s, PLACE tape 13.5-29 s, PICK cube 29-43 s (alice ready ~35 s).
+duration: 200.0
 station:
   objects:
   - {name: tape_box, model: tape_box.sdf, xyz: [0.60, 0.10, 0.80]}
@@ -14,11 +16,10 @@ humans:
   driver: !ScriptedDriver
     start: [5.5, 1.5, 3.14159]
     actions:
-    - {kind: walk, at: 51.0, target: [1.25, 0.0, 3.14159], speed: 1.2}
+    - {kind: walk, at: 30.0, target: [1.25, -0.25, 3.14159], speed: 1.2}
     - {kind: look, toward: robot, duration: 0.5}
     - {kind: take, side: right, duration: 1.0}
-    - {kind: stand, duration: 14.0}
-    - {kind: withdraw, side: right, duration: 1.0}
+    - {kind: withdraw, at: 67.0, side: right, duration: 1.0}
     - {kind: leave, speed: 1.2}
 - name: bob
   holding: bottle
@@ -26,10 +27,10 @@ humans:
   driver: !ScriptedDriver
     start: [5.8, -2.0, 2.8]
     actions:
-    - {kind: walk, at: 76.0, target: [1.25, -0.2, 3.14159], speed: 1.2}
+    - {kind: walk, at: 74.0, target: [1.15, 0.0, 3.14159], speed: 1.2}
     - {kind: look, toward: robot, duration: 0.5}
     - {kind: offer, side: right, duration: 1.0}
-    - {kind: stand, duration: 14.0}
+    - {kind: stand, duration: 40.0}
     - {kind: withdraw, side: right, duration: 1.0}
     - {kind: leave, speed: 1.2}
 criteria:
