@@ -150,12 +150,13 @@ def terms_distance(x: PairTerms, y: PairTerms) -> float:
     n, m = x.sq.shape[0], y.sq.shape[1]
     G = x.M @ y.M
     rr, nF, C, nB = G[:n, :m], G[:n, m:], G[n:, :m], G[n:, m:]
-    s = ((nB * nF + C * y.msq2) / np.maximum(x.sq4 * y.sq - nB * nB, 4e-12)).clip(0.0, 1.0)
-    t = ((nB * s + nF) / y.msq2).clip(0.0, 1.0)
+    mx, mn = np.maximum, np.minimum
+    s = mn(mx((nB * nF + C * y.msq2) / mx(x.sq4 * y.sq - nB * nB, 4e-12), 0.0), 1.0)
+    t = mn(mx((nB * s + nF) / y.msq2, 0.0), 1.0)
     tnB = t * nB
-    s = ((tnB + C) / x.msq2).clip(0.0, 1.0)  # re-solved for the clamped t (no-op if inside)
+    s = mn(mx((tnB + C) / x.msq2, 0.0), 1.0)  # re-solved for the clamped t (no-op if inside)
     d2 = rr + s * (s * x.sq + C + tnB) + t * (t * y.sq + nF)
-    return float((np.sqrt(np.maximum(d2, 0.0)) - (x.r + y.r)).min())
+    return float(mn.reduce(np.sqrt(mx(d2, 0.0)) - (x.r + y.r), axis=None))
 
 
 def capsule_distance(x: Capsules, y: Capsules) -> float:

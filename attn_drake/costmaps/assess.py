@@ -243,21 +243,28 @@ def _same_posture(a: HumanState, b: HumanState) -> bool:
         return True
     if a.tracked != b.tracked or a.yaw != b.yaw or a.height != b.height:
         return False
-    for name in (*_POINTS, "hand_velocities"):
+    for name in _FIELDS:
         x, y = getattr(a, name), getattr(b, name)
         if x is y:
             continue
-        if not isinstance(x, dict):
-            if x is None or y is None or _plain(x) != _plain(y):
+        if type(x) is dict:
+            if type(y) is not dict or x.keys() != y.keys():
                 return False
-            continue
-        if not isinstance(y, dict) or x.keys() != y.keys():
-            return False
-        for side, p in x.items():
-            w = y[side]
-            if p is not w and (p is None or w is None or _plain(p) != _plain(w)):
+            pairs = [(p, y[side]) for side, p in x.items()]
+        else:
+            pairs = [(x, y)]
+        for p, w in pairs:
+            if p is w:
+                continue
+            if type(p) is not np.ndarray or type(w) is not np.ndarray:
+                if p is None or w is None or list(p) != list(w):
+                    return False
+            elif p.tolist() != w.tolist():
                 return False
     return True
+
+
+_FIELDS = (*_POINTS, "hand_velocities")
 
 
 def _plain(p):
