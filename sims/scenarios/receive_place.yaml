@@ -1,5 +1,5 @@
 description: "A human brings a bottle and holds it out: receive it, then place it in the basket"
-duration: 90.0
+duration: 130.0
 station:
   objects:
   - {name: bottle, model: bottle.sdf, xyz: [0.50, 0.30, 0.825]}
