@@ -274,6 +274,8 @@ def _plain(p):
 def assess_human(scene: Scene, h: HumanState, chain: list, robot, holders: dict) -> HumanAssessment:
     """One human's entry of the poster (chain: `lwr_chain_points` in the world, the tool last;
     robot: a callable giving the robot's `PairTerms`; holders: holder -> object)."""
+    if not h.tracked:  # every other field is meaningless: no work, no memo
+        return HumanAssessment(name=h.name, tracked=False)
     memo = scene._memo.get(h.name)
     holding = tuple(holders.get(f"{h.name}/{side}") for side in SIDES)
     if memo is not None and _same_posture(memo[0], h):
@@ -281,7 +283,7 @@ def assess_human(scene: Scene, h: HumanState, chain: list, robot, holders: dict)
             return memo[4]
         body = memo[1]
     else:
-        pelvis = _known(scene, h.pelvis) if h.tracked else None
+        pelvis = _known(scene, h.pelvis)
         body = _body(scene, h, pelvis) if pelvis is not None and math.isfinite(h.yaw) else None
     if body is None:
         value = HumanAssessment(name=h.name, tracked=False)
