@@ -1,13 +1,18 @@
 """Planning benchmark (paper Table 2, Figure 10): pick then give, T-RRT against OMPL RRTConnect.
 
 Each seeded trial draws a layout: the tape box on the table (x 0.50-0.70, y -0.05-0.30, at
-least 0.12 m from the cube and the bottle), a human across the table (x 1.30-1.70,
-y -0.30-0.40, facing the robot ±0.3 rad, right hand either down or reaching toward the table)
-and, in every other trial ("cluttered", Fig. 10b), a screen (0.04 x 0.2-0.3 x 0.25-0.35 m)
-between the box and the human plus two or three box obstacles away from the tape box and the
+least 0.12 m from the cube and the bottle), a human and, in every other trial ("cluttered",
+Fig. 10b), obstacles. In trials 0, 1 mod 4 the human stands across the table (x 1.30-1.70,
+y -0.30-0.40, facing the robot ±0.3 rad, right hand either down or reaching toward the
+table); in trials 2, 3 mod 4 ("beside", as in Fig. 10) beside the table on the robot's left
+(x 0.45-0.75, y 0.95-1.10, facing the table, -y, ±0.3 rad), right hand held out over the
+table's left edge (0.35 m from the pelvis), so that the straight route from `HOME` to the box
+passes 0.4-0.6 m from the body. The cluttered obstacles: a screen (0.04 x 0.2-0.3 x
+0.25-0.35 m) beyond the box (+x) plus two or three boxes away from the tape box and the
 basket. The arm starts folded to the left (`HOME`). Both planners solve the same two requests
-on the same planning scene: PICK (grasp the box from HOME) and GIVE (hand it over at the
-transfer point of the human's right hand, from the grasp). Figures: planning time (wall,
+on the same planning scene: PICK (grasp the box from HOME) and GIVE (from the grasp, into the
+human's right hand, or at its transfer point when the hand is out of reach: the Table 2
+protocol, `hand_out_of_reach: transfer_point`). Figures: planning time (wall,
 mean/min/max/std) per phase, success rate (both phases READY), eq.-(19) path cost (integral)
 and mechanical work, minimum clearance to the human along the timed trajectory, execution
 time at full speed; and T-RRT / RRTConnect ratios over the trials both planners solved.
@@ -62,22 +67,32 @@ def layout(trial: int, seed: int) -> tuple[StationConfig, object, bool]:
         station.obstacles.append(ObstacleConfig(f"obstacle{len(placed)}", size, [*xy, z]))
         placed.append(xy)
     model = HumanModel()
-    x, y = rng.uniform(1.30, 1.70), rng.uniform(-0.30, 0.40)
-    yaw = np.pi + rng.uniform(-0.3, 0.3)
-    hand = None
-    if rng.random() < 0.5:
-        hand = {"right": np.array([x - 0.45, y - 0.15, 1.05])}
+    if beside(trial):
+        x, y = rng.uniform(0.45, 0.75), rng.uniform(0.95, 1.10)
+        yaw = -np.pi / 2 + rng.uniform(-0.3, 0.3)
+        hand = {"right": np.array([x - 0.15, y - 0.35, 1.05])}
+    else:
+        x, y = rng.uniform(1.30, 1.70), rng.uniform(-0.30, 0.40)
+        yaw = np.pi + rng.uniform(-0.3, 0.3)
+        hand = None
+        if rng.random() < 0.5:
+            hand = {"right": np.array([x - 0.45, y - 0.15, 1.05])}
     human = model.state("human", [x, y, model.standing_pelvis_height], yaw=yaw, hand_targets=hand)
     return station, human, cluttered
+
+
+def beside(trial: int) -> bool:
+    """Whether the trial's human stands beside the straight route (module docstring)."""
+    return trial % 4 >= 2
 
 
 def run_trial(trial: int, seed: int, costmaps) -> dict:
     """Both planners on one layout: {algorithm: {phase: metrics or None}}."""
     station, human, cluttered = layout(trial, seed)
     humans = {"human": human}
-    out = {"cluttered": cluttered}
+    out = {"cluttered": cluttered, "beside": beside(trial)}
     for algorithm in ALGORITHMS:
-        config = PlannerConfig(algorithm=algorithm, seed=seed)
+        config = PlannerConfig(algorithm=algorithm, seed=seed, hand_out_of_reach="transfer_point")
         planner = HumanAwarePlanner(station, config, costmaps=costmaps)
         q0 = np.array(station.initial_q)
         pick = planner.plan(
@@ -132,6 +147,13 @@ def summarise(trials: list[dict]) -> dict:
         t for t in trials
         if all((t[a][p] or {}).get("status") == READY for a in ALGORITHMS for p in PHASES)
     ]  # fmt: skip
+    summary["ratio"] = _ratios(both)
+    summary["ratio_beside"] = _ratios([t for t in both if t["beside"]])
+    return summary
+
+
+def _ratios(both: list[dict]) -> dict:
+    """T-RRT / RRTConnect ratios of the totals over trials both planners solved."""
 
     def total(alg, metric):
         return float(sum(t[alg][p][metric] for t in both for p in PHASES))
@@ -140,7 +162,7 @@ def summarise(trials: list[dict]) -> dict:
         den = total("rrtconnect", metric)
         return total("trrt", metric) / den if den > 0 else None
 
-    summary["ratio"] = {
+    return {
         "paired_trials": len(both),
         "cost_trrt_over_rrtconnect": ratio("cost"),
         "work_trrt_over_rrtconnect": ratio("mechanical_work"),
@@ -150,7 +172,6 @@ def summarise(trials: list[dict]) -> dict:
             _mean_clearance(both, "trrt") / _mean_clearance(both, "rrtconnect") if both else None
         ),
     }  # fmt: skip
-    return summary
 
 
 def _mean_clearance(trials: list[dict], alg: str) -> float:
@@ -171,9 +192,10 @@ def _print(summary: dict, n: int) -> None:
                         f"    {m:20s} mean {st['mean']:.3f}  min {st['min']:.3f}  "
                         f"max {st['max']:.3f}  std {st['std']:.3f}  (n={st['n']})"
                     )
-    print("\nratios T-RRT / RRTConnect:")
-    for k, v in summary["ratio"].items():
-        print(f"  {k}: {v if v is None or isinstance(v, int) else round(float(v), 3)}")
+    for key, title in (("ratio", "all trials"), ("ratio_beside", "human beside the route")):
+        print(f"\nratios T-RRT / RRTConnect, {title}:")
+        for k, v in summary[key].items():
+            print(f"  {k}: {v if v is None or isinstance(v, int) else round(float(v), 3)}")
 
 
 def _flat(d: dict, prefix: str = "") -> dict:

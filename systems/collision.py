@@ -257,14 +257,14 @@ class PlanningScene:
             if len(d) and np.min(d) < reach:
                 self.humans.append(caps)
 
-    def hand_clearance(self, qs: np.ndarray) -> np.ndarray:
+    def hand_clearance(self, qs: np.ndarray, fk=None) -> np.ndarray:
         """Smallest surface distance (N,) between the arm's links, palm and finger pads and
         the exempt hands; inf without any."""
         qs = np.atleast_2d(qs)
         h = self.exempt
         if len(h.r) == 0:
             return np.full(len(qs), np.inf)
-        points, R = lwr.fk(qs)
+        points, R = fk or lwr.fk(qs)
         p_WB = self.X_WB.translation()
         chain = np.concatenate(
             [np.broadcast_to(p_WB, (len(qs), 1, 3)), points[:, : lwr.FLANGE + 1] + p_WB], axis=1
@@ -332,9 +332,10 @@ class PlanningScene:
         return len(self.allowed)
 
     # --- queries ---------------------------------------------------------------------------
-    def robot_capsules(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Arm capsules for configurations (N, 7): ends a, b (N, S, 3) and radii (S,)."""
-        points, R_tool = lwr.fk(np.atleast_2d(qs))
+    def robot_capsules(self, qs: np.ndarray, fk=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Arm capsules for configurations (N, 7): ends a, b (N, S, 3) and radii (S,); `fk`:
+        `lwr.fk(qs)` if already computed."""
+        points, R_tool = fk or lwr.fk(np.atleast_2d(qs))
         p_WB = self.X_WB.translation()
         n = len(points)
         chain = np.concatenate([np.broadcast_to(p_WB, (n, 1, 3)), points + p_WB], axis=1)
@@ -348,7 +349,7 @@ class PlanningScene:
             r = np.append(r, self.held_radius)
         return a, b, r
 
-    def human_clearance(self, qs: np.ndarray, everyone: bool = False) -> np.ndarray:
+    def human_clearance(self, qs: np.ndarray, everyone: bool = False, fk=None) -> np.ndarray:
         """Smallest surface distance (N,) between the arm and the humans it can come near (all
         tracked humans with `everyone`); inf without humans."""
         qs = np.atleast_2d(qs)
@@ -356,7 +357,7 @@ class PlanningScene:
         humans = self.all_humans if everyone else self.humans
         if not humans:
             return out
-        a, b, r = self.robot_capsules(qs)
+        a, b, r = self.robot_capsules(qs, fk)
         for h in humans:
             d = segment_segment_distance(
                 a[:, :, None], b[:, :, None], h.a[None, None], h.b[None, None]
@@ -366,9 +367,10 @@ class PlanningScene:
         return out
 
     def human_free(self, qs: np.ndarray) -> np.ndarray:
-        c = self.config
-        return (self.human_clearance(qs) >= c.human_clearance) & (
-            self.hand_clearance(qs) >= c.hand_clearance
+        qs, c = np.atleast_2d(qs), self.config
+        fk = lwr.fk(qs) if self.humans and len(self.exempt.r) else None
+        return (self.human_clearance(qs, fk=fk) >= c.human_clearance) & (
+            self.hand_clearance(qs, fk) >= c.hand_clearance
         )
 
     def is_free(self, q: np.ndarray) -> bool:

@@ -46,7 +46,7 @@ from attn_drake import lwr
 from attn_drake.systems.collision import PlanningScene
 
 FINGER_TIP = 0.03  # finger pads end this far beyond the tool frame along its z, metres
-WRIST_TO_TOOL = lwr.LINK_OFFSETS_Z[-1] + lwr.FLANGE_TO_TOOL  # J6 to tool along tool z
+WRIST_TO_TOOL = float(np.sum(lwr.LINK_OFFSETS_Z[-2:])) + lwr.FLANGE_TO_TOOL  # J6 to tool, tool z
 UPPER, FORE = 0.40, 0.39  # J2-J4, J4-J6
 WRIST_RANGE = (
     np.sqrt(UPPER**2 + FORE**2 - 2 * UPPER * FORE * np.cos(np.pi - lwr.POSITION_LIMITS[3])),
@@ -296,8 +296,11 @@ class GoalSolver:
         u /= max(np.linalg.norm(u), 1e-9)
         R = _frame(u, np.array([-u[1], u[0], 0.0]))
         p_TQ = scene.X_tool_held.translation() if scene.held else np.zeros(3)
+        farthest = UPPER + FORE + WRIST_TO_TOOL + np.linalg.norm(p_TQ)  # shoulder (J2) to Q
         for d in c.hand_offsets:
             p = np.asarray(hand, dtype=float) - d * u
+            if np.linalg.norm(p - self.shoulder) > farthest:
+                continue  # no IK can exist
             q = self.ik(RigidTransform(R, p), q_now, c.handover_cone_deg, p_TQ)
             if q is None or not scene.is_free(q):
                 continue
