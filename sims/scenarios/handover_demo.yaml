@@ -1,10 +1,15 @@
-description: "The paper's Section 3.2.2 story: pick, place, pick to give, give, receive, place"
+description: "The paper's Section 3.2.2 story: pick, place, pick, switch PLACE to GIVE, receive, place"
 # Two objects lie on the table; nobody is there, so the robot picks the tape box and places it
-# in the basket. It picks the cube; while it does, alice arrives and holds out her hand, so
-# once the cube is picked GIVE (released, the robot holds an object) wins over PLACE and the
-# robot hands her the cube. Then bob brings a bottle: RECEIVE, PLACE.
-# Humans follow the clock, so their times come from measured phases (headless run):
-# PICK tape 0.1-13.5 s, PLACE tape 13.5-29 s, PICK cube 29-43 s (alice ready ~35 s).
+# in the basket, then picks the cube. alice has come to the table meanwhile (hand down); as the
+# robot starts to carry the cube to the basket she holds out her hand: GIVE's period (4) is
+# below PLACE's (10) by more than K_new,old = 3, the executive switches PLACE -> GIVE and hands
+# her the cube. Then bob brings a bottle: RECEIVE, PLACE.
+# Humans follow the clock, so their times come from measured phases (headless run): PICK tape
+# 0.1-13.5 s, PLACE tape 13.5-29.0 s, PICK cube 29.1-45.7 s, PLACE cube 45.7-45.8 s (switched:
+# alice's hand is still at 45.8 s), GIVE 45.8-71.4 s (she takes it ~62 s, withdraws at 67 s),
+# RECEIVE 79.7-124.9 s, PLACE bottle from 125 s. The switch needs her ready within ~1 s after
+# PLACE starts (PLACE's level drops below 8 as the cube nears the basket); readier earlier,
+# during PICK's lift, the robot goes PICK -> GIVE directly (the criteria still hold).
 duration: 200.0
 station:
   objects:
@@ -16,9 +21,9 @@ humans:
   driver: !ScriptedDriver
     start: [5.5, 1.5, 3.14159]
     actions:
-    - {kind: walk, at: 30.0, target: [1.25, -0.25, 3.14159], speed: 1.2}
+    - {kind: walk, at: 30.0, target: [1.25, -0.15, 3.14159], speed: 1.2}
     - {kind: look, toward: robot, duration: 0.5}
-    - {kind: take, side: right, duration: 1.0}
+    - {kind: take, at: 44.8, side: right, duration: 1.0}
     - {kind: withdraw, at: 67.0, side: right, duration: 1.0}
     - {kind: leave, speed: 1.2}
 - name: bob
