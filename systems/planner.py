@@ -17,6 +17,10 @@ Decisions:
   target hand. Distance and visibility are equally weighted (Section 3.2.1). Several humans:
   their costs add.
 - A grasp plans to the pre-grasp and appends the straight approach to the grasp (checked).
+- A free straight start-goal edge skips the search (either algorithm): the edge is the path,
+  deformed by the cost-driven perturbation for T-RRT (a shortest path for RRTConnect). With
+  eq. (19) integrated along the path, a detour around a human who is near but not on the
+  edge rarely costs less (measured: sims/bench_planning.py), so the search would end there.
 - The RRTConnect baseline is smoothed by length (it has no cost) with the same smoother.
   After smoothing, the straight start-goal edge replaces the path when it is free and no
   costlier (by length for RRTConnect, by the integrated eq.-(19) cost for T-RRT).
@@ -412,7 +416,11 @@ class HumanAwarePlanner:
     def _solve(self, problem: Problem, seed: int):
         """Search, smoothing, straight-edge check, approach tail, timing and re-check."""
         c, scene = self.config, self.scene
-        outcome = self.search(problem, seed)
+        direct = np.array([problem.start, problem.goal])
+        if scene.edge_free(*direct):  # no search needed: smoothed by cost from the edge
+            outcome = PlanOutcome(True, direct, "straight edge free", 0, 0.0)
+        else:
+            outcome = self.search(problem, seed)
         if not outcome.success:
             limit = "limit" in outcome.reason
             raise PlanFailure("no path within time limit" if limit else outcome.reason)
