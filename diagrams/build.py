@@ -34,7 +34,7 @@ from attn_drake.systems.holder import HoldConfig, Holder
 from attn_drake.systems.hud import Hud
 from attn_drake.systems.human import add_human, exclude_human_collisions
 from attn_drake.systems.planner import Planner
-from attn_drake.systems.probe import FramePosition, Probe
+from attn_drake.systems.probe import FramePosition, Probe, SeparationProbe
 from attn_drake.systems.spatial_reasoning import SpatialReasoning
 from attn_drake.systems.station import add_station
 from attn_drake.systems.time_scaling import TimeScaling
@@ -158,6 +158,15 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram
     connect(scaling.GetOutputPort("desired_state"), station.arm_desired_state_input())
 
     _add_loggers(builder, dt, arm_state, behaviors, executive, scaling, spatial, names)
+    for human in humans:
+        name = human.config.name
+        probe = builder.AddNamedSystem(
+            f"probe.separation.{name}", SeparationProbe(name, scenario.station.base_xyz)
+        )
+        connect(human.human_state, probe.GetInputPort("human_state"))
+        connect(arm_state, probe.GetInputPort("arm_state"))
+        sink = builder.AddNamedSystem(f"{LOG_PREFIX}separation.{name}", VectorLogSink(2, dt))
+        connect(probe.get_output_port(), sink.get_input_port())
     if meshcat is not None:
         meshcat.SetCameraPose(camera_in_world=CAMERA[0], target_in_world=CAMERA[1])
         X_WB = RigidTransform(scenario.station.base_xyz).GetAsMatrix4()

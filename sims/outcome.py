@@ -96,12 +96,13 @@ def criteria_met(diagram, context, scenario: Scenario) -> bool:
 def evaluate(diagram, context, scenario: Scenario, signals: dict) -> dict:
     """The summary's outcome part: success, criteria, phases, contacts, min separation."""
     results = check_criteria(diagram, context, scenario)
-    contacts, min_sep = 0, float("nan")
+    contacts, min_sep, min_hand = 0, float("nan"), float("nan")
     for key, data in signals.items():
-        if key.startswith("human."):
-            n, m = separation(data[:, 1])
+        if key.startswith("separation."):  # ground truth; handover hands excluded (column 0)
+            n, m = separation(data[:, 0])
             contacts += n
-            min_sep = m if np.isnan(min_sep) else min(min_sep, m)
+            min_sep = np.fmin(min_sep, m)
+            min_hand = np.fmin(min_hand, separation(data[:, 1])[1])
     c = scenario.criteria
     for name in c.released:
         key = f"behavior.{name}"
@@ -120,5 +121,8 @@ def evaluate(diagram, context, scenario: Scenario, signals: dict) -> dict:
         "criteria": results,
         "phases": phases(diagram, context),
         "contacts": contacts,
-        "min_separation_m": None if np.isnan(min_sep) else round(min_sep, 4),
+        "min_separation_m": None if np.isnan(min_sep) else round(float(min_sep), 4),
+        "min_separation_with_handover_hands_m": (
+            None if np.isnan(min_hand) else round(float(min_hand), 4)
+        ),
     }

@@ -1,4 +1,4 @@
-"""Probe: turn an abstract-valued port into a vector for Drake's loggers.
+"""Probes: numbers for Drake's loggers from typed ports and ground truth.
 
 The behaviours, the executive and the spatial reasoning publish typed values (statuses, the
 assessment); `VectorLogSink` needs vectors. A probe applies a pure function to the value and
@@ -8,10 +8,15 @@ outputs its numbers, with `NaN` for unknown values. It has no state and feeds on
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from dataclasses import replace
 
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
+
+from attn_drake import lwr
+from attn_drake.geometry import capsule_distance, human_capsules, lwr_chain_points, robot_capsules
+from attn_drake.human import INTENT_NONE, HumanState
 
 
 class Probe(LeafSystem):
@@ -63,3 +68,41 @@ class FramePosition(LeafSystem):
 
     def _calc(self, context, output: BasicVector) -> None:
         output.SetFromVector(self._poses.Eval(context)[self._body] @ self._p_BF)
+
+
+class SeparationProbe(LeafSystem):
+    """True robot-human separation, for the safety figures of a run (not for control).
+
+    From the ground-truth posture (not the tracked one) and the measured arm: the capsule
+    distance between the arm + gripper and the human body, once for the whole body and once
+    without the hands that take part in a handover (intent "offer" or "take"): those are
+    meant to meet the object the gripper holds, so touching them is not a collision.
+
+    .. pydrake_system::
+
+        name: SeparationProbe
+        input_ports:
+        - human_state
+        - arm_state
+        output_ports:
+        - separation
+    """
+
+    def __init__(self, name: str, base_xyz):
+        super().__init__()
+        self._p_WB = tuple(float(v) for v in base_xyz)
+        self._human = self.DeclareAbstractInputPort(
+            "human_state", AbstractValue.Make(HumanState(name))
+        )
+        self._arm = self.DeclareVectorInputPort("arm_state", 2 * lwr.NUM_JOINTS)
+        self.DeclareVectorOutputPort("separation", 2, self._calc)
+
+    def _calc(self, context, output: BasicVector) -> None:
+        h = self._human.Eval(context)
+        q = self._arm.Eval(context)[: lwr.NUM_JOINTS]
+        robot = robot_capsules(np.array(lwr_chain_points(q, p_WB=self._p_WB)))
+        free_hands = {
+            s: p for s, p in h.hands.items() if h.intents.get(s, INTENT_NONE) == INTENT_NONE
+        }
+        body = capsule_distance(robot, human_capsules(replace(h, hands=free_hands)))
+        output.SetFromVector([body, capsule_distance(robot, human_capsules(h))])

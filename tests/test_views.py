@@ -26,3 +26,30 @@ def test_tool_trace_starts_and_ends_at_the_tool():
     assert trace[:, 0] == pytest.approx([0.0, 0.0, 0.75 + 1.178 + lwr.FLANGE_TO_TOOL])
     end, _ = lwr.fk(q1)
     assert trace[:, -1] == pytest.approx(end[lwr.TOOL] + [0.0, 0.0, 0.75], abs=1e-9)
+
+
+def test_separation_probe_excludes_only_handover_hands():
+    """A hand held out to take touches the gripper: it counts for the whole body only; the same
+    hand with no handover intent counts for both."""
+    from pydrake.systems.framework import DiagramBuilder  # noqa: F401  (pydrake loaded)
+
+    from attn_drake.human import HumanModel
+    from attn_drake.systems.probe import SeparationProbe
+
+    q = np.array([0.0, -0.6, 0.0, 1.2, 0.0, -0.6, 0.0])  # tool in front, at (0.73, 0, 1.17)
+    points, _ = lwr.fk(q)
+    tool = points[lwr.TOOL] + [0.0, 0.0, 0.75]
+    model = HumanModel(1.75)
+    for intent, excluded in (("take", True), ("none", False)):
+        pelvis = np.array([tool[0] + 0.45, tool[1] + 0.15, model.standing_pelvis_height])
+        h = model.state("h", pelvis, np.pi, 0.0, 0.0,
+                        {"right": tool + [0.08, 0.0, 0.0], "left": None},
+                        {"right": intent, "left": "none"})  # fmt: skip
+        probe = SeparationProbe("h", [0.0, 0.0, 0.75])
+        context = probe.CreateDefaultContext()
+        probe.GetInputPort("human_state").FixValue(context, h)
+        probe.GetInputPort("arm_state").FixValue(context, np.concatenate([q, np.zeros(7)]))
+        body, everything = probe.get_output_port().Eval(context)
+        assert np.linalg.norm(h.hands["right"] - (tool + [0.08, 0.0, 0.0])) < 1e-6
+        assert everything <= 0.0  # the hand sphere overlaps the gripper capsule
+        assert (body > 0.05) == excluded  # the forearm stays > 5 cm away
