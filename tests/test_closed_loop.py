@@ -9,8 +9,6 @@ from attn_drake.sims.scenario import Criteria, list_scenarios, load_scenario
 
 # Scenarios whose criteria are not met yet, with the reason (kept honest in the README).
 KNOWN_FAILING: dict[str, str] = {
-    "receive_place": "RECEIVE's grasp of the bottle in bob's hand touches his hand (c_dist_hr = 0 "
-    "for 24 s of the reach): robot-human contact",
     "handover_demo": "planner places every object at the basket centre: the bottle lands on the "
     "tape box, above the rim ('object not in the place target'); RECEIVE's grasp of the bottle "
     "in bob's hand touches his hand (robot-human contact)",
