@@ -15,7 +15,7 @@ station:
   objects:
   - {name: tape_box, model: tape_box.sdf, xyz: [0.60, 0.10, 0.80]}
   - {name: cube, model: cube.sdf, xyz: [0.70, 0.30, 0.775]}
-  - {name: bottle, model: bottle.sdf, xyz: [0.50, 0.30, 0.825]}
+  - {name: bottle, model: bottle.sdf, xyz: [0.50, 0.30, 0.825]}  # starts in bob's hand
 humans:
 - name: alice
   driver: !ScriptedDriver

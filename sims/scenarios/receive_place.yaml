@@ -2,10 +2,7 @@ description: "A human brings a bottle and holds it out: receive it, then place i
 duration: 130.0
 station:
   objects:
-  # in bob's right hand, 6 cm above the hand point (his rest hand at the start, 3.909 0.819
-  # 0.774; the Holder keeps that offset): the robot grasps the bottle's upper part, clear of
-  # the hand (held at its centre, any grasp would touch the hand sphere)
-  - {name: bottle, model: bottle.sdf, xyz: [3.909, 0.819, 0.834]}
+  - {name: bottle, model: bottle.sdf, xyz: [0.50, 0.30, 0.825]}  # starts in bob's hand
 humans:
 - name: bob
   holding: bottle
