@@ -19,11 +19,19 @@ Decisions:
 - A grasp plans to the pre-grasp and appends the straight approach to the grasp (checked).
 - A free straight start-goal edge skips the search (either algorithm): the edge is the path,
   deformed by the cost-driven perturbation for T-RRT (a shortest path for RRTConnect). With
-  eq. (19) integrated along the path, a detour around a human who is near but not on the
-  edge rarely costs less (measured: sims/bench_planning.py), so the search would end there.
+  eq. (19) integrated along the path (`smoothing_criterion: integral`, default) the free edge
+  is within a few % of the local optimum: on the bench's human-beside PICKs an L-BFGS
+  optimisation of 6 via points lowered the integral by 2-4 % only (the ends carry most of
+  the cost, visibility hardly varies along the route, any detour adds length), so a search
+  cannot pay. With `smoothing_criterion: work` (T-RRT's own criterion, Jaillet 2010 /
+  Mainprice 2011: the cost rises plus 1e-3 · length) a free edge is searched with T-RRT
+  when its `excess_work` (rises beyond the unavoidable max(0, c_goal − c_start)) exceeds
+  `direct_excess_work`; measured on sims/bench_planning.py (53 trials): mechanical work
+  0.92 × RRTConnect's, but the integral 1.24 × and execution 1.5 × (the tiny length weight
+  lets the path wander), hence not the default.
 - The RRTConnect baseline is smoothed by length (it has no cost) with the same smoother.
   After smoothing, the straight start-goal edge replaces the path when it is free and no
-  costlier (by length for RRTConnect, by the integrated eq.-(19) cost for T-RRT).
+  costlier (by length for RRTConnect, by the smoothing criterion for T-RRT).
 - Timed trajectory in collision (the spline leaves the checked polyline near a via point):
   the trajectory is split at the via point nearest the collision and comes to rest there
   (the unsmoothed corner), repeated; at worst every via point is a stop, the polyline itself.
@@ -68,7 +76,7 @@ from attn_drake.holding import ROBOT
 from attn_drake.human import HumanState
 from attn_drake.immutable import Immutable
 from attn_drake.planning.cost import ConfigCost
-from attn_drake.planning.smoothing import mechanical_work, path_cost, smooth
+from attn_drake.planning.smoothing import CRITERIA, mechanical_work, path_cost, smooth
 from attn_drake.planning.timing import TimingError, time_parametrize
 from attn_drake.planning.trajectory import JointTrajectory
 from attn_drake.planning.trrt import PlanOutcome, TRRTConfig, plan_trrt
@@ -106,6 +114,8 @@ class PlannerConfig:
     smoothing_time_s: float = 1.0  # a cap only: the iteration counts bound smoothing
     shortcut_iterations: int = 30
     perturb_iterations: int = 30
+    smoothing_criterion: str = "integral"  # T-RRT's smoothing: "integral" (eq. 19) or "work"
+    direct_excess_work: float = 0.02  # "work": a free straight edge above this is searched
     seed: int = 0
     weights: list[float] = field(default_factory=lambda: [1.0, 1.0])  # distance, visibility
     reach_weight: float = 0.5  # human reachability, GIVE / RECEIVE only
@@ -137,6 +147,15 @@ class PlannerConfig:
             raise ValueError(
                 f"PlannerConfig.hand_out_of_reach must be one of {OUT_OF_REACH}, "
                 f"got {self.hand_out_of_reach!r}"
+            )
+        if self.smoothing_criterion not in CRITERIA:
+            raise ValueError(
+                f"PlannerConfig.smoothing_criterion must be one of {CRITERIA}, "
+                f"got {self.smoothing_criterion!r}"
+            )
+        if not self.direct_excess_work >= 0.0:
+            raise ValueError(
+                f"PlannerConfig.direct_excess_work must be >= 0, got {self.direct_excess_work}"
             )
         for name in ("time_limit_s", "distance_range", "step", "check_dt", "interaction_distance"):
             value = getattr(self, name)
@@ -380,14 +399,28 @@ class HumanAwarePlanner:
             problem.cost, trrt, scene.edge_free,
         )  # fmt: skip
 
+    def _criterion(self, path: np.ndarray, cost: ConfigCost) -> float:
+        if self.config.smoothing_criterion == "work":
+            return mechanical_work(path, cost)
+        return path_cost(path, cost)
+
     def _direct_if_cheaper(self, path: np.ndarray, cost: ConfigCost | None) -> np.ndarray:
-        """The straight start-goal edge instead of `path` when it is free and cheaper."""
+        """The straight start-goal edge instead of `path` when it is free and no costlier
+        (by the smoothing criterion)."""
         direct = path[[0, -1]]
         if len(path) == 2 or not self.scene.edge_free(*direct):
             return path
         if cost is None:
             return direct
-        return direct if path_cost(direct, cost) <= path_cost(path, cost) else path
+        return direct if self._criterion(direct, cost) <= self._criterion(path, cost) else path
+
+    @staticmethod
+    def excess_work(path: np.ndarray, cost: ConfigCost) -> float:
+        """Mechanical work of `path` beyond the unavoidable rise max(0, c(goal) − c(start)),
+        length term left out: 0 for a path whose cost never rises above the goal's."""
+        ends = cost(path[[0, -1]])
+        rise = mechanical_work(path, cost, length_weight=0.0)
+        return rise - max(0.0, float(ends[1] - ends[0]))
 
     def timed(self, path: np.ndarray) -> tuple[JointTrajectory, np.ndarray]:
         """Timed trajectory through `path`, stopping at via points where the spline collides,
@@ -417,7 +450,12 @@ class HumanAwarePlanner:
         """Search, smoothing, straight-edge check, approach tail, timing and re-check."""
         c, scene = self.config, self.scene
         direct = np.array([problem.start, problem.goal])
-        if scene.edge_free(*direct):  # no search needed: smoothed by cost from the edge
+        cost = problem.cost if c.algorithm == "trrt" else None
+        if scene.edge_free(*direct) and (
+            cost is None
+            or c.smoothing_criterion == "integral"
+            or self.excess_work(direct, cost) <= c.direct_excess_work
+        ):  # no search needed: smoothed by cost from the edge
             outcome = PlanOutcome(True, direct, "straight edge free", 0, 0.0)
         else:
             outcome = self.search(problem, seed)
@@ -425,10 +463,10 @@ class HumanAwarePlanner:
             limit = "limit" in outcome.reason
             raise PlanFailure("no path within time limit" if limit else outcome.reason)
         rng = np.random.default_rng(seed)
-        cost = problem.cost if c.algorithm == "trrt" else None
         path = smooth(
             outcome.path, scene.is_free, scene.edge_free, cost, rng, self.lower, self.upper,
             c.shortcut_iterations, c.perturb_iterations, c.smoothing_time_s,
+            criterion=c.smoothing_criterion,
         )  # fmt: skip
         path = self._direct_if_cheaper(path, cost)
         if problem.tail is not None:

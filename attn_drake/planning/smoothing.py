@@ -1,9 +1,11 @@
 """Path smoothing (Section 2.3.2): random shortcuts, then path perturbation (Mainprice 2011).
 
 A path is an array of via points (K, n) joined by straight segments. Both methods change the
-path only when the change keeps it collision-free and strictly lowers the criterion: the
-integrated cost `path_cost` (eq. 19 integrated along the path) when a cost is given, the
-length otherwise. The criterion is evaluated on the whole candidate path with the same
+path only when the change keeps it collision-free and strictly lowers the criterion: with a
+cost, `criterion="integral"` (eq. 19 integrated along the path, `path_cost`) or `"work"`
+(T-RRT's mechanical work, `mechanical_work`: the sum of the cost rises along the path plus
+1e-3 · length, Jaillet et al. 2010, the quality measure of Mainprice et al. 2011); without a
+cost, the length. The criterion is evaluated on the whole candidate path with the same
 discretisation as `path_cost`, so `smooth` provably never raises it. Perturbation: pick a
 random point q_p on the path, the points q_prev, q_next one `perturb_step` before and after it
 along the path, move q_p by `perturb_step` toward a uniform sample q_rand, and replace the
@@ -54,9 +56,19 @@ def mechanical_work(
     return float(np.sum(np.maximum(0.0, np.diff(c))) + length_weight * np.sum(ds))
 
 
-def _criterion(cost: CostFn | None, resolution: float) -> Callable[[np.ndarray], float]:
+CRITERIA = ("integral", "work")
+
+
+def _criterion(
+    cost: CostFn | None, resolution: float, criterion: str = "integral"
+) -> Callable[[np.ndarray], float]:
+    """The path's length (no cost), integrated cost or mechanical work."""
     if cost is None:
         return path_length
+    if criterion not in CRITERIA:
+        raise ValueError(f"smoothing criterion must be one of {CRITERIA}, got {criterion!r}")
+    if criterion == "work":
+        return lambda p: mechanical_work(p, cost, resolution)
     return lambda p: path_cost(p, cost, resolution)
 
 
@@ -90,11 +102,12 @@ def shortcut(
     iterations: int = 100,
     time_limit_s: float = 0.5,
     resolution: float = 0.05,
+    criterion: str = "integral",
 ) -> np.ndarray:
     """Random shortcuts: join two random points of the path by a straight edge when it is free
     and lowers the criterion."""
     path = np.array(path, dtype=float)
-    crit = _criterion(cost, resolution)
+    crit = _criterion(cost, resolution, criterion)
     best = crit(path)
     t0 = time.perf_counter()
     for _ in range(iterations):
@@ -123,11 +136,12 @@ def perturb(
     time_limit_s: float = 0.5,
     resolution: float = 0.05,
     perturb_step: float = 0.3,
+    criterion: str = "integral",
 ) -> np.ndarray:
     """Path perturbation: deform the path around a random point toward a random sample when
     the deformed portion is free and the criterion drops."""
     path = np.array(path, dtype=float)
-    crit = _criterion(cost, resolution)
+    crit = _criterion(cost, resolution, criterion)
     best = crit(path)
     t0 = time.perf_counter()
     for _ in range(iterations):
@@ -169,21 +183,15 @@ def smooth(
     time_limit_s: float = 0.5,
     resolution: float = 0.05,
     perturb_step: float = 0.3,
+    criterion: str = "integral",
 ) -> np.ndarray:
     """Shortcuts, then perturbation (half the time limit each, unused time carried over)."""
     t0 = time.perf_counter()
-    path = shortcut(path, edge_free, cost, rng, shortcut_iterations, time_limit_s / 2, resolution)
+    path = shortcut(
+        path, edge_free, cost, rng, shortcut_iterations, time_limit_s / 2, resolution, criterion
+    )
     left = time_limit_s - (time.perf_counter() - t0)
     return perturb(
-        path,
-        is_free,
-        edge_free,
-        cost,
-        rng,
-        lower,
-        upper,
-        perturb_iterations,
-        left,
-        resolution,
-        perturb_step,
-    )
+        path, is_free, edge_free, cost, rng, lower, upper,
+        perturb_iterations, left, resolution, perturb_step, criterion,
+    )  # fmt: skip
