@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from attn_drake.human import HumanModel
+from attn_drake.planning.smoothing import CRITERIA
 from attn_drake.systems.planner import HumanAwarePlanner, PlannerConfig
 from attn_drake.systems.station import TABLE_TOP_Z, ObstacleConfig, StationConfig
 from attn_drake.tasks import GIVE, GOAL_GRASP, GOAL_HANDOVER, PICK, READY, Goal, PlanRequest
@@ -86,13 +87,19 @@ def beside(trial: int) -> bool:
     return trial % 4 >= 2
 
 
-def run_trial(trial: int, seed: int, costmaps) -> dict:
-    """Both planners on one layout: {algorithm: {phase: metrics or None}}."""
+def run_trial(trial: int, seed: int, costmaps, criterion: str = "integral") -> dict:
+    """Both planners on one layout: {algorithm: {phase: metrics or None}}; `criterion` is
+    T-RRT's smoothing criterion (`PlannerConfig.smoothing_criterion`)."""
     station, human, cluttered = layout(trial, seed)
     humans = {"human": human}
     out = {"cluttered": cluttered, "beside": beside(trial)}
     for algorithm in ALGORITHMS:
-        config = PlannerConfig(algorithm=algorithm, seed=seed, hand_out_of_reach="transfer_point")
+        config = PlannerConfig(
+            algorithm=algorithm,
+            seed=seed,
+            hand_out_of_reach="transfer_point",
+            smoothing_criterion=criterion,
+        )
         planner = HumanAwarePlanner(station, config, costmaps=costmaps)
         q0 = np.array(station.initial_q)
         pick = planner.plan(
@@ -131,6 +138,15 @@ def _stats(values: list[float]) -> dict:
 
 
 def summarise(trials: list[dict]) -> dict:
+    """Per-algorithm figures and ratios over all trials; the same under "beside" for the
+    trials whose human stands beside the route."""
+    summary = _summary(trials)
+    summary["beside"] = _summary([t for t in trials if t["beside"]])
+    summary["ratio_beside"] = summary["beside"]["ratio"]
+    return summary
+
+
+def _summary(trials: list[dict]) -> dict:
     summary = {}
     for alg in ALGORITHMS:
         s = {}
@@ -148,7 +164,6 @@ def summarise(trials: list[dict]) -> dict:
         if all((t[a][p] or {}).get("status") == READY for a in ALGORITHMS for p in PHASES)
     ]  # fmt: skip
     summary["ratio"] = _ratios(both)
-    summary["ratio_beside"] = _ratios([t for t in both if t["beside"]])
     return summary
 
 
@@ -178,11 +193,21 @@ def _mean_clearance(trials: list[dict], alg: str) -> float:
     return float(np.mean([min(t[alg][p]["min_human_clearance"] for p in PHASES) for t in trials]))
 
 
-def _print(summary: dict, n: int) -> None:
-    print(f"planning benchmark, {n} trials (pick then give; half cluttered)")
+def _print(summary: dict, n: int, criterion: str) -> None:
+    print(f"planning benchmark, {n} trials (pick then give; half cluttered), T-RRT smoothing")
+    print(f"criterion {criterion}")
+    for title, part in (("all trials", summary), ("human beside the route", summary["beside"])):
+        _print_algorithms(part, title)
+    for key, title in (("ratio", "all trials"), ("ratio_beside", "human beside the route")):
+        print(f"\nratios T-RRT / RRTConnect, {title}:")
+        for k, v in summary[key].items():
+            print(f"  {k}: {v if v is None or isinstance(v, int) else round(float(v), 3)}")
+
+
+def _print_algorithms(summary: dict, title: str) -> None:
     for alg in ALGORITHMS:
         s = summary[alg]
-        print(f"\n{alg}: success {100 * s['success_rate']:.1f} %")
+        print(f"\n{alg}, {title}: success {100 * s['success_rate']:.1f} %")
         for phase in PHASES:
             print(f"  {phase}: failures {s[phase]['failures']}")
             for m in METRICS:
@@ -192,10 +217,6 @@ def _print(summary: dict, n: int) -> None:
                         f"    {m:20s} mean {st['mean']:.3f}  min {st['min']:.3f}  "
                         f"max {st['max']:.3f}  std {st['std']:.3f}  (n={st['n']})"
                     )
-    for key, title in (("ratio", "all trials"), ("ratio_beside", "human beside the route")):
-        print(f"\nratios T-RRT / RRTConnect, {title}:")
-        for k, v in summary[key].items():
-            print(f"  {k}: {v if v is None or isinstance(v, int) else round(float(v), 3)}")
 
 
 def _flat(d: dict, prefix: str = "") -> dict:
@@ -214,20 +235,22 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--trials", type=int, default=53)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", type=Path, default=None)
+    parser.add_argument("--criterion", choices=CRITERIA, default=PlannerConfig.smoothing_criterion)
     args = parser.parse_args(argv)
     from attn_drake.costmaps.maps import load_costmaps
 
     costmaps = load_costmaps()
     trials = []
     for k in range(args.trials):
-        trials.append(run_trial(k, args.seed, costmaps))
+        trials.append(run_trial(k, args.seed, costmaps, args.criterion))
         print(f"trial {k + 1}/{args.trials}", file=sys.stderr, flush=True)
     summary = summarise(trials)
-    _print(summary, args.trials)
+    _print(summary, args.trials, args.criterion)
     if args.json is not None:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         flat = _flat(summary)
         flat["trials"] = args.trials
+        flat["criterion"] = args.criterion
         args.json.write_text(json.dumps(flat, indent=1, default=str))
     return summary
 

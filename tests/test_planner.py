@@ -8,6 +8,7 @@ from pydrake.systems.framework import DiagramBuilder
 
 from attn_drake import lwr
 from attn_drake.human import HumanModel, HumanState
+from attn_drake.planning.smoothing import mechanical_work
 from attn_drake.systems.planner import HumanAwarePlanner, Planner, PlannerConfig
 from attn_drake.systems.station import StationConfig, add_station
 from attn_drake.tasks import (
@@ -204,6 +205,41 @@ def test_planner_config_validate_names_field():
         PlannerConfig(algorithm="prm").validate()
     with pytest.raises(ValueError, match="hand_out_of_reach"):
         PlannerConfig(hand_out_of_reach="wait").validate()
+    with pytest.raises(ValueError, match="smoothing_criterion"):
+        PlannerConfig(smoothing_criterion="length").validate()
+    with pytest.raises(ValueError, match="direct_excess_work"):
+        PlannerConfig(direct_excess_work=-0.1).validate()
+
+
+def test_excess_work_by_hand():
+    # cost = q0 along 0 → 1 → 0.5: rises 1, unavoidable rise 0.5, excess 0.5; downhill 1 → 0
+    # has none.
+    def cost(q):
+        return np.atleast_2d(q)[:, 0].copy()
+
+    path = np.array([[0.0], [1.0], [0.5]])
+    assert HumanAwarePlanner.excess_work(path, cost) == pytest.approx(0.5)
+    assert HumanAwarePlanner.excess_work(np.array([[1.0], [0.0]]), cost) == pytest.approx(0.0)
+
+
+def test_work_criterion_searches_a_free_edge_that_climbs_and_does_no_worse():
+    # Alice across the table, facing the middle of the sweep QA -> QB (free straight edge,
+    # cost up then down): by the integral the edge is kept unsearched; by work its rise above
+    # the unavoidable one triggers T-RRT, and the result's mechanical work is at most the
+    # straight edge's (the edge is the fallback).
+    humans = {"alice": _human(x=1.3)}
+    request = PlanRequest(1, PICK, "x", Goal(GOAL_CONFIG, q=tuple(QB)))
+    runs = {}
+    for criterion in ("integral", "work"):
+        p = HumanAwarePlanner(config=PlannerConfig(smoothing_criterion=criterion, seed=3))
+        runs[criterion] = p.plan(request, QA, humans)
+        assert runs[criterion].status == READY, runs[criterion].reason
+    straight = np.array([QA, QB])
+    cost = p.cost_function(humans.values(), None)
+    assert p.excess_work(straight, cost) > p.config.direct_excess_work
+    assert dict(runs["integral"].info)["search_time_s"] == 0.0
+    assert dict(runs["work"].info)["search_time_s"] > 0.0
+    assert dict(runs["work"].info)["mechanical_work"] <= mechanical_work(straight, cost) + 1e-9
 
 
 def _held_centre(planner, q):

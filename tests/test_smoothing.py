@@ -118,3 +118,31 @@ def test_config_cost_rejects_bad_weights():
         ConfigCost(lambda q: q, [lambda p: p[:, 0]], [1.0, 2.0])
     with pytest.raises(ValueError, match="weights"):
         ConfigCost(lambda q: q, [lambda p: p[:, 0]], [-1.0])
+
+
+def cone(q):
+    """1 at the origin, falling linearly to 0 at 0.5 from it."""
+    return np.maximum(0.0, 1.0 - np.linalg.norm(np.atleast_2d(q), axis=1) / 0.5)
+
+
+def test_work_criterion_keeps_the_detour_the_length_criterion_cuts():
+    # Straight across the cone: climb 1 → work 1 + 1.6e-3. The detour round it (0.8 from the
+    # apex everywhere, cost 0): work = 1e-3 · 3.2. Shortcuts by work may cut its corners
+    # (still ≥ 0.5 from the apex) but never climb the cone; by length they go straight.
+    detour = np.array([[-0.8, 0.0], [-0.8, 0.8], [0.8, 0.8], [0.8, 0.0]])
+    edge = straight_edge_checker(free, 0.05)
+    straight = np.array([[-0.8, 0.0], [0.8, 0.0]])
+    assert mechanical_work(straight, cone) == pytest.approx(1.0 + 1.6e-3)
+    assert mechanical_work(detour, cone) == pytest.approx(3.2e-3)
+    by_work = shortcut(detour, edge, cone, np.random.default_rng(0), 200, 30.0, criterion="work")
+    assert mechanical_work(by_work, cone) <= 3.2e-3
+    assert np.max(cone(by_work)) == 0.0
+    by_length = shortcut(detour, edge, None, np.random.default_rng(0), 200, 30.0)
+    assert mechanical_work(by_length, cone) > 0.3
+
+
+def test_unknown_criterion_is_refused():
+    path = np.array([[-0.8, 0.0], [0.0, 0.8], [0.8, 0.0]])
+    with pytest.raises(ValueError, match="criterion"):
+        shortcut(path, straight_edge_checker(free, 0.05), cone, np.random.default_rng(0), 1,
+                 criterion="length")  # fmt: skip
