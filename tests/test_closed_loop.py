@@ -9,6 +9,8 @@ from attn_drake.sims.scenario import Criteria, list_scenarios, load_scenario
 
 # Scenarios whose criteria are not met yet, with the reason (kept honest in the README).
 KNOWN_FAILING: dict[str, str] = {
+    "mocap_handover": "planner: PICK's lift finds 'no IK for goal' (the tool offset goal is "
+    "within human_clearance of the taker's held-out hand), so PICK fails before GIVE",
     "handover_demo": "planner places every object at the basket centre: the bottle lands on the "
     "tape box, above the rim ('object not in the place target'); RECEIVE's grasp of the bottle "
     "in bob's hand touches his hand (robot-human contact)",
