@@ -15,7 +15,14 @@ human's right hand, or at its transfer point when the hand is out of reach: the 
 protocol, `hand_out_of_reach: transfer_point`). Figures: planning time (wall,
 mean/min/max/std) per phase, success rate (both phases READY), eq.-(19) path cost (integral)
 and mechanical work, minimum clearance to the human along the timed trajectory, execution
-time at full speed; and T-RRT / RRTConnect ratios over the trials both planners solved.
+time at full speed; and T-RRT / RRTConnect ratios over the trials both planners solved;
+all of it for every trial and again (`beside.*`, `ratio_beside.*`) for the human-beside
+trials. `--criterion` picks T-RRT's smoothing criterion (`PlannerConfig.smoothing_criterion`:
+eq.-19 integral, the default, or mechanical work).
+
+Measured (53 trials, seed 0; see systems/planner.py for why): with either criterion the
+T-RRT / RRTConnect eq.-19 integral ratio stays ≥ 1 here: the route's ends carry most of
+the cost and the free straight edge is within a few % of the local optimum.
 
     python -m attn_drake.sims.bench_planning --trials 53 --json out/bench_planning.json
 """
