@@ -103,6 +103,9 @@ LATENCIES = ("instant", "measured")
 OUT_OF_REACH = ("fail", "transfer_point")
 IN_COLLISION = "timed trajectory in collision"
 BASKET_WALL = 0.12  # basket wall height above its base, metres (models/basket.sdf)
+BASKET_HALF_SIZE = (0.14, 0.115)  # inner half sizes (x, y) of models/basket.sdf, metres
+BASKET_SPOTS = ((0.0, 0.0), (-0.07, -0.05), (0.07, -0.05), (-0.07, 0.05), (0.07, 0.05))
+BASKET_SPOT_SPACING = 0.08  # metres between a spot and an object already in the basket
 HELD_MARGINS = (HELD_MARGIN, 0.01, 0.02)  # metres, tried in turn for a start in collision
 
 
@@ -374,12 +377,28 @@ class HumanAwarePlanner:
 
     def _place_target(self, target: str | None) -> tuple[np.ndarray, float]:
         if target == "basket":
-            xyz = np.asarray(self.scene.station.basket_xyz, dtype=float)
+            xyz = self._free_basket_spot()
             return xyz, float(xyz[2] + BASKET_WALL)
         if target in self.scene.objects and target != self.scene.held:
             p = self.scene.object_pose(target).translation()
             return p, float(p[2] + 0.5 * self.scene.object_size(target)[2])
         raise PlanFailure(f"unknown place target {target!r}")
+
+    def _free_basket_spot(self) -> np.ndarray:
+        """The first of the basket's spots (centre, then its four quarters) with no object
+        already lying within `BASKET_SPOT_SPACING` of it, so placed objects do not stack."""
+        centre = np.asarray(self.scene.station.basket_xyz, dtype=float)
+        lying = [
+            self.scene.object_pose(name).translation()
+            for name in self.scene.objects
+            if name != self.scene.held
+        ]
+        lying = [p for p in lying if np.all(np.abs(p[:2] - centre[:2]) < BASKET_HALF_SIZE)]
+        for dx, dy in BASKET_SPOTS:
+            spot = centre + [dx, dy, 0.0]
+            if all(np.hypot(*(p[:2] - spot[:2])) >= BASKET_SPOT_SPACING for p in lying):
+                return spot
+        return centre
 
     # --- planning --------------------------------------------------------------------------
     def search(self, problem: Problem, seed: int) -> PlanOutcome:
