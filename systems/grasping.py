@@ -54,6 +54,9 @@ WRIST_RANGE = (
 )
 
 
+OFFSET_BACK = 0.05  # metres a blocked tool offset is drawn back toward the base
+
+
 @dataclass
 class GraspConfig:
     top_yaws_deg: list[float] = field(default_factory=lambda: [0.0, 45.0, 90.0, 135.0])
@@ -265,10 +268,24 @@ class GoalSolver:
         return best
 
     def offset(self, q_now: np.ndarray, offset: np.ndarray) -> np.ndarray | None:
-        """Arm q with the tool moved by `offset` (world, metres), orientation kept."""
+        """Arm q with the tool moved by `offset` (world, metres), orientation kept.
+
+        When that pose is blocked (e.g. a human's hand held out above the table, within the
+        human clearance), shorter moves and moves drawn back toward the robot base are tried,
+        in this order: full, full + back, 2/3 + back, 1/3 + back (back = 5 cm, horizontal).
+        """
         X = self.scene.X_W_tool(q_now)
-        q = self.ik(RigidTransform(X.rotation(), X.translation() + np.asarray(offset)), q_now)
-        return q if q is not None and self.scene.is_free(q) else None
+        p = X.translation()
+        back = np.asarray(self.scene.station.base_xyz, dtype=float) - p
+        back[2] = 0.0
+        norm = np.linalg.norm(back)
+        back = OFFSET_BACK * back / norm if norm > 1e-9 else np.zeros(3)
+        offset = np.asarray(offset, dtype=float)
+        for move in (offset, offset + back, offset * 2 / 3 + back, offset / 3 + back):
+            q = self.ik(RigidTransform(X.rotation(), p + move), q_now)
+            if q is not None and self.scene.is_free(q):
+                return q
+        return None
 
     def handover(self, points: np.ndarray, toward: np.ndarray, q_now: np.ndarray, tries: int):
         """(q, point) for the first of `points` (best first) reachable and free, or None.

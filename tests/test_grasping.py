@@ -102,3 +102,29 @@ def test_grasp_of_a_bottle_in_a_hand_keeps_the_fingers_off_the_hand():
     scene.set_humans([])
     plain = GoalSolver(scene).choose_grasp("bottle", Q0)
     assert plain is not None and abs(plain.X_tool_object.translation()[2]) in (0.0, 0.03)
+
+
+def test_blocked_lift_is_drawn_back_toward_the_base():
+    """A hand held out above the grasped box blocks the straight 15 cm lift (human clearance
+    0.10 m): the solver falls back to a lift drawn back 5 cm toward the base, and the hand's
+    clearance then holds."""
+    scene = PlanningScene(StationConfig())
+    solver = GoalSolver(scene)
+    choice = solver.choose_grasp("tape_box", Q0)
+    scene.hold("tape_box", choice.X_tool_object)
+    tool = scene.X_W_tool(choice.q_grasp).translation()
+    model = HumanModel()
+    target = tool + [0.20, 0.0, 0.25]  # beyond the tool, above the lifted box
+    h = model.state("carol", [tool[0] + 0.55, tool[1], model.standing_pelvis_height],
+                    yaw=np.pi, hand_targets={"right": target})  # fmt: skip
+    scene.set_humans([h])
+    up = np.array([0.0, 0.0, 0.15])
+    q = solver.offset(choice.q_grasp, up)
+    assert q is not None
+    straight = solver.ik(RigidTransform(scene.X_W_tool(choice.q_grasp).rotation(), tool + up), Q0)
+    assert straight is not None and not scene.is_free(straight)  # the straight lift is blocked
+    moved = scene.X_W_tool(q).translation() - tool
+    assert moved[2] == pytest.approx(0.15, abs=0.005)
+    back = -tool[:2] / np.linalg.norm(tool[:2])  # toward the base (at the origin in x, y)
+    assert moved[:2] @ back == pytest.approx(0.05, abs=0.01)
+    assert scene.is_free(q)
