@@ -17,8 +17,11 @@ mean/min/max/std) per phase, success rate (both phases READY), eq.-(19) path cos
 and mechanical work, minimum clearance to the human along the timed trajectory, execution
 time at full speed; and T-RRT / RRTConnect ratios over the trials both planners solved;
 all of it for every trial and again (`beside.*`, `ratio_beside.*`) for the human-beside
-trials. `--criterion` picks T-RRT's smoothing criterion (`PlannerConfig.smoothing_criterion`:
-eq.-19 integral, the default, or mechanical work).
+trials; `ratio_blocked.*`: the ratios over the trials where a planner had to search (the
+straight start-goal edge blocked in a phase), the only ones where the two can differ by more
+than T-RRT's cost-driven perturbation of the edge. `--criterion` picks T-RRT's smoothing
+criterion (`PlannerConfig.smoothing_criterion`: eq.-19 integral, the default, or mechanical
+work).
 
 Measured (53 trials, seed 0; see systems/planner.py for why): with either criterion the
 T-RRT / RRTConnect eq.-19 integral ratio stays ≥ 1 here: the route's ends carry most of
@@ -133,6 +136,7 @@ def _metrics(result) -> dict | None:
             min_human_clearance=info["min_human_clearance"],
             execution_s=result.trajectory.duration,
             grasp=info.get("grasp"),
+            searched=info["search_time_s"] > 0.0,
         )
     return m
 
@@ -150,7 +154,18 @@ def summarise(trials: list[dict]) -> dict:
     summary = _summary(trials)
     summary["beside"] = _summary([t for t in trials if t["beside"]])
     summary["ratio_beside"] = summary["beside"]["ratio"]
+    summary["ratio_blocked"] = _ratios(
+        [t for t in _paired(trials) if any(t[a][p]["searched"] for a in ALGORITHMS for p in PHASES)]
+    )
     return summary
+
+
+def _paired(trials: list[dict]) -> list[dict]:
+    """The trials both planners solved (both phases READY)."""
+    return [
+        t for t in trials
+        if all((t[a][p] or {}).get("status") == READY for a in ALGORITHMS for p in PHASES)
+    ]  # fmt: skip
 
 
 def _summary(trials: list[dict]) -> dict:
@@ -166,11 +181,7 @@ def _summary(trials: list[dict]) -> dict:
             s[phase]["plan_time_s"] = _stats([d["plan_time_s"] for d in tried])
             s[phase]["failures"] = sorted({d["reason"] for d in tried if d["status"] != READY})
         summary[alg] = s
-    both = [
-        t for t in trials
-        if all((t[a][p] or {}).get("status") == READY for a in ALGORITHMS for p in PHASES)
-    ]  # fmt: skip
-    summary["ratio"] = _ratios(both)
+    summary["ratio"] = _ratios(_paired(trials))
     return summary
 
 
@@ -205,7 +216,11 @@ def _print(summary: dict, n: int, criterion: str) -> None:
     print(f"criterion {criterion}")
     for title, part in (("all trials", summary), ("human beside the route", summary["beside"])):
         _print_algorithms(part, title)
-    for key, title in (("ratio", "all trials"), ("ratio_beside", "human beside the route")):
+    for key, title in (
+        ("ratio", "all trials"),
+        ("ratio_beside", "human beside the route"),
+        ("ratio_blocked", "straight edge blocked (a search ran in a phase)"),
+    ):
         print(f"\nratios T-RRT / RRTConnect, {title}:")
         for k, v in summary[key].items():
             print(f"  {k}: {v if v is None or isinstance(v, int) else round(float(v), 3)}")
