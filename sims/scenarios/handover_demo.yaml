@@ -7,7 +7,7 @@ description: "The paper's Section 3.2.2 story: pick, place, pick, switch PLACE t
 # Humans follow the clock, so their times come from measured phases (headless run): PICK tape
 # 0.1-13.5 s, PLACE tape 13.5-29.0 s, PICK cube 29.1-45.7 s, PLACE cube 45.7-45.8 s (switched:
 # alice's hand is still at 45.8 s), GIVE 45.8-71.4 s (she takes it ~62 s, withdraws at 67 s),
-# RECEIVE 79.7-124.9 s, PLACE bottle from 125 s. The switch needs her ready within ~1 s after
+# RECEIVE 79.7-124.9 s (bob keeps his hand out until ~129 s), PLACE bottle from 125 s. The switch needs her ready within ~1 s after
 # PLACE starts (PLACE's level drops below 8 as the cube nears the basket); readier earlier,
 # during PICK's lift, the robot goes PICK -> GIVE directly (the criteria still hold).
 duration: 200.0
@@ -35,7 +35,7 @@ humans:
     - {kind: walk, at: 74.0, target: [1.15, 0.0, 3.14159], speed: 1.2}
     - {kind: look, toward: robot, duration: 0.5}
     - {kind: offer, side: right, duration: 1.0}
-    - {kind: stand, duration: 40.0}
+    - {kind: stand, duration: 48.0}  # until the robot has retracted with the bottle (~125 s)
     - {kind: withdraw, side: right, duration: 1.0}
     - {kind: leave, speed: 1.2}
 criteria:
