@@ -317,6 +317,10 @@ class Executive:
         obj = state.target.object
         if state.task in (PICK, RECEIVE) and a.holding != obj:
             return False, "object dropped"
+        if state.task == GIVE:
+            o = a.object(obj) if obj is not None else None
+            if o is None or o.held_by != f"{state.target.human}/{state.target.hand}":
+                return False, "object dropped"  # released, and the human did not keep it
         if state.task == PLACE:
             o = a.object(obj) if obj is not None else None
             if o is None or not o.placed:

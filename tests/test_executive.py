@@ -308,6 +308,20 @@ def test_give_sequence():
     assert (r.task, r.human, r.success) == (GIVE, "bob", True)
 
 
+def test_give_released_with_nobody_holding_fails_object_dropped():
+    """The human took the object, then let go as the gripper opened: it fell, GIVE failed."""
+    d, a = giving()
+    s = statuses(st("give", 5, 0.5, BOB))
+    d.step(s, a, d.ready(), RUNNING)
+    d.step(s, a, d.ready(), DONE)
+    d.step(s, scene(held_by="bob/right", d_go=0.0))
+    assert d.state.step == "open"
+    d.step(s, scene(held_by=None, d_go=0.3), n=50)
+    d.finish_motion(s, scene(held_by=None, d_go=0.3))
+    r = d.state.phases[-1]
+    assert (r.task, r.success, r.reason) == (GIVE, False, "object dropped")
+
+
 def test_receive_sequence_then_place():
     d = Driver()
     s = statuses(st("receive", 4, 0.4, CUP))
