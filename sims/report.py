@@ -56,7 +56,7 @@ def write_report(out_dir: Path, summary: dict, signals: dict) -> Path:
     lines.append("|---|---|---|---|---|---|")
     for p in summary.get("phases", []):
         lines.append(
-            f"| {p['task']} | {p.get('target', '')} | {p['start_s']:.2f} | {p['end_s']:.2f} "
+            f"| {p['task']} | {_target(p)} | {p['start_s']:.2f} | {p['end_s']:.2f} "
             f"| {p['success']} | {p['reason']} |"
         )
     metrics = phase_metrics(summary.get("phases", []), signals)
@@ -78,6 +78,12 @@ def write_report(out_dir: Path, summary: dict, signals: dict) -> Path:
     path = out_dir / "report.md"
     path.write_text("\n".join(lines) + "\n")
     return path
+
+
+def _target(phase: dict) -> str:
+    """The task's object, and the human it was given to or received from."""
+    human = f" ({phase['human']})" if phase.get("human") else ""
+    return f"{phase.get('object') or ''}{human}"
 
 
 def _plot_attention(out_dir: Path, signals: dict) -> Path | None:
