@@ -21,10 +21,12 @@ trials; `ratio_blocked.*`: the ratios over the trials where a planner had to sea
 straight start-goal edge blocked in a phase), the only ones where the two can differ by more
 than T-RRT's cost-driven perturbation of the edge. `--criterion` picks T-RRT's smoothing
 criterion (`PlannerConfig.smoothing_criterion`: eq.-19 integral, the default, or mechanical
-work).
+work); `--weights`, `--distance-power` change the eq.-19 cost (a sensitivity study outside the
+paper's setting, where distance and visibility are equally weighted).
 
-Measured (53 trials, seed 0; see systems/planner.py for why): with either criterion the
-T-RRT / RRTConnect eq.-19 integral ratio stays ≥ 1 here: the route's ends carry most of
+Measured (53 trials, seed 0; see systems/planner.py for why), T-RRT / RRTConnect eq.-19
+integral: 1.008 (beside 1.006, blocked 1.018) by integral, 1.237 by work; with weights 4 1
+and distance power 2, 0.987 (beside 1.003, blocked 0.970). The route's ends carry most of
 the cost and the free straight edge is within a few % of the local optimum.
 
     python -m attn_drake.sims.bench_planning --trials 53 --json out/bench_planning.json
@@ -97,9 +99,10 @@ def beside(trial: int) -> bool:
     return trial % 4 >= 2
 
 
-def run_trial(trial: int, seed: int, costmaps, criterion: str = "integral") -> dict:
+def run_trial(trial: int, seed: int, costmaps, criterion: str = "integral", **cost) -> dict:
     """Both planners on one layout: {algorithm: {phase: metrics or None}}; `criterion` is
-    T-RRT's smoothing criterion (`PlannerConfig.smoothing_criterion`)."""
+    T-RRT's smoothing criterion (`PlannerConfig.smoothing_criterion`), `cost` optional
+    `weights` / `distance_power` of the eq.-19 cost (PlannerConfig defaults otherwise)."""
     station, human, cluttered = layout(trial, seed)
     humans = {"human": human}
     out = {"cluttered": cluttered, "beside": beside(trial)}
@@ -109,6 +112,7 @@ def run_trial(trial: int, seed: int, costmaps, criterion: str = "integral") -> d
             seed=seed,
             hand_out_of_reach="transfer_point",
             smoothing_criterion=criterion,
+            **cost,
         )
         planner = HumanAwarePlanner(station, config, costmaps=costmaps)
         q0 = np.array(station.initial_q)
@@ -258,13 +262,17 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", type=Path, default=None)
     parser.add_argument("--criterion", choices=CRITERIA, default=PlannerConfig.smoothing_criterion)
+    parser.add_argument("--weights", type=float, nargs=2, default=None, help="distance, visibility")
+    parser.add_argument("--distance-power", type=float, default=None)
     args = parser.parse_args(argv)
+    cost = {"weights": args.weights, "distance_power": args.distance_power}
+    cost = {k: v for k, v in cost.items() if v is not None}
     from attn_drake.costmaps.maps import load_costmaps
 
     costmaps = load_costmaps()
     trials = []
     for k in range(args.trials):
-        trials.append(run_trial(k, args.seed, costmaps, args.criterion))
+        trials.append(run_trial(k, args.seed, costmaps, args.criterion, **cost))
         print(f"trial {k + 1}/{args.trials}", file=sys.stderr, flush=True)
     summary = summarise(trials)
     _print(summary, args.trials, args.criterion)
@@ -273,6 +281,7 @@ def main(argv: list[str] | None = None) -> dict:
         flat = _flat(summary)
         flat["trials"] = args.trials
         flat["criterion"] = args.criterion
+        flat.update({f"cost.{k}": v for k, v in cost.items()})
         args.json.write_text(json.dumps(flat, indent=1, default=str))
     return summary
 
