@@ -41,7 +41,7 @@ __all__ = [
 
 ROBOT_LINK_RADIUS = 0.07
 GRIPPER_RADIUS = 0.05
-# Human radii as fractions of the height H (those of systems/human.py's HumanGeometry).
+# Human radii as fractions of the height H; systems/human.py's HumanGeometry draws these.
 HUMAN_RADIUS_FRACTIONS = {
     "trunk": 0.075,
     "head": 0.062,

@@ -29,6 +29,7 @@ from pydrake.geometry import (
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import LeafSystem
 
+from attn_drake.geometry import HUMAN_RADIUS_FRACTIONS
 from attn_drake.human import INTENT_NONE, INTENT_OFFER, INTENT_TAKE, SIDES, HumanModel, HumanState
 from attn_drake.human_script import HOLD_OUT, Action, Timeline
 from attn_drake.immutable import Immutable
@@ -513,15 +514,8 @@ CAPSULES = (
     "right_forearm",
 )
 SPHERES = ("head", "left_hand", "right_hand")
-# Radii as fractions of H, and colours (shirt = the human's own).
-_RADII = {
-    "trunk": 0.075,
-    "head": 0.062,
-    "leg": 0.035,
-    "upper_arm": 0.028,
-    "forearm": 0.022,
-    "hand": 0.025,
-}
+# Radii as fractions of H: the capsules the spatial reasoning measures distances to.
+_RADII = HUMAN_RADIUS_FRACTIONS
 
 
 def _segments(state: HumanState) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
