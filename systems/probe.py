@@ -7,6 +7,7 @@ outputs its numbers, with `NaN` for unknown values. It has no state and feeds on
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import replace
 
@@ -15,7 +16,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from attn_drake import lwr
-from attn_drake.geometry import capsule_distance, human_capsules, lwr_chain_points, robot_capsules
+from attn_drake.geometry import human_terms, lwr_chain_points, robot_terms, terms_distance
 from attn_drake.human import INTENT_NONE, HumanState
 
 
@@ -100,9 +101,18 @@ class SeparationProbe(LeafSystem):
     def _calc(self, context, output: BasicVector) -> None:
         h = self._human.Eval(context)
         q = self._arm.Eval(context)[: lwr.NUM_JOINTS]
-        robot = robot_capsules(np.array(lwr_chain_points(q, p_WB=self._p_WB)))
+        robot = robot_terms(lwr_chain_points(q, p_WB=self._p_WB))
+        whole = _distance(robot, human_terms(h))
         free_hands = {
             s: p for s, p in h.hands.items() if h.intents.get(s, INTENT_NONE) == INTENT_NONE
         }
-        body = capsule_distance(robot, human_capsules(replace(h, hands=free_hands)))
-        output.SetFromVector([body, capsule_distance(robot, human_capsules(h))])
+        if len(free_hands) == len(h.hands):  # no handover hand: one distance
+            output.SetFromVector([whole, whole])
+            return
+        body = _distance(robot, human_terms(replace(h, hands=free_hands)))
+        output.SetFromVector([body, whole])
+
+
+def _distance(robot, human) -> float:
+    """Capsule distance from the terms of both sets; NaN when a set has no finite capsule."""
+    return math.nan if robot is None or human is None else terms_distance(robot, human)
