@@ -127,6 +127,8 @@ def _plot_motion(out_dir: Path, signals: dict) -> Path | None:
     for key in humans:
         axes[2].plot(t, signals[key][:, 3], label=key.split(".", 1)[1])
         axes[3].plot(t, signals[key][:, 4], label=key.split(".", 1)[1])
+    if humans:
+        axes[2].legend(loc="upper right")
     axes[2].set_ylabel("hand–tool (m)")
     axes[3].set_ylabel("hand speed (m/s)")
     axes[3].set_xlabel("time (s)")
