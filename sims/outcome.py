@@ -6,12 +6,10 @@ from dataclasses import asdict
 
 import numpy as np
 
+from attn_drake.costmaps.assess import PlaceTarget
 from attn_drake.diagrams.build import LOG_PREFIX
 from attn_drake.metrics import separation
 from attn_drake.sims.scenario import Scenario
-
-BASKET_HALF_EXTENT = (0.15, 0.125)  # inner half sizes (x, y) of models/basket.sdf, metres
-BASKET_RIM_HEIGHT = 0.12
 
 
 def collect_signals(diagram, context) -> dict[str, np.ndarray]:
@@ -43,13 +41,8 @@ def object_positions(diagram, context, scenario: Scenario) -> dict[str, np.ndarr
 
 
 def in_basket(position: np.ndarray, scenario: Scenario) -> bool:
-    """Inside the basket's inner footprint and below its rim (basket yaw ignored: axis-aligned)."""
-    centre = np.asarray(scenario.station.basket_xyz)
-    dx, dy = np.abs(position[:2] - centre[:2])
-    dz = position[2] - centre[2]
-    return (
-        dx < BASKET_HALF_EXTENT[0] and dy < BASKET_HALF_EXTENT[1] and 0.0 <= dz < BASKET_RIM_HEIGHT
-    )
+    """Inside the basket, as the spatial reasoning judges "placed" (`PlaceTarget.contains`)."""
+    return PlaceTarget(center=list(scenario.station.basket_xyz)).contains(position)
 
 
 def held_by(diagram, context) -> dict[str, str | None]:

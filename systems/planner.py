@@ -71,6 +71,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from attn_drake import lwr
+from attn_drake.costmaps.assess import PlaceTarget
 from attn_drake.costmaps.exact import distance_cost, visibility_cost
 from attn_drake.holding import ROBOT
 from attn_drake.human import HumanState
@@ -102,8 +103,7 @@ ALGORITHMS = ("trrt", "rrtconnect")
 LATENCIES = ("instant", "measured")
 OUT_OF_REACH = ("fail", "transfer_point")
 IN_COLLISION = "timed trajectory in collision"
-BASKET_WALL = 0.12  # basket wall height above its base, metres (models/basket.sdf)
-BASKET_HALF_SIZE = (0.14, 0.115)  # inner half sizes (x, y) of models/basket.sdf, metres
+BASKET = PlaceTarget()  # inner half sizes and rim height of models/basket.sdf
 BASKET_SPOTS = ((0.0, 0.0), (-0.07, -0.05), (0.07, -0.05), (-0.07, 0.05), (0.07, 0.05))
 BASKET_SPOT_SPACING = 0.08  # metres between a spot and an object already in the basket
 HELD_MARGINS = (HELD_MARGIN, 0.01, 0.02)  # metres, tried in turn for a start in collision
@@ -378,7 +378,7 @@ class HumanAwarePlanner:
     def _place_target(self, target: str | None) -> tuple[np.ndarray, float]:
         if target == "basket":
             xyz = self._free_basket_spot()
-            return xyz, float(xyz[2] + BASKET_WALL)
+            return xyz, float(xyz[2] + BASKET.rim_height)
         if target in self.scene.objects and target != self.scene.held:
             p = self.scene.object_pose(target).translation()
             return p, float(p[2] + 0.5 * self.scene.object_size(target)[2])
@@ -393,7 +393,7 @@ class HumanAwarePlanner:
             for name in self.scene.objects
             if name != self.scene.held
         ]
-        lying = [p for p in lying if np.all(np.abs(p[:2] - centre[:2]) < BASKET_HALF_SIZE)]
+        lying = [p for p in lying if np.all(np.abs(p[:2] - centre[:2]) < BASKET.half_size)]
         for dx, dy in BASKET_SPOTS:
             spot = centre + [dx, dy, 0.0]
             if all(np.hypot(*(p[:2] - spot[:2])) >= BASKET_SPOT_SPACING for p in lying):
