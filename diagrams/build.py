@@ -21,12 +21,10 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import VectorLogSink
 
-from attn_drake.assessment import Assessment
-from attn_drake.behaviors import BehaviorStatus, make_behavior
+from attn_drake.behaviors import make_behavior
 from attn_drake.clock import AttentionalClock, FixedPeriod
 from attn_drake.costmaps.assess import PlaceTarget
 from attn_drake.costmaps.maps import load_costmaps
-from attn_drake.executive import ExecutiveState
 from attn_drake.sims.scenario import Scenario
 from attn_drake.systems.attention import AttentionalBehavior, Executive
 from attn_drake.systems.gripper import GripperCommand
@@ -34,19 +32,17 @@ from attn_drake.systems.holder import HoldConfig, Holder
 from attn_drake.systems.hud import Hud
 from attn_drake.systems.human import add_human, exclude_human_collisions
 from attn_drake.systems.planner import Planner
-from attn_drake.systems.probe import FramePosition, Probe, SeparationProbe
+from attn_drake.systems.probe import FramePosition, SeparationProbe
 from attn_drake.systems.spatial_reasoning import SpatialReasoning
 from attn_drake.systems.station import add_station
 from attn_drake.systems.time_scaling import TimeScaling
 from attn_drake.systems.views import CostmapView, PlanView
-from attn_drake.tasks import IDLE, TASKS
 
 LOG_PREFIX = "log."
 VISUALIZER_PERIOD_S = 1.0 / 32.0
 # The view: from the robot's right (-y) across the table; the HUD faces the camera.
 CAMERA = ([0.9, -2.2, 1.7], [0.6, 0.0, 1.05])
 X_W_HUD = RigidTransform(RotationMatrix.MakeZRotation(-np.pi / 2), [-0.2, 0.4, 1.75])
-TASK_INDEX = {IDLE: 0, **{task: i + 1 for i, task in enumerate(TASKS)}}
 
 
 def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram:
@@ -201,53 +197,17 @@ def _place_in_right_hand(plant, body, human) -> None:
 
 
 def _add_loggers(builder, dt, arm_state, behaviors, executive, scaling, spatial, names) -> None:
+    """One `VectorLogSink` per signal, each on a vector (state) output port: no Python runs to
+    log (the behaviours, the executive and the spatial reasoning keep their numbers in state)."""
+
     def log(name: str, port) -> None:
         sink = builder.AddNamedSystem(LOG_PREFIX + name, VectorLogSink(port.size(), dt))
         builder.Connect(port, sink.get_input_port())
 
-    def probe(name: str, port, model, fields, extract) -> None:
-        system = builder.AddNamedSystem(f"probe.{name}", Probe(model, fields, extract))
-        builder.Connect(port, system.get_input_port())
-        log(name, system.get_output_port())
-
     log("arm_state", arm_state)
     log("time_scaling", scaling.GetOutputPort("progress"))
     for name, behavior in behaviors.items():
-        probe(
-            f"behavior.{name}",
-            behavior.GetOutputPort("status"),
-            BehaviorStatus(name=name),
-            ("period", "activated", "released", "alpha"),
-            lambda s: (s.period, s.activated, s.released, s.alpha),
-        )
-    probe(
-        "executive",
-        executive.GetOutputPort("task"),
-        ExecutiveState(),
-        ("task", "alpha", "grip"),
-        lambda s: (TASK_INDEX[s.task], s.alpha, s.grip),
-    )
+        log(f"behavior.{name}", behavior.GetOutputPort("status_numbers"))
+    log("executive", executive.GetOutputPort("task_numbers"))
     for human in names:
-        probe(
-            f"human.{human}",
-            spatial.GetOutputPort("assessment"),
-            Assessment(),
-            ("c_dist_rp", "c_dist_hr", "c_visib_hr", "hand_tool_m", "hand_speed"),
-            lambda a, human=human: _human_numbers(a, human),
-        )
-
-
-def _human_numbers(assessment, name: str) -> tuple:
-    """Logged figures of one human: distances, visibility, the closest hand and its speed."""
-    h = assessment.human(name)
-    if h is None or not h.tracked:
-        return (None,) * 5
-    hands = [x for x in h.hands if x.c_dist_rt is not None]
-    hand = min(hands, key=lambda x: x.c_dist_rt) if hands else None
-    return (
-        h.c_dist_rp,
-        h.c_dist_hr,
-        h.c_visib_hr,
-        None if hand is None else hand.c_dist_rt,
-        None if hand is None else hand.speed,
-    )
+        log(f"human.{human}", spatial.GetOutputPort(f"human_numbers_{human}"))

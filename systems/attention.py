@@ -4,25 +4,46 @@ Thin adapters over `attn_drake.behaviors.step` and `attn_drake.executive.Executi
 behaviour status and the executive state are abstract state updated by a 10 ms periodic
 unrestricted update; every output is computed from state only, so the executive <-> planner and
 executive <-> controller loops close one cycle late without algebraic loops.
+
+Speed: the numbers read every cycle (the executive's alpha and grip, and the logged
+``status_numbers`` / ``task_numbers``) are discrete state groups written by the same update,
+exposed as state output ports: Drake copies them in C++, no Python runs to output or log them.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from importlib import resources
 
 from pydrake.common.value import AbstractValue
 from pydrake.common.yaml import yaml_load_typed
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import LeafSystem
 
 from attn_drake.assessment import Assessment
+from attn_drake.behaviors import BehaviorStatus
 from attn_drake.behaviors import step as behavior_step
 from attn_drake.clock import Clock
 from attn_drake.executive import Executive as ExecutiveCore
 from attn_drake.executive import ExecutiveState
 from attn_drake.params import AttentionParams
+from attn_drake.tasks import IDLE, TASKS
 
 DEFAULT_PARAMS = "attention_params.yaml"
+STATUS_FIELDS = ("period", "activated", "released", "alpha")
+TASK_FIELDS = ("task", "alpha", "grip")
+TASK_INDEX = {IDLE: 0, **{task: i + 1 for i, task in enumerate(TASKS)}}
+
+
+def status_numbers(s: BehaviorStatus) -> list[float]:
+    """`STATUS_FIELDS` of a status as floats (an unknown alpha is NaN)."""
+    alpha = math.nan if s.alpha is None else float(s.alpha)
+    return [float(s.period), float(s.activated), float(s.released), alpha]
+
+
+def task_numbers(s: ExecutiveState) -> list[float]:
+    """`TASK_FIELDS` of an executive state: task index (`TASK_INDEX`), alpha, grip."""
+    return [float(TASK_INDEX[s.task]), float(s.alpha), float(s.grip)]
 
 
 def load_attention_params(filename: str | None = None) -> AttentionParams:
@@ -46,9 +67,11 @@ class AttentionalBehavior(LeafSystem):
         - assessment
         output_ports:
         - status
+        - status_numbers
 
-    ``status`` is the `BehaviorStatus` held in state (abstract); an unconnected
-    ``assessment`` reads as an empty one (nothing known).
+    ``status`` is the `BehaviorStatus` held in state (abstract), ``status_numbers`` (4) its
+    `STATUS_FIELDS` (`status_numbers`); an unconnected ``assessment`` reads as an empty one
+    (nothing known).
     """
 
     def __init__(self, behavior, clock: Clock, time_step: float = 0.01):
@@ -57,15 +80,25 @@ class AttentionalBehavior(LeafSystem):
         self._assessment = self.DeclareAbstractInputPort(
             "assessment", AbstractValue.Make(Assessment())
         )
-        self._status = self.DeclareAbstractState(AbstractValue.Make(behavior.initial_status()))
+        initial = behavior.initial_status()
+        self._status = self.DeclareAbstractState(AbstractValue.Make(initial))
+        self._numbers = self.DeclareDiscreteState(status_numbers(initial))
         self.DeclarePeriodicUnrestrictedUpdateEvent(time_step, 0.0, self._update)
         self.DeclareStateOutputPort("status", self._status)
+        self.DeclareStateOutputPort("status_numbers", self._numbers)
 
     def _update(self, context, state) -> None:
         status = context.get_abstract_state(self._status).get_value()
         a = _input_or(self._assessment, context, Assessment())
         new = behavior_step(self._behavior, self._clock, status, a)
         state.get_mutable_abstract_state(self._status).set_value(new)
+        if (new.period, new.activated, new.released, new.alpha) != (
+            status.period,
+            status.activated,
+            status.released,
+            status.alpha,
+        ):
+            state.get_mutable_discrete_state(self._numbers).set_value(status_numbers(new))
 
 
 class Executive(LeafSystem):
@@ -84,11 +117,13 @@ class Executive(LeafSystem):
         - plan_request
         - alpha
         - grip
+        - task_numbers
 
     ``task`` is the `ExecutiveState` (abstract), ``plan_request`` the current `PlanRequest`
     or None (abstract, the same request until a new one replaces it), ``alpha`` (1) the speed
-    modulation, ``grip`` (1: 1 close, 0 open). ``plan`` (abstract `PlanResult`) and
-    ``progress`` (4: tau, duration, alpha_s, done) may be unconnected in tests.
+    modulation, ``grip`` (1: 1 close, 0 open), ``task_numbers`` (3) the `TASK_FIELDS`
+    (`task_numbers`). ``plan`` (abstract `PlanResult`) and ``progress`` (4: tau, duration,
+    alpha_s, done) may be unconnected in tests.
     """
 
     def __init__(
@@ -109,18 +144,22 @@ class Executive(LeafSystem):
         )
         self._plan = self.DeclareAbstractInputPort("plan", AbstractValue.Make(object()))
         self._progress = self.DeclareVectorInputPort("progress", 4)
-        self._state = self.DeclareAbstractState(AbstractValue.Make(ExecutiveState()))
+        initial = ExecutiveState()
+        self._state = self.DeclareAbstractState(AbstractValue.Make(initial))
+        self._alpha = self.DeclareDiscreteState([initial.alpha])
+        self._grip = self.DeclareDiscreteState([initial.grip])
+        self._numbers = self.DeclareDiscreteState(task_numbers(initial))
         self.DeclarePeriodicUnrestrictedUpdateEvent(time_step, 0.0, self._update)
-        ticket = {self.abstract_state_ticket(self._state)}
         self.DeclareStateOutputPort("task", self._state)
         self.DeclareAbstractOutputPort(
             "plan_request",
             lambda: AbstractValue.Make(object()),
             self._calc_request,
-            prerequisites_of_calc=ticket,
+            prerequisites_of_calc={self.abstract_state_ticket(self._state)},
         )
-        self.DeclareVectorOutputPort("alpha", 1, self._calc_alpha, prerequisites_of_calc=ticket)
-        self.DeclareVectorOutputPort("grip", 1, self._calc_grip, prerequisites_of_calc=ticket)
+        self.DeclareStateOutputPort("alpha", self._alpha)
+        self.DeclareStateOutputPort("grip", self._grip)
+        self.DeclareStateOutputPort("task_numbers", self._numbers)
 
     def _get(self, context) -> ExecutiveState:
         return context.get_abstract_state(self._state).get_value()
@@ -134,16 +173,17 @@ class Executive(LeafSystem):
         a = _input_or(self._assessment, context, Assessment())
         plan = _input_or(self._plan, context, None)
         progress = _input_or(self._progress, context, (0.0, 0.0, 0.0, 0.0))
-        new, _ = self._core.step(
-            self._get(context), statuses, a, plan, progress, context.get_time()
-        )
+        old = self._get(context)
+        new, _ = self._core.step(old, statuses, a, plan, progress, context.get_time())
+        if new is old:
+            return
         state.get_mutable_abstract_state(self._state).set_value(new)
+        if new.alpha != old.alpha:
+            state.get_mutable_discrete_state(self._alpha).set_value([new.alpha])
+        if new.grip != old.grip:
+            state.get_mutable_discrete_state(self._grip).set_value([new.grip])
+        if (new.task, new.alpha, new.grip) != (old.task, old.alpha, old.grip):
+            state.get_mutable_discrete_state(self._numbers).set_value(task_numbers(new))
 
     def _calc_request(self, context, output) -> None:
         output.set_value(self._get(context).request)
-
-    def _calc_alpha(self, context, output: BasicVector) -> None:
-        output.SetAtIndex(0, self._get(context).alpha)
-
-    def _calc_grip(self, context, output: BasicVector) -> None:
-        output.SetAtIndex(0, self._get(context).grip)

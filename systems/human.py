@@ -561,7 +561,8 @@ class HumanGeometry(LeafSystem):
     `/drake/<visualizer prefix>/<name>/<segment>`), each with illustration (skin, shirt,
     trousers) and proximity roles. Capsule lengths are those of the initial state. The poses
     are a direct function of the input (a driver's state output, which never depends on
-    SceneGraph), so no algebraic loop can form.
+    SceneGraph), so no algebraic loop can form; they depend on the input only, so SceneGraph's
+    several reads per cycle (plant step, visualizer) compute them once.
 
     .. pydrake_system::
 
@@ -596,7 +597,10 @@ class HumanGeometry(LeafSystem):
             (self._capsules if name in CAPSULES else self._spheres).append(frame)
         self._input = self.DeclareAbstractInputPort("human_state", AbstractValue.Make(initial))
         self.DeclareAbstractOutputPort(
-            "geometry_pose", lambda: AbstractValue.Make(FramePoseVector()), self._calc
+            "geometry_pose",
+            lambda: AbstractValue.Make(FramePoseVector()),
+            self._calc,
+            prerequisites_of_calc={self.input_port_ticket(self._input.get_index())},
         )
 
     def _calc(self, context, output):

@@ -1,49 +1,21 @@
-"""Probes: numbers for Drake's loggers from typed ports and ground truth.
+"""Probes: numbers from plant outputs and ground truth, for scripted humans and loggers.
 
-The behaviours, the executive and the spatial reasoning publish typed values (statuses, the
-assessment); `VectorLogSink` needs vectors. A probe applies a pure function to the value and
-outputs its numbers, with `NaN` for unknown values. It has no state and feeds only loggers.
+(The behaviours, the executive and the spatial reasoning publish their logged numbers
+themselves, as state output ports.) A probe has no state: its output is a function of its
+inputs.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
 from dataclasses import replace
 
-import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from attn_drake import lwr
 from attn_drake.geometry import human_terms, lwr_chain_points, robot_terms, terms_distance
 from attn_drake.human import INTENT_NONE, HumanState
-
-
-class Probe(LeafSystem):
-    """Numbers from a typed value.
-
-    .. pydrake_system::
-
-        name: Probe
-        input_ports:
-        - value
-        output_ports:
-        - numbers
-    """
-
-    def __init__(self, model_value, fields: Sequence[str], extract: Callable[[object], Sequence]):
-        super().__init__()
-        self.fields = tuple(fields)
-        self._extract = extract
-        self._value = self.DeclareAbstractInputPort("value", AbstractValue.Make(model_value))
-        self.DeclareVectorOutputPort("numbers", len(self.fields), self._calc)
-
-    def _calc(self, context, output: BasicVector) -> None:
-        numbers = self._extract(self._value.Eval(context))
-        output.SetFromVector(
-            np.array([np.nan if x is None else float(x) for x in numbers], dtype=float)
-        )
 
 
 class FramePosition(LeafSystem):

@@ -5,6 +5,9 @@ among them OUR READING of c_reach(h, t): the human's reachability cost of the ha
 position). Every period it reads the arm state, the plant's body poses (object positions), who
 holds what, the perceived humans and, when connected, the gripper command, and stores the new
 `Assessment` in its abstract state; the output copies the state, so it depends on no input.
+``human_numbers_<name>`` (5, for the loggers) holds `HUMAN_FIELDS` of that human's entry
+(`human_numbers`), a discrete state group written by the same update: a state output port, so
+logging it runs no Python.
 
 .. pydrake_system::
 
@@ -17,9 +20,12 @@ holds what, the perceived humans and, when connected, the gripper command, and s
     - human_<name> (one per human)
     output_ports:
     - assessment
+    - human_numbers_<name> (one per human)
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -28,10 +34,29 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import LeafSystem
 
 from attn_drake import lwr
-from attn_drake.assessment import Assessment
+from attn_drake.assessment import Assessment, HumanAssessment
 from attn_drake.costmaps.assess import PlaceTarget, Scene, SpatialReasoningParams, assess
 from attn_drake.costmaps.maps import Costmaps
 from attn_drake.human import HumanState
+
+HUMAN_FIELDS = ("c_dist_rp", "c_dist_hr", "c_visib_hr", "hand_tool_m", "hand_speed")
+
+
+def human_numbers(h: HumanAssessment | None) -> list[float]:
+    """`HUMAN_FIELDS` of one human's entry: distances, visibility, and the distance to the tool
+    and the speed of the hand nearest the tool; NaN where unknown (all NaN: untracked)."""
+    if h is None or not h.tracked:
+        return [math.nan] * len(HUMAN_FIELDS)
+    hands = [x for x in h.hands if x.c_dist_rt is not None]
+    hand = min(hands, key=lambda x: x.c_dist_rt) if hands else None
+    values = (
+        h.c_dist_rp,
+        h.c_dist_hr,
+        h.c_visib_hr,
+        None if hand is None else hand.c_dist_rt,
+        None if hand is None else hand.speed,
+    )
+    return [math.nan if v is None else float(v) for v in values]
 
 
 def _object_body_index(plant: MultibodyPlant, name: str):
@@ -84,6 +109,7 @@ class SpatialReasoning(LeafSystem):
             for n in human_names
         ]
         self._state = self.DeclareAbstractState(AbstractValue.Make(Assessment()))
+        self._numbers = [(n, self.DeclareDiscreteState(human_numbers(None))) for n in human_names]
         self.DeclarePeriodicUnrestrictedUpdateEvent(params.period, 0.0, self._update)
         self.DeclareAbstractOutputPort(
             "assessment",
@@ -91,6 +117,8 @@ class SpatialReasoning(LeafSystem):
             self._output,
             prerequisites_of_calc={self.abstract_state_ticket(self._state)},
         )
+        for name, group in self._numbers:
+            self.DeclareStateOutputPort(f"human_numbers_{name}", group)
 
     def _update(self, context, state) -> None:
         poses = self._body_poses.Eval(context)
@@ -109,6 +137,10 @@ class SpatialReasoning(LeafSystem):
             previous if previous.time < context.get_time() else None,
         )
         state.get_mutable_abstract_state(self._state).set_value(value)
+        for name, group in self._numbers:
+            h = value.human(name)
+            if h is None or h is not previous.human(name):  # the same entry: nothing changed
+                state.get_mutable_discrete_state(group).set_value(human_numbers(h))
 
     def _output(self, context, output) -> None:
         output.set_value(context.get_abstract_state(self._state).get_value())

@@ -78,6 +78,20 @@ def test_behavior_system_fix_value_eval():
     assert (status.clock.t, status.clock.t_last, status.activated) == (5, 1, False)
 
 
+def test_status_numbers_follow_the_status():
+    system = AttentionalBehavior(make_behavior("pick", P), AttentionalClock())
+    context = system.CreateDefaultContext()
+    system.GetInputPort("assessment").FixValue(context, SCENE)
+    numbers = system.GetOutputPort("status_numbers")
+    assert list(numbers.Eval(context)) == [1.0, 0.0, 0.0, 1.0]  # initial: period 1, alpha 1
+    context = _simulate(system, context, 0.005)  # the activation at t = 0
+    assert list(numbers.Eval(context)) == [5.0, 1.0, 1.0, 0.5]  # d_go 0.35: period 5
+    context = _simulate(system, context, 0.015)  # t = 0.01: the clock only ticks
+    assert list(numbers.Eval(context)) == [5.0, 0.0, 1.0, 0.5]
+    for i in range(system.num_input_ports()):
+        assert not system.HasDirectFeedthrough(i, 1)
+
+
 def test_executive_system_fix_value_eval():
     system = Executive(P, ["pick", "avoid"], HOME)
     names = [system.get_input_port(i).get_name() for i in range(system.num_input_ports())]
@@ -96,6 +110,10 @@ def test_executive_system_fix_value_eval():
     context = _simulate(system, context, 0.035)
     assert system.GetOutputPort("alpha").Eval(context)[0] == 0.5
     assert system.GetOutputPort("grip").Eval(context)[0] == 0.0
+    assert list(system.GetOutputPort("task_numbers").Eval(context)) == [1.0, 0.5, 0.0]  # PICK
+    for i in range(system.num_input_ports()):
+        for j in range(system.num_output_ports()):
+            assert not system.HasDirectFeedthrough(i, j)
 
 
 def test_fixed_period_one_activates_every_cycle_in_a_diagram():

@@ -173,7 +173,21 @@ def test_untracked_or_nan_human_gives_none(maps):
 def test_output_depends_on_state_only(maps):
     system, _ = _run(maps, _human())
     for i in range(system.num_input_ports()):
-        assert not system.HasDirectFeedthrough(i, 0)
+        for j in range(system.num_output_ports()):
+            assert not system.HasDirectFeedthrough(i, j)
+
+
+def test_human_numbers_are_the_logged_figures(maps):
+    system, sim = _run(maps, _human())
+    h = _assessment(system, sim).human("alice")
+    numbers = system.GetOutputPort("human_numbers_alice").Eval(sim.get_context())
+    # The right hand (0.40, 0, 1.3) is the one nearest the tool; it moves at 0.5 m/s.
+    right = h.hand("right")
+    assert list(numbers) == [h.c_dist_rp, h.c_dist_hr, h.c_visib_hr, right.c_dist_rt, 0.5]
+    assert numbers[0] == pytest.approx(1.5)
+    system, sim = _run(maps, _human(tracked=False))
+    numbers = system.GetOutputPort("human_numbers_alice").Eval(sim.get_context())
+    assert np.all(np.isnan(numbers))
 
 
 def test_params_validate():
