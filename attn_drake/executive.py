@@ -46,6 +46,11 @@ Decisions (our readings):
   arm holds); when, during RECEIVE's reach, the object is already between the fingers, it
   goes straight to "close". Without this the reach would run on into the hand, and GIVE's
   releaser (the robot holds an object) would abort the task as a failure.
+- A fresh offer (ours; the paper is silent): after a successful GIVE or RECEIVE the hand it
+  exchanged with is "spent": GIVE and RECEIVE ignore it until it no longer offers (or its
+  human is lost). A hand still held out after handing the robot a bottle is not a request to
+  have it back, nor is the hand that just took the cube an offer to return it; without this
+  the robot started GIVE back toward the giver's lingering hand.
 - Success checks at the end: PICK and RECEIVE hold the object, PLACE finds it `placed`.
 - Outside a task the gripper is closed exactly when the robot holds an object.
 """
@@ -122,6 +127,7 @@ class ExecutiveState(Immutable):
     grip: float = 0.0
     idle_until_s: float = 0.0  # after a failure no task starts before this time
     failure: str = ""  # a failed handover wait: retracting, then the task ends with this
+    spent_hand: tuple[str, str] | None = None  # (human, hand) of the last handover
     phases: tuple[PhaseRecord, ...] = ()
 
 
@@ -137,6 +143,13 @@ class _Indication:
     task: str
     behavior: str  # the behaviour whose level is compared
     target: Target
+
+
+def _offering(a: Assessment, human: str, side: str) -> bool:
+    """Whether `human`'s `side` hand is tracked and held out (offering)."""
+    h = a.human(human)
+    hand = h.hand(side) if h is not None and h.tracked else None
+    return hand is not None and hand.offering
 
 
 def _set(state: ExecutiveState, **changes) -> ExecutiveState:
@@ -159,12 +172,22 @@ class Executive:
 
     # --- decision --------------------------------------------------------------------------
 
-    def indication(self, statuses: Mapping[str, BehaviorStatus], a: Assessment):
-        """The task the 3.2.2 rules ask for now, or None."""
+    def indication(
+        self,
+        statuses: Mapping[str, BehaviorStatus],
+        a: Assessment,
+        spent_hand: tuple[str, str] | None = None,
+    ):
+        """The task the 3.2.2 rules ask for now, or None; GIVE and RECEIVE toward
+        `spent_hand` do not count (module docstring)."""
 
         def released(name):
             s = statuses.get(name)
-            return s is not None and s.released and s.target is not None
+            if s is None or not s.released or s.target is None:
+                return False
+            return name not in (GIVE_BEHAVIOR, RECEIVE_B) or (
+                (s.target.human, s.target.hand) != spent_hand
+            )
 
         place = Target(object=a.holding, place=self.params.place_target)
         if released(RECEIVE_B):
@@ -210,6 +233,8 @@ class Executive:
         progress: Sequence[float],
         t: float,
     ) -> tuple[ExecutiveState, ExecutiveOutputs]:
+        if state.spent_hand is not None and not _offering(a, *state.spent_hand):
+            state = replace(state, spent_hand=None)
         state = self._select(state, statuses, a, t)
         if state.task != IDLE:
             state = self._run_step(state, a, plan, progress, t)
@@ -217,7 +242,7 @@ class Executive:
         return state, outputs_of(state)
 
     def _select(self, state, statuses, a, t) -> ExecutiveState:
-        ind = self.indication(statuses, a)
+        ind = self.indication(statuses, a, state.spent_hand)
         if state.task == IDLE:
             state = _set(state, grip=1.0 if a.holding is not None else 0.0)
             if ind is None or t < state.idle_until_s - 1e-9:
@@ -288,8 +313,12 @@ class Executive:
         )
         grip = 1.0 if a.holding is not None else 0.0
         idle_until = state.idle_until_s if success else t + self.ex.retry_delay_s
+        spent = state.spent_hand
+        if success and state.task in (GIVE, RECEIVE):
+            spent = (target.human, target.hand)
         return replace(
             state,
+            spent_hand=spent,
             idle_until_s=idle_until,
             task=IDLE,
             target=None,

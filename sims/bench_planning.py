@@ -42,7 +42,8 @@ from pathlib import Path
 import numpy as np
 
 from attn_drake.human import HumanModel
-from attn_drake.planning.smoothing import CRITERIA
+from attn_drake.planning.optimize import optimise_path
+from attn_drake.planning.smoothing import CRITERIA, path_cost
 from attn_drake.systems.planner import HumanAwarePlanner, PlannerConfig
 from attn_drake.systems.station import TABLE_TOP_Z, ObstacleConfig, StationConfig
 from attn_drake.tasks import GIVE, GOAL_GRASP, GOAL_HANDOVER, PICK, READY, Goal, PlanRequest
@@ -99,10 +100,14 @@ def beside(trial: int) -> bool:
     return trial % 4 >= 2
 
 
-def run_trial(trial: int, seed: int, costmaps, criterion: str = "integral", **cost) -> dict:
+def run_trial(
+    trial: int, seed: int, costmaps, criterion: str = "integral", optimum: bool = False, **cost
+) -> dict:
     """Both planners on one layout: {algorithm: {phase: metrics or None}}; `criterion` is
     T-RRT's smoothing criterion (`PlannerConfig.smoothing_criterion`), `cost` optional
-    `weights` / `distance_power` of the eq.-19 cost (PlannerConfig defaults otherwise)."""
+    `weights` / `distance_power` of the eq.-19 cost (PlannerConfig defaults otherwise); with
+    `optimum`, each READY phase also gets `optimum_cost`, the eq.-19 integral of its path
+    after `optimise_path` (collision-free gradient descent, module docstring)."""
     station, human, cluttered = layout(trial, seed)
     humans = {"human": human}
     out = {"cluttered": cluttered, "beside": beside(trial)}
@@ -116,16 +121,37 @@ def run_trial(trial: int, seed: int, costmaps, criterion: str = "integral", **co
         )
         planner = HumanAwarePlanner(station, config, costmaps=costmaps)
         q0 = np.array(station.initial_q)
-        pick = planner.plan(
-            PlanRequest(1, PICK, "approach", Goal(GOAL_GRASP, "tape_box")), q0, humans
-        )
-        results = {"pick": pick}
-        if pick.status == READY:
-            goal = Goal(GOAL_HANDOVER, human="human", hand="right")
-            request = PlanRequest(2, GIVE, "give", goal, holding="tape_box")
-            results["give"] = planner.plan(request, pick.trajectory.end, humans)
-        out[algorithm] = {phase: _metrics(results.get(phase)) for phase in PHASES}
+        requests = {
+            "pick": PlanRequest(1, PICK, "approach", Goal(GOAL_GRASP, "tape_box")),
+            "give": PlanRequest(
+                2, GIVE, "give", Goal(GOAL_HANDOVER, human="human", hand="right"), "tape_box"
+            ),
+        }
+        out[algorithm], q = {phase: None for phase in PHASES}, q0
+        for phase, request in requests.items():
+            result = planner.plan(request, q, humans)
+            out[algorithm][phase] = _metrics(result)
+            if result.status != READY:
+                break
+            if optimum:
+                out[algorithm][phase]["optimum_cost"] = _optimum(planner, request, result, humans)
+            q = result.trajectory.end
     return out
+
+
+def _optimum(planner: HumanAwarePlanner, request, result, humans) -> float:
+    """Eq.-19 integral of `result`'s path after `optimise_path` (its approach tail kept),
+    on the planning scene as the plan left it; the path's own cost if resampling collides."""
+    info = dict(result.info)
+    cost = planner.cost_function(humans.values(), planner.target_hand(request, humans))
+    path, tail = info["path"], info["tail_points"]
+    head = path[: len(path) - tail]
+    if cost is None or len(head) < 2:
+        return result.cost
+    best = optimise_path(head, cost, planner.lower, planner.upper, planner.scene.path_free)
+    if best is None:
+        return result.cost
+    return path_cost(np.vstack([best, path[len(path) - tail :]]), cost)
 
 
 def _metrics(result) -> dict | None:
@@ -190,7 +216,10 @@ def _summary(trials: list[dict]) -> dict:
 
 
 def _ratios(both: list[dict]) -> dict:
-    """T-RRT / RRTConnect ratios of the totals over trials both planners solved."""
+    """T-RRT / RRTConnect ratios of the totals over trials both planners solved, and the
+    share of RRTConnect's cost spent in phases where neither planner searched (the straight
+    edge was free): both planners then return that edge, deformed only by T-RRT's
+    perturbation, so the cost ratio cannot fall much below this share (module docstring)."""
 
     def total(alg, metric):
         return float(sum(t[alg][p][metric] for t in both for p in PHASES))
@@ -199,8 +228,21 @@ def _ratios(both: list[dict]) -> dict:
         den = total("rrtconnect", metric)
         return total("trrt", metric) / den if den > 0 else None
 
+    free = [
+        t["rrtconnect"][p]["cost"]
+        for t in both
+        for p in PHASES
+        if not any(t[a][p]["searched"] for a in ALGORITHMS)
+    ]
+    den = total("rrtconnect", "cost")
+    optimum = None
+    if both and all("optimum_cost" in t[a][p] for t in both for a in ALGORITHMS for p in PHASES):
+        best = sum(min(t[a][p]["optimum_cost"] for a in ALGORITHMS) for t in both for p in PHASES)
+        optimum = best / den if den > 0 else None
     return {
         "paired_trials": len(both),
+        "free_edge_cost_share": float(sum(free)) / den if den > 0 else None,
+        "cost_optimum_over_rrtconnect": optimum,
         "cost_trrt_over_rrtconnect": ratio("cost"),
         "work_trrt_over_rrtconnect": ratio("mechanical_work"),
         "execution_trrt_over_rrtconnect": ratio("execution_s"),
@@ -264,6 +306,9 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--criterion", choices=CRITERIA, default=PlannerConfig.smoothing_criterion)
     parser.add_argument("--weights", type=float, nargs=2, default=None, help="distance, visibility")
     parser.add_argument("--distance-power", type=float, default=None)
+    parser.add_argument(
+        "--optimum", action="store_true", help="also descend every path to a local optimum"
+    )
     args = parser.parse_args(argv)
     cost = {"weights": args.weights, "distance_power": args.distance_power}
     cost = {k: v for k, v in cost.items() if v is not None}
@@ -272,7 +317,7 @@ def main(argv: list[str] | None = None) -> dict:
     costmaps = load_costmaps()
     trials = []
     for k in range(args.trials):
-        trials.append(run_trial(k, args.seed, costmaps, args.criterion, **cost))
+        trials.append(run_trial(k, args.seed, costmaps, args.criterion, args.optimum, **cost))
         print(f"trial {k + 1}/{args.trials}", file=sys.stderr, flush=True)
     summary = summarise(trials)
     _print(summary, args.trials, args.criterion)

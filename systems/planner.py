@@ -529,6 +529,7 @@ class HumanAwarePlanner:
                         raise
             info = problem.info + (
                 ("path", path),
+                ("tail_points", 0 if problem.tail is None else len(problem.tail)),
                 ("search_time_s", outcome.time_s),
                 ("human_aware", problem.cost is not None),
                 (

@@ -347,6 +347,30 @@ def test_receive_sequence_then_place():
     assert d.out.plan_request.goal.kind == GOAL_PLACE
 
 
+def test_a_spent_hand_needs_a_fresh_offer():
+    # Bob handed the cup over and keeps his (now empty) hand out: GIVE is released toward it
+    # (level 4) and PLACE too (level 8, gap 4 > K = 3 would even switch), yet the robot places
+    # the cup. Only after Bob withdrew the hand and offers it again does GIVE count.
+    d = Driver()
+    s = statuses(st("receive", 4, 0.4, CUP))
+    d.step(s, scene(held_by="bob/right", d_go=0.4, obj="cup", humans=(BOB_OFFERS,)), n=3)
+    d.finish_motion(s, scene(held_by="bob/right", d_go=0.4, obj="cup", humans=(BOB_OFFERS,)))
+    d.step(s, scene(held_by="bob/right", d_go=0.03, obj="cup", humans=(BOB_OFFERS,)))
+    held = scene(holding="cup", held_by="robot", d_go=0.0, obj="cup", humans=(BOB_OFFERS,))
+    d.step(s, held)
+    d.finish_motion(s, held)
+    assert d.state.phases[-1].success and d.state.spent_hand == ("bob", "right")
+    give_back = statuses(st("give", 4, 0.4, CUP), st("place", 8, 0.8, PLACE_T))
+    assert EX.indication(give_back, held, d.state.spent_hand).task == PLACE
+    assert EX.indication(give_back, held).task == GIVE  # without the rule
+    d.step(give_back, held, n=3)
+    assert d.state.task == PLACE
+    withdrawn = HumanAssessment("bob", tracked=True, hands=(HandAssessment("right"),))
+    d.step(give_back, scene(holding="cup", held_by="robot", obj="cup", humans=(withdrawn,)))
+    assert d.state.spent_hand is None
+    assert EX.indication(give_back, held, d.state.spent_hand).task == GIVE
+
+
 def test_place_sequence_checks_placed():
     d = placing(8)
     s = statuses(st("place", 8, 0.8, PLACE_T))
