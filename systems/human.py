@@ -217,13 +217,32 @@ class _HumanDriver(LeafSystem):
 
     def _update(self, context, state):
         s = context.get_abstract_state(self._state_index).get_value()
-        value = _DriverState(*self._next(context, s.clean, s.extra))
+        clean, output, extra = self._next(context, s.clean, s.extra)
+        if clean is s.clean and output is s.output and extra is s.extra:
+            return  # a still human: the state stays the same object
+        value = _DriverState(clean, output, extra)
         state.get_mutable_abstract_state(self._state_index).set_value(value)
+
+
+@dataclass(frozen=True)
+class _Posture(Immutable):
+    """The scripted driver's extra state: the compact posture its clean state was made from."""
+
+    posture: object  # ScriptPosture
+
+
+def _at_rest(h: HumanState) -> bool:
+    """Whether the pelvis and both hands have zero velocity."""
+    return not h.velocity.any() and not any(v.any() for v in h.hand_velocities.values())
 
 
 class ScriptedHuman(_HumanDriver):
     """Plays a `ScriptedDriver` timeline. `tool_position` is read only if a script action
     targets the tool.
+
+    Without noise, a still human (the same compact posture as the last cycle, at rest) keeps
+    its state object: `HumanModel.state` would make an equal one (zero finite-difference
+    velocities), and downstream systems recognise the same object cheaply.
 
     .. pydrake_system::
 
@@ -260,9 +279,12 @@ class ScriptedHuman(_HumanDriver):
         if self._timeline.uses_tool and self._tool.HasValue(context):
             tool = self._tool.Eval(context)
         posture = self._timeline.posture(t, tool)
-        new_clean = self._posture_state(posture, previous=clean, dt=PERIOD)
         if self._config.noise_std == 0.0:
-            return new_clean, new_clean, None
+            if extra is not None and extra.posture == posture and _at_rest(clean):
+                return clean, clean, extra  # the state it would compute equals `clean`
+            new_clean = self._posture_state(posture, previous=clean, dt=PERIOD)
+            return new_clean, new_clean, _Posture(posture)
+        new_clean = self._posture_state(posture, previous=clean, dt=PERIOD)
         rng = _noise(self._seed, round(t / PERIOD), 0)
         noisy = self._posture_state(
             posture,
@@ -459,7 +481,10 @@ class Tracker(LeafSystem):
 
     def _update(self, context, state):
         buffer = context.get_abstract_state(self._index).get_value().buffer
-        buffer = buffer[1:] + (self._input.Eval(context),)
+        truth = self._input.Eval(context)
+        if self._ideal and all(b is truth for b in buffer):
+            return  # a still human seen ideally: the state stays the same
+        buffer = buffer[1:] + (truth,)
         t = context.get_time()
         perceived = self.perceive(buffer[0], t, round(t / PERIOD))
         state.get_mutable_abstract_state(self._index).set_value(_TrackerState(buffer, perceived))
@@ -595,6 +620,10 @@ class HumanGeometry(LeafSystem):
             gi.set_proximity_properties(ProximityProperties())
             self.geometry_ids.append(scene_graph.RegisterGeometry(self.source_id, frame, gi))
             (self._capsules if name in CAPSULES else self._spheres).append(frame)
+        self._frames = self._capsules + self._spheres
+        # A one-entry memo of `_frame_poses` (a pure function of the immutable input): a still
+        # human's driver keeps its state object, so its poses are computed once.
+        self._memo = [None, None]
         self._input = self.DeclareAbstractInputPort("human_state", AbstractValue.Make(initial))
         self.DeclareAbstractOutputPort(
             "geometry_pose",
@@ -604,17 +633,24 @@ class HumanGeometry(LeafSystem):
         )
 
     def _calc(self, context, output):
-        """Capsule frames: z along the segment (RotationMatrix.MakeFromOneVector), origin at
-        its middle; sphere frames: unrotated, at the centre."""
+        human = self._input.Eval(context)
+        if self._memo[0] is not human:
+            self._memo[:] = [human, _frame_poses(human)]
         poses = output.get_mutable_value()
-        a, b, centres = _segments(self._input.Eval(context))
-        axes, middles = b - a, 0.5 * (a + b)
-        for frame, axis, middle in zip(self._capsules, axes, middles):
-            poses.set_value(
-                frame, RigidTransform(RotationMatrix.MakeFromOneVector(axis, 2), middle)
-            )
-        for frame, centre in zip(self._spheres, centres):
-            poses.set_value(frame, RigidTransform(_IDENTITY, centre))
+        for frame, X in zip(self._frames, self._memo[1]):
+            poses.set_value(frame, X)
+
+
+def _frame_poses(state: HumanState) -> list[RigidTransform]:
+    """Poses of the `CAPSULES` then `SPHERES` frames: a capsule's z along its segment
+    (RotationMatrix.MakeFromOneVector), origin at its middle; a sphere's unrotated, at the
+    centre."""
+    a, b, centres = _segments(state)
+    poses = [
+        RigidTransform(RotationMatrix.MakeFromOneVector(axis, 2), middle)
+        for axis, middle in zip(b - a, 0.5 * (a + b))
+    ]
+    return poses + [RigidTransform(_IDENTITY, centre) for centre in centres]
 
 
 def _kind(name: str) -> str:

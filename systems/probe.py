@@ -14,6 +14,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from attn_drake import lwr
+from attn_drake.costmaps.assess import body_distance
 from attn_drake.geometry import human_terms, lwr_chain_points, robot_terms, terms_distance
 from attn_drake.human import INTENT_NONE, HumanState
 
@@ -64,6 +65,9 @@ class SeparationProbe(LeafSystem):
     def __init__(self, name: str, base_xyz):
         super().__init__()
         self._p_WB = tuple(float(v) for v in base_xyz)
+        # A one-entry memo of `_human_sets` (a pure function of the immutable input): a still
+        # human's driver keeps its state object, so its capsules are built once.
+        self._memo = [None, None, False, None]
         self._human = self.DeclareAbstractInputPort(
             "human_state", AbstractValue.Make(HumanState(name))
         )
@@ -72,17 +76,33 @@ class SeparationProbe(LeafSystem):
 
     def _calc(self, context, output: BasicVector) -> None:
         h = self._human.Eval(context)
-        q = self._arm.Eval(context)[: lwr.NUM_JOINTS]
-        robot = robot_terms(lwr_chain_points(q, p_WB=self._p_WB))
-        whole = _distance(robot, human_terms(h))
-        free_hands = {
-            s: p for s, p in h.hands.items() if h.intents.get(s, INTENT_NONE) == INTENT_NONE
-        }
-        if len(free_hands) == len(h.hands):  # no handover hand: one distance
+        if self._memo[0] is not h:
+            self._memo[:] = [h, *_human_sets(h)]
+        _, everything, handover, body = self._memo
+        chain = lwr_chain_points(self._arm.Eval(context)[: lwr.NUM_JOINTS], p_WB=self._p_WB)
+        robot = []
+
+        def robot_once():
+            if not robot:
+                robot.append(robot_terms(chain))
+            return robot[0]
+
+        # The whole body through the memo the spatial reasoning shares (`body_distance`).
+        whole = math.nan if everything is None else body_distance(chain, robot_once, h, everything)
+        if not handover:  # no handover hand: one distance
             output.SetFromVector([whole, whole])
             return
-        body = _distance(robot, human_terms(replace(h, hands=free_hands)))
-        output.SetFromVector([body, whole])
+        arm = robot_once()
+        output.SetFromVector([_distance(arm, body), whole])
+
+
+def _human_sets(h: HumanState) -> tuple:
+    """The capsule terms of the whole body; whether a hand takes part in a handover; the
+    terms without those hands (None without a handover hand)."""
+    free_hands = {s: p for s, p in h.hands.items() if h.intents.get(s, INTENT_NONE) == INTENT_NONE}
+    if len(free_hands) == len(h.hands):
+        return human_terms(h), False, None
+    return human_terms(h), True, human_terms(replace(h, hands=free_hands))
 
 
 def _distance(robot, human) -> float:

@@ -337,3 +337,35 @@ def test_geometry_poses_follow_the_segments():
     hand = poses.value(frames["bob/right_hand"])
     np.testing.assert_allclose(hand.translation(), state.hands["right"])
     np.testing.assert_allclose(hand.rotation().matrix(), np.eye(3))
+
+
+def test_still_human_keeps_its_state_object():
+    """Once at rest with an unchanged posture the driver keeps its state object (what
+    `HumanModel.state` would make is equal), the ideal tracker passes that object on and the
+    geometry poses stay those of the posture."""
+    diagram, human, _ = _build(HumanConfig(name="bob", driver=_walk_script()))
+    sim = Simulator(diagram)
+    sim.AdvanceTo(3.5)  # walked (2 s), held the hand out (1 s): still since 3.0 s
+    still = _truth(sim, human)
+    sim.AdvanceTo(3.6)
+    assert _truth(sim, human) is still and _perceived(sim, human) is still
+    p = Timeline(_walk_script().actions, MODEL, [4.0, 0.0, np.pi], [0.0, 0.0, 1.1]).posture(3.6)
+    fresh = MODEL.state("bob", p.pelvis, p.yaw, p.head_yaw, p.head_pitch, p.hand_targets,
+                        p.intents, previous=still, dt=0.01)  # fmt: skip
+    for name in ("pelvis", "velocity", "head", "eye", "gaze", "feet"):
+        np.testing.assert_array_equal(getattr(fresh, name), getattr(still, name))
+    for name in ("shoulders", "elbows", "wrists", "hands", "hand_velocities"):
+        for side in ("left", "right"):
+            np.testing.assert_array_equal(getattr(fresh, name)[side], getattr(still, name)[side])
+    assert fresh.intents == still.intents
+    context = human.geometry.GetMyContextFromRoot(sim.get_context())
+    poses = human.geometry.get_output_port().Eval(context)
+    hands = [poses.value(f).translation() for f in poses.ids()]
+    assert any(np.array_equal(x, still.hands["right"]) for x in hands)
+    diagram, human, _ = _build(HumanConfig(name="bob", driver=_walk_script()))
+    sim = Simulator(diagram)
+    sim.AdvanceTo(1.0)  # walking: a new state every cycle
+    walking = _truth(sim, human)
+    sim.AdvanceTo(1.01)
+    assert _truth(sim, human) is not walking
+    np.testing.assert_allclose(_truth(sim, human).pelvis[0] - walking.pelvis[0], -0.01, atol=1e-9)

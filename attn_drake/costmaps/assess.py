@@ -271,6 +271,28 @@ def _plain(p):
     return p.tolist() if isinstance(p, np.ndarray) else p
 
 
+_DISTANCES: dict = {}  # human name -> (HumanState, chain, distance): `body_distance`'s memo
+
+
+def body_distance(chain: list, robot, h: HumanState, terms: PairTerms) -> float:
+    """The capsule distance between the robot at `chain` (`lwr_chain_points` in the world;
+    robot: a callable giving its `PairTerms`, None if not finite) and the body of `h`
+    (`terms` = `human_terms(h)`); NaN for a non-finite arm.
+
+    A memo of this pure function of (chain, h), one entry per human name: the separation
+    probe (ground truth, at the publish of t) and the spatial reasoning (perceived, at the
+    update of t) see the same arm, and for a still human the same state object (an ideal
+    tracker passes it through), so the second asks for a distance already computed.
+    """
+    memo = _DISTANCES.get(h.name)
+    if memo is not None and memo[0] is h and memo[1] == chain:
+        return memo[2]
+    arm = robot()
+    distance = math.nan if arm is None else terms_distance(arm, terms)
+    _DISTANCES[h.name] = (h, chain, distance)
+    return distance
+
+
 def assess_human(scene: Scene, h: HumanState, chain: list, robot, holders: dict) -> HumanAssessment:
     """One human's entry of the poster (chain: `lwr_chain_points` in the world, the tool last;
     robot: a callable giving the robot's `PairTerms`; holders: holder -> object)."""
@@ -291,8 +313,7 @@ def assess_human(scene: Scene, h: HumanState, chain: list, robot, holders: dict)
         tool = chain[-1]
         c_dist_hr = None
         if body.terms is not None:  # a non-finite arm (no terms) gives max(0, NaN) = 0
-            arm = robot()
-            c_dist_hr = max(0.0, math.nan if arm is None else terms_distance(arm, body.terms))
+            c_dist_hr = max(0.0, body_distance(chain, robot, h, body.terms))
         hands = tuple(
             HandAssessment(name=side)
             if len(hand) == 2
