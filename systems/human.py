@@ -226,9 +226,11 @@ class _HumanDriver(LeafSystem):
 
 @dataclass(frozen=True)
 class _Posture(Immutable):
-    """The scripted driver's extra state: the compact posture its clean state was made from."""
+    """The scripted driver's extra state: the compact posture its clean state was made from,
+    and the time of that posture."""
 
     posture: object  # ScriptPosture
+    t: float
 
 
 def _at_rest(h: HumanState) -> bool:
@@ -240,9 +242,11 @@ class ScriptedHuman(_HumanDriver):
     """Plays a `ScriptedDriver` timeline. `tool_position` is read only if a script action
     targets the tool.
 
-    Without noise, a still human (the same compact posture as the last cycle, at rest) keeps
-    its state object: `HumanModel.state` would make an equal one (zero finite-difference
-    velocities), and downstream systems recognise the same object cheaply.
+    Without noise, a still human keeps its state object: at rest, with the same compact
+    posture as the one its state was made from (or no walk or blend of the timeline started
+    or running since then, so the posture is not even computed), `HumanModel.state` would
+    make an equal state (zero finite-difference velocities); downstream systems recognise
+    the same object cheaply.
 
     .. pydrake_system::
 
@@ -257,6 +261,10 @@ class ScriptedHuman(_HumanDriver):
         config.validate()
         self._name, self._model, self._config, self._seed = name, model, config, random_seed
         self._timeline = Timeline(config.actions, model, config.start, config.robot_point)
+        tl = self._timeline
+        blends = [*tl.heads, *(b for side in tl.hands.values() for b in side)]
+        self._busy = [(w.t0, w.t0 + w.length) for w in tl.walks]
+        self._busy += [(b.t0, b.t0 + b.duration) for b in blends]
         super().__init__(self._posture_state(self._timeline.posture(0.0)))
         self._tool = self.DeclareVectorInputPort("tool_position", 3)
 
@@ -273,17 +281,27 @@ class ScriptedHuman(_HumanDriver):
             self._name, pelvis, p.yaw, p.head_yaw, p.head_pitch, targets, p.intents, **velocities
         )
 
+    def _quiet(self, a: float, b: float) -> bool:
+        """Whether the posture is the same at every time of [a, b]: no segment (walk, head or
+        hand blend) starts or runs in it and no target follows the tool."""
+        if self._timeline.uses_tool:
+            return False
+        return not any(start <= b and a <= end for start, end in self._busy)
+
     def _next(self, context, clean, extra):
         t = context.get_time() + PERIOD
+        still = self._config.noise_std == 0.0 and extra is not None and _at_rest(clean)
+        if still and self._quiet(extra.t, t):
+            return clean, clean, extra  # the state it would compute equals `clean`
         tool = None
         if self._timeline.uses_tool and self._tool.HasValue(context):
             tool = self._tool.Eval(context)
         posture = self._timeline.posture(t, tool)
         if self._config.noise_std == 0.0:
-            if extra is not None and extra.posture == posture and _at_rest(clean):
-                return clean, clean, extra  # the state it would compute equals `clean`
+            if still and extra.posture == posture:
+                return clean, clean, extra
             new_clean = self._posture_state(posture, previous=clean, dt=PERIOD)
-            return new_clean, new_clean, _Posture(posture)
+            return new_clean, new_clean, _Posture(posture, t)
         new_clean = self._posture_state(posture, previous=clean, dt=PERIOD)
         rng = _noise(self._seed, round(t / PERIOD), 0)
         noisy = self._posture_state(

@@ -349,6 +349,8 @@ def test_still_human_keeps_its_state_object():
     still = _truth(sim, human)
     sim.AdvanceTo(3.6)
     assert _truth(sim, human) is still and _perceived(sim, human) is still
+    # Walk [0, 2] s, offer [2, 3] s: afterwards nothing starts or runs.
+    assert human.driver._quiet(3.01, 9.0) and not human.driver._quiet(2.99, 3.5)
     p = Timeline(_walk_script().actions, MODEL, [4.0, 0.0, np.pi], [0.0, 0.0, 1.1]).posture(3.6)
     fresh = MODEL.state("bob", p.pelvis, p.yaw, p.head_yaw, p.head_pitch, p.hand_targets,
                         p.intents, previous=still, dt=0.01)  # fmt: skip
