@@ -14,8 +14,8 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from attn_drake import lwr
-from attn_drake.costmaps.assess import body_distance
-from attn_drake.geometry import human_terms, lwr_chain_points, robot_terms, terms_distance
+from attn_drake.costmaps.assess import arm_terms, body_distance
+from attn_drake.geometry import human_terms, lwr_chain_points, terms_distance
 from attn_drake.human import INTENT_NONE, HumanState
 
 
@@ -80,20 +80,12 @@ class SeparationProbe(LeafSystem):
             self._memo[:] = [h, *_human_sets(h)]
         _, everything, handover, body = self._memo
         chain = lwr_chain_points(self._arm.Eval(context)[: lwr.NUM_JOINTS], p_WB=self._p_WB)
-        robot = []
-
-        def robot_once():
-            if not robot:
-                robot.append(robot_terms(chain))
-            return robot[0]
-
         # The whole body through the memo the spatial reasoning shares (`body_distance`).
-        whole = math.nan if everything is None else body_distance(chain, robot_once, h, everything)
+        whole = math.nan if everything is None else body_distance(chain, h, everything)
         if not handover:  # no handover hand: one distance
             output.SetFromVector([whole, whole])
             return
-        arm = robot_once()
-        output.SetFromVector([_distance(arm, body), whole])
+        output.SetFromVector([_distance(arm_terms(chain), body), whole])
 
 
 def _human_sets(h: HumanState) -> tuple:

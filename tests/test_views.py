@@ -59,28 +59,30 @@ def test_body_distance_memo_is_the_distance_of_its_inputs():
     """`body_distance` gives the capsule distance of (arm, human) whether or not the memo
     (shared by the separation probe and the spatial reasoning) answers; a new arm or a new
     state object recomputes."""
-    from attn_drake.costmaps.assess import body_distance
+    from attn_drake.costmaps import assess
     from attn_drake.geometry import human_terms, lwr_chain_points, robot_terms, terms_distance
     from attn_drake.human import HumanModel
 
     model = HumanModel(1.75)
     h = model.state("memo", [1.2, 0.0, model.standing_pelvis_height], np.pi)
     terms = human_terms(h)
-    calls = []
+    computed = []
 
     def distance(q, human):
         chain = lwr_chain_points(q, p_WB=(0.0, 0.0, 0.75))
-        d = body_distance(chain, lambda: calls.append(1) or robot_terms(chain), human, terms)
+        before = assess._DISTANCES.get("memo")
+        d = assess.body_distance(chain, human, terms)
+        computed.append(assess._DISTANCES["memo"] is not before)
         assert d == terms_distance(robot_terms(chain), terms)
+        assert assess.arm_terms(chain) is assess.arm_terms(list(chain))  # one build per chain
         return d
 
     q0, q1 = np.zeros(7), np.array([0.0, 0.8, 0.0, -0.6, 0.0, 0.4, 0.0])
     d0 = distance(q0, h)
-    assert distance(q0, h) == d0 and len(calls) == 1  # answered by the memo
+    assert distance(q0, h) == d0  # answered by the memo
     # Straight up, the arm's nearest capsule (radius 0.07) is 1.2 m from the trunk axis
     # (radius 0.075 H): the trunk is nearer than the hands and the arms.
     assert d0 == pytest.approx(1.2 - 0.07 - 0.075 * 1.75)
     distance(q1, h)
-    same = model.state("memo", [1.2, 0.0, model.standing_pelvis_height], np.pi)
-    distance(q1, same)
-    assert len(calls) == 3  # a new arm, then an equal but new state object
+    distance(q1, model.state("memo", [1.2, 0.0, model.standing_pelvis_height], np.pi))
+    assert computed == [True, False, True, True]  # a new arm, then an equal but new state

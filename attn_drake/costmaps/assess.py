@@ -272,12 +272,20 @@ def _plain(p):
 
 
 _DISTANCES: dict = {}  # human name -> (HumanState, chain, distance): `body_distance`'s memo
+_ROBOT: list = [None, None]  # the last chain and its `robot_terms`: `arm_terms`'s memo
 
 
-def body_distance(chain: list, robot, h: HumanState, terms: PairTerms) -> float:
-    """The capsule distance between the robot at `chain` (`lwr_chain_points` in the world;
-    robot: a callable giving its `PairTerms`, None if not finite) and the body of `h`
-    (`terms` = `human_terms(h)`); NaN for a non-finite arm.
+def arm_terms(chain: list) -> PairTerms | None:
+    """`robot_terms(chain)`, memoised on the last chain (all readers of one cycle's arm
+    state ask for the same chain)."""
+    if _ROBOT[0] != chain:
+        _ROBOT[:] = [chain, robot_terms(chain)]
+    return _ROBOT[1]
+
+
+def body_distance(chain: list, h: HumanState, terms: PairTerms) -> float:
+    """The capsule distance between the robot at `chain` (`lwr_chain_points` in the world)
+    and the body of `h` (`terms` = `human_terms(h)`); NaN for a non-finite arm.
 
     A memo of this pure function of (chain, h), one entry per human name: the separation
     probe (ground truth, at the publish of t) and the spatial reasoning (perceived, at the
@@ -287,15 +295,15 @@ def body_distance(chain: list, robot, h: HumanState, terms: PairTerms) -> float:
     memo = _DISTANCES.get(h.name)
     if memo is not None and memo[0] is h and memo[1] == chain:
         return memo[2]
-    arm = robot()
+    arm = arm_terms(chain)
     distance = math.nan if arm is None else terms_distance(arm, terms)
     _DISTANCES[h.name] = (h, chain, distance)
     return distance
 
 
-def assess_human(scene: Scene, h: HumanState, chain: list, robot, holders: dict) -> HumanAssessment:
+def assess_human(scene: Scene, h: HumanState, chain: list, holders: dict) -> HumanAssessment:
     """One human's entry of the poster (chain: `lwr_chain_points` in the world, the tool last;
-    robot: a callable giving the robot's `PairTerms`; holders: holder -> object)."""
+    holders: holder -> object)."""
     if not h.tracked:  # every other field is meaningless: no work, no memo
         return HumanAssessment(name=h.name, tracked=False)
     memo = scene._memo.get(h.name)
@@ -313,7 +321,7 @@ def assess_human(scene: Scene, h: HumanState, chain: list, robot, holders: dict)
         tool = chain[-1]
         c_dist_hr = None
         if body.terms is not None:  # a non-finite arm (no terms) gives max(0, NaN) = 0
-            c_dist_hr = max(0.0, body_distance(chain, robot, h, body.terms))
+            c_dist_hr = max(0.0, body_distance(chain, h, body.terms))
         hands = tuple(
             HandAssessment(name=side)
             if len(hand) == 2
@@ -358,13 +366,6 @@ def assess(
     """
     chain = lwr_chain_points(q, scene.R_WB, scene.p_WB)
     tool = chain[-1]
-    robot = []  # the robot's capsule terms, built once and only if a human needs them
-
-    def robot_terms_once() -> PairTerms:
-        if not robot:
-            robot.append(robot_terms(chain))
-        return robot[0]
-
     dt = time - previous.time if previous is not None else 0.0
     before = {o.name: o for o in previous.objects} if previous is not None and dt > 0 else {}
     objs = []
@@ -399,7 +400,7 @@ def assess(
     holders = {v: k for k, v in held_by.items() if v is not None}
     return Assessment(
         time=float(time),
-        humans=tuple(assess_human(scene, h, chain, robot_terms_once, holders) for h in humans),
+        humans=tuple(assess_human(scene, h, chain, holders) for h in humans),
         objects=tuple(objs),
         gripper_closed=holding is not None if grip is None else bool(grip > 0.5),
         holding=holding,
