@@ -173,7 +173,9 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram
         )
         for human in humans:
             connect(human.perceived_human, costmap_view.GetInputPort(f"human_{human.config.name}"))
-        hud = builder.AddNamedSystem("hud", Hud(meshcat, list(behaviors), X_WH=X_W_HUD))
+        hud = builder.AddNamedSystem(
+            "hud", Hud(meshcat, list(behaviors), X_WH=X_W_HUD, only_when_watched=True)
+        )
         connect(executive.GetOutputPort("task"), hud.GetInputPort("task"))
         connect(executive.GetOutputPort("alpha"), hud.GetInputPort("alpha"))
         connect(assessment, hud.GetInputPort("assessment"))

@@ -87,6 +87,8 @@ def simulate(
     sim_time = context.get_time()
 
     visualizer.StopRecording()
+    hud = diagram.GetSubsystemByName("hud")  # draws only while watched: the last text
+    hud.draw(hud.GetMyContextFromRoot(context))
     visualizer.PublishRecording()
     (out_dir / "replay.html").write_text(meshcat.StaticHtml())
 

@@ -5,6 +5,11 @@ texture of a quad: an in-memory OBJ + MTL + PNG `Mesh` set with `Meshcat.SetObje
 costs a few milliseconds, so the periodic update redraws only when the text changed; the last
 drawn text is the system's state. (The browser loads the texture asynchronously and shows it at
 its next render, which any scene update triggers.)
+
+With `only_when_watched`, it also draws only while a browser is connected: a recording keeps
+the scene's objects as they are at its end (only transforms are animated), so a headless run
+needs the last text alone, which `draw` puts up (`sims/run.py` calls it before writing the
+replay). Connecting later shows the text from the next change on.
 """
 
 from __future__ import annotations
@@ -75,7 +80,8 @@ class Hud(LeafSystem):
         - alpha
         - assessment (optional, for "holding")
 
-    The quad (``width`` x ``height`` metres, facing +x) is placed at ``X_WH`` under ``path``.
+    The quad (``width`` x ``height`` metres, facing +x) is placed at ``X_WH`` under ``path``;
+    ``only_when_watched``: redraw only while Meshcat has a connection (see the module).
     """
 
     def __init__(
@@ -87,9 +93,11 @@ class Hud(LeafSystem):
         width: float = 1.0,
         height: float = 0.5,
         period_s: float = 0.1,
+        only_when_watched: bool = False,
     ):
         super().__init__()
         self._meshcat, self._path = meshcat, path
+        self._only_when_watched = only_when_watched
         self._obj = MemoryFile(_quad_obj(width, height), ".obj", "hud.obj")
         self._font = ImageFont.load_default(size=22)  # loading costs ~10 ms: once
         self._task = self.DeclareAbstractInputPort("task", AbstractValue.Make(ExecutiveState()))
@@ -114,7 +122,13 @@ class Hud(LeafSystem):
         )
         return hud_text(self._task.Eval(context), statuses, alpha, holding)
 
+    def draw(self, context) -> None:
+        """Draw the text of the inputs now (e.g. the last frame of a headless recording)."""
+        self._draw(self.text(context))
+
     def _update(self, context, state) -> None:
+        if self._only_when_watched and not self._meshcat.GetNumActiveConnections():
+            return
         text = self.text(context)
         if text == context.get_abstract_state(self._text).get_value():
             return

@@ -3,11 +3,15 @@
 - `PlanView` draws the tool trace of each new planned trajectory under `/plan`.
 - `CostmapView` draws the costmaps as coloured point clouds under `/costmaps/<map>`: the
   robot's reachability once, and each human's distance, visibility and right-arm reachability
-  around them, refreshed at `period_s`. Each map is a separate scene-tree path, so the
+  around them, refreshed at `period_s` for each human whose perceived state changed (a still
+  human keeps its state object, so its clouds are not redrawn). Each map is a separate
+  scene-tree path, so the
   Meshcat controls panel toggles them one by one ("Open Controls", scene tree); all start
   hidden. Colours: green = low cost, red = high; distance shown as the planner's cost
   1 - c_dist / 1 m.
 """
+
+from dataclasses import dataclass
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -18,6 +22,7 @@ from pydrake.systems.framework import LeafSystem
 from attn_drake import lwr
 from attn_drake.costmaps.exact import distance_cost, visibility_cost
 from attn_drake.human import HumanState
+from attn_drake.immutable import Immutable
 from attn_drake.tasks import READY, PlanResult
 
 TRACE_SAMPLES = 60
@@ -75,6 +80,13 @@ class PlanView(LeafSystem):
             self._meshcat.SetLine("/plan/tool_trace", trace, 3.0, Rgba(0.1, 0.4, 0.9, 1.0))
 
 
+@dataclass(frozen=True)
+class _Drawn(Immutable):
+    """CostmapView's state: the human states last drawn, one per human (None: not yet)."""
+
+    humans: tuple
+
+
 class CostmapView(LeafSystem):
     """Coloured point clouds of the costmaps around the robot and each human.
 
@@ -115,7 +127,10 @@ class CostmapView(LeafSystem):
                 meshcat.SetProperty(f"/costmaps/{name}/{layer}", "visible", visible)
         meshcat.SetProperty("/costmaps/robot_reachability", "visible", False)
         self._draw_robot_reach(np.asarray(X_WB), spacing)
-        self.DeclarePeriodicPublishEvent(period_s, 0.0, self._publish)
+        self._drawn = self.DeclareAbstractState(
+            AbstractValue.Make(_Drawn((None,) * len(human_names)))
+        )
+        self.DeclarePeriodicUnrestrictedUpdateEvent(period_s, 0.0, self._update)
 
     def _draw_robot_reach(self, X_WB: np.ndarray, spacing: float) -> None:
         axis = np.arange(-1.0, 1.0 + 1e-9, spacing)
@@ -128,21 +143,29 @@ class CostmapView(LeafSystem):
     def _set(self, path: str, points: np.ndarray, costs: np.ndarray) -> None:
         self._meshcat.SetObject(path, _cloud(points, costs), point_size=0.02)
 
-    def _publish(self, context) -> None:
-        for name, port in self._humans.items():
-            h = port.Eval(context)
-            if not h.tracked or not np.all(np.isfinite(h.pelvis)):
-                continue
-            points = self._around + np.array([h.pelvis[0], h.pelvis[1], 0.0])
-            distance = distance_cost(points, h.head, h.feet)
-            near = distance < DISTANCE_RANGE
-            cost = 1.0 - distance[near] / DISTANCE_RANGE  # the planner's distance cost
-            self._set(f"/costmaps/{name}/distance", points[near], cost)
-            visibility = visibility_cost(points, h.eye, h.gaze)
-            self._set(f"/costmaps/{name}/visibility", points, visibility)
-            reach = self._reach(h, points)
-            ok = reach < 1.0
-            self._set(f"/costmaps/{name}/reachability", points[ok], reach[ok])
+    def _update(self, context, state) -> None:
+        drawn = context.get_abstract_state(self._drawn).get_value().humans
+        humans = tuple(port.Eval(context) for port in self._humans.values())
+        if all(h is d for h, d in zip(humans, drawn)):
+            return
+        for name, h, d in zip(self._humans, humans, drawn):
+            if h is not d:
+                self._draw(name, h)
+        state.get_mutable_abstract_state(self._drawn).set_value(_Drawn(humans))
+
+    def _draw(self, name: str, h: HumanState) -> None:
+        if not h.tracked or not np.all(np.isfinite(h.pelvis)):
+            return
+        points = self._around + np.array([h.pelvis[0], h.pelvis[1], 0.0])
+        distance = distance_cost(points, h.head, h.feet)
+        near = distance < DISTANCE_RANGE
+        cost = 1.0 - distance[near] / DISTANCE_RANGE  # the planner's distance cost
+        self._set(f"/costmaps/{name}/distance", points[near], cost)
+        visibility = visibility_cost(points, h.eye, h.gaze)
+        self._set(f"/costmaps/{name}/visibility", points, visibility)
+        reach = self._reach(h, points)
+        ok = reach < 1.0
+        self._set(f"/costmaps/{name}/reachability", points[ok], reach[ok])
 
     def _reach(self, h: HumanState, points: np.ndarray) -> np.ndarray:
         c, s = np.cos(h.yaw), np.sin(h.yaw)

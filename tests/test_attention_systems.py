@@ -213,6 +213,30 @@ def test_hud_redraws_only_when_text_changes():
     assert "alpha  +0.30" in state_text
 
 
+class WatchedMeshcat(CountingMeshcat):
+    connections = 0
+
+    def GetNumActiveConnections(self):
+        return self.connections
+
+
+def test_hud_only_when_watched_draws_while_connected_and_on_request():
+    meshcat = WatchedMeshcat()
+    hud = Hud(meshcat, ["pick"], period_s=0.1, only_when_watched=True)
+    context = hud.CreateDefaultContext()
+    hud.GetInputPort("task").FixValue(context, ExecutiveState())
+    hud.GetInputPort("alpha").FixValue(context, [1.0])
+    sim = Simulator(hud, context)
+    sim.AdvanceTo(0.55)  # six updates, nobody connected
+    assert meshcat.objects == []
+    meshcat.connections = 1
+    sim.AdvanceTo(0.65)  # the next update draws the text
+    assert meshcat.objects == ["/hud/text"]
+    meshcat.connections = 0
+    hud.draw(sim.get_context())  # the last frame of a headless recording
+    assert meshcat.objects == ["/hud/text"] * 2
+
+
 def test_hud_in_meshcat():
     meshcat = StartMeshcat()
     hud = Hud(meshcat, ["pick"], path="/attention/hud")

@@ -86,3 +86,41 @@ def test_body_distance_memo_is_the_distance_of_its_inputs():
     distance(q1, h)
     distance(q1, model.state("memo", [1.2, 0.0, model.standing_pelvis_height], np.pi))
     assert computed == [True, False, True, True]  # a new arm, then an equal but new state
+
+
+class _Clouds:
+    """Records the paths of `SetObject` calls."""
+
+    def __init__(self):
+        self.paths = []
+
+    def SetObject(self, path, *args, **kw):
+        self.paths.append(path)
+
+    def SetProperty(self, *args):
+        pass
+
+
+def test_costmap_view_redraws_a_human_only_when_its_state_changes():
+    from pydrake.systems.analysis import Simulator
+
+    from attn_drake.costmaps.maps import load_costmaps
+    from attn_drake.human import HumanModel
+    from attn_drake.systems.views import CostmapView
+
+    meshcat, model = _Clouds(), HumanModel(1.75)
+    view = CostmapView(meshcat, load_costmaps(), ["a", "b"], np.eye(4), period_s=0.5)
+    assert meshcat.paths == ["/costmaps/robot_reachability"]
+    context = view.CreateDefaultContext()
+    a = model.state("a", [1.5, 0.0, model.standing_pelvis_height], np.pi)
+    b = model.state("b", [2.0, 1.0, model.standing_pelvis_height], np.pi)
+    view.GetInputPort("human_a").FixValue(context, a)
+    view.GetInputPort("human_b").FixValue(context, b)
+    sim = Simulator(view, context)
+    sim.AdvanceTo(1.2)  # updates at 0, 0.5, 1.0: both drawn once (still: the same objects)
+    layers = ("distance", "visibility", "reachability")
+    assert meshcat.paths[1:] == [f"/costmaps/{n}/{x}" for n in "ab" for x in layers]
+    moved = model.state("b", [2.0, 0.5, model.standing_pelvis_height], np.pi)
+    view.GetInputPort("human_b").FixValue(sim.get_mutable_context(), moved)
+    sim.AdvanceTo(1.7)
+    assert meshcat.paths[7:] == [f"/costmaps/b/{x}" for x in layers]
