@@ -33,6 +33,7 @@ DEFAULT_PARAMS = "attention_params.yaml"
 STATUS_FIELDS = ("period", "activated", "released", "alpha")
 TASK_FIELDS = ("task", "alpha", "grip")
 TASK_INDEX = {IDLE: 0, **{task: i + 1 for i, task in enumerate(TASKS)}}
+NOTHING_KNOWN = Assessment()  # what an unconnected assessment reads as (immutable: shared)
 
 
 def status_numbers(s: BehaviorStatus) -> list[float]:
@@ -89,7 +90,7 @@ class AttentionalBehavior(LeafSystem):
 
     def _update(self, context, state) -> None:
         status = context.get_abstract_state(self._status).get_value()
-        a = _input_or(self._assessment, context, Assessment())
+        a = _input_or(self._assessment, context, NOTHING_KNOWN)
         new = behavior_step(self._behavior, self._clock, status, a)
         state.get_mutable_abstract_state(self._status).set_value(new)
         if (new.period, new.activated, new.released, new.alpha) != (
@@ -170,7 +171,7 @@ class Executive(LeafSystem):
             for name, port in self._statuses.items()
             if port.HasValue(context)
         }
-        a = _input_or(self._assessment, context, Assessment())
+        a = _input_or(self._assessment, context, NOTHING_KNOWN)
         plan = _input_or(self._plan, context, None)
         progress = _input_or(self._progress, context, (0.0, 0.0, 0.0, 0.0))
         old = self._get(context)
