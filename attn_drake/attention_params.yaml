@@ -53,3 +53,4 @@ executive:
   handover_timeout_s: 10.0  # ours
   retry_delay_s: 1.0        # ours: IDLE pause after a failed task
   lift_offset: [0.0, 0.0, 0.15]
+  retreat_offset: [0.2, 0.0, 0.05]  # ours: after a handover, back from the hand (see executive)

@@ -35,6 +35,10 @@ Decisions (our readings):
   which rejects a stale `done` of a shorter trajectory. FAILED ends the task with the reason.
 - The handover waits (GIVE: the human takes; RECEIVE: the object comes between the fingers)
   fail at once with "human withdrew" when the human is lost or stops offering that hand.
+- After a successful handover the arm retracts `retreat_offset` (back toward the robot, up)
+  from the hand, not home (ours): at the hand GIVE / RECEIVE's eq.-18 alpha is about 0.3, so
+  a return home (a wrist flip of ~1.9 rad at the Jido bounds) took 20 s of the phase, and
+  RECEIVE's PLACE then planned from home back past the same spot.
   A failed wait does not end the task at the hand: the arm first retracts home (GIVE keeps
   the object closed in the gripper, RECEIVE carries nothing) and the task then ends failed
   with the wait's reason. Left at the transfer point, next to the hand, every later plan
@@ -81,6 +85,7 @@ from attn_drake.tasks import (
     GOAL_HANDOVER,
     GOAL_OFFSET,
     GOAL_PLACE,
+    GOAL_RETREAT,
     IDLE,
     PICK,
     PLACE,
@@ -280,7 +285,7 @@ class Executive:
     def _enter(self, state, step, t) -> ExecutiveState:
         state = replace(state, step=step, step_start_s=t, ready_s=None)
         if step in MOTIONS:
-            goal, holding = self._goal(state.task, step, state.target)
+            goal, holding = self._goal(state.task, step, state.target, bool(state.failure))
             if state.failure:
                 holding = state.target.object if state.task == GIVE else None
             next_id = state.request.request_id + 1 if state.request is not None else 1
@@ -291,7 +296,7 @@ class Executive:
             grip = 1.0 if state.task == GIVE else 0.0
         return replace(state, grip=grip)
 
-    def _goal(self, task, step, target: Target) -> tuple[Goal, str | None]:
+    def _goal(self, task, step, target: Target, failed: bool) -> tuple[Goal, str | None]:
         obj = target.object
         if step == "approach" and task == PICK:
             return Goal(GOAL_GRASP, object=obj), None
@@ -304,6 +309,9 @@ class Executive:
             goal = Goal(GOAL_HANDOVER, object=obj, human=target.human, hand=target.hand)
             return goal, holding
         holding = obj if task == RECEIVE else None  # retreat / retract
+        if step == "retract" and not failed:  # back from the hand, not all the way home
+            offset = tuple(self.ex.retreat_offset)
+            return Goal(GOAL_RETREAT, human=target.human, hand=target.hand, offset=offset), holding
         return Goal(GOAL_CONFIG, q=self.home_q), holding
 
     def _end(self, state, a, t, success, reason) -> ExecutiveState:

@@ -77,6 +77,8 @@ class ExecutiveParams:
     handover_timeout_s: float = 10.0  # GIVE: human takes; RECEIVE: object between fingers
     retry_delay_s: float = 1.0  # IDLE pause after a failed task
     lift_offset: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.15])
+    # after a handover: (back, left, up) metres away from the hand, back = toward the robot
+    retreat_offset: list[float] = field(default_factory=lambda: [0.2, 0.0, 0.05])
 
 
 @dataclass
@@ -159,8 +161,9 @@ class AttentionParams:
         )
         repeat = self.executive.repeat_cycles
         _check(repeat >= 1, "executive.repeat_cycles", repeat, "must be >= 1")
-        offset = self.executive.lift_offset
-        _check(len(offset) == 3, "executive.lift_offset", offset, "must have 3 elements")
+        for name in ("lift_offset", "retreat_offset"):
+            offset = getattr(self.executive, name)
+            _check(len(offset) == 3, f"executive.{name}", offset, "must have 3 elements")
         return self
 
 

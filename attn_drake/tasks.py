@@ -22,7 +22,8 @@ GOAL_PLACE = "place"  # bring the held object above the place target `target`
 GOAL_HANDOVER = "handover"  # reach the transfer point of `human`'s `hand`
 GOAL_CONFIG = "config"  # reach the joint configuration `q`
 GOAL_OFFSET = "offset"  # move the tool by `offset` (world frame, metres) from where it is
-GOAL_KINDS = (GOAL_GRASP, GOAL_PLACE, GOAL_HANDOVER, GOAL_CONFIG, GOAL_OFFSET)
+GOAL_RETREAT = "retreat"  # move the tool `offset` = (back, left, up) m away from `human`'s `hand`
+GOAL_KINDS = (GOAL_GRASP, GOAL_PLACE, GOAL_HANDOVER, GOAL_CONFIG, GOAL_OFFSET, GOAL_RETREAT)
 
 # Planner status values.
 PLANNING, READY, FAILED = "planning", "ready", "failed"

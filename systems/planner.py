@@ -1,7 +1,8 @@
 """The human-aware manipulation planner (paper Section 2.3) and its LeafSystem.
 
 `HumanAwarePlanner.plan(request, q_now, humans)` resolves the request's goal (grasp planner,
-place above a target, transfer point for a handover, a joint configuration, a tool offset),
+place above a target, transfer point for a handover, a joint configuration, a tool offset,
+a retreat from a hand),
 plans with T-RRT on the eq.-(19) cost when a tracked human is in the interaction area
 (c_dist(r, p) ≤ `interaction_distance`, from the robot's shoulder) and collision-only
 otherwise (or with OMPL RRTConnect, `algorithm: rrtconnect`), smooths (shortcut +
@@ -47,11 +48,14 @@ Decisions:
   away from the hand preferred. The target hand and its forearm are exempt from
   `human_clearance` for that goal (the arm and fingers must still not touch them, the object
   may enter them); so is any hand within `handover_zone` of the tool at the start (the
-  retract after a handover starts at the hand). A hand the object cannot be brought to fails
-  "hand out of reach", naming the best transfer point (where the human should come), or,
-  with `hand_out_of_reach: transfer_point` (the Table 2 protocol of the benchmark), the
-  object is presented there; with nothing to give and nothing in the hand the robot goes to
-  the transfer point.
+  retract after a handover starts at the hand), and, when the start is within the human
+  clearance of hands only, those hands (nearest first): after the retreat from a handover
+  the giver's hand, still held out, is 0.2 m from the tool, and a hand held next to a
+  standing arm would otherwise stop every plan until it is withdrawn. A hand the object
+  cannot be brought to fails "hand out of reach", naming the best transfer point (where the
+  human should come), or, with `hand_out_of_reach: transfer_point` (the Table 2 protocol of
+  the benchmark), the object is presented there; with nothing to give and nothing in the
+  hand the robot goes to the transfer point.
 - Start in collision while holding (the object pressed into its support by the grasp): the
   held shapes are shrunk by `HELD_MARGINS` in turn until the start is free. Start in contact
   with an object a human holds (`held_by`): those contacts are allowed for the request
@@ -91,6 +95,7 @@ from attn_drake.tasks import (
     GOAL_GRASP,
     GOAL_HANDOVER,
     GOAL_PLACE,
+    GOAL_RETREAT,
     PLANNING,
     READY,
     RECEIVE,
@@ -291,6 +296,26 @@ class HumanAwarePlanner:
                     out.append((h.name, side))
         return out
 
+    def _exempt_hands_at_start(self, tracked: list, exempt: list, q_now: np.ndarray) -> None:
+        """Exempt, nearest the tool first, the hands within the human clearance of the arm
+        at `q_now` until the start is clear of the humans; none if that does not clear it
+        (a body, not a hand, is too near: the start stays in collision)."""
+        scene = self.scene
+        tool = scene.X_W_tool(q_now).translation()
+        hands = sorted(
+            (float(np.linalg.norm(np.asarray(p) - tool)), h.name, side)
+            for h in tracked
+            for side, p in h.hands.items()
+            if (h.name, side) not in exempt
+        )
+        trial = list(exempt)
+        for _, name, side in hands:
+            trial.append((name, side))
+            scene.set_humans(tracked, trial)
+            if scene.human_free(q_now)[0]:
+                return
+        scene.set_humans(tracked, exempt)
+
     def in_hand(self, obj: str | None, h: HumanState, side: str, held_by: dict | None) -> bool:
         """Whether `h`'s `side` hand holds object `obj` (module docstring)."""
         if obj not in self.scene.objects or obj == self.scene.held:
@@ -324,6 +349,8 @@ class HumanAwarePlanner:
             q_goal, tail, info = self._handover(request, target_hand, q_now, held_by)
         elif goal.kind == GOAL_CONFIG:
             q_goal = np.asarray(goal.q, dtype=float)
+        elif goal.kind == GOAL_RETREAT:
+            q_goal = self.goals.offset(q_now, self._retreat(goal, q_now, humans))
         else:  # GOAL_OFFSET
             q_goal = self.goals.offset(q_now, np.asarray(goal.offset, dtype=float))
         if q_goal is None:
@@ -363,6 +390,20 @@ class HumanAwarePlanner:
         if found is None:
             raise PlanFailure("no IK for goal")
         return found[0], None, (("transfer_point", tuple(float(x) for x in found[1])),)
+
+    def _retreat(self, goal, q_now: np.ndarray, humans: dict) -> np.ndarray:
+        """World offset of a retreat goal: `goal.offset` = (back, left, up), back along the
+        horizontal direction from the hand (the tool if the hand is not tracked) to the
+        robot's shoulder."""
+        h = humans.get(goal.human)
+        tracked = h is not None and h.tracked and goal.hand in h.hands
+        start = h.hands[goal.hand] if tracked else self.scene.X_W_tool(q_now).translation()
+        back = self.goals.shoulder - np.asarray(start, dtype=float)
+        back[2] = 0.0
+        back /= max(np.linalg.norm(back), 1e-9)
+        left = np.array([-back[1], back[0], 0.0])
+        b, lf, up = (float(x) for x in goal.offset)
+        return b * back + lf * left + np.array([0.0, 0.0, up])
 
     def _transfer_point(self, h: HumanState, side: str, q_now: np.ndarray):
         """(q, point) at the best reachable transfer point for `h`'s `side` hand, or None."""
@@ -509,10 +550,13 @@ class HumanAwarePlanner:
         try:
             q_now = np.asarray(q_now, dtype=float)
             tracked = [h for h in humans.values() if h.tracked]
-            scene.set_humans(tracked, self.exempt_hands(request, q_now, humans))
+            exempt = self.exempt_hands(request, q_now, humans)
+            scene.set_humans(tracked, exempt)
             if holding is not None and holding not in scene.objects:
                 raise PlanFailure(f"unknown held object {holding!r}")
             self._hold(holding, q_now)
+            if not scene.human_free(q_now)[0]:
+                self._exempt_hands_at_start(tracked, exempt, q_now)
             scene.allow_contacts(None)
             if not scene.is_free(q_now):
                 in_hands = [o for o, who in (held_by or {}).items() if who != ROBOT]

@@ -16,6 +16,7 @@ from attn_drake.tasks import (
     GOAL_HANDOVER,
     GOAL_OFFSET,
     GOAL_PLACE,
+    GOAL_RETREAT,
     IDLE,
     PICK,
     PLACE,
@@ -301,8 +302,11 @@ def test_give_sequence():
     d.step(s, taken)
     assert (d.state.step, d.out.grip) == ("open", 0.0)
     d.step(s, taken, n=50)
-    assert d.state.step == "retract"
-    assert d.out.plan_request.goal.kind == GOAL_CONFIG and d.out.plan_request.goal.q == HOME
+    assert d.state.step == "retract"  # back from Bob's hand, not home (retreat_offset)
+    goal = d.out.plan_request.goal
+    assert (goal.kind, goal.human, goal.hand, goal.offset) == (
+        GOAL_RETREAT, "bob", "right", (0.2, 0.0, 0.05)
+    )  # fmt: skip
     d.finish_motion(s, scene(held_by="bob/right"))
     r = d.state.phases[-1]
     assert (r.task, r.human, r.success) == (GIVE, "bob", True)

@@ -18,6 +18,7 @@ from attn_drake.tasks import (
     GOAL_GRASP,
     GOAL_HANDOVER,
     GOAL_OFFSET,
+    GOAL_RETREAT,
     PICK,
     PLANNING,
     READY,
@@ -393,3 +394,40 @@ def test_start_touching_an_object_in_a_hand_is_allowed(planner):
     finally:
         scene.allow_contacts(None)
         scene.set_object_pose("tape_box", StationConfig().objects[0].pose())
+
+
+def test_retreat_backs_the_tool_away_from_the_hand(planner):
+    # Alice's right hand held out in front of the tool (which is at (0.58, 0, 1.14)); the
+    # retreat (0.2 back, 0 left, 0.05 up) moves the tool 0.2 m along the horizontal direction
+    # from the hand to the shoulder (0, 0, 1.06) and 0.05 m up.
+    alice = _human(hand=[0.95, 0.0, 1.1], x=1.45)
+    hand = np.asarray(alice.hands["right"])
+    back = -hand[:2] / np.hypot(*hand[:2])
+    goal = Goal(GOAL_RETREAT, human="alice", hand="right", offset=(0.2, 0.0, 0.05))
+    before = planner.scene.X_W_tool(Q0).translation()
+    for humans in ({"alice": alice}, {}):  # without the hand: back from the tool (-x here)
+        r = planner.plan(PlanRequest(7, GIVE, "retract", goal), Q0, humans)
+        assert r.status == READY, r.reason
+        after = planner.scene.X_W_tool(r.trajectory.end).translation()
+        u = back if humans else np.array([-1.0, 0.0])
+        np.testing.assert_allclose(after - before, [*(0.2 * u), 0.05], atol=0.005)
+
+
+def test_a_hand_next_to_the_standing_arm_is_exempt_at_the_start_a_body_is_not(planner):
+    # Alice beside the arm holds her right hand 0.08 m from the upper arm (clearance 0.1 m),
+    # 0.30 m from the tool (beyond the handover zone): the arm may still move (the hand is
+    # exempt for the request, not to be touched). Standing with her body that near, no.
+    goal = Goal(GOAL_CONFIG, q=(0.3, -0.5, 0.0, 1.3, 0.0, -1.3, 0.0))
+    pelvis = [0.5, -0.75, MODEL.standing_pelvis_height]
+    hand = MODEL.state("alice", pelvis, yaw=np.pi / 2, hand_targets={"right": [0.25, -0.2, 1.3]})
+    planner.scene.set_humans([hand])
+    assert 0.05 < planner.scene.human_clearance(Q0[None])[0] < 0.1
+    r = planner.plan(PlanRequest(9, PICK, "x", goal), Q0, {"alice": hand})
+    assert r.status == READY, r.reason
+    qs = r.trajectory.sample(np.linspace(0.0, r.trajectory.duration, 50))
+    assert np.all(planner.scene.hand_clearance(qs) >= 0.0)
+    body = MODEL.state("alice", [0.45, -0.28, MODEL.standing_pelvis_height], yaw=np.pi / 2)
+    planner.scene.set_humans([body])
+    assert planner.scene.human_clearance(Q0[None])[0] < 0.1
+    r = planner.plan(PlanRequest(10, PICK, "x", goal), Q0, {"alice": body})
+    assert (r.status, r.reason) == (FAILED, "start in collision")

@@ -6,11 +6,12 @@ description: "The paper's Section 3.2.2 story: pick, place, pick, switch PLACE t
 # her the cube. Then bob brings a bottle: RECEIVE, PLACE.
 # Humans follow the clock, so their times come from measured phases (headless run): PICK tape
 # 0.1-13.5 s, PLACE tape 13.5-29.0 s, PICK cube 29.1-45.7 s, PLACE cube 45.7-45.8 s (switched:
-# alice's hand is still at 45.8 s), GIVE 45.8-71.4 s (she takes it ~62 s, withdraws at 67 s),
-# RECEIVE 79.7-124.9 s (bob keeps his hand out until ~129 s), PLACE bottle from 125 s. The switch needs her ready within ~1 s after
-# PLACE starts (PLACE's level drops below 8 as the cube nears the basket); readier earlier,
-# during PICK's lift, the robot goes PICK -> GIVE directly (the criteria still hold).
-duration: 200.0
+# alice's hand is still at 45.8 s), GIVE 45.8-69.6 s (she takes it ~62 s, withdraws at 67 s),
+# RECEIVE 79.7-100.3 s (bob keeps his hand out until ~102 s), PLACE bottle from 100.4 s.
+# The switch needs her ready within ~1 s after PLACE starts (PLACE's level drops below 8 as
+# the cube nears the basket); readier earlier, during PICK's lift, the robot goes PICK -> GIVE
+# directly (the criteria still hold).
+duration: 160.0
 station:
   objects:
   - {name: tape_box, model: tape_box.sdf, xyz: [0.60, 0.10, 0.80]}
@@ -35,7 +36,7 @@ humans:
     - {kind: walk, at: 74.0, target: [1.15, 0.0, 3.14159], speed: 1.2}
     - {kind: look, toward: robot, duration: 0.5}
     - {kind: offer, side: right, duration: 1.0}
-    - {kind: stand, duration: 48.0}  # until the robot has retracted with the bottle (~125 s)
+    - {kind: stand, duration: 22.0}  # until the robot has backed off with the bottle (~100 s)
     - {kind: withdraw, side: right, duration: 1.0}
     - {kind: leave, speed: 1.2}
 criteria:
