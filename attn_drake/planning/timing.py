@@ -23,6 +23,8 @@ segment timed on its own, straight and rest-to-rest, so the arm stops at each vi
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import toppra
 import toppra.algorithm
@@ -52,12 +54,21 @@ def slowdown_factor(
     return float(k)
 
 
+@functools.lru_cache(maxsize=32)
+def _constraints(v_max: tuple[float, ...], a_max: tuple[float, ...]) -> tuple:
+    """Toppra's joint velocity and acceleration constraints, built once per bounds: their
+    constructors format the limits into messages eagerly (≈ 0.1 ms each, 9 % of a planning
+    benchmark's time when built for every grid of every plan)."""
+    v, a = np.asarray(v_max), np.asarray(a_max)
+    return (
+        toppra.constraint.JointVelocityConstraint(np.stack([-v, v], axis=1)),
+        toppra.constraint.JointAccelerationConstraint(np.stack([-a, a], axis=1)),
+    )
+
+
 def _solve(pts: np.ndarray, s: np.ndarray, v_max, a_max, n_grid: int) -> JointTrajectory:
     geom = toppra.SplineInterpolator(s, pts, bc_type="natural")
-    constraints = [
-        toppra.constraint.JointVelocityConstraint(np.stack([-v_max, v_max], axis=1)),
-        toppra.constraint.JointAccelerationConstraint(np.stack([-a_max, a_max], axis=1)),
-    ]
+    constraints = list(_constraints(tuple(map(float, v_max)), tuple(map(float, a_max))))
     algo = toppra.algorithm.TOPPRA(
         constraints, geom, gridpoints=np.linspace(0.0, s[-1], n_grid), solver_wrapper="seidel"
     )
