@@ -638,7 +638,6 @@ class HumanGeometry(LeafSystem):
             gi.set_proximity_properties(ProximityProperties())
             self.geometry_ids.append(scene_graph.RegisterGeometry(self.source_id, frame, gi))
             (self._capsules if name in CAPSULES else self._spheres).append(frame)
-        self._frames = self._capsules + self._spheres
         # A one-entry memo of `_frame_poses` (a pure function of the immutable input): a still
         # human's driver keeps its state object, so its poses are computed once.
         self._memo = [None, None]
@@ -653,22 +652,21 @@ class HumanGeometry(LeafSystem):
     def _calc(self, context, output):
         human = self._input.Eval(context)
         if self._memo[0] is not human:
-            self._memo[:] = [human, _frame_poses(human)]
-        poses = output.get_mutable_value()
-        for frame, X in zip(self._frames, self._memo[1]):
-            poses.set_value(frame, X)
+            self._memo[:] = [human, self._frame_poses(human)]
+        output.set_value(self._memo[1])  # one copy in C++
 
-
-def _frame_poses(state: HumanState) -> list[RigidTransform]:
-    """Poses of the `CAPSULES` then `SPHERES` frames: a capsule's z along its segment
-    (RotationMatrix.MakeFromOneVector), origin at its middle; a sphere's unrotated, at the
-    centre."""
-    a, b, centres = _segments(state)
-    poses = [
-        RigidTransform(RotationMatrix.MakeFromOneVector(axis, 2), middle)
-        for axis, middle in zip(b - a, 0.5 * (a + b))
-    ]
-    return poses + [RigidTransform(_IDENTITY, centre) for centre in centres]
+    def _frame_poses(self, state: HumanState) -> FramePoseVector:
+        """Poses of the `CAPSULES` then `SPHERES` frames: a capsule's z along its segment
+        (RotationMatrix.MakeFromOneVector), origin at its middle; a sphere's unrotated, at
+        the centre."""
+        a, b, centres = _segments(state)
+        poses = FramePoseVector()
+        for frame, axis, middle in zip(self._capsules, b - a, 0.5 * (a + b)):
+            R = RotationMatrix.MakeFromOneVector(axis, 2)
+            poses.set_value(frame, RigidTransform(R, middle))
+        for frame, centre in zip(self._spheres, centres):
+            poses.set_value(frame, RigidTransform(_IDENTITY, centre))
+        return poses
 
 
 def _kind(name: str) -> str:

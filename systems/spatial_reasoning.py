@@ -4,7 +4,8 @@ A thin adapter over `attn_drake.costmaps.assess.assess` (see its docstring for t
 among them OUR READING of c_reach(h, t): the human's reachability cost of the hand's current
 position). Every period it reads the arm state, the plant's body poses (object positions), who
 holds what, the perceived humans and, when connected, the gripper command, and stores the new
-`Assessment` in its abstract state; the output copies the state, so it depends on no input.
+`Assessment` in its abstract state; the output is that state (a state output port), so it
+depends on no input.
 ``human_numbers_<name>`` (5, for the loggers) holds `HUMAN_FIELDS` of that human's entry
 (`human_numbers`), a discrete state group written by the same update: a state output port, so
 logging it runs no Python.
@@ -111,12 +112,7 @@ class SpatialReasoning(LeafSystem):
         self._state = self.DeclareAbstractState(AbstractValue.Make(Assessment()))
         self._numbers = [(n, self.DeclareDiscreteState(human_numbers(None))) for n in human_names]
         self.DeclarePeriodicUnrestrictedUpdateEvent(params.period, 0.0, self._update)
-        self.DeclareAbstractOutputPort(
-            "assessment",
-            lambda: AbstractValue.Make(Assessment()),
-            self._output,
-            prerequisites_of_calc={self.abstract_state_ticket(self._state)},
-        )
+        self.DeclareStateOutputPort("assessment", self._state)
         for name, group in self._numbers:
             self.DeclareStateOutputPort(f"human_numbers_{name}", group)
 
@@ -141,6 +137,3 @@ class SpatialReasoning(LeafSystem):
             h = value.human(name)
             if h is None or h is not previous.human(name):  # the same entry: nothing changed
                 state.get_mutable_discrete_state(group).set_value(human_numbers(h))
-
-    def _output(self, context, output) -> None:
-        output.set_value(context.get_abstract_state(self._state).get_value())
