@@ -114,7 +114,6 @@ class Holder(LeafSystem):
         self._names = list(object_bodies)
         self._index = {n: int(b.index()) for n, b in object_bodies.items()}
         self._order = {n: k for k, n in enumerate(self._names)}
-        self._body_index = {n: b.index() for n, b in object_bodies.items()}
         self._palm = int(tool_frame.body().index())
         self._p_PT = tuple(tool_frame.GetFixedPoseInBodyFrame().translation().tolist())
         self._gravity = tuple(plant.gravity_field().gravity_vector().tolist())
@@ -134,6 +133,13 @@ class Holder(LeafSystem):
                 else _inertia_box(mass, com, I_C)
             )
         self._hand_keys = {n: {s: f"{n}/{s}" for s in SIDES} for n in human_names}
+        # One force per object, its body and point set once: the output calculation only sets
+        # the wrench (F_Bq_W) of those it lists (the output holds copies).
+        self._forces = {}
+        for name, body in object_bodies.items():
+            force = ExternallyAppliedSpatialForce()
+            force.body_index, force.p_BoBq_B = body.index(), self._com[name]
+            self._forces[name] = force
 
         self._poses = self.DeclareAbstractInputPort("body_poses", Value[list[RigidTransform]]())
         self._velocities = self.DeclareAbstractInputPort(
@@ -289,15 +295,13 @@ class Holder(LeafSystem):
         return Pin(matmul(transpose(R_WH), R_WO), apply_transposed(R_WH, d))
 
     def _calc_forces(self, context, output):
-        wrenches = context.get_discrete_state(self._wrenches).value()
+        wrenches = context.get_discrete_state(self._wrenches).value().tolist()
         forces = []
         for name, k in self._order.items():
             wrench = wrenches[6 * k : 6 * k + 6]
-            if not wrench.any():
+            if not any(wrench):
                 continue
-            force = ExternallyAppliedSpatialForce()
-            force.body_index = self._body_index[name]
-            force.p_BoBq_B = self._com[name]
+            force = self._forces[name]
             force.F_Bq_W = SpatialForce(wrench)
             forces.append(force)
         output.set_value(forces)
