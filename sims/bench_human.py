@@ -6,7 +6,8 @@ Each figure is the least of 3 runs (a shared machine only adds time) of the mean
 cycles of a Simulator stepping only the driver and its tracker (periodic updates: posture
 computed, velocities, tracker buffer), except `HumanModel.state` and `geometry_pose` (the
 FramePoseVector of the 10 capsules and spheres), timed as direct calls (the latter as Eval
-after a new input, minus the cost of FixValue alone).
+after a new input, minus the cost of FixValue alone; "still": the same state object each time,
+as a still human's driver keeps it).
 The baseline is a LeafSystem doing nothing in its periodic update: the framework's own cost.
 """
 
@@ -79,12 +80,16 @@ def _driver_bench(config: HumanConfig, n: int, t_start: float = 0.0) -> float:
     return _cpu_per_cycle(diagram, n, t_start)
 
 
-def _geometry_bench(n: int) -> float:
+def _geometry_bench(n: int, still: bool = False) -> float:
+    """A new posture every cycle, or (`still`) the same state object, as a still human's."""
     _, human = _human(HumanConfig(driver=ScriptedDriver(start=[5.5, 0.0, np.pi], actions=WALK)))
     geometry = human.geometry
     context = geometry.CreateDefaultContext()
     state = human.human_state.Allocate().get_value()
-    values = [AbstractValue.Make(replace(state, pelvis=state.pelvis + 1e-4 * k)) for k in range(n)]
+    values = [
+        AbstractValue.Make(state if still else replace(state, pelvis=state.pelvis + 1e-4 * k))
+        for k in range(n)
+    ]
     port, output = geometry.get_input_port(), geometry.get_output_port()
 
     def loop(evaluate: bool) -> float:
@@ -129,6 +134,7 @@ def main(n: int = 1000) -> dict:
         figures["mocap + tracker"] = _driver_bench(HumanConfig(driver=mocap), n)
     figures["HumanModel.state (one arm IK)"] = _model_bench(n)
     figures["HumanGeometry geometry_pose"] = _geometry_bench(n)
+    figures["HumanGeometry geometry_pose, still"] = _geometry_bench(n, still=True)
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; CPU time per cycle")
     base = figures["baseline (empty update)"]
     for name, us in figures.items():
