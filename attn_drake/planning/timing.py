@@ -12,8 +12,11 @@ The peak jerk is reported by `JointTrajectory.peak_jerk()`.
 Jerk. Toppra's profile is bang-bang in s̈ between grid points, so the jerk of the spline fit
 grows with the grid density (a 3-via-point LWR path: 2.4 rad/s³ with 10 grid points, 20 with
 80, 51 with 200, at nearly the same duration). With `j_max` given, several grid densities
-(3, 5, 8, 13, 20 points per via-point segment) are tried, each slowed down to respect the
-jerk bound too, and the shortest result is kept.
+(3, 5, 8, 13 points per via-point segment) are tried, each slowed down to respect the jerk
+bound too, and the shortest result is kept. On the 48 paths of the first 24 bench trials
+(sims/bench_planning.py) the winners were 3: 21, 5: 14, 8: 11, 13: 2 times; a density of 20
+never won (it ends 43 % longer on average) and cost 40 % of the toppra time, so it is not
+tried.
 
 Deviation. The spline through the via points leaves the straight segments the planner checked
 (≈0.1 rad on a 3-point path, ≈0.5 rad on a zig-zag); the caller checks the timed trajectory.
@@ -33,6 +36,7 @@ import toppra.constraint
 from attn_drake.planning.trajectory import JointTrajectory
 
 toppra.setup_logging("WARNING")
+GRID_DENSITIES = (3, 5, 8, 13)  # toppra grid points per via-point segment, with j_max
 
 
 class TimingError(RuntimeError):
@@ -121,7 +125,7 @@ def time_parametrize(
     elif j_max is None:
         grids = [int(np.clip(40 * segments, 50, 400))]
     else:
-        grids = sorted({int(np.clip(m * segments, 8, 400)) for m in (3, 5, 8, 13, 20)})
+        grids = sorted({int(np.clip(m * segments, 8, 400)) for m in GRID_DENSITIES})
     best = None
     for n_grid in grids:
         traj = _solve(pts, s, v_max, a_max, n_grid)
