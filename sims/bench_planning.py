@@ -24,12 +24,17 @@ criterion (`PlannerConfig.smoothing_criterion`: eq.-19 integral, the default, or
 work); `--weights`, `--distance-power` change the eq.-19 cost (a sensitivity study outside the
 paper's setting, where distance and visibility are equally weighted).
 
-Measured (53 trials, seed 0; see systems/planner.py for why), T-RRT / RRTConnect eq.-19
-integral: 1.008 (beside 1.006, blocked 1.018) by integral, 1.237 by work; with weights 4 1
-and distance power 2, 0.987 (beside 1.003, blocked 0.970). The route's ends carry most of
-the cost and the free straight edge is within a few % of the local optimum.
+`free_edge_cost_share`: the share of RRTConnect's cost in phases where the straight edge was
+free for both (both then return it, T-RRT deformed only by its perturbation); `--optimum`:
+every returned path descended to a local optimum (`attn_drake.planning.optimize`), and
+`cost_optimum_over_rrtconnect` the best of the two per phase over RRTConnect's cost: how far
+any path near the planners' could take the ratio.
 
-    python -m attn_drake.sims.bench_planning --trials 53 --json out/bench_planning.json
+Measured (53 trials, seed 0, docs/planning_benchmark.md): T-RRT / RRTConnect eq.-19 integral
+1.008 (beside 1.006, blocked 1.018); free-edge cost share 0.685; local optimum 0.958 (blocked
+0.944): the eq.-19 cost is nearly a constant floor times the path length here.
+
+    python -m attn_drake.sims.bench_planning --trials 53 --optimum --json out/bench.json
 """
 
 from __future__ import annotations

@@ -21,11 +21,12 @@ Decisions:
 - A free straight start-goal edge skips the search (either algorithm): the edge is the path,
   deformed by the cost-driven perturbation for T-RRT (a shortest path for RRTConnect). With
   eq. (19) integrated along the path (`smoothing_criterion: integral`, default) the free edge
-  is within a few % of the local optimum: on the bench's human-beside PICKs an L-BFGS
-  optimisation of 6 via points lowered the integral by 2-4 % only (the ends carry most of
-  the cost, visibility hardly varies along the route, any detour adds length), so a search
-  cannot pay. With `smoothing_criterion: work` (T-RRT's own criterion, Jaillet 2010 /
-  Mainprice 2011: the cost rises plus 1e-3 · length) a free edge is searched with T-RRT
+  is within a few % of the local optimum: on sims/bench_planning.py `--optimum` (gradient
+  descent of 6 via points, kept collision-free) lowers the free-edge phases by 2-5 % only
+  (the cost is nearly a floor times the length: visibility hardly varies along the route,
+  any detour adds length), so a search cannot pay. With `smoothing_criterion: work`
+  (T-RRT's own criterion, Jaillet 2010 / Mainprice 2011: the cost rises plus 1e-3 · length)
+  a free edge is searched with T-RRT
   when its `excess_work` (rises beyond the unavoidable max(0, c_goal − c_start)) exceeds
   `direct_excess_work`; measured on sims/bench_planning.py (53 trials): mechanical work
   0.92 × RRTConnect's, but the integral 1.24 × and execution 1.5 × (the tiny length weight
