@@ -1,4 +1,5 @@
-"""Run metrics of the paper's Tables 3 and 4, and safety figures, from logged signals.
+"""Run metrics of the paper's Tables 3 and 4, and safety figures, from logged signals; their
+aggregate over a batch of runs.
 
 Activation rate (Table 3) = cycles of the phase in which the behaviour's perceptual schema ran
 ÷ all cycles of the phase (DESIGN.md). Velocity attenuation cost(t) = 1 − α(t), averaged over
@@ -33,6 +34,36 @@ def phase_metrics(phases: list[dict], signals: dict) -> list[dict]:
                     row["mean_cost"] = float(np.mean(1.0 - np.clip(alpha, -1.0, 1.0)))
         rows.append(row)
     return rows
+
+
+def aggregate_phases(rows: list[dict]) -> dict[str, dict]:
+    """Per task over many runs: the phases' count, failure rate and the mean, std, n of the
+    `phase_metrics` figures. `rows` are `phase_metrics` rows with the phase's `success` and
+    `reason`. Decision (Table 4: "from behavior selection till the success or the failure"):
+    a phase that ended "switched to ..." is neither, the executive chose another task, so it
+    is left out; every other phase counts, a failed one as a failure."""
+    out = {}
+    for task in sorted({r["task"] for r in rows}):
+        mine = [r for r in rows if r["task"] == task and not r["reason"].startswith("switched to")]
+        if not mine:
+            continue
+        out[task] = {
+            "phases": len(mine),
+            "failure_rate": sum(not r["success"] for r in mine) / len(mine),
+            **{key: _stats([r[key] for r in mine]) for key in FIGURES},
+        }
+    return out
+
+
+FIGURES = ("duration_s", "dominant_activation_rate", "avoid_activation_rate", "mean_cost")
+
+
+def _stats(values: list[float]) -> dict:
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v)]
+    if v.size == 0:
+        return {"mean": None, "std": None, "n": 0}
+    return {"mean": float(v.mean()), "std": float(v.std()), "n": int(v.size)}
 
 
 def _rate(signals: dict, behavior: str, inside: np.ndarray) -> float:

@@ -70,6 +70,13 @@ def make_parser() -> argparse.ArgumentParser:
     )
     plan.add_argument("--no-meshcat", action="store_true")
 
+    batch = sub.add_parser("batch", help="seeded runs of a scenario, Tables 3 and 4 as means ± std")
+    _add_scenario_args(batch)
+    batch.add_argument("--trials", type=int, default=20, help="runs (default 20, the paper's)")
+    batch.add_argument("--seed", type=int, default=0, help="seed of the first run")
+    batch.add_argument("--jobs", type=int, default=1, help="runs in parallel processes")
+    batch.add_argument("--out", type=Path, help="output folder (default out/<scenario>/batch/)")
+
     bench = sub.add_parser("bench", help="benchmarks")
     bench.add_argument("what", choices=["planning"])
     bench.add_argument("rest", nargs=argparse.REMAINDER, help="arguments of the benchmark")
@@ -108,6 +115,13 @@ def _dispatch(args) -> int:
         return bench_planning.main(args.rest)
 
     name, scenario = load_scenario(args.scenario, args.overrides)
+    if args.command == "batch":
+        from attn_drake.sims.batch import run_batch
+
+        out = args.out or Path("out") / name / "batch"
+        run_batch(args.scenario, args.overrides, args.trials, args.seed, args.jobs, out)
+        print((out / "batch.md").read_text(), end="")
+        return 0
     if args.command == "diagram":
         from attn_drake.sims.run import write_diagram
 
