@@ -227,10 +227,11 @@ class _HumanDriver(LeafSystem):
 @dataclass(frozen=True)
 class _Posture(Immutable):
     """The scripted driver's extra state: the compact posture its clean state was made from,
-    and the time of that posture."""
+    the time of that posture and whether that state is at rest (`_at_rest`)."""
 
     posture: object  # ScriptPosture
     t: float
+    at_rest: bool
 
 
 def _at_rest(h: HumanState) -> bool:
@@ -290,7 +291,7 @@ class ScriptedHuman(_HumanDriver):
 
     def _next(self, context, clean, extra):
         t = context.get_time() + PERIOD
-        still = self._config.noise_std == 0.0 and extra is not None and _at_rest(clean)
+        still = self._config.noise_std == 0.0 and extra is not None and extra.at_rest
         if still and self._quiet(extra.t, t):
             return clean, clean, extra  # the state it would compute equals `clean`
         tool = None
@@ -301,7 +302,7 @@ class ScriptedHuman(_HumanDriver):
             if still and extra.posture == posture:
                 return clean, clean, extra
             new_clean = self._posture_state(posture, previous=clean, dt=PERIOD)
-            return new_clean, new_clean, _Posture(posture, t)
+            return new_clean, new_clean, _Posture(posture, t, _at_rest(new_clean))
         new_clean = self._posture_state(posture, previous=clean, dt=PERIOD)
         rng = _noise(self._seed, round(t / PERIOD), 0)
         noisy = self._posture_state(
