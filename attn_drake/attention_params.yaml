@@ -54,3 +54,4 @@ executive:
   retry_delay_s: 1.0        # ours: IDLE pause after a failed task
   lift_offset: [0.0, 0.0, 0.15]
   retreat_offset: [0.2, 0.0, 0.05]  # ours: after a handover, back from the hand (see executive)
+  fresh_offer_s: 0.5        # ours: a spent handover hand counts again once withdrawn this long

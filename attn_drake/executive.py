@@ -45,16 +45,23 @@ Decisions (our readings):
   would start inside the planner's human clearance.
 - After a failure the executive stays IDLE for `retry_delay_s` before it starts a task again
   (a planner that keeps failing would otherwise be asked again every few cycles).
+- After its reach, RECEIVE closes when the object is "between the fingers": d_go within
+  `d_go_held` of the reach plan's grasp offset (`grasp_offset_m` in its info, the
+  tool-to-centre distance of the chosen grasp). With d_go ≤ `d_go_held` alone, a grasp the
+  planner had to place 6 cm up the bottle (the hand, as tracked with 1 cm noise, blocked the
+  central ones) was never closed. During the reach (below) the strict d_go ≤ `d_go_held`
+  holds: the tool is still on its way to the grasp.
 - A handover can complete before its reach does: when, during GIVE's reach, the target
   human already holds the object, the task goes straight to "open" (the gripper lets go, the
   arm holds); when, during RECEIVE's reach, the object is already between the fingers, it
   goes straight to "close". Without this the reach would run on into the hand, and GIVE's
   releaser (the robot holds an object) would abort the task as a failure.
 - A fresh offer (ours; the paper is silent): after a successful GIVE or RECEIVE the hand it
-  exchanged with is "spent": GIVE and RECEIVE ignore it until it no longer offers (or its
-  human is lost). A hand still held out after handing the robot a bottle is not a request to
-  have it back, nor is the hand that just took the cube an offer to return it; without this
-  the robot started GIVE back toward the giver's lingering hand.
+  exchanged with is "spent": GIVE and RECEIVE ignore it until it has not offered (or its
+  human has not been tracked) for `fresh_offer_s` (a tracker's noise flickers the offering
+  flag for a cycle or two). A hand still held out after handing the robot a bottle is not a
+  request to have it back, nor is the hand that just took the cube an offer to return it;
+  without this the robot started GIVE back toward the giver's lingering hand.
 - Success checks at the end: PICK and RECEIVE hold the object, PLACE finds it `placed`.
 - Outside a task the gripper is closed exactly when the robot holds an object.
 """
@@ -133,6 +140,8 @@ class ExecutiveState(Immutable):
     idle_until_s: float = 0.0  # after a failure no task starts before this time
     failure: str = ""  # a failed handover wait: retracting, then the task ends with this
     spent_hand: tuple[str, str] | None = None  # (human, hand) of the last handover
+    spent_offer_s: float = 0.0  # when the spent hand was last seen offering
+    grasp_offset_m: float = 0.0  # tool to object centre at the current plan's grasp
     phases: tuple[PhaseRecord, ...] = ()
 
 
@@ -183,23 +192,23 @@ class Executive:
         a: Assessment,
         spent_hand: tuple[str, str] | None = None,
     ):
-        """The task the 3.2.2 rules ask for now, or None; GIVE and RECEIVE toward
-        `spent_hand` do not count (module docstring)."""
+        """The task the 3.2.2 rules ask for now, or None; a GIVE or RECEIVE with
+        `spent_hand` is not asked for (module docstring)."""
 
         def released(name):
             s = statuses.get(name)
-            if s is None or not s.released or s.target is None:
-                return False
-            return name not in (GIVE_BEHAVIOR, RECEIVE_B) or (
-                (s.target.human, s.target.hand) != spent_hand
-            )
+            return s is not None and s.released and s.target is not None
+
+        def fresh(name):
+            target = statuses[name].target
+            return (target.human, target.hand) != spent_hand
 
         place = Target(object=a.holding, place=self.params.place_target)
-        if released(RECEIVE_B):
-            if a.holding is not None:
-                return _Indication(PLACE, RECEIVE_B, place)
+        if released(RECEIVE_B) and a.holding is not None:
+            return _Indication(PLACE, RECEIVE_B, place)
+        if released(RECEIVE_B) and fresh(RECEIVE_B):
             return _Indication(RECEIVE, RECEIVE_B, statuses[RECEIVE_B].target)
-        if released(GIVE_BEHAVIOR):
+        if released(GIVE_BEHAVIOR) and fresh(GIVE_BEHAVIOR):
             if a.holding is not None:
                 return _Indication(GIVE, GIVE_BEHAVIOR, statuses[GIVE_BEHAVIOR].target)
             if released(PICK_B):
@@ -238,8 +247,11 @@ class Executive:
         progress: Sequence[float],
         t: float,
     ) -> tuple[ExecutiveState, ExecutiveOutputs]:
-        if state.spent_hand is not None and not _offering(a, *state.spent_hand):
-            state = replace(state, spent_hand=None)
+        if state.spent_hand is not None:
+            if _offering(a, *state.spent_hand):
+                state = _set(state, spent_offer_s=t)
+            elif t - state.spent_offer_s >= self.ex.fresh_offer_s - 1e-9:
+                state = replace(state, spent_hand=None)
         state = self._select(state, statuses, a, t)
         if state.task != IDLE:
             state = self._run_step(state, a, plan, progress, t)
@@ -321,12 +333,13 @@ class Executive:
         )
         grip = 1.0 if a.holding is not None else 0.0
         idle_until = state.idle_until_s if success else t + self.ex.retry_delay_s
-        spent = state.spent_hand
+        spent, seen = state.spent_hand, state.spent_offer_s
         if success and state.task in (GIVE, RECEIVE):
-            spent = (target.human, target.hand)
+            spent, seen = (target.human, target.hand), t
         return replace(
             state,
             spent_hand=spent,
+            spent_offer_s=seen,
             idle_until_s=idle_until,
             task=IDLE,
             target=None,
@@ -378,7 +391,7 @@ class Executive:
             done = held_by is not None and held_by.startswith(f"{state.target.human}/")
             timeout, reason = self.ex.handover_timeout_s, "human did not take the object"
         else:  # wait_object
-            done = obj is not None and obj.d_go is not None and obj.d_go <= self.ex.d_go_held
+            done = self._between_fingers(state, obj)
             timeout, reason = self.ex.handover_timeout_s, "object not between the fingers"
         if done:
             return self._next(state, a, t)
@@ -408,6 +421,13 @@ class Executive:
             return "close"
         return ""
 
+    def _between_fingers(self, state, obj) -> bool:
+        """The object is where the reach's grasp puts it: d_go within `d_go_held` of the
+        grasp's own tool-to-centre offset (a grasp above a hand holding the object, say)."""
+        if obj is None or obj.d_go is None:
+            return False
+        return obj.d_go <= self.ex.d_go_held + state.grasp_offset_m
+
     def _offering(self, target: Target, a: Assessment) -> bool:
         """The task's human is tracked and still holds out the task's hand."""
         human = a.human(target.human)
@@ -422,7 +442,8 @@ class Executive:
         if plan.status != READY:
             return state
         if state.ready_s is None:
-            return replace(state, ready_s=t)
+            offset = float(dict(plan.info).get("grasp_offset_m", 0.0))
+            return replace(state, ready_s=t, grasp_offset_m=offset)
         duration = getattr(plan.trajectory, "duration", None)
         same = duration is None or progress[1] >= duration - 1e-6
         if t > state.ready_s and progress[3] >= 0.5 and same:

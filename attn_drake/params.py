@@ -79,6 +79,7 @@ class ExecutiveParams:
     lift_offset: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.15])
     # after a handover: (back, left, up) metres away from the hand, back = toward the robot
     retreat_offset: list[float] = field(default_factory=lambda: [0.2, 0.0, 0.05])
+    fresh_offer_s: float = 0.5  # a spent handover hand counts again after this long withdrawn
 
 
 @dataclass
@@ -143,6 +144,7 @@ class AttentionParams:
             "executive.open_time_s": self.executive.open_time_s,
             "executive.handover_timeout_s": self.executive.handover_timeout_s,
             "executive.retry_delay_s": self.executive.retry_delay_s,
+            "executive.fresh_offer_s": self.executive.fresh_offer_s,
         }
         for name, value in gains.items():
             _check(value >= 0, name, value, "must be >= 0")

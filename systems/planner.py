@@ -370,7 +370,9 @@ class HumanAwarePlanner:
             if choice is None:
                 raise PlanFailure("no grasp of the object in the hand")
             self.grasps[obj] = choice.X_tool_object
-            return choice.q_pregrasp, choice.q_grasp[None], (("grasp", choice.name),)
+            offset = float(np.linalg.norm(choice.X_tool_object.translation()))
+            info = (("grasp", choice.name), ("grasp_offset_m", offset))
+            return choice.q_pregrasp, choice.q_grasp[None], info
         if scene.held is not None:
             found = self.goals.at_hand(hand, q_now)
             if found is not None:

@@ -351,6 +351,26 @@ def test_receive_sequence_then_place():
     assert d.out.plan_request.goal.kind == GOAL_PLACE
 
 
+def test_receive_closes_at_the_grasp_the_reach_planned():
+    # The reach's grasp sits 6 cm up the cup (grasp_offset_m): after the reach, d_go = 0.08 m
+    # is within d_go_held = 0.03 of it, so the gripper closes; d_go = 0.10 m is not.
+    d = Driver()
+    s = statuses(st("receive", 4, 0.4, CUP))
+    offered = scene(held_by="bob/right", d_go=0.4, obj="cup", humans=(BOB_OFFERS,))
+    d.step(s, offered, n=3)
+    ready = PlanResult(
+        d.state.request.request_id, READY, trajectory=Traj(), info=(("grasp_offset_m", 0.06),)
+    )
+    d.step(s, offered, ready, RUNNING)
+    d.step(s, offered, ready, RUNNING)
+    d.step(s, offered, ready, DONE)
+    assert d.state.step == "wait_object" and d.state.grasp_offset_m == 0.06
+    d.step(s, scene(held_by="bob/right", d_go=0.10, obj="cup", humans=(BOB_OFFERS,)))
+    assert d.state.step == "wait_object"
+    d.step(s, scene(held_by="bob/right", d_go=0.08, obj="cup", humans=(BOB_OFFERS,)))
+    assert (d.state.step, d.out.grip) == ("close", 1.0)
+
+
 def test_a_spent_hand_needs_a_fresh_offer():
     # Bob handed the cup over and keeps his (now empty) hand out: GIVE is released toward it
     # (level 4) and PLACE too (level 8, gap 4 > K = 3 would even switch), yet the robot places
@@ -369,8 +389,16 @@ def test_a_spent_hand_needs_a_fresh_offer():
     assert EX.indication(give_back, held).task == GIVE  # without the rule
     d.step(give_back, held, n=3)
     assert d.state.task == PLACE
+    # A one-cycle flicker of the offering flag (tracker noise) does not refresh the hand;
+    # 0.5 s (fresh_offer_s) withdrawn does.
     withdrawn = HumanAssessment("bob", tracked=True, hands=(HandAssessment("right"),))
-    d.step(give_back, scene(holding="cup", held_by="robot", obj="cup", humans=(withdrawn,)))
+    away = scene(holding="cup", held_by="robot", obj="cup", humans=(withdrawn,))
+    d.step(give_back, away)
+    d.step(give_back, held)
+    assert d.state.spent_hand == ("bob", "right")
+    d.step(give_back, away, n=49)
+    assert d.state.spent_hand == ("bob", "right")
+    d.step(give_back, away)
     assert d.state.spent_hand is None
     assert EX.indication(give_back, held, d.state.spent_hand).task == GIVE
 
