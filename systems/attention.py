@@ -55,7 +55,17 @@ def load_attention_params(filename: str | None = None) -> AttentionParams:
 
 
 def _input_or(port, context, default):
-    return port.Eval(context) if port.HasValue(context) else default
+    """The port's value, or `default` if it has none (unconnected, in tests): one Eval when it
+    has a value (HasValue would evaluate the port a second time)."""
+    try:
+        return port.Eval(context)
+    except RuntimeError:
+        if port.HasValue(context):
+            raise  # an error upstream, not a missing value
+        return default
+
+
+_ABSENT = object()
 
 
 class AttentionalBehavior(LeafSystem):
@@ -166,11 +176,11 @@ class Executive(LeafSystem):
         return context.get_abstract_state(self._state).get_value()
 
     def _update(self, context, state) -> None:
-        statuses = {
-            name: port.Eval(context)
-            for name, port in self._statuses.items()
-            if port.HasValue(context)
-        }
+        statuses = {}
+        for name, port in self._statuses.items():
+            status = _input_or(port, context, _ABSENT)
+            if status is not _ABSENT:
+                statuses[name] = status
         a = _input_or(self._assessment, context, NOTHING_KNOWN)
         plan = _input_or(self._plan, context, None)
         progress = _input_or(self._progress, context, (0.0, 0.0, 0.0, 0.0))

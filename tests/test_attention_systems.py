@@ -8,7 +8,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.common.yaml import yaml_load_typed
 from pydrake.geometry import StartMeshcat
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import ConstantValueSource, ConstantVectorSource
 
 from attn_drake.assessment import Assessment, ObjectAssessment
@@ -90,6 +90,28 @@ def test_status_numbers_follow_the_status():
     assert list(numbers.Eval(context)) == [5.0, 0.0, 1.0, 0.5]
     for i in range(system.num_input_ports()):
         assert not system.HasDirectFeedthrough(i, 1)
+
+
+class _Broken(LeafSystem):
+    """An assessment source whose calculation fails."""
+
+    def __init__(self):
+        super().__init__()
+        self.DeclareAbstractOutputPort(
+            "assessment", lambda: AbstractValue.Make(Assessment()), self._calc
+        )
+
+    def _calc(self, context, output):
+        raise RuntimeError("assessment failed upstream")
+
+
+def test_an_upstream_error_is_not_read_as_an_unconnected_input():
+    builder = DiagramBuilder()
+    source = builder.AddSystem(_Broken())
+    behavior = builder.AddSystem(AttentionalBehavior(make_behavior("pick", P), AttentionalClock()))
+    builder.Connect(source.get_output_port(), behavior.GetInputPort("assessment"))
+    with pytest.raises(RuntimeError, match="assessment failed upstream"):
+        Simulator(builder.Build()).AdvanceTo(0.01)
 
 
 def test_executive_system_fix_value_eval():
