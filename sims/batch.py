@@ -21,6 +21,7 @@ import numpy as np
 
 from attn_drake.metrics import aggregate_phases, phase_metrics
 from attn_drake.sims.report import PAPER_TABLE3, PAPER_TIME
+from attn_drake.sims.run import simulate
 from attn_drake.sims.scenario import ScenarioError, load_scenario
 
 PAPER_FAILURES = {"PICK": 10, "GIVE": 10, "PLACE": 9, "RECEIVE": 20}  # Table 4, per cent
@@ -28,8 +29,6 @@ PAPER_FAILURES = {"PICK": 10, "GIVE": 10, "PLACE": 9, "RECEIVE": 20}  # Table 4,
 
 def run_trial(name: str, overrides: list[str], seed: int, out_dir: Path) -> dict:
     """One seeded run: its summary and per-phase metrics (`phase_metrics`)."""
-    from attn_drake.sims.run import simulate
-
     sets = [*overrides, f"random_seed={seed}", f"planner.seed={seed}"]
     _, scenario = load_scenario(name, sets)
     summary = simulate(scenario, name, out_dir, live_meshcat=False, progress=False)
