@@ -20,11 +20,9 @@ from pathlib import Path
 import numpy as np
 
 from attn_drake.metrics import aggregate_phases, phase_metrics
-from attn_drake.sims.report import PAPER_TABLE3, PAPER_TIME
+from attn_drake.sims.report import PAPER_FAILURES, PAPER_TABLE3, PAPER_TIME
 from attn_drake.sims.run import simulate
 from attn_drake.sims.scenario import ScenarioError, load_scenario
-
-PAPER_FAILURES = {"PICK": 10, "GIVE": 10, "PLACE": 9, "RECEIVE": 20}  # Table 4, per cent
 
 
 def run_trial(name: str, overrides: list[str], seed: int, out_dir: Path) -> dict:

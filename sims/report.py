@@ -18,14 +18,15 @@ import numpy as np  # noqa: E402
 
 from attn_drake.metrics import phase_metrics  # noqa: E402
 
-# Paper Table 4 (Time row, seconds, mean and std) and Table 3 (dominant/avoid activation rates,
-# velocity attenuation cost = 1 - alpha), per task.
+# Paper Table 4 (Time row, seconds, mean and std; Failures row) and Table 3 (dominant/avoid
+# activation rates, velocity attenuation cost = 1 - alpha), per task.
 PAPER_TIME = {
     "PICK": (12.3, 6.3),
     "GIVE": (14.0, 1.4),
     "PLACE": (12.3, 3.4),
     "RECEIVE": (15.8, 6.1),
 }
+PAPER_FAILURES = {"PICK": 10, "GIVE": 10, "PLACE": 9, "RECEIVE": 20}  # Table 4, per cent
 PAPER_TABLE3 = {
     "PICK": (0.28, 0.26, 0.49),
     "GIVE": (0.18, 0.61, 0.62),
