@@ -22,7 +22,10 @@ Decisions:
   the arm only must not touch it: the links up to the flange (0.07 m capsules, the last
   one's cap ending at the flange plane), the palm and the two finger pads (capsules
   bounding the boxes of models/gripper.sdf, fingers at `finger_opening`) keep
-  `hand_clearance` from it. The held object is not checked against it.
+  `hand_clearance` from it. The held object is not checked against it. A start that is
+  already nearer an exempt hand (the fingers at the hand that just gave the object, as
+  tracked with noise) lowers that bound to the start's own value for the request
+  (`relax_hand_clearance`): the arm may leave, never come nearer.
 - A start in contact with an object a human holds (the hand brought it onto the gripper):
   `allow_contacts` filters the robot-body/object-body pairs in contact at the start for the
   rest of the request (the hand moves that object; the robot moves away from it or grasps
@@ -167,6 +170,7 @@ class PlanningScene:
         self.humans: list[Capsules] = []
         self.all_humans: list[Capsules] = []
         self.exempt = Capsules(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0))
+        self.hand_floor = self.config.hand_clearance  # the bound in force (see the docstring)
         self.held: str | None = None
         self.X_tool_held = RigidTransform()
         self.held_radius = 0.0
@@ -236,6 +240,7 @@ class PlanningScene:
         pairs whose hand and forearm only must not be touched (see the module docstring)."""
         shoulder = self.X_WB.translation() + lwr.JOINT_ORIGINS[1]
         reach = lwr.REACH + lwr.FLANGE_TO_TOOL + 0.3 + self.config.human_clearance
+        self.hand_floor = self.config.hand_clearance
         self.all_humans, parts = [], []
         for h in humans:
             if not h.tracked:
@@ -366,11 +371,17 @@ class PlanningScene:
             out = np.minimum(out, d.reshape(len(qs), -1).min(axis=1))
         return out
 
+    def relax_hand_clearance(self, q_start: np.ndarray, margin: float = 1e-3) -> None:
+        """Lower the exempt hands' bound to `q_start`'s own clearance (less `margin`) when the
+        start is nearer than `hand_clearance`; `set_humans` restores it."""
+        start = float(self.hand_clearance(np.atleast_2d(q_start))[0])
+        self.hand_floor = min(self.config.hand_clearance, start - margin)
+
     def human_free(self, qs: np.ndarray) -> np.ndarray:
         qs, c = np.atleast_2d(qs), self.config
         fk = lwr.fk(qs) if self.humans and len(self.exempt.r) else None
         return (self.human_clearance(qs, fk=fk) >= c.human_clearance) & (
-            self.hand_clearance(qs, fk) >= c.hand_clearance
+            self.hand_clearance(qs, fk) >= self.hand_floor
         )
 
     def is_free(self, q: np.ndarray) -> bool:

@@ -52,7 +52,9 @@ Decisions:
   retract after a handover starts at the hand), and, when the start is within the human
   clearance of hands only, those hands (nearest first): after the retreat from a handover
   the giver's hand, still held out, is 0.2 m from the tool, and a hand held next to a
-  standing arm would otherwise stop every plan until it is withdrawn. A hand the object
+  standing arm would otherwise stop every plan until it is withdrawn; a start nearer an
+  exempt hand than `hand_clearance` may only move away from it
+  (`PlanningScene.relax_hand_clearance`). A hand the object
   cannot be brought to fails "hand out of reach", naming the best transfer point (where the
   human should come), or, with `hand_out_of_reach: transfer_point` (the Table 2 protocol of
   the benchmark), the object is presented there; with nothing to give and nothing in the
@@ -560,6 +562,7 @@ class HumanAwarePlanner:
             self._hold(holding, q_now)
             if not scene.human_free(q_now)[0]:
                 self._exempt_hands_at_start(tracked, exempt, q_now)
+                scene.relax_hand_clearance(q_now)
             scene.allow_contacts(None)
             if not scene.is_free(q_now):
                 in_hands = [o for o, who in (held_by or {}).items() if who != ROBOT]

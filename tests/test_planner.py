@@ -431,3 +431,20 @@ def test_a_hand_next_to_the_standing_arm_is_exempt_at_the_start_a_body_is_not(pl
     assert planner.scene.human_clearance(Q0[None])[0] < 0.1
     r = planner.plan(PlanRequest(10, PICK, "x", goal), Q0, {"alice": body})
     assert (r.status, r.reason) == (FAILED, "start in collision")
+
+
+def test_a_start_touching_the_handover_hand_may_only_move_away(planner):
+    # Alice's hand (a 4.4 cm sphere) right at the tool, as after a handover seen with noise:
+    # the fingers are inside it at the start (hand clearance < 0, the exempt hands' bound
+    # is 0). The retreat is still planned, and no sample of it comes nearer the hand than
+    # the start.
+    alice = _human(hand=[0.6, 0.03, 1.2], x=1.0)
+    planner.scene.set_humans([alice], [("alice", "right")])
+    start = planner.scene.hand_clearance(Q0[None])[0]
+    assert start < 0.0
+    goal = Goal(GOAL_RETREAT, human="alice", hand="right", offset=(0.2, 0.0, 0.05))
+    r = planner.plan(PlanRequest(11, RECEIVE, "retract", goal), Q0, {"alice": alice})
+    assert r.status == READY, r.reason
+    qs = r.trajectory.sample(np.linspace(0.0, r.trajectory.duration, 50))
+    assert np.min(planner.scene.hand_clearance(qs)) >= start - 1e-3
+    assert planner.scene.hand_clearance(qs[-1:])[0] > start + 0.1
