@@ -396,7 +396,7 @@ class Executive:
         if done:
             return self._next(state, a, t)
         waiting = state.step in ("wait_take", "wait_object")
-        if waiting and not self._offering(state.target, a):
+        if waiting and not _offering(a, state.target.human, state.target.hand):
             return self._retract_failed(state, t, "human withdrew")
         if timeout is not None and waited >= timeout:
             if waiting:
@@ -427,12 +427,6 @@ class Executive:
         if obj is None or obj.d_go is None:
             return False
         return obj.d_go <= self.ex.d_go_held + state.grasp_offset_m
-
-    def _offering(self, target: Target, a: Assessment) -> bool:
-        """The task's human is tracked and still holds out the task's hand."""
-        human = a.human(target.human)
-        hand = human.hand(target.hand) if human is not None and human.tracked else None
-        return hand is not None and hand.offering
 
     def _run_motion(self, state, a, plan, progress, t) -> ExecutiveState:
         if plan is None or plan.request_id != state.request.request_id:
