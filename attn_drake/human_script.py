@@ -18,6 +18,12 @@ action acts on one channel: the body (walk, leave, stand), the head (look) or on
 - offer and take toward "point" without a target hold the hand out in front of the trunk at
   `HOLD_OUT` (forward, outward, height as fractions of H), intents "offer" / "take"; with a
   target (or toward "tool") the hand goes there. reach has intent "none"; withdraw returns to rest.
+- Events: a `stand` with `until: handover` lasts until this human has handed an object to the
+  robot or taken one from it, so a giver withdraws once the robot holds the bottle, whatever
+  the robot's speed. The timeline is compiled with the times of the events so far
+  (`events`, one per such stand, in order, reported by the driver); at the first stand whose
+  event has not happened, compilation stops (`waiting_since` = its start): the human holds
+  that posture, and every later action waits.
 """
 
 import math
@@ -28,6 +34,7 @@ from attn_drake.human import INTENT_NONE, INTENT_OFFER, INTENT_TAKE, SIDES, Huma
 KINDS = ("walk", "stand", "look", "reach", "offer", "take", "withdraw", "leave")
 BODY_KINDS, HAND_KINDS = ("walk", "stand", "leave"), ("reach", "offer", "take", "withdraw")
 TOWARDS = ("point", "robot", "tool", "away")
+EVENTS = ("handover",)  # what a stand can wait for (`Action.until`)
 TURN_RATE = math.pi / 2  # rad/s, turning on the spot
 LEAVE_DISTANCE = 5.5  # m from the robot base: outside the 5 m interaction workspace
 HOLD_OUT = (0.25, 0.08, 0.66)  # hand held out: forward, outward, height (fractions of H)
@@ -40,7 +47,8 @@ class Action:
     kind: one of `KINDS`. at: start time (s), None = when the previous action ends.
     duration: stand time, or the blend time of a look / hand action (s). target: walk/leave
     [x, y, yaw]; look/reach/take a point [x, y, z]. toward: look/reach/take target kind,
-    one of `TOWARDS`. side: hand. speed: walking speed (m/s).
+    one of `TOWARDS`. side: hand. speed: walking speed (m/s). until: a stand's event, one of
+    `EVENTS` ("" = none; module docstring).
     """
 
     kind: str = "stand"
@@ -50,6 +58,7 @@ class Action:
     toward: str = "point"
     side: str = "right"
     speed: float = 1.0
+    until: str = ""
 
     def validate(self) -> None:
         if self.kind not in KINDS:
@@ -64,6 +73,11 @@ class Action:
             raise ValueError(f"Action.duration: must be >= 0, got {self.duration}")
         if not self.speed > 0.0:
             raise ValueError(f"Action.speed: must be > 0, got {self.speed}")
+        if self.until and (self.until not in EVENTS or self.kind != "stand"):
+            raise ValueError(
+                f"Action.until: a stand waits for one of {EVENTS}, got {self.until!r} "
+                f"on a {self.kind}"
+            )
         expected = {"walk": (3,), "leave": (0, 3), "stand": (0,), "withdraw": (0,)}
         sizes = expected.get(self.kind, (0, 3))
         if len(self.target) not in sizes:
@@ -138,7 +152,8 @@ def _point3(p) -> tuple[float, float, float]:
 
 class Timeline:
     """A compiled script: `posture(t, tool)` gives the compact posture at time t;
-    `uses_tool` says whether any target is the tool (else `tool` is never read).
+    `uses_tool` says whether any target is the tool (else `tool` is never read);
+    `waiting_since` the start of a stand still waiting for its event (None: none is).
 
     Evaluated lazily: a query finds the running segment of each channel and computes only it
     (and, while blending, the previous one), in scalar float math.
@@ -150,6 +165,7 @@ class Timeline:
         model: HumanModel,
         start: list[float],
         robot_point=(0.0, 0.0, 1.1),
+        events: tuple[float, ...] = (),
     ):
         self.model = model
         self.robot_point = _point3(robot_point)
@@ -158,14 +174,22 @@ class Timeline:
         self.hands = {side: [_rest()] for side in SIDES}
         self._pelvis_z = model.standing_pelvis_height
         self._hold = tuple(f * model.height for f in HOLD_OUT)
-        t = 0.0
+        t, waits = 0.0, iter(events)
+        self.waiting_since: float | None = None
         for action in actions:
             action.validate()
             t0 = t if action.at is None else action.at
             if t0 < self.walks[-1].t0:
                 raise ValueError(f"Action.at: {action.at} is before an earlier action's start")
+            if action.until:
+                event = next(waits, None)
+                if event is None:
+                    self.waiting_since = t0
+                    break
+                t = max(t, t0, event)
+                continue
             t = max(t, t0 + self._add(action, t0))
-        self.end_time = t
+        self.end_time = t if self.waiting_since is None else math.inf
         specs = [b.spec for b in self.heads] + [b.spec for v in self.hands.values() for b in v]
         self.uses_tool = any(spec[0] == "tool" for spec in specs)
 

@@ -133,6 +133,8 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram
         connect(human.perceived_human, planner.GetInputPort(f"human_{name}"))
         if human.tool_position is not None:
             connect(tool.get_output_port(), human.tool_position)
+        if human.held_by is not None:
+            connect(held_by, human.held_by)
     connect(arm_state, spatial.GetInputPort("arm_state"))
     connect(body_poses, spatial.GetInputPort("body_poses"))
     connect(held_by, spatial.GetInputPort("held_by"))

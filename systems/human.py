@@ -227,11 +227,14 @@ class _HumanDriver(LeafSystem):
 @dataclass(frozen=True)
 class _Posture(Immutable):
     """The scripted driver's extra state: the compact posture its clean state was made from,
-    the time of that posture and whether that state is at rest (`_at_rest`)."""
+    the time of that posture and whether that state is at rest (`_at_rest`); the script's
+    event times and, while a stand waits for a handover, what the human held when it began."""
 
-    posture: object  # ScriptPosture
+    posture: object  # ScriptPosture | None (noisy: not kept)
     t: float
     at_rest: bool
+    events: tuple = ()  # times of the script's `until` events so far
+    holds: tuple | None = None  # objects this human held when the current wait began
 
 
 def _at_rest(h: HumanState) -> bool:
@@ -241,7 +244,8 @@ def _at_rest(h: HumanState) -> bool:
 
 class ScriptedHuman(_HumanDriver):
     """Plays a `ScriptedDriver` timeline. `tool_position` is read only if a script action
-    targets the tool.
+    targets the tool; `held_by` (the Holder's) only while a `stand until: handover` waits: an
+    object that changed hands between this human and anyone since the wait began ends it.
 
     Without noise, a still human keeps its state object: at rest, with the same compact
     posture as the one its state was made from (or no walk or blend of the timeline started
@@ -254,6 +258,7 @@ class ScriptedHuman(_HumanDriver):
         name: ScriptedHuman
         input_ports:
         - tool_position (optional)
+        - held_by (only if the script waits for an event)
         output_ports:
         - human_state
     """
@@ -261,13 +266,46 @@ class ScriptedHuman(_HumanDriver):
     def __init__(self, name: str, model: HumanModel, config: ScriptedDriver, random_seed=0):
         config.validate()
         self._name, self._model, self._config, self._seed = name, model, config, random_seed
-        self._timeline = Timeline(config.actions, model, config.start, config.robot_point)
-        tl = self._timeline
-        blends = [*tl.heads, *(b for side in tl.hands.values() for b in side)]
-        self._busy = [(w.t0, w.t0 + w.length) for w in tl.walks]
-        self._busy += [(b.t0, b.t0 + b.duration) for b in blends]
-        super().__init__(self._posture_state(self._timeline.posture(0.0)))
+        self._plans: dict[tuple, tuple[Timeline, list]] = {}
+        timeline, _ = self._plan(())
+        super().__init__(self._posture_state(timeline.posture(0.0)))
         self._tool = self.DeclareVectorInputPort("tool_position", 3)
+        self._held = None
+        if any(a.until for a in config.actions):
+            self._held = self.DeclareAbstractInputPort("held_by", AbstractValue.Make({}))
+
+    def _plan(self, events: tuple) -> tuple[Timeline, list]:
+        """The timeline compiled with `events` and its busy intervals (memoised: a pure
+        function of the event times)."""
+        if events not in self._plans:
+            c = self._config
+            tl = Timeline(c.actions, self._model, c.start, c.robot_point, events)
+            blends = [*tl.heads, *(b for side in tl.hands.values() for b in side)]
+            busy = [(w.t0, w.t0 + w.length) for w in tl.walks]
+            busy += [(b.t0, b.t0 + b.duration) for b in blends]
+            self._plans[events] = (tl, busy)
+        return self._plans[events]
+
+    def _holds(self, context) -> tuple:
+        """The objects this human holds, by the `held_by` input."""
+        held_by = self._held.Eval(context) or {}
+        return tuple(
+            sorted(o for o, who in held_by.items() if (who or "").startswith(f"{self._name}/"))
+        )
+
+    def _events(self, context, t: float, extra) -> tuple[tuple, tuple | None]:
+        """The event times and wait snapshot after this cycle: an object that changed hands
+        between this human and anyone since the current wait began ends the wait at `t`."""
+        events, holds = (extra.events, extra.holds) if extra is not None else ((), None)
+        timeline, _ = self._plan(events)
+        if self._held is None or timeline.waiting_since is None or t < timeline.waiting_since:
+            return events, holds
+        now = self._holds(context)
+        if holds is None:
+            return events, now
+        if now != holds:
+            return (*events, t), None
+        return events, holds
 
     def _posture_state(self, p, rng=None, **velocities):
         pelvis, targets = p.pelvis, p.hand_targets
@@ -282,27 +320,31 @@ class ScriptedHuman(_HumanDriver):
             self._name, pelvis, p.yaw, p.head_yaw, p.head_pitch, targets, p.intents, **velocities
         )
 
-    def _quiet(self, a: float, b: float) -> bool:
+    @staticmethod
+    def _quiet(timeline: Timeline, busy: list, a: float, b: float) -> bool:
         """Whether the posture is the same at every time of [a, b]: no segment (walk, head or
         hand blend) starts or runs in it and no target follows the tool."""
-        if self._timeline.uses_tool:
+        if timeline.uses_tool:
             return False
-        return not any(start <= b and a <= end for start, end in self._busy)
+        return not any(start <= b and a <= end for start, end in busy)
 
     def _next(self, context, clean, extra):
         t = context.get_time() + PERIOD
-        still = self._config.noise_std == 0.0 and extra is not None and extra.at_rest
-        if still and self._quiet(extra.t, t):
+        events, holds = self._events(context, t, extra)
+        timeline, busy = self._plan(events)
+        same = extra is not None and (events, holds) == (extra.events, extra.holds)
+        still = self._config.noise_std == 0.0 and same and extra.at_rest
+        if still and self._quiet(timeline, busy, extra.t, t):
             return clean, clean, extra  # the state it would compute equals `clean`
         tool = None
-        if self._timeline.uses_tool and self._tool.HasValue(context):
+        if timeline.uses_tool and self._tool.HasValue(context):
             tool = self._tool.Eval(context)
-        posture = self._timeline.posture(t, tool)
+        posture = timeline.posture(t, tool)
         if self._config.noise_std == 0.0:
             if still and extra.posture == posture:
                 return clean, clean, extra
             new_clean = self._posture_state(posture, previous=clean, dt=PERIOD)
-            return new_clean, new_clean, _Posture(posture, t, _at_rest(new_clean))
+            return new_clean, new_clean, _Posture(posture, t, _at_rest(new_clean), events, holds)
         new_clean = self._posture_state(posture, previous=clean, dt=PERIOD)
         rng = _noise(self._seed, round(t / PERIOD), 0)
         noisy = self._posture_state(
@@ -311,7 +353,7 @@ class ScriptedHuman(_HumanDriver):
             velocity=new_clean.velocity,
             hand_velocities=new_clean.hand_velocities,
         )
-        return new_clean, noisy, None
+        return new_clean, noisy, _Posture(None, t, False, events, holds)
 
 
 class MocapHuman(_HumanDriver):
@@ -698,7 +740,15 @@ class HumanHandle:
     @property
     def tool_position(self):
         """The scripted driver's optional `tool_position` input (None for other drivers)."""
-        return self.driver.GetInputPort("tool_position") if self.driver.num_input_ports() else None
+        return self._input("tool_position")
+
+    @property
+    def held_by(self):
+        """The scripted driver's `held_by` input (None unless its script waits for events)."""
+        return self._input("held_by")
+
+    def _input(self, name: str):
+        return self.driver.GetInputPort(name) if self.driver.HasInputPort(name) else None
 
 
 def add_human(builder, scene_graph, config: HumanConfig, meshcat=None, random_seed=0):

@@ -148,6 +148,27 @@ def test_take_toward_tool_and_withdraw():
     assert tl.posture(1.0, tool).intents["right"] == "none"
 
 
+def test_a_stand_until_handover_holds_everything_after_it_until_the_event():
+    actions = [
+        Action("offer", duration=1.0),
+        Action("stand", until="handover"),
+        Action("stand", duration=0.5),
+        Action("withdraw", duration=1.0),
+    ]
+    waiting = Timeline(actions, MODEL, [1.6, 0.0, np.pi])
+    assert waiting.waiting_since == 1.0 and waiting.end_time == np.inf
+    assert waiting.posture(100.0).intents["right"] == "offer"  # still held out
+    # The handover at 7.3 s: the stand ends there, the withdraw runs 7.8-8.8 s.
+    done = Timeline(actions, MODEL, [1.6, 0.0, np.pi], events=(7.3,))
+    assert done.waiting_since is None and done.end_time == pytest.approx(8.8)
+    assert done.posture(7.7).intents["right"] == "offer"
+    assert done.posture(8.9).hand_targets["right"] is None
+    with pytest.raises(ValueError, match="until"):
+        Action("walk", target=[1, 0, 0], until="handover").validate()
+    with pytest.raises(ValueError, match="until"):
+        Action("stand", until="lunch").validate()
+
+
 # --- scripted driver in a diagram -------------------------------------------------------
 
 
@@ -350,7 +371,8 @@ def test_still_human_keeps_its_state_object():
     sim.AdvanceTo(3.6)
     assert _truth(sim, human) is still and _perceived(sim, human) is still
     # Walk [0, 2] s, offer [2, 3] s: afterwards nothing starts or runs.
-    assert human.driver._quiet(3.01, 9.0) and not human.driver._quiet(2.99, 3.5)
+    plan = human.driver._plan(())
+    assert human.driver._quiet(*plan, 3.01, 9.0) and not human.driver._quiet(*plan, 2.99, 3.5)
     p = Timeline(_walk_script().actions, MODEL, [4.0, 0.0, np.pi], [0.0, 0.0, 1.1]).posture(3.6)
     fresh = MODEL.state("bob", p.pelvis, p.yaw, p.head_yaw, p.head_pitch, p.hand_targets,
                         p.intents, previous=still, dt=0.01)  # fmt: skip
@@ -371,3 +393,30 @@ def test_still_human_keeps_its_state_object():
     sim.AdvanceTo(1.01)
     assert _truth(sim, human) is not walking
     np.testing.assert_allclose(_truth(sim, human).pelvis[0] - walking.pelvis[0], -0.01, atol=1e-9)
+
+
+def test_the_driver_ends_a_wait_when_an_object_changes_hands():
+    # Bob offers the bottle, waits for the handover, withdraws 0.5 s after it. The robot
+    # takes the bottle at 3.0 s (held_by "bob/right" -> "robot"): the hand is back at rest
+    # by 3.0 + 0.5 + 1.0 s; without the event it would wait for ever.
+    actions = [
+        Action("offer", duration=1.0),
+        Action("stand", until="handover"),
+        Action("stand", duration=0.5),
+        Action("withdraw", duration=1.0),
+    ]
+    config = HumanConfig(
+        name="bob", driver=ScriptedDriver(start=[1.6, 0.0, np.pi], actions=actions)
+    )
+    diagram, human, _ = _build(config)
+    sim = Simulator(diagram)
+    context = human.driver.GetMyMutableContextFromRoot(sim.get_mutable_context())
+    human.held_by.FixValue(context, {"bottle": "bob/right"})
+    sim.AdvanceTo(3.0)
+    assert _truth(sim, human).intents["right"] == "offer"
+    human.held_by.FixValue(context, {"bottle": "robot"})
+    sim.AdvanceTo(4.4)
+    assert _truth(sim, human).intents["right"] == "none"  # withdrawing
+    sim.AdvanceTo(4.6)
+    s = _truth(sim, human)
+    np.testing.assert_allclose(s.hands["right"], MODEL.arm(s.pelvis, np.pi, "right").hand)

@@ -4,13 +4,13 @@ description: "The paper's Section 3.2.2 story: pick, place, pick, switch PLACE t
 # robot starts to carry the cube to the basket she holds out her hand: GIVE's period (4) is
 # below PLACE's (10) by more than K_new,old = 3, the executive switches PLACE -> GIVE and hands
 # her the cube. Then bob brings a bottle: RECEIVE, PLACE.
-# Humans follow the clock, so their times come from measured phases (headless run): PICK tape
-# 0.1-13.5 s, PLACE tape 13.5-29.0 s, PICK cube 29.1-45.7 s, PLACE cube 45.7-45.8 s (switched:
-# alice's hand is still at 45.8 s), GIVE 45.8-69.6 s (she takes it ~62 s, withdraws at 67 s),
-# RECEIVE 79.7-100.3 s (bob keeps his hand out until ~102 s), PLACE bottle from 100.4 s.
-# The switch needs her ready within ~1 s after PLACE starts (PLACE's level drops below 8 as
-# the cube nears the basket); readier earlier, during PICK's lift, the robot goes PICK -> GIVE
-# directly (the criteria still hold).
+# The humans' arrivals follow the clock, timed against measured phases (headless run): PICK
+# tape 0.1-13.5 s, PLACE tape 13.5-29.0 s, PICK cube 29.1-45.7 s, PLACE cube 45.7-45.8 s
+# (switched: alice's hand is still at 45.8 s), GIVE from 45.8 s, RECEIVE from 79.7 s; each
+# keeps the hand out until the object has changed hands (`until: handover`), whatever the
+# robot's speed. The switch needs her ready within ~1 s after PLACE starts (PLACE's level
+# drops below 8 as the cube nears the basket); readier earlier, during PICK's lift, the robot
+# goes PICK -> GIVE directly (the criteria still hold).
 duration: 160.0
 station:
   objects:
@@ -25,7 +25,9 @@ humans:
     - {kind: walk, at: 30.0, target: [1.25, -0.15, 3.14159], speed: 1.2}
     - {kind: look, toward: robot, duration: 0.5}
     - {kind: take, at: 44.8, side: right, duration: 1.0}
-    - {kind: withdraw, at: 67.0, side: right, duration: 1.0}
+    - {kind: stand, until: handover}  # until she holds the cube
+    - {kind: stand, duration: 1.5}
+    - {kind: withdraw, side: right, duration: 1.0}
     - {kind: leave, speed: 1.2}
 - name: bob
   holding: bottle
@@ -36,7 +38,8 @@ humans:
     - {kind: walk, at: 74.0, target: [1.15, 0.0, 3.14159], speed: 1.2}
     - {kind: look, toward: robot, duration: 0.5}
     - {kind: offer, side: right, duration: 1.0}
-    - {kind: stand, duration: 22.0}  # until the robot has backed off with the bottle (~100 s)
+    - {kind: stand, until: handover}  # until the robot holds the bottle
+    - {kind: stand, duration: 6.0}  # while the arm backs off with it (its retreat takes ~6 s)
     - {kind: withdraw, side: right, duration: 1.0}
     - {kind: leave, speed: 1.2}
 criteria:
