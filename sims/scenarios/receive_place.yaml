@@ -12,7 +12,8 @@ humans:
     - {kind: walk, target: [1.15, 0.0, 3.14159], speed: 1.0}
     - {kind: look, toward: robot, duration: 0.5}
     - {kind: offer, side: right, duration: 1.0}
-    - {kind: stand, duration: 40.0}
+    - {kind: stand, until: handover}  # until the robot holds the bottle
+    - {kind: stand, duration: 6.0}  # while the arm backs off with it
     - {kind: withdraw, side: right, duration: 1.0}
     - {kind: leave, speed: 1.0}
 criteria:
