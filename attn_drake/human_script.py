@@ -5,15 +5,20 @@ its `at` time if given (so it can overlap a running one, e.g. a reach while walk
 action acts on one channel: the body (walk, leave, stand), the head (look) or one hand
 (reach, offer, take, withdraw). Decisions:
 
-- A walk goes straight at `speed` and turns the trunk yaw linearly to the target yaw over the
-  walk (turning on the spot at `TURN_RATE` if it does not move). `leave` walks radially away
-  from the robot base to `LEAVE_DISTANCE` from it and faces away.
+- A walk goes straight at up to `speed` (at most `MAX_SPEED`, a run) and turns the trunk yaw
+  linearly in time to the target yaw over the walk (turning on the spot at `TURN_RATE` if it
+  does not move). With `accel` it starts and ends at rest with a trapezoidal speed profile
+  (accelerate at `accel`, cruise, brake at `accel`; a triangle if too short to reach
+  `speed`): d at v takes d/v + v/a. Without (the default, so the shipped scenarios keep their
+  timing) it moves at `speed` from its first instant. `leave` walks radially away from the
+  robot base to `LEAVE_DISTANCE` from it and faces away.
 - Head and hand changes blend from the previous target to the new one over `duration` with a
   minimum-jerk profile; both ends are evaluated at the current time, so a moving target
-  (the robot's tool, a walking body's rest hand) is tracked. The posture is thus a pure
-  function of (t, tool position).
+  (the robot's tool or elbow, an object, a walking body's rest hand) is tracked. The posture
+  is thus a pure function of (t, live points): `live` maps the keys of `LIVE_TOWARDS` targets
+  ("tool", "elbow", "object:<name>", see `live_key`) to their current positions.
 - "look away" aims the gaze at the point mirrored through the eye from the robot (the head
-  then stops at its yaw limit). With no tool position known, "tool" targets fall back to the
+  then stops at its yaw limit). With a live point not known, its targets fall back to the
   robot point.
 - offer and take toward "point" without a target hold the hand out in front of the trunk at
   `HOLD_OUT` (forward, outward, height as fractions of H), intents "offer" / "take"; with a
@@ -33,9 +38,11 @@ from attn_drake.human import INTENT_NONE, INTENT_OFFER, INTENT_TAKE, SIDES, Huma
 
 KINDS = ("walk", "stand", "look", "reach", "offer", "take", "withdraw", "leave")
 BODY_KINDS, HAND_KINDS = ("walk", "stand", "leave"), ("reach", "offer", "take", "withdraw")
-TOWARDS = ("point", "robot", "tool", "away")
+TOWARDS = ("point", "robot", "tool", "elbow", "object", "away")
+LIVE_TOWARDS = ("tool", "elbow", "object")  # targets read from the driver's inputs each cycle
 EVENTS = ("handover",)  # what a stand can wait for (`Action.until`)
 TURN_RATE = math.pi / 2  # rad/s, turning on the spot
+MAX_SPEED = 3.0  # m/s, a run: the fastest scripted human
 LEAVE_DISTANCE = 5.5  # m from the robot base: outside the 5 m interaction workspace
 HOLD_OUT = (0.25, 0.08, 0.66)  # hand held out: forward, outward, height (fractions of H)
 
@@ -46,9 +53,16 @@ class Action:
 
     kind: one of `KINDS`. at: start time (s), None = when the previous action ends.
     duration: stand time, or the blend time of a look / hand action (s). target: walk/leave
-    [x, y, yaw]; look/reach/take a point [x, y, z]. toward: look/reach/take target kind,
-    one of `TOWARDS`. side: hand. speed: walking speed (m/s). until: a stand's event, one of
-    `EVENTS` ("" = none; module docstring).
+    [x, y, yaw]; look/reach/take a point [x, y, z]. toward: look/hand target kind, one of
+    `TOWARDS`: "point" (target), "robot" (robot_point), "tool" (the gripper's tool point),
+    "elbow" (the LWR elbow, joint 4), "object" (the current position of the station object
+    named by `object`), "away" (look only). object: the object of toward "object" (e.g.
+    tape_box). side: hand. speed: walking speed, in (0, `MAX_SPEED`] m/s. accel: walk/leave
+    acceleration and braking limit (m/s^2, > 0; None: none, full speed at once). until: a
+    stand's event, one of `EVENTS` ("" = none; module docstring).
+
+    A fake offer is an offer followed by a withdraw (with `at`) before the robot arrives;
+    repeated look-aways are alternating `look away` / `look robot` actions with `at` times.
     """
 
     kind: str = "stand"
@@ -56,8 +70,10 @@ class Action:
     duration: float = 1.0
     target: list[float] = field(default_factory=list)
     toward: str = "point"
+    object: str = ""
     side: str = "right"
     speed: float = 1.0
+    accel: float | None = None
     until: str = ""
 
     def validate(self) -> None:
@@ -71,8 +87,10 @@ class Action:
             raise ValueError(f"Action.at: must be >= 0, got {self.at}")
         if not self.duration >= 0.0:
             raise ValueError(f"Action.duration: must be >= 0, got {self.duration}")
-        if not self.speed > 0.0:
-            raise ValueError(f"Action.speed: must be > 0, got {self.speed}")
+        if not 0.0 < self.speed <= MAX_SPEED:
+            raise ValueError(f"Action.speed: must be in (0, {MAX_SPEED}] m/s, got {self.speed}")
+        if self.accel is not None and not (self.accel > 0.0 and math.isfinite(self.accel)):
+            raise ValueError(f"Action.accel: must be > 0 m/s^2 or None, got {self.accel}")
         if self.until and (self.until not in EVENTS or self.kind != "stand"):
             raise ValueError(
                 f"Action.until: a stand waits for one of {EVENTS}, got {self.until!r} "
@@ -87,6 +105,28 @@ class Action:
             )
         if self.kind in ("look", "reach") and self.toward == "point" and not self.target:
             raise ValueError(f"Action.target: {self.kind} toward 'point' needs [x, y, z]")
+        if (self.toward == "object") != bool(self.object):
+            raise ValueError(
+                f"Action.object: toward 'object' needs an object name and only it takes one, "
+                f"got toward {self.toward!r}, object {self.object!r}"
+            )
+        aims = self.kind == "look" or self.kind in HAND_KINDS and self.kind != "withdraw"
+        if self.toward != "point" and not aims:
+            raise ValueError(f"Action.toward: a {self.kind} has no target kind ({self.toward!r})")
+        if self.toward == "away" and self.kind != "look":
+            raise ValueError(f"Action.toward: only a look can be 'away', not a {self.kind}")
+
+
+def live_key(action: Action) -> str | None:
+    """The key of the action's live point in `Timeline.posture`'s `live` (None: none)."""
+    if action.toward == "object":
+        return f"object:{action.object}"
+    return action.toward if action.toward in LIVE_TOWARDS else None
+
+
+def live_keys(actions: list[Action]) -> list[str]:
+    """The live points a script may read, sorted (what its driver needs as inputs)."""
+    return sorted({k for k in map(live_key, actions) if k is not None})
 
 
 @dataclass(frozen=True)
@@ -107,15 +147,59 @@ def _wrap(angle: float) -> float:
 
 @dataclass(frozen=True)
 class _Walk:
+    """A straight walk from `start` to `end` (x, y, yaw) over [t0, t0 + length]: the yaw
+    turns linearly in time; the position follows `_Profile` slowed to fill `length` (a walk
+    that turns more than it moves takes the turning time)."""
+
     t0: float
     length: float
     start: tuple  # x, y, yaw
     end: tuple
+    profile: "_Profile | None" = None  # None: no motion (the start, or turning on the spot)
 
     def pose(self, t: float) -> tuple[float, float, float]:
-        s = 1.0 if self.length <= 0.0 else min(max((t - self.t0) / self.length, 0.0), 1.0)
         (x0, y0, yaw0), (x1, y1, yaw1) = self.start, self.end
-        return x0 + s * (x1 - x0), y0 + s * (y1 - y0), yaw0 + s * _wrap(yaw1 - yaw0)
+        if self.length <= 0.0:
+            return x1, y1, yaw0 + _wrap(yaw1 - yaw0)
+        tau = min(max(t - self.t0, 0.0), self.length)
+        s = 1.0 if self.profile is None else self.profile.fraction(tau / self.length)
+        return x0 + s * (x1 - x0), y0 + s * (y1 - y0), yaw0 + tau / self.length * _wrap(yaw1 - yaw0)
+
+
+@dataclass(frozen=True)
+class _Profile:
+    """Speed profile over `distance` at up to `speed`, with `accel` (None: none): at rest at
+    both ends with a trapezoid (cruise at the peak `speed`) or, when too short, a triangle
+    (peak sqrt(accel distance)). `time` is its duration: d / v_peak + v_peak / a."""
+
+    distance: float
+    speed: float
+    accel: float | None
+
+    @property
+    def peak(self) -> float:
+        if self.accel is None:
+            return self.speed
+        return min(self.speed, math.sqrt(self.accel * self.distance))
+
+    @property
+    def time(self) -> float:
+        v = self.peak
+        return self.distance / v + (0.0 if self.accel is None else v / self.accel)
+
+    def fraction(self, u: float) -> float:
+        """Fraction of the distance covered at fraction `u` of `time`."""
+        if self.accel is None:
+            return u
+        a, v, T = self.accel, self.peak, self.time
+        tau, ta = u * T, v / self.accel
+        if tau < ta:
+            d = 0.5 * a * tau * tau
+        elif tau <= T - ta:
+            d = v * (tau - ta) + 0.5 * a * ta * ta
+        else:
+            d = self.distance - 0.5 * a * (T - tau) ** 2
+        return min(max(d / self.distance, 0.0), 1.0)
 
 
 @dataclass(frozen=True)
@@ -151,8 +235,8 @@ def _point3(p) -> tuple[float, float, float]:
 
 
 class Timeline:
-    """A compiled script: `posture(t, tool)` gives the compact posture at time t;
-    `uses_tool` says whether any target is the tool (else `tool` is never read);
+    """A compiled script: `posture(t, live)` gives the compact posture at time t;
+    `live` the keys (`live_key`) of the live points its segments aim at (no other is read);
     `waiting_since` the start of a stand still waiting for its event (None: none is).
 
     Evaluated lazily: a query finds the running segment of each channel and computes only it
@@ -191,7 +275,7 @@ class Timeline:
             t = max(t, t0 + self._add(action, t0))
         self.end_time = t if self.waiting_since is None else math.inf
         specs = [b.spec for b in self.heads] + [b.spec for v in self.hands.values() for b in v]
-        self.uses_tool = any(spec[0] == "tool" for spec in specs)
+        self.live = frozenset(spec[1] for spec in specs if spec[0] in LIVE_TOWARDS)
 
     def _add(self, a: Action, t0: float) -> float:
         """Adds the action's segment; returns its length (s)."""
@@ -206,10 +290,12 @@ class Timeline:
                 end = (LEAVE_DISTANCE * math.cos(away), LEAVE_DISTANCE * math.sin(away), away)
             dyaw = abs(_wrap(end[2] - here[2]))
             distance = math.hypot(end[0] - here[0], end[1] - here[1])
-            length = max(distance / a.speed, dyaw / TURN_RATE)
-            self.walks.append(_Walk(t0, length, here, end))
+            profile = _Profile(distance, a.speed, a.accel) if distance > 0.0 else None
+            length = max(0.0 if profile is None else profile.time, dyaw / TURN_RATE)
+            self.walks.append(_Walk(t0, length, here, end, profile))
             return length
-        point = _point3(a.target) if a.target else None
+        key = live_key(a)
+        point = key if key is not None else (_point3(a.target) if a.target else None)
         if a.kind == "look":
             self.heads.append(_Blend(t0, a.duration, (a.toward, point)))
         elif a.kind == "withdraw":
@@ -225,21 +311,21 @@ class Timeline:
         """Pelvis x, y and trunk yaw at time t."""
         return self.walks[_current(self.walks, t)].pose(t)
 
-    def _point(self, spec, tool) -> tuple:
+    def _point(self, spec, live) -> tuple:
         toward, point = spec
         if toward == "point":
             return point
-        if toward == "tool" and tool is not None:
-            return _point3(tool)
+        if toward in LIVE_TOWARDS and live is not None and live.get(point) is not None:
+            return _point3(live[point])
         return self.robot_point
 
-    def _head_angles(self, spec, pelvis, yaw, tool) -> tuple[float, float]:
+    def _head_angles(self, spec, pelvis, yaw, live) -> tuple[float, float]:
         if spec[0] == "away":  # the robot point mirrored through the head centre
             mirror = 2 * self.model.head_center(pelvis) - self.robot_point
             return self.model.look_at(pelvis, yaw, mirror)
-        return self.model.look_at(pelvis, yaw, self._point(spec, tool))
+        return self.model.look_at(pelvis, yaw, self._point(spec, live))
 
-    def _hand_point(self, spec, side, pelvis, yaw, tool):
+    def _hand_point(self, spec, side, pelvis, yaw, live):
         """Target point of a hand spec (None: at rest)."""
         if spec[0] == "rest":
             return None
@@ -248,34 +334,34 @@ class Timeline:
             c, s = math.cos(yaw), math.sin(yaw)
             ox, oy = (-s, c) if side == "left" else (s, -c)
             return (pelvis[0] + fw * c + out * ox, pelvis[1] + fw * s + out * oy, up)
-        return self._point(spec, tool)
+        return self._point(spec, live)
 
-    def _hand(self, side, pelvis, yaw, tool, t):
+    def _hand(self, side, pelvis, yaw, live, t):
         """Hand target and intent of one side at time t."""
         segments = self.hands[side]
         i = _current(segments, t)
         cur = segments[i]
-        new = self._hand_point(cur.spec, side, pelvis, yaw, tool)
+        new = self._hand_point(cur.spec, side, pelvis, yaw, live)
         w = cur.weight(t)
         if w >= 1.0 or i == 0:
             return new, cur.intent
-        old = self._hand_point(segments[i - 1].spec, side, pelvis, yaw, tool)
+        old = self._hand_point(segments[i - 1].spec, side, pelvis, yaw, live)
         if old is None or new is None:
             rest = tuple(self.model.arm(pelvis, yaw, side).hand.tolist())
             old, new = old or rest, new or rest
         return tuple(a + w * (b - a) for a, b in zip(old, new)), cur.intent
 
-    def posture(self, t: float, tool=None) -> ScriptPosture:
+    def posture(self, t: float, live=None) -> ScriptPosture:
         x, y, yaw = self.body(t)
         pelvis = (x, y, self._pelvis_z)
         i = _current(self.heads, t)
         cur = self.heads[i]
-        hy, hp = self._head_angles(cur.spec, pelvis, yaw, tool)
+        hy, hp = self._head_angles(cur.spec, pelvis, yaw, live)
         w = cur.weight(t)
         if w < 1.0 and i > 0:
-            oy, op = self._head_angles(self.heads[i - 1].spec, pelvis, yaw, tool)
+            oy, op = self._head_angles(self.heads[i - 1].spec, pelvis, yaw, live)
             hy, hp = oy + w * _wrap(hy - oy), op + w * _wrap(hp - op)
         targets, intents = {}, {}
         for side in SIDES:
-            targets[side], intents[side] = self._hand(side, pelvis, yaw, tool, t)
+            targets[side], intents[side] = self._hand(side, pelvis, yaw, live, t)
         return ScriptPosture(pelvis, float(yaw), hy, hp, targets, intents)

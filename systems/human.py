@@ -31,9 +31,10 @@ from pydrake.systems.framework import LeafSystem
 
 from attn_drake.geometry import HUMAN_RADIUS_FRACTIONS
 from attn_drake.human import INTENT_NONE, INTENT_OFFER, INTENT_TAKE, SIDES, HumanModel, HumanState
-from attn_drake.human_script import HOLD_OUT, Action, Timeline
+from attn_drake.human_script import HOLD_OUT, Action, Timeline, live_keys
 from attn_drake.immutable import Immutable
 from attn_drake.mocap import DEFAULT_CSV, MocapReplay, default_data_dir, load_track
+from attn_drake.sensor_view import SensorView, in_view
 
 PERIOD = 0.01
 
@@ -119,16 +120,18 @@ class TrackingConfig:
     """The perception of a human. noise_std (m) on every point, gaze_noise_std (rad);
     latency_cycles of delay beyond the one cycle every 10 ms system adds; dropout_probability
     per cycle and dropout_intervals as flat [start, end, start, end, ...] pairs (s);
-    max_range (m): beyond this floor distance of the pelvis from sensor_xy the human is lost
-    (None: unlimited; the paper tracks humans up to 5 m). Velocities pass unchanged."""
+    sensor: the field of view and range (`SensorView`; default: sees everywhere). The human
+    is tracked while their pelvis or head is in view (a skeleton tracker locks on to a
+    visible torso or face, so a person half behind the view's edge, or whose legs the table
+    hides, is still seen); otherwise, e.g. arriving from behind the robot, lost
+    (`tracked=False`). Velocities pass unchanged."""
 
     noise_std: float = 0.0
     gaze_noise_std: float = 0.0
     latency_cycles: int = 0
     dropout_probability: float = 0.0
     dropout_intervals: list[float] = field(default_factory=list)
-    max_range: float | None = None
-    sensor_xy: list[float] = field(default_factory=lambda: [0.0, 0.0])
+    sensor: SensorView = field(default_factory=SensorView)
 
     def validate(self) -> None:
         for name in ("noise_std", "gaze_noise_std"):
@@ -146,9 +149,7 @@ class TrackingConfig:
             raise ValueError(
                 f"TrackingConfig.dropout_intervals: need [start, end] pairs, got {pairs}"
             )
-        if self.max_range is not None and not self.max_range > 0.0:
-            raise ValueError(f"TrackingConfig.max_range: must be > 0, got {self.max_range}")
-        _check_pose("TrackingConfig.sensor_xy", self.sensor_xy, 2)
+        self.sensor.validate("TrackingConfig.sensor")
 
 
 @dataclass
@@ -242,10 +243,20 @@ def _at_rest(h: HumanState) -> bool:
     return not h.velocity.any() and not any(v.any() for v in h.hand_velocities.values())
 
 
+def live_port_name(key: str) -> str:
+    """The scripted driver's input port of a live point (`human_script.live_key`):
+    tool_position, elbow_position, object_position_<object>."""
+    if key.startswith("object:"):
+        return "object_position_" + key.removeprefix("object:")
+    return f"{key}_position"
+
+
 class ScriptedHuman(_HumanDriver):
     """Plays a `ScriptedDriver` timeline. `tool_position` is read only if a script action
-    targets the tool; `held_by` (the Holder's) only while a `stand until: handover` waits: an
-    object that changed hands between this human and anyone since the wait began ends it.
+    targets the tool; `elbow_position` (the LWR elbow) and `object_position_<object>` (one
+    per object an action names with toward "object") exist only if an action aims there;
+    `held_by` (the Holder's) only while a `stand until: handover` waits: an object that
+    changed hands between this human and anyone since the wait began ends it.
 
     Without noise, a still human keeps its state object: at rest, with the same compact
     posture as the one its state was made from (or no walk or blend of the timeline started
@@ -258,6 +269,8 @@ class ScriptedHuman(_HumanDriver):
         name: ScriptedHuman
         input_ports:
         - tool_position (optional)
+        - elbow_position (only if an action aims at the elbow)
+        - object_position_<object> (one per object an action aims at)
         - held_by (only if the script waits for an event)
         output_ports:
         - human_state
@@ -269,7 +282,11 @@ class ScriptedHuman(_HumanDriver):
         self._plans: dict[tuple, tuple[Timeline, list]] = {}
         timeline, _ = self._plan(())
         super().__init__(self._posture_state(timeline.posture(0.0)))
-        self._tool = self.DeclareVectorInputPort("tool_position", 3)
+        # Live points the timeline aims at, by `live_key`: the tool's port always exists.
+        self._live = {"tool": self.DeclareVectorInputPort("tool_position", 3)}
+        for key in live_keys(config.actions):
+            if key != "tool":
+                self._live[key] = self.DeclareVectorInputPort(live_port_name(key), 3)
         self._held = None
         if any(a.until for a in config.actions):
             self._held = self.DeclareAbstractInputPort("held_by", AbstractValue.Make({}))
@@ -323,8 +340,8 @@ class ScriptedHuman(_HumanDriver):
     @staticmethod
     def _quiet(timeline: Timeline, busy: list, a: float, b: float) -> bool:
         """Whether the posture is the same at every time of [a, b]: no segment (walk, head or
-        hand blend) starts or runs in it and no target follows the tool."""
-        if timeline.uses_tool:
+        hand blend) starts or runs in it and no target follows a live point."""
+        if timeline.live:
             return False
         return not any(start <= b and a <= end for start, end in busy)
 
@@ -336,10 +353,12 @@ class ScriptedHuman(_HumanDriver):
         still = self._config.noise_std == 0.0 and same and extra.at_rest
         if still and self._quiet(timeline, busy, extra.t, t):
             return clean, clean, extra  # the state it would compute equals `clean`
-        tool = None
-        if timeline.uses_tool and self._tool.HasValue(context):
-            tool = self._tool.Eval(context)
-        posture = timeline.posture(t, tool)
+        live = {}
+        for key in timeline.live:
+            port = self._live[key]
+            if port.HasValue(context):
+                live[key] = port.Eval(context)
+        posture = timeline.posture(t, live)
         if self._config.noise_std == 0.0:
             if still and extra.posture == posture:
                 return clean, clean, extra
@@ -501,7 +520,8 @@ class Tracker(LeafSystem):
     The update at cycle k pushes the input into a ring buffer of latency_cycles + 1 states
     and perceives its oldest, so the output lags the truth by latency_cycles + 1 cycles (one
     being every 10 ms system's own lag). Dropout (probability per cycle, inside a scripted
-    interval, or out of range) outputs the state with `tracked=False`.
+    interval, or out of the sensor's view: pelvis and head outside it) outputs the state
+    with `tracked=False`.
 
     .. pydrake_system::
 
@@ -522,7 +542,7 @@ class Tracker(LeafSystem):
         self._ideal = not (
             self._intervals
             or config.dropout_probability > 0.0
-            or config.max_range is not None
+            or not config.sensor.unlimited
             or config.noise_std > 0.0
             or config.gaze_noise_std > 0.0
         )
@@ -558,8 +578,8 @@ class Tracker(LeafSystem):
         dropped = any(a <= t < b for a, b in self._intervals)
         if c.dropout_probability > 0.0:
             dropped |= _noise(self._seed, cycle, 1).uniform() < c.dropout_probability
-        if c.max_range is not None:
-            dropped |= np.hypot(*(truth.pelvis[:2] - c.sensor_xy)) > c.max_range
+        if not dropped and not c.sensor.unlimited:
+            dropped = not (in_view(truth.pelvis, c.sensor) or in_view(truth.head, c.sensor))
         if dropped:
             return dataclasses.replace(truth, tracked=False)
         if c.noise_std == 0.0 and c.gaze_noise_std == 0.0:
@@ -741,6 +761,21 @@ class HumanHandle:
     def tool_position(self):
         """The scripted driver's optional `tool_position` input (None for other drivers)."""
         return self._input("tool_position")
+
+    @property
+    def elbow_position(self):
+        """The scripted driver's `elbow_position` input (None unless an action aims there)."""
+        return self._input("elbow_position")
+
+    @property
+    def object_positions(self) -> dict:
+        """Object name -> the scripted driver's `object_position_<object>` input, for the
+        objects its actions aim at (empty for other drivers)."""
+        if not isinstance(self.config.driver, ScriptedDriver):
+            return {}
+        keys = live_keys(self.config.driver.actions)
+        names = [k.removeprefix("object:") for k in keys if k.startswith("object:")]
+        return {n: self.driver.GetInputPort(live_port_name(f"object:{n}")) for n in names}
 
     @property
     def held_by(self):

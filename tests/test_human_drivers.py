@@ -15,6 +15,7 @@ from pydrake.systems.framework import DiagramBuilder
 
 from attn_drake.human import HumanModel, HumanState
 from attn_drake.human_script import LEAVE_DISTANCE, Action, Timeline
+from attn_drake.sensor_view import SensorView
 from attn_drake.systems.human import (
     HumanConfig,
     InteractiveDriver,
@@ -139,13 +140,14 @@ def test_take_toward_tool_and_withdraw():
     actions = [Action("take", toward="tool", duration=0.5), Action("withdraw", duration=0.5)]
     tl = Timeline(actions, MODEL, [1.6, 0.0, np.pi])
     tool = np.array([1.1, 0.0, 1.1])
-    p = tl.posture(0.25, tool)  # halfway in time: minimum jerk is at half the way too
+    live = {"tool": tool}
+    p = tl.posture(0.25, live)  # halfway in time: minimum jerk is at half the way too
     rest = MODEL.arm(p.pelvis, np.pi, "right").hand
     np.testing.assert_allclose(p.hand_targets["right"], 0.5 * (rest + tool), atol=1e-12)
     assert p.intents["right"] == "take"
-    np.testing.assert_allclose(tl.posture(0.5, tool).hand_targets["right"], tool)
-    assert tl.posture(1.0, tool).hand_targets["right"] is None
-    assert tl.posture(1.0, tool).intents["right"] == "none"
+    np.testing.assert_allclose(tl.posture(0.5, live).hand_targets["right"], tool)
+    assert tl.posture(1.0, live).hand_targets["right"] is None
+    assert tl.posture(1.0, live).intents["right"] == "none"
 
 
 def test_a_stand_until_handover_holds_everything_after_it_until_the_event():
@@ -219,13 +221,14 @@ def test_script_noise_is_seeded():
 
 
 def _step_tracker(config, n, seed=0):
-    """Feeds pelvis x = k at cycle k; returns the perceived states after each update."""
+    """Feeds pelvis (k, 0, 1), head (k, 0, 1.6) at cycle k; returns the perceived states after
+    each update."""
     tracker = Tracker(config, HumanState("h", pelvis=np.array([-1.0, 0, 0])), seed)
     sim = Simulator(tracker)
     ctx = sim.get_mutable_context()
     out = []
     for k in range(n):
-        truth = HumanState("h", pelvis=np.array([float(k), 0.0, 1.0]))
+        truth = HumanState("h", pelvis=np.array([k, 0.0, 1.0]), head=np.array([k, 0.0, 1.6]))
         tracker.get_input_port().FixValue(ctx, AbstractValue.Make(truth))
         sim.AdvanceTo(k * 0.01 + 0.005)
         out.append(tracker.get_output_port().Eval(ctx))
@@ -248,8 +251,10 @@ def test_tracker_dropout():
 
 
 def test_tracker_loses_a_human_out_of_range():
-    # Pelvis x = k at cycle k, sensor at (0.5, 0): x = 3 is 2.5 m away, x = 4 is 3.5 m.
-    out = _step_tracker(TrackingConfig(max_range=3.0, sensor_xy=[0.5, 0.0]), 6)
+    # Pelvis (k, 0, 1) at cycle k, sensor at (0.5, 0, 1): x = 3 is 2.5 m away (head 2.57 m),
+    # x = 4 is 3.5 m (head 3.55 m).
+    view = SensorView(xyz=[0.5, 0.0, 1.0], max_range=3.0)
+    out = _step_tracker(TrackingConfig(sensor=view), 6)
     assert [s.tracked for s in out] == [True] * 4 + [False] * 2
 
 

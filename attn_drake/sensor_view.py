@@ -1,0 +1,82 @@
+"""The human tracker's field of view: which points the robot's body sensor can see.
+
+The sensor sits at `xyz` (world frame) and looks along heading `yaw_deg` (about z, 0 = +x,
+the way the robot faces its humans), tilted by `pitch_deg` (+ down, like the human head).
+A point is seen when, in the sensor frame (x forward, y left, z up), its azimuth
+atan2(y, x) is within ±`horizontal_half_angle_deg`, its elevation atan2(z, hypot(x, y))
+within ±`vertical_half_angle_deg`, and its distance from the sensor (3-D, as a depth camera
+measures it) at most `max_range`. The defaults (180°, 90°, no range) see everything: the
+behaviour of a tracker without a field of view. A Kinect v1 is about 28.5° / 21.5° / 4 m;
+the paper tracks humans up to 5 m.
+
+Angles are in degrees because they are the numbers a tester reads off a sensor's data
+sheet; the azimuth/elevation box (not a pinhole frustum) also covers wide sensors such as
+a 360° lidar.
+"""
+
+import math
+from dataclasses import dataclass, field
+
+
+@dataclass
+class SensorView:
+    """Where the human tracker sees (YAML `tracking: {sensor: {...}}`).
+
+    xyz: sensor position, world frame (m). yaw_deg: heading about z (0 = +x). pitch_deg:
+    tilt, + down, in [-90, 90]. horizontal_half_angle_deg in (0, 180] (180: all round);
+    vertical_half_angle_deg in (0, 90] (90: no vertical limit). max_range (m, > 0; None:
+    unlimited): 3-D distance from `xyz`.
+    """
+
+    xyz: list[float] = field(default_factory=lambda: [0.0, 0.0, 1.1])
+    yaw_deg: float = 0.0
+    pitch_deg: float = 0.0
+    horizontal_half_angle_deg: float = 180.0
+    vertical_half_angle_deg: float = 90.0
+    max_range: float | None = None
+
+    def validate(self, prefix: str = "SensorView") -> None:
+        if len(self.xyz) != 3:
+            raise ValueError(f"{prefix}.xyz: expected 3 numbers, got {self.xyz}")
+        if not all(math.isfinite(v) for v in (*self.xyz, self.yaw_deg, self.pitch_deg)):
+            raise ValueError(f"{prefix}: xyz, yaw_deg and pitch_deg must be finite")
+        if not -90.0 <= self.pitch_deg <= 90.0:
+            raise ValueError(f"{prefix}.pitch_deg: must be in [-90, 90], got {self.pitch_deg}")
+        h, v = self.horizontal_half_angle_deg, self.vertical_half_angle_deg
+        if not 0.0 < h <= 180.0:
+            raise ValueError(f"{prefix}.horizontal_half_angle_deg: must be in (0, 180], got {h}")
+        if not 0.0 < v <= 90.0:
+            raise ValueError(f"{prefix}.vertical_half_angle_deg: must be in (0, 90], got {v}")
+        if self.max_range is not None and not self.max_range > 0.0:
+            raise ValueError(f"{prefix}.max_range: must be > 0, got {self.max_range}")
+
+    @property
+    def unlimited(self) -> bool:
+        """Whether every point is seen (no angle or range limit)."""
+        return (
+            self.horizontal_half_angle_deg >= 180.0
+            and self.vertical_half_angle_deg >= 90.0
+            and self.max_range is None
+        )
+
+
+def in_view(point, view: SensorView) -> bool:
+    """Whether `point` (x, y, z world) lies in the sensor's field of view and range."""
+    dx, dy, dz = (float(point[i]) - float(view.xyz[i]) for i in range(3))
+    if view.max_range is not None and dx * dx + dy * dy + dz * dz > view.max_range**2:
+        return False
+    yaw, pitch = math.radians(view.yaw_deg), math.radians(view.pitch_deg)
+    cy, sy, cp, sp = math.cos(yaw), math.sin(yaw), math.cos(pitch), math.sin(pitch)
+    # Sensor axes in the world: forward (cy cp, sy cp, -sp), left (-sy, cy, 0),
+    # up (cy sp, sy sp, cp).
+    horizontal = dx * cy + dy * sy
+    x = horizontal * cp - dz * sp
+    y = -dx * sy + dy * cy
+    z = horizontal * sp + dz * cp
+    if view.horizontal_half_angle_deg < 180.0:
+        if abs(math.degrees(math.atan2(y, x))) > view.horizontal_half_angle_deg:
+            return False
+    if view.vertical_half_angle_deg < 90.0:
+        if abs(math.degrees(math.atan2(z, math.hypot(x, y)))) > view.vertical_half_angle_deg:
+            return False
+    return True
