@@ -32,7 +32,13 @@ from attn_drake.systems.holder import HoldConfig, Holder
 from attn_drake.systems.hud import Hud
 from attn_drake.systems.human import add_human, exclude_human_collisions
 from attn_drake.systems.planner import Planner
-from attn_drake.systems.probe import FramePosition, SeparationProbe
+from attn_drake.systems.probe import (
+    ArmMotion,
+    ContactProbe,
+    FramePosition,
+    ObjectProbe,
+    SeparationProbe,
+)
 from attn_drake.systems.spatial_reasoning import SpatialReasoning
 from attn_drake.systems.station import add_station
 from attn_drake.systems.time_scaling import TimeScaling
@@ -156,15 +162,7 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram
     connect(scaling.GetOutputPort("desired_state"), station.arm_desired_state_input())
 
     _add_loggers(builder, dt, arm_state, behaviors, executive, scaling, spatial, names)
-    for human in humans:
-        name = human.config.name
-        probe = builder.AddNamedSystem(
-            f"probe.separation.{name}", SeparationProbe(name, scenario.station.base_xyz)
-        )
-        connect(human.human_state, probe.GetInputPort("human_state"))
-        connect(arm_state, probe.GetInputPort("arm_state"))
-        sink = builder.AddNamedSystem(f"{LOG_PREFIX}separation.{name}", VectorLogSink(2, dt))
-        connect(probe.get_output_port(), sink.get_input_port())
+    _add_probes(builder, dt, scenario.station.base_xyz, station, arm_state, held_by, humans)
     if meshcat is not None:
         meshcat.SetCameraPose(camera_in_world=CAMERA[0], target_in_world=CAMERA[1])
         X_WB = RigidTransform(scenario.station.base_xyz).GetAsMatrix4()
@@ -198,6 +196,39 @@ def _place_in_right_hand(plant, body, human) -> None:
     """An object a human holds from the start begins in that hand, not where the table has it."""
     initial = human.human_state.Allocate().get_value()
     plant.SetDefaultFloatingBaseBodyPose(body, RigidTransform(initial.hands["right"]))
+
+
+def _add_probes(builder, dt, base_xyz, station, arm_state, held_by, humans) -> None:
+    """Ground-truth probes for the safety figures and their loggers: `log.separation.<human>`
+    (SeparationProbe), `log.contact.<human>` (ContactProbe), `log.arm_motion` (ArmMotion) and
+    `log.objects` (ObjectProbe, if there are objects)."""
+
+    def log(name: str, port) -> None:
+        sink = builder.AddNamedSystem(LOG_PREFIX + name, VectorLogSink(port.size(), dt))
+        builder.Connect(port, sink.get_input_port())
+
+    for human in humans:
+        name = human.config.name
+        for kind, probe in (
+            ("separation", SeparationProbe(name, base_xyz)),
+            ("contact", ContactProbe(name, base_xyz)),
+        ):
+            builder.AddNamedSystem(f"probe.{kind}.{name}", probe)
+            builder.Connect(human.human_state, probe.GetInputPort("human_state"))
+            builder.Connect(arm_state, probe.GetInputPort("arm_state"))
+            log(f"{kind}.{name}", probe.get_output_port())
+    motion = builder.AddNamedSystem("probe.arm_motion", ArmMotion(base_xyz))
+    builder.Connect(arm_state, motion.get_input_port())
+    log("arm_motion", motion.get_output_port())
+    if station.object_bodies:
+        objects = builder.AddNamedSystem(
+            "probe.objects", ObjectProbe(station.plant, station.object_bodies)
+        )
+        builder.Connect(
+            station.plant.get_body_poses_output_port(), objects.GetInputPort("body_poses")
+        )
+        builder.Connect(held_by, objects.GetInputPort("held_by"))
+        log("objects", objects.get_output_port())
 
 
 def _add_loggers(builder, dt, arm_state, behaviors, executive, scaling, spatial, names) -> None:

@@ -1,4 +1,14 @@
-"""What a run produced: logged signals, phases, safety figures and the scenario's criteria."""
+"""What a run produced: logged signals, phases, safety figures and the scenario's criteria.
+
+Safety keys of the summary (`safety`; definitions in `attn_drake.safety_metrics`):
+`contacts` (non-handover contacts, both classes), `contacts_arm_moving`, `contacts_arm_at_rest`,
+`contacts_arm_moved_in_contact`, `contacts_robot_fault` (moving at the start or moved while in
+it: what `criteria.max_contacts` bounds), `handover_contacts`, `contact_time_s`,
+`max_overlap_m`, `contact_parts` (per part: contacts, time_s, max_overlap_m), `contact_events`,
+`arm_max_speed_in_contact_mps`, `arm_travel_in_contact_m`, `ssm_violations` and
+`ssm_violation_time_s` (None without a `log.ssm`), `peak_tool_speed_near_human_mps`,
+`objects_lost` (events), `lost_objects` (how many objects), `unfinished_task`, `hung`.
+"""
 
 from __future__ import annotations
 
@@ -6,10 +16,14 @@ from dataclasses import asdict
 
 import numpy as np
 
+from attn_drake import safety_metrics as sm
 from attn_drake.costmaps.assess import PlaceTarget
 from attn_drake.diagrams.build import LOG_PREFIX
 from attn_drake.metrics import separation
 from attn_drake.sims.scenario import Scenario
+from attn_drake.systems.attention import TASK_INDEX
+from attn_drake.systems.station import TABLE_TOP_Z
+from attn_drake.tasks import GIVE, RECEIVE
 
 
 def collect_signals(diagram, context) -> dict[str, np.ndarray]:
@@ -86,16 +100,95 @@ def criteria_met(diagram, context, scenario: Scenario) -> bool:
     return bool(results) and all(results.values())
 
 
+def safety(scenario: Scenario, signals: dict, phase_list: list[dict]) -> dict:
+    """The safety figures of a run (module docstring) from its signals and phases."""
+    t = signals.get("t", np.zeros(0))
+    n = len(t)
+    motion = signals.get("arm_motion", np.zeros((n, 2)))
+    tool_speed, arm_speed = motion[:, 0], motion[:, 1]
+    task = signals["executive"][:, 0] if "executive" in signals else None
+    handover = None if task is None else np.isin(task, [TASK_INDEX[GIVE], TASK_INDEX[RECEIVE]])
+    events, handover_events, parts = [], [], {p: [] for p in sm.PARTS}
+    gripper, body, approach = [], [], []
+    for key in sorted(k for k in signals if k.startswith("contact.")):
+        rows = signals[key]
+        found = sm.human_contacts(t, rows, arm_speed, handover)
+        human = key.split(".", 1)[1]
+        events += [{"human": human, **e} for e in found["events"]]
+        handover_events += found["handover"]
+        for part, figures in found["parts"].items():
+            parts[part].append(figures)
+        gripper.append(rows[:, sm.CONTACT_COLUMNS.index("gripper_distance")])
+        body.append(np.fmin.reduce(rows[:, : len(sm.SEGMENTS)], axis=1))
+        approach.append(rows[:, sm.CONTACT_COLUMNS.index("approach")])
+    moving = [e for e in events if e["arm_moving_at_start"]]
+    moved = [e for e in events if e["arm_moved_in_contact"]]
+    out = {
+        "contacts": len(events),
+        "contacts_arm_moving": len(moving),
+        "contacts_arm_at_rest": len(events) - len(moving),
+        "contacts_arm_moved_in_contact": len(moved),
+        "contacts_robot_fault": sum(
+            e["arm_moving_at_start"] or e["arm_moved_in_contact"] for e in events
+        ),
+        "handover_contacts": len(handover_events),
+        "contact_time_s": round(sum(e["duration_s"] for e in events), 4),
+        "max_overlap_m": max((e["max_overlap_m"] for e in events), default=0.0),
+        "contact_parts": {
+            p: {
+                "contacts": sum(f["contacts"] for f in rows),
+                "time_s": round(sum(f["time_s"] for f in rows), 4),
+                "max_overlap_m": max((f["max_overlap_m"] for f in rows), default=0.0),
+            }
+            for p, rows in parts.items()
+        },
+        "contact_events": sorted(events, key=lambda e: e["start_s"]),
+        "arm_max_speed_in_contact_mps": max((e["max_arm_speed_mps"] for e in events), default=0.0),
+        "arm_travel_in_contact_m": round(sum(e["arm_travel_m"] for e in events), 5),
+        "ssm_violations": None,
+        "ssm_violation_time_s": None,
+        "peak_tool_speed_near_human_mps": None,
+    }
+    if gripper:
+        near = np.fmin.reduce(np.stack(gripper), axis=0)
+        out["peak_tool_speed_near_human_mps"] = sm.peak_speed_near(tool_speed, near)
+    if "ssm" in signals and n:
+        nearest = np.nan_to_num(np.stack(body), nan=np.inf).argmin(axis=0) if body else None
+        toward = np.zeros(n) if nearest is None else np.stack(approach)[nearest, np.arange(n)]
+        cycles, time = sm.ssm_violations(t, signals["ssm"], toward)
+        out["ssm_violations"], out["ssm_violation_time_s"] = cycles, time
+    out["objects_lost"] = _lost(scenario, signals)
+    out["lost_objects"] = len({e["object"] for e in out["objects_lost"]})
+    running = sm.unfinished(task, phase_list)
+    out["unfinished_task"] = running
+    out["hung"] = sm.hung(t, arm_speed, running)
+    return out
+
+
+def _lost(scenario: Scenario, signals: dict) -> list[dict]:
+    """Lost-object events from `log.objects` (x, y, z, holder per object)."""
+    objects = signals.get("objects")
+    names = [o.name for o in scenario.station.objects]
+    if objects is None or not names:
+        return []
+    data = objects.reshape(len(objects), len(names), 4)
+    basket = PlaceTarget(center=list(scenario.station.basket_xyz))
+    return sm.lost_object_events(
+        signals["t"], data[..., :3], data[..., 3], names, scenario.station.table_xyz, basket,
+        TABLE_TOP_Z,
+    )  # fmt: skip
+
+
 def evaluate(diagram, context, scenario: Scenario, signals: dict) -> dict:
-    """The summary's outcome part: success, criteria, phases, contacts, min separation."""
+    """The summary's outcome part: success, criteria, phases, min separation, safety figures."""
     results = check_criteria(diagram, context, scenario)
-    contacts, min_sep, min_hand = 0, float("nan"), float("nan")
+    min_sep, min_hand = float("nan"), float("nan")
     for key, data in signals.items():
         if key.startswith("separation."):  # ground truth; handover hands excluded (column 0)
-            n, m = separation(data[:, 0])
-            contacts += n
-            min_sep = np.fmin(min_sep, m)
+            min_sep = np.fmin(min_sep, separation(data[:, 0])[1])
             min_hand = np.fmin(min_hand, separation(data[:, 1])[1])
+    phase_list = phases(diagram, context)
+    figures = safety(scenario, signals, phase_list)
     c = scenario.criteria
     for name in c.released:
         key = f"behavior.{name}"
@@ -106,16 +199,16 @@ def evaluate(diagram, context, scenario: Scenario, signals: dict) -> dict:
     if c.avoid_stopped:
         avoid = signals.get("behavior.avoid", np.zeros((1, 4)))
         results["AVOID stopped the arm"] = bool(np.any((avoid[:, 2] > 0.5) & (avoid[:, 3] <= 0.0)))
-    results["robot-human contacts"] = contacts <= c.max_contacts
+    results["robot-human contacts"] = figures["contacts_robot_fault"] <= c.max_contacts
     if c.min_separation_m is not None:
         results["minimum separation"] = bool(min_sep >= c.min_separation_m)
     return {
         "success": all(results.values()),
         "criteria": results,
-        "phases": phases(diagram, context),
-        "contacts": contacts,
+        "phases": phase_list,
         "min_separation_m": None if np.isnan(min_sep) else round(float(min_sep), 4),
         "min_separation_with_handover_hands_m": (
             None if np.isnan(min_hand) else round(float(min_hand), 4)
         ),
+        **figures,
     }

@@ -3,7 +3,11 @@
 Signals are the arrays `simulate` saves in `signals.npz`, sampled every 10 ms on one time base
 `t`: `behavior.<NAME>` (period, activated, released, alpha), `executive` (task index, alpha),
 `time_scaling` (tau, duration, alpha_s, done) and `human.<name>` (c_dist_rp, c_dist_hr,
-c_visib_hr, hand distance to the tool, hand speed).
+c_visib_hr, hand distance to the tool, hand speed); the ground-truth probes'
+`separation.<name>` (body without handover hands, whole body), `contact.<name>`
+(`attn_drake.safety_metrics.CONTACT_COLUMNS`), `arm_motion` (tool speed, fastest arm point's
+speed) and `objects` (x, y, z, holder per object); `ssm` (`SSM_COLUMNS`) once the separation
+monitor logs it.
 """
 
 from __future__ import annotations
@@ -47,12 +51,14 @@ def write_report(out_dir: Path, summary: dict, signals: dict) -> Path:
         f"- success: **{summary.get('success')}**",
         f"- simulated {summary['sim_time_s']} s in {summary['wall_time_s']} s "
         f"(real-time factor {summary['real_time_factor']})",
-        f"- robot-human contacts: {summary.get('contacts')}, "
+        f"- robot-human contacts: {summary.get('contacts')} "
+        f"(arm moving: {summary.get('contacts_arm_moving')}), "
         f"minimum separation: {summary.get('min_separation_m')} m",
         "",
     ]
     for name, ok in summary.get("criteria", {}).items():
         lines.append(f"- criterion `{name}`: {'met' if ok else 'NOT met'}")
+    lines += safety_lines(summary)
     lines += ["", "## Phases", "", "| task | target | start (s) | end (s) | success | reason |"]
     lines.append("|---|---|---|---|---|---|")
     for p in summary.get("phases", []):
@@ -79,6 +85,58 @@ def write_report(out_dir: Path, summary: dict, signals: dict) -> Path:
     path = out_dir / "report.md"
     path.write_text("\n".join(lines) + "\n")
     return path
+
+
+def safety_lines(summary: dict) -> list[str]:
+    """The report's "Safety" section: contact classes, per body part, events, SSM, lost."""
+    if "contacts_arm_moving" not in summary:
+        return []
+    s = summary
+    lines = [
+        "",
+        "## Safety",
+        "",
+        f"- contacts with the arm moving: **{s['contacts_arm_moving']}**, with the arm at rest "
+        f"(touched by a person): {s['contacts_arm_at_rest']}, of them with arm motion while "
+        f"in contact: {s['contacts_arm_moved_in_contact']}; robot's fault: "
+        f"**{s['contacts_robot_fault']}**; handover contacts: {s['handover_contacts']}",
+        f"- contact time {s['contact_time_s']} s, deepest overlap {s['max_overlap_m']} m; arm "
+        f"in contact: peak speed {s['arm_max_speed_in_contact_mps']} m/s, travel "
+        f"{s['arm_travel_in_contact_m']} m",
+        f"- SSM violations: {_or_na(s['ssm_violations'])} cycles "
+        f"({_or_na(s['ssm_violation_time_s'])} s); tool peak speed within 0.5 m of a human: "
+        f"{_or_na(s['peak_tool_speed_near_human_mps'])} m/s",
+        f"- objects lost: {s['lost_objects']}; task running at the end: "
+        f"{s['unfinished_task'] or 'none'}{' (hung: no progress)' if s['hung'] else ''}",
+        "",
+        "| body part | contacts | time (s) | deepest overlap (m) |",
+        "|---|---|---|---|",
+    ]
+    for part, row in s["contact_parts"].items():
+        lines.append(f"| {part} | {row['contacts']} | {row['time_s']} | {row['max_overlap_m']} |")
+    if s["contact_events"]:
+        lines += [
+            "",
+            "| human | parts | start (s) | duration (s) | overlap (m) | arm at start "
+            "| arm peak speed (m/s) | arm travel (m) |",
+            "|---|---|---|---|---|---|---|---|",
+        ]
+        for e in s["contact_events"]:
+            state = (
+                f"moving {e['arm_speed_at_start_mps']} m/s" if e["arm_moving_at_start"] else "rest"
+            )
+            lines.append(
+                f"| {e['human']} | {', '.join(e['parts'])} | {e['start_s']} | {e['duration_s']} "
+                f"| {e['max_overlap_m']} | {state} | {e['max_arm_speed_mps']} "
+                f"| {e['arm_travel_m']} |"
+            )
+    for e in s["objects_lost"]:
+        lines.append(f"- lost: {e['object']} at {e['t_s']} s ({e['reason']}, at {e['xyz']})")
+    return lines
+
+
+def _or_na(value) -> str:
+    return "n/a" if value is None else str(value)
 
 
 def _target(phase: dict) -> str:

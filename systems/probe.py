@@ -17,6 +17,7 @@ from attn_drake import lwr
 from attn_drake.costmaps.assess import arm_terms, body_distance
 from attn_drake.geometry import human_terms, lwr_chain_points, terms_distance
 from attn_drake.human import INTENT_NONE, HumanState
+from attn_drake.safety_metrics import CONTACT_COLUMNS, chain_speeds, contact_row
 
 
 class FramePosition(LeafSystem):
@@ -86,6 +87,98 @@ class SeparationProbe(LeafSystem):
             output.SetFromVector([whole, whole])
             return
         output.SetFromVector([_distance(arm_terms(chain), body), whole])
+
+
+class ContactProbe(LeafSystem):
+    """Per body part, the true signed distance of one human to the arm, for the safety figures.
+
+    Output `contact_numbers`: the `safety_metrics.CONTACT_COLUMNS` (`contact_row`): signed
+    capsule distance (negative inside) of each human segment to the arm + gripper, which hands
+    take part in a handover (intent offer/take), the gripper's distance to the body and the
+    arm's approach speed toward the body. Ground-truth posture, measured arm.
+
+    .. pydrake_system::
+
+        name: ContactProbe
+        input_ports:
+        - human_state
+        - arm_state
+        output_ports:
+        - contact_numbers
+    """
+
+    def __init__(self, name: str, base_xyz):
+        super().__init__()
+        self._p_WB = tuple(float(v) for v in base_xyz)
+        self._human = self.DeclareAbstractInputPort(
+            "human_state", AbstractValue.Make(HumanState(name))
+        )
+        self._arm = self.DeclareVectorInputPort("arm_state", 2 * lwr.NUM_JOINTS)
+        self.DeclareVectorOutputPort("contact_numbers", len(CONTACT_COLUMNS), self._calc)
+
+    def _calc(self, context, output: BasicVector) -> None:
+        x = self._arm.Eval(context)
+        n = lwr.NUM_JOINTS
+        output.SetFromVector(contact_row(x[:n], x[n:], self._human.Eval(context), self._p_WB))
+
+
+class ArmMotion(LeafSystem):
+    """The arm's speed: `arm_motion` = [tool speed, fastest chain point's speed] (m/s), from the
+    measured joint positions and velocities (`safety_metrics.chain_speeds`).
+
+    .. pydrake_system::
+
+        name: ArmMotion
+        input_ports:
+        - arm_state
+        output_ports:
+        - arm_motion
+    """
+
+    def __init__(self, base_xyz):
+        super().__init__()
+        self._p_WB = tuple(float(v) for v in base_xyz)
+        self._arm = self.DeclareVectorInputPort("arm_state", 2 * lwr.NUM_JOINTS)
+        self.DeclareVectorOutputPort("arm_motion", 2, self._calc)
+
+    def _calc(self, context, output: BasicVector) -> None:
+        x = self._arm.Eval(context)
+        speeds = chain_speeds(x[: lwr.NUM_JOINTS], x[lwr.NUM_JOINTS :], self._p_WB)
+        output.SetFromVector([speeds[-1], speeds.max()])
+
+
+class ObjectProbe(LeafSystem):
+    """Where the objects are and who holds them: `objects` = per object (in the given order)
+    x, y, z of its body origin (world) and its holder (0 nobody, 1 the robot, 2 a human).
+
+    .. pydrake_system::
+
+        name: ObjectProbe
+        input_ports:
+        - body_poses
+        - held_by
+        output_ports:
+        - objects
+    """
+
+    def __init__(self, plant, bodies: dict):
+        super().__init__()
+        self._names = list(bodies)
+        self._index = [int(b.index()) for b in bodies.values()]
+        self._poses = self.DeclareAbstractInputPort(
+            "body_poses", plant.get_body_poses_output_port().Allocate()
+        )
+        self._held = self.DeclareAbstractInputPort("held_by", AbstractValue.Make({}))
+        self.DeclareVectorOutputPort("objects", 4 * len(self._names), self._calc)
+
+    def _calc(self, context, output: BasicVector) -> None:
+        poses = self._poses.Eval(context)
+        held = self._held.Eval(context) if self._held.HasValue(context) else {}
+        out = []
+        for name, i in zip(self._names, self._index):
+            who = held.get(name)
+            out += [*poses[i].translation(), 0.0 if not who else 1.0 if who == "robot" else 2.0]
+        output.SetFromVector(out)
 
 
 def _human_sets(h: HumanState) -> tuple:

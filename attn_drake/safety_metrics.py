@@ -1,0 +1,285 @@
+"""Safety figures of a run: contacts per body part, arm motion in contact, SSM, lost objects.
+
+Pure functions of logged signals (one sample per 10 ms cycle on a time base `t`) and of
+postures. Definitions (DESIGN.md, "Safety model"):
+
+- Signed capsule distance = distance between the capsule axes − sum of the radii: negative
+  inside, its opposite is the overlap depth. `part_distances` gives it for every human segment
+  (`SEGMENTS`, the capsules and spheres of `systems/human.py`) against the whole arm + gripper.
+- A contact is an interval of samples with distance ≤ 0. It is *arm moving* when the arm's
+  fastest point (tool or any chain point) exceeded `MOVING_SPEED` at its first sample or the
+  one before, else *arm at rest* (a person touching a stopped arm). The arm's motion while in
+  contact: its peak speed and travel (∫ fastest-point speed dt, a bound on any point's path).
+  A contact is the robot's fault when the arm was moving at its start or moved while in it.
+- Handover contact: a hand whose intent is "offer"/"take" while the executive runs GIVE or
+  RECEIVE is meant to meet the gripper; its contacts are counted apart, never as collisions.
+- SSM violation: a cycle with separation < S_p (the monitor's `log.ssm` row, `SSM_COLUMNS`)
+  while the arm moves toward the nearest human (approach speed > `MOVING_SPEED`).
+- Lost object: not held, and below the table top by more than `LOST_DROP` or outside the table
+  footprint and outside the basket; each entry into that state is an event.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from attn_drake.costmaps.assess import PlaceTarget
+from attn_drake.geometry import (
+    GRIPPER_RADIUS,
+    HUMAN_RADIUS_FRACTIONS,
+    ROBOT_LINK_RADIUS,
+    lwr_chain_points,
+    segment_segment_distance,
+)
+from attn_drake.human import INTENT_OFFER, INTENT_TAKE, HumanState
+from attn_drake.tasks import TASKS
+
+# Human segments, in the order of systems/human.py CAPSULES + SPHERES.
+SEGMENTS = (
+    "trunk",
+    "left_leg",
+    "right_leg",
+    "left_upper_arm",
+    "right_upper_arm",
+    "left_forearm",
+    "right_forearm",
+    "head",
+    "left_hand",
+    "right_hand",
+)
+HANDS = {"left": SEGMENTS.index("left_hand"), "right": SEGMENTS.index("right_hand")}
+PARTS = ("trunk", "head", "upper_arm", "forearm", "hand", "leg")
+PART_SEGMENTS = {p: [i for i, s in enumerate(SEGMENTS) if s.split("_", 1)[-1] == p] for p in PARTS}
+# The per-human probe row (`contact_row`): segment distances, handover hands, gripper distance,
+# the arm's approach speed toward the human.
+CONTACT_COLUMNS = (*SEGMENTS, "handover_left", "handover_right", "gripper_distance", "approach")
+# The separation monitor's logged row (`log.ssm`), one per cycle: S_p (m), the separation it
+# measured (m, min over humans), its input alpha and its clamped output alpha.
+SSM_COLUMNS = ("S_p", "separation", "alpha_in", "alpha_out")
+MOVING_SPEED = 0.01  # m/s: an arm point faster than this is moving
+NEAR_HUMAN = 0.5  # m: "near a human", for the tool's peak speed
+LOST_DROP = 0.05  # m below the table top
+TABLE_HALF_SIZE = (0.40, 0.60)  # models/table.sdf: top 0.8 x 1.2 m centred on table_xyz
+_FD_STEP = 1e-4  # s: the chain is differentiated along the joint velocity over this time
+_ROBOT_RADII = np.array([ROBOT_LINK_RADIUS] * 4 + [GRIPPER_RADIUS])
+
+
+def signed_capsule_distance(a0, a1, ra, b0, b1, rb) -> np.ndarray:
+    """Axis distance of capsules a0-a1 (radius ra) and b0-b1 (rb) minus ra + rb; broadcasts."""
+    return segment_segment_distance(a0, a1, b0, b1) - (np.asarray(ra) + np.asarray(rb))
+
+
+def human_segments(h: HumanState) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Ends a, b (10, 3) and radii (10,) of `SEGMENTS` (the shapes of `geometry.human_capsules`;
+    a sphere has a == b); a missing point gives NaN ends."""
+    H = h.height
+    c, s = math.cos(h.yaw), math.sin(h.yaw)
+    px, py, pz = (float(v) for v in h.pelvis)
+    hx, hy = -0.05 * H * s, 0.05 * H * c
+    foot_z = float(h.feet[2]) + 0.04 * H
+    nan = (math.nan,) * 3
+
+    def get(points: dict, side: str):
+        p = points.get(side)
+        return nan if p is None else tuple(float(v) for v in p)
+
+    sl, sr = get(h.shoulders, "left"), get(h.shoulders, "right")
+    neck = tuple(0.5 * (u + v) for u, v in zip(sl, sr))
+    head, hl, hr = tuple(float(v) for v in h.head), get(h.hands, "left"), get(h.hands, "right")
+    el, er, wl, wr = (get(d, k) for d in (h.elbows, h.wrists) for k in ("left", "right"))
+    ends = [
+        ((px, py, pz), neck),
+        ((px + hx, py + hy, pz), (px + hx, py + hy, foot_z)),
+        ((px - hx, py - hy, pz), (px - hx, py - hy, foot_z)),
+        (sl, el),
+        (sr, er),
+        (el, wl),
+        (er, wr),
+        (head, head),
+        (hl, hl),
+        (hr, hr),
+    ]
+    a = np.array([e[0] for e in ends], dtype=float)
+    b = np.array([e[1] for e in ends], dtype=float)
+    r = np.array([HUMAN_RADIUS_FRACTIONS[n.split("_", 1)[-1]] * H for n in SEGMENTS])
+    return a, b, r
+
+
+def _robot_ends(chain_W) -> tuple[np.ndarray, np.ndarray]:
+    ends = np.asarray(chain_W, dtype=float)[[0, 2, 4, 6, 8, 9]]
+    return ends[:-1], ends[1:]
+
+
+def distance_matrix(chain_W, h: HumanState) -> np.ndarray:
+    """Signed distances (5, 10): arm capsules (`geometry.robot_capsules`) × `SEGMENTS`."""
+    ra, rb = _robot_ends(chain_W)
+    ha, hb, hr = human_segments(h)
+    return signed_capsule_distance(
+        ra[:, None], rb[:, None], _ROBOT_RADII[:, None], ha[None], hb[None], hr[None]
+    )
+
+
+def part_distances(chain_W, h: HumanState) -> np.ndarray:
+    """Signed distance (10,) of each of `SEGMENTS` to the arm + gripper (NaN: unknown)."""
+    return distance_matrix(chain_W, h).min(axis=0)
+
+
+def chain_speeds(q, v, p_WB=(0.0, 0.0, 0.0)) -> np.ndarray:
+    """Speeds (10,) of the `lwr_chain_points` (base … flange, tool) at joint velocity v."""
+    q, v = np.asarray(q, dtype=float), np.asarray(v, dtype=float)
+    c0 = np.array(lwr_chain_points(q, p_WB=p_WB))
+    c1 = np.array(lwr_chain_points(q + _FD_STEP * v, p_WB=p_WB))
+    return np.linalg.norm(c1 - c0, axis=1) / _FD_STEP
+
+
+def contact_row(q, v, h: HumanState, p_WB=(0.0, 0.0, 0.0)) -> list[float]:
+    """The probe's `CONTACT_COLUMNS` for one human: segment distances, handover hands (intent
+    offer/take, 1/0), the gripper capsule's distance to the body and the arm's approach speed
+    (m/s, > 0 when the arm's own motion shrinks the body distance; the human held still)."""
+    q, v = np.asarray(q, dtype=float), np.asarray(v, dtype=float)
+    m0 = distance_matrix(lwr_chain_points(q, p_WB=p_WB), h)
+    m1 = distance_matrix(lwr_chain_points(q + _FD_STEP * v, p_WB=p_WB), h)
+    handover = [float(h.intents.get(s) in (INTENT_OFFER, INTENT_TAKE)) for s in HANDS]
+    d0, d1 = np.fmin.reduce(m0, axis=None), np.fmin.reduce(m1, axis=None)
+    return [*m0.min(axis=0).tolist(), *handover, float(np.fmin.reduce(m0[4])), (d0 - d1) / _FD_STEP]
+
+
+def intervals(mask: np.ndarray) -> list[tuple[int, int]]:
+    """Index ranges [i0, i1) of the runs of True in `mask`."""
+    m = np.concatenate([[False], np.asarray(mask, dtype=bool), [False]])
+    edges = np.flatnonzero(m[1:] != m[:-1])
+    return list(zip(edges[::2].tolist(), edges[1::2].tolist()))
+
+
+def _period(t: np.ndarray) -> float:
+    return float(np.median(np.diff(t))) if len(t) > 1 else 0.01
+
+
+def contact_events(t, distance, arm_speed, moving=MOVING_SPEED) -> list[dict]:
+    """Each contact (distance ≤ 0; NaN = no contact) of one distance series, with its class
+    and the arm's motion while in it (module docstring)."""
+    t, d, speed = (np.asarray(x, dtype=float) for x in (t, distance, arm_speed))
+    dt, events = _period(t), []
+    for i0, i1 in intervals(np.nan_to_num(d, nan=1.0) <= 0.0):
+        at_start = float(np.nanmax(speed[max(i0 - 1, 0) : i0 + 1]))
+        inside = speed[i0:i1]
+        events.append(
+            {
+                "start_s": round(float(t[i0]), 4),
+                "end_s": round(float(t[i1 - 1]) + dt, 4),
+                "duration_s": round((i1 - i0) * dt, 4),
+                "max_overlap_m": round(max(-float(np.min(d[i0:i1])), 0.0), 5),
+                "arm_moving_at_start": bool(at_start > moving),
+                "arm_speed_at_start_mps": round(at_start, 4),
+                "arm_moved_in_contact": bool(np.nanmax(inside[1:], initial=0.0) > moving),
+                "max_arm_speed_mps": round(float(np.nanmax(inside)), 4),
+                "arm_travel_m": round(float(np.nansum(inside) * dt), 5),
+            }
+        )
+    return events
+
+
+def human_contacts(t, rows, arm_speed, handover_task=None) -> dict:
+    """Contacts of one human from its probe rows (T, `CONTACT_COLUMNS`): `events` (of the body
+    without the handover hands, each with the `parts` it touched), `parts` (per part of `PARTS`:
+    contacts, time_s, max_overlap_m) and `handover` (the handover hands' contact events).
+    `handover_task` (T,) bool: GIVE/RECEIVE running (None: always)."""
+    rows = np.asarray(rows, dtype=float)
+    dist = rows[:, : len(SEGMENTS)].copy()
+    flags = rows[:, len(SEGMENTS) : len(SEGMENTS) + 2] > 0.5
+    if handover_task is not None:
+        flags &= np.asarray(handover_task, dtype=bool)[:, None]
+    hands = list(HANDS.values())
+    handover = np.where(flags, dist[:, hands], np.nan)
+    dist[:, hands] = np.where(flags, np.nan, dist[:, hands])
+    body = np.fmin.reduce(dist, axis=1)
+    dt = _period(np.asarray(t))
+    parts = {}
+    for part, idx in PART_SEGMENTS.items():
+        d = np.fmin.reduce(dist[:, idx], axis=1)
+        touching = np.nan_to_num(d, nan=1.0) <= 0.0
+        parts[part] = {
+            "contacts": len(intervals(touching)),
+            "time_s": round(float(np.count_nonzero(touching)) * dt, 4),
+            "max_overlap_m": round(max(-float(np.nanmin(d, initial=np.inf)), 0.0), 5),
+        }
+    events = contact_events(t, body, arm_speed)
+    for e, (i0, i1) in zip(events, intervals(np.nan_to_num(body, nan=1.0) <= 0.0)):
+        e["parts"] = [
+            p for p, idx in PART_SEGMENTS.items() if np.nanmin(dist[i0:i1, idx], initial=1.0) <= 0
+        ]
+    return {
+        "events": events,
+        "parts": parts,
+        "handover": contact_events(t, np.fmin.reduce(handover, axis=1), arm_speed),
+    }
+
+
+def ssm_violations(t, ssm, approach, moving=MOVING_SPEED) -> tuple[int, float]:
+    """Cycles (and their time, s) with separation < S_p while the arm approaches the nearest
+    human faster than `moving`. `ssm` (T, `SSM_COLUMNS`); `approach` (T,) m/s."""
+    ssm, approach = np.asarray(ssm, dtype=float), np.asarray(approach, dtype=float)
+    bad = (ssm[:, 1] < ssm[:, 0]) & (np.nan_to_num(approach, nan=0.0) > moving)
+    n = int(np.count_nonzero(bad))
+    return n, round(n * _period(np.asarray(t)), 4)
+
+
+def peak_speed_near(speed, distance, near=NEAR_HUMAN) -> float | None:
+    """The largest `speed` at samples with `distance` ≤ `near` (None: never that near)."""
+    speed, distance = np.asarray(speed, dtype=float), np.asarray(distance, dtype=float)
+    close = np.nan_to_num(distance, nan=np.inf) <= near
+    return round(float(np.max(speed[close])), 4) if close.any() else None
+
+
+def lost_object_events(
+    t, positions, held, names, table_xyz, basket: PlaceTarget, table_top=0.75
+) -> list[dict]:
+    """Entries of objects into "lost" (module docstring). positions (T, n, 3), held (T, n)
+    (0 = nobody holds it)."""
+    t, p, held = np.asarray(t), np.asarray(positions, dtype=float), np.asarray(held)
+    c = np.asarray(basket.center, dtype=float)
+    fell = p[..., 2] < table_top - LOST_DROP
+    off = (np.abs(p[..., 0] - table_xyz[0]) > TABLE_HALF_SIZE[0]) | (
+        np.abs(p[..., 1] - table_xyz[1]) > TABLE_HALF_SIZE[1]
+    )
+    in_basket = (
+        (np.abs(p[..., 0] - c[0]) <= basket.half_size[0])
+        & (np.abs(p[..., 1] - c[1]) <= basket.half_size[1])
+        & (p[..., 2] - c[2] >= -0.02)
+        & (p[..., 2] - c[2] <= basket.rim_height)
+    )
+    lost = (held == 0) & (fell | (off & ~in_basket))
+    events = []
+    for j, name in enumerate(names):
+        for i0, _ in intervals(lost[:, j]):
+            events.append(
+                {
+                    "object": name,
+                    "t_s": round(float(t[i0]), 4),
+                    "reason": "fell below the table top" if fell[i0, j] else "left the table",
+                    "xyz": [round(float(v), 3) for v in p[i0, j]],
+                }
+            )
+    return sorted(events, key=lambda e: e["t_s"])
+
+
+def unfinished(task_index, phases) -> str | None:
+    """The task running when the run ended: a phase listed "unfinished", else (until the
+    executive lists it) the logged task if not IDLE (`task_index` (T,), 0 = IDLE); None."""
+    if phases and phases[-1].get("reason") == "unfinished":
+        return phases[-1]["task"]
+    if task_index is None or len(task_index) == 0 or task_index[-1] == 0:
+        return None
+    return TASKS[int(task_index[-1]) - 1]
+
+
+def hung(t, arm_speed, running: str | None, stall_s=20.0) -> bool:
+    """Whether the run ended stuck: a task running (`unfinished`) with the arm still for the
+    last `stall_s` (and the run at least that long)."""
+    t, speed = np.asarray(t, dtype=float), np.asarray(arm_speed, dtype=float)
+    if running is None or len(t) == 0 or t[-1] - t[0] < stall_s:
+        return False
+    last = t >= t[-1] - stall_s
+    return bool(np.all(np.nan_to_num(speed[last], nan=0.0) <= MOVING_SPEED))
