@@ -1,23 +1,32 @@
 """Benchmark: real-time factor of a scenario's whole diagram, headless and with Meshcat.
 
     python -m attn_drake.sims.bench_diagram [SCENARIO] [--duration S] [--repeat N] [--profile]
+        [--live-view]
 
 Prints sim seconds per wall second (and per CPU second of this process, less sensitive to
 other load on the machine) for the same simulated window headless and with a
 MeshcatVisualizer (recording off), their ratio; with `--repeat` the best of N runs and the
 spread (worst / best); with `--profile` the Python time per 10 ms cycle spent in each
-system's update (cProfile cumulative time of `_update` methods).
+system's update (cProfile cumulative time of `_update` methods). With `--live-view` it
+compares instead the two ways `attn-drake simulate` runs, both recording the replay:
+`--no-meshcat` (poses recorded only) and the live view (poses also sent to the browser),
+without a browser and with one connected (a websocket client in another process that reads
+and drops what Meshcat sends, standing for a browser on its own cores; the HUD then redraws).
 """
 
 import argparse
 import cProfile
 import pstats
+import subprocess
+import sys
 import time
 
+import numpy as np
 from pydrake.geometry import Meshcat
 from pydrake.systems.analysis import Simulator
 
 from attn_drake.diagrams.build import build_diagram
+from attn_drake.sims.run import start_recording
 from attn_drake.sims.scenario import DEFAULT_SCENARIO, load_scenario
 
 
@@ -30,6 +39,86 @@ def real_time_factor(
     wall, cpu = time.perf_counter(), time.process_time()
     simulator.AdvanceTo(warmup + duration)
     return duration / (time.perf_counter() - wall), duration / (time.process_time() - cpu)
+
+
+# A websocket client that reads and drops everything (stdlib only: it starts in ~50 ms).
+_DRAIN = """
+import base64, os, socket, sys
+from urllib.parse import urlparse
+u = urlparse(sys.argv[1])
+s = socket.create_connection((u.hostname, u.port))
+key = base64.b64encode(os.urandom(16)).decode()
+s.sendall((f"GET / HTTP/1.1\\r\\nHost: {u.netloc}\\r\\nUpgrade: websocket\\r\\n"
+           f"Connection: Upgrade\\r\\nSec-WebSocket-Key: {key}\\r\\n"
+           "Sec-WebSocket-Version: 13\\r\\n\\r\\n").encode())
+while s.recv(1 << 16):
+    pass
+"""
+
+
+def _connect_client(meshcat: Meshcat, timeout_s: float = 10.0) -> subprocess.Popen:
+    """Start the draining websocket client and wait until Meshcat counts it."""
+    before = meshcat.GetNumActiveConnections()
+    client = subprocess.Popen([sys.executable, "-c", _DRAIN, meshcat.ws_url()])
+    deadline = time.monotonic() + timeout_s
+    while meshcat.GetNumActiveConnections() <= before:
+        if time.monotonic() > deadline or client.poll() is not None:
+            client.kill()
+            raise RuntimeError("the websocket client did not connect to Meshcat")
+        time.sleep(0.02)
+    return client
+
+
+def live_view_cost(
+    scenario, duration: float, repeat: int = 2, meshcat=None, client: bool = False
+) -> dict:
+    """Real-time factors of `simulate`'s diagram recording headless (`--no-meshcat`) and with
+    the live view (with `client`: watched by a connected client), alternated `repeat` times on
+    one diagram in this process (best of each), and the live view's cost 1 - live / headless,
+    for wall and CPU time."""
+    meshcat = meshcat or Meshcat()
+    diagram = build_diagram(scenario, meshcat=meshcat)
+    simulator = Simulator(diagram)
+    visualizer = diagram.GetSubsystemByName("visualizer")
+
+    def rate(live: bool, warmup: float = 0.5) -> tuple[float, float]:
+        visualizer.DeleteRecording()
+        simulator.reset_context(diagram.CreateDefaultContext())
+        simulator.Initialize()
+        start_recording(visualizer, live)
+        simulator.AdvanceTo(warmup)
+        wall, cpu = time.perf_counter(), time.process_time()
+        simulator.AdvanceTo(warmup + duration)
+        return duration / (time.perf_counter() - wall), duration / (time.process_time() - cpu)
+
+    def watched_rate() -> tuple[float, float]:
+        viewer = _connect_client(meshcat)
+        try:
+            return rate(True)
+        finally:
+            viewer.kill()
+            viewer.wait()
+
+    live_rate = watched_rate if client else lambda: rate(True)
+    runs = []
+    for i in range(max(1, repeat)):  # ABBA order: a drift of the machine's load cancels
+        if i % 2 == 0:
+            headless = rate(False)
+            runs.append((headless, live_rate()))
+        else:
+            live = live_rate()
+            runs.append((rate(False), live))
+    result = {}
+    for label, k in (("wall", 0), ("cpu", 1)):
+        headless, live = max(r[0][k] for r in runs), max(r[1][k] for r in runs)
+        pair_cost = float(np.median([1.0 - r[1][k] / r[0][k] for r in runs]))
+        result[label] = {
+            "headless": headless,
+            "live": live,
+            "cost": 1.0 - live / headless,
+            "median_pair_cost": pair_cost,
+        }
+    return result
 
 
 def profile_updates(scenario, duration: float) -> list[tuple[str, float]]:
@@ -54,9 +143,28 @@ def main(argv=None) -> None:
     parser.add_argument("--duration", type=float, default=10.0)
     parser.add_argument("--repeat", type=int, default=1)
     parser.add_argument("--profile", action="store_true")
+    parser.add_argument(
+        "--live-view", action="store_true", help="cost of simulate's live view (see above)"
+    )
     args = parser.parse_args(argv)
     name, scenario = load_scenario(args.scenario)
     meshcat = Meshcat()
+    if args.live_view:
+        print(
+            f"{name}: {args.duration:.1f} s simulated after 0.5 s, recording the replay, "
+            f"best of {max(1, args.repeat)}"
+        )
+        for client in (False, True):
+            cost = live_view_cost(scenario, args.duration, args.repeat, meshcat, client)
+            watched = "watched  " if client else "unwatched"
+            for label, r in cost.items():
+                print(
+                    f"  {watched} real-time factor ({label:4s}) --no-meshcat "
+                    f"{r['headless']:6.2f}   live view {r['live']:6.2f}   "
+                    f"cost {100 * r['cost']:5.1f} % (median of pairs "
+                    f"{100 * r['median_pair_cost']:5.1f} %)"
+                )
+        return
     runs = [
         (
             real_time_factor(scenario, args.duration),

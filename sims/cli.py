@@ -49,6 +49,11 @@ def make_parser() -> argparse.ArgumentParser:
     sim.add_argument(
         "--realtime", type=_positive, default=None, help="target real-time rate (e.g. 1)"
     )
+    sim.add_argument(
+        "--keep-open",
+        action="store_true",
+        help="after the run, keep serving Meshcat with the replay loaded until Ctrl-C",
+    )
 
     dia = sub.add_parser("diagram", help="draw the scenario's diagram (SVG)")
     _add_scenario_args(dia)
@@ -142,6 +147,7 @@ def _dispatch(args) -> int:
         out_dir=args.out or Path("out") / name,
         live_meshcat=not args.no_meshcat,
         realtime=args.realtime,
+        keep_open=args.keep_open,
     )
     return 0 if summary.get("success", True) else 1
 

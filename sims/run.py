@@ -39,6 +39,11 @@ def _write_graph(diagram, out: Path) -> Path:
     return out
 
 
+def start_recording(visualizer, live: bool) -> None:
+    """Record the poses for `replay.html`; with `live` also send them to the browser now."""
+    visualizer.StartRecording(set_transforms_while_recording=live)
+
+
 def simulate(
     scenario: Scenario,
     name: str,
@@ -46,11 +51,13 @@ def simulate(
     live_meshcat: bool = True,
     realtime: float | None = None,
     progress: bool | None = None,
+    keep_open: bool = False,
 ) -> dict:
     """Simulate `scenario` for its duration and write everything into `out_dir`.
 
     Always records the Meshcat scene (for `replay.html`), even without a live view; with
-    `live_meshcat` it prints the address to watch it while it runs.
+    `live_meshcat` it prints the address and the live view moves while it runs. With
+    `keep_open` it keeps serving the replay afterwards until Ctrl-C.
     """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -64,7 +71,7 @@ def simulate(
     simulator = Simulator(diagram)
     simulator.set_target_realtime_rate(realtime or 0.0)
     simulator.Initialize()
-    visualizer.StartRecording(set_transforms_while_recording=False)
+    start_recording(visualizer, live_meshcat)
     context = simulator.get_context()
 
     if progress is None:
@@ -110,7 +117,19 @@ def simulate(
         f"(x{summary['real_time_factor']}), success {summary['success']}; wrote {out_dir}/",
         flush=True,
     )
+    if keep_open:
+        serve_until_interrupted(meshcat)
     return summary
+
+
+def serve_until_interrupted(meshcat: Meshcat, poll_s: float = 0.2) -> None:
+    """Keep the Meshcat server (and the published replay) up until Ctrl-C."""
+    print(f"attn-drake: replay served at {meshcat.web_url()}; Ctrl-C to exit", flush=True)
+    try:
+        while True:
+            time.sleep(poll_s)
+    except KeyboardInterrupt:
+        print("", flush=True)
 
 
 def _progress_bar(total: float, enabled: bool):
