@@ -139,6 +139,15 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram
         connect(human.perceived_human, planner.GetInputPort(f"human_{name}"))
         if human.tool_position is not None:
             connect(tool.get_output_port(), human.tool_position)
+        if human.elbow_position is not None:
+            elbow = plant.GetFrameByName("lwr_link_4", station.arm)  # its origin: joint 4
+            connect(_position(builder, plant, "elbow_position", elbow), human.elbow_position)
+        for obj, port in human.object_positions.items():
+            if obj not in station.object_bodies:
+                known = sorted(station.object_bodies)
+                raise ValueError(f"Action.object: {obj!r} is not a station object ({known})")
+            frame = station.object_bodies[obj].body_frame()
+            connect(_position(builder, plant, f"object_position.{obj}", frame), port)
         if human.held_by is not None:
             connect(held_by, human.held_by)
     connect(arm_state, spatial.GetInputPort("arm_state"))
@@ -190,6 +199,14 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram
     diagram = builder.Build()
     diagram.set_name("attn_drake")
     return diagram
+
+
+def _position(builder, plant, name: str, frame):
+    """The output of the `FramePosition` system `name` of `frame`, added at its first use."""
+    if not builder.HasSubsystemNamed(name):
+        system = builder.AddNamedSystem(name, FramePosition(plant, frame))
+        builder.Connect(plant.get_body_poses_output_port(), system.get_input_port())
+    return builder.GetSubsystemByName(name).get_output_port()
 
 
 def _place_in_right_hand(plant, body, human) -> None:

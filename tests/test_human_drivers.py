@@ -425,3 +425,266 @@ def test_the_driver_ends_a_wait_when_an_object_changes_hands():
     sim.AdvanceTo(4.6)
     s = _truth(sim, human)
     np.testing.assert_allclose(s.hands["right"], MODEL.arm(s.pelvis, np.pi, "right").hand)
+
+
+# --- humans as an outside tester moves them ---------------------------------------------
+
+
+def _gaze_angle(posture, point):
+    """Degrees between the gaze of a compact posture and the direction from its eye to point."""
+    s = MODEL.state("h", posture.pelvis, posture.yaw, posture.head_yaw, posture.head_pitch)
+    d = (np.asarray(point) - s.eye) / np.linalg.norm(np.asarray(point) - s.eye)
+    return np.degrees(np.arccos(np.clip(s.gaze @ d, -1.0, 1.0)))
+
+
+def test_acceleration_limited_walk_takes_d_over_v_plus_v_over_a():
+    # 2 m at 1 m/s with 1 m/s^2: 1 s speeding up (0.5 m), 1 s at 1 m/s, 1 s braking: 3 s.
+    walk = Action("walk", target=[2.0, 0.0, np.pi], speed=1.0, accel=1.0)
+    tl = Timeline([walk], MODEL, [4.0, 0.0, np.pi])
+    assert tl.end_time == pytest.approx(3.0)
+    for t, x in ((0.5, 3.875), (1.0, 3.5), (2.0, 2.5), (2.5, 2.125), (3.0, 2.0), (9.0, 2.0)):
+        assert tl.posture(t).pelvis[0] == pytest.approx(x), t
+    # Too short to reach 1 m/s: 0.5 m at 1 m/s^2 peaks at sqrt(0.5) m/s after sqrt(0.5) s.
+    short = Action("walk", target=[3.5, 0.0, np.pi], speed=1.0, accel=1.0)
+    short_tl = Timeline([short], MODEL, [4.0, 0.0, np.pi])
+    assert short_tl.end_time == pytest.approx(2 * np.sqrt(0.5))
+    assert short_tl.posture(np.sqrt(0.5)).pelvis[0] == pytest.approx(3.75)
+    # Without accel (the default, as in the shipped scenarios) the walk takes d / v = 2 s.
+    plain = Action("walk", target=[2.0, 0.0, np.pi], speed=1.0)
+    assert Timeline([plain], MODEL, [4.0, 0.0, np.pi]).end_time == pytest.approx(2.0)
+    with pytest.raises(ValueError, match="Action.accel"):
+        Action("walk", target=[2.0, 0.0, 0.0], accel=0.0).validate()
+
+
+def test_acceleration_limited_walk_in_the_driver():
+    """The driver's finite-difference velocity never jumps by more than accel x 10 ms."""
+    walk = Action("walk", target=[2.0, 0.0, np.pi], speed=1.0, accel=1.0)
+    config = HumanConfig(driver=ScriptedDriver(start=[4.0, 0.0, np.pi], actions=[walk]))
+    diagram, human, _ = _build(config)
+    sim = Simulator(diagram)
+    speeds = []
+    for k in range(1, 351):
+        sim.AdvanceTo(0.01 * k)
+        speeds.append(-_truth(sim, human).velocity[0])
+    # At 0.5 s: (0.5 * 0.5^2 - 0.5 * 0.49^2) / 0.01 = 0.495 m/s; cruising at 1 m/s at 1.5 s.
+    assert speeds[49] == pytest.approx(0.495) and speeds[149] == pytest.approx(1.0)
+    assert max(speeds) == pytest.approx(1.0) and speeds[-1] == 0.0
+    assert np.max(np.abs(np.diff([0.0, *speeds]))) <= 1.0 * 0.01 + 1e-9
+    np.testing.assert_allclose(_truth(sim, human).pelvis[:2], [2.0, 0.0], atol=1e-12)
+
+
+def test_running_at_three_metres_per_second():
+    # 6 m at 3 m/s takes 2 s; with 3 m/s^2 it takes 6/3 + 3/3 = 3 s.
+    run = Action("walk", target=[-2.0, -1.0, np.pi], speed=3.0)
+    assert Timeline([run], MODEL, [4.0, -1.0, np.pi]).end_time == pytest.approx(2.0)
+    braked = Action("walk", target=[-2.0, -1.0, np.pi], speed=3.0, accel=3.0)
+    assert Timeline([braked], MODEL, [4.0, -1.0, np.pi]).end_time == pytest.approx(3.0)
+    config = HumanConfig(driver=ScriptedDriver(start=[4.0, -1.0, np.pi], actions=[run]))
+    diagram, human, _ = _build(config)
+    sim = Simulator(diagram)
+    sim.AdvanceTo(1.0)
+    s = _truth(sim, human)
+    np.testing.assert_allclose(s.pelvis[:2], [1.0, -1.0], atol=1e-9)
+    np.testing.assert_allclose(s.velocity, [-3.0, 0.0, 0.0], atol=1e-9)
+    # The body keeps its shape at a run: every point is that of the same posture standing.
+    p = Timeline([run], MODEL, [4.0, -1.0, np.pi]).posture(1.0)
+    still = MODEL.state("h", p.pelvis, p.yaw, p.head_yaw, p.head_pitch, p.hand_targets)
+    np.testing.assert_allclose(s.feet, [1.0, -1.0, 0.0], atol=1e-9)
+    for name in ("pelvis", "head", "eye", "gaze"):
+        np.testing.assert_allclose(getattr(s, name), getattr(still, name), atol=1e-9)
+    for side in ("left", "right"):
+        np.testing.assert_allclose(s.hands[side], still.hands[side], atol=1e-9)
+    with pytest.raises(ValueError, match="Action.speed"):
+        Action("walk", target=[1.0, 0.0, 0.0], speed=3.5).validate()
+
+
+def test_reach_at_a_named_object_and_look_at_the_elbow():
+    actions = [
+        Action("reach", toward="object", object="tape_box", duration=0.5),
+        Action("look", toward="elbow", duration=0.5),
+    ]
+    config = HumanConfig(driver=ScriptedDriver(start=[1.6, 0.0, np.pi], actions=actions))
+    diagram, human, _ = _build(config)
+    assert list(human.object_positions) == ["tape_box"] and human.elbow_position is not None
+    sim = Simulator(diagram)
+    context = human.driver.GetMyMutableContextFromRoot(sim.get_mutable_context())
+    box, elbow = np.array([1.2, 0.15, 1.0]), np.array([0.3, -0.2, 1.4])
+    human.object_positions["tape_box"].FixValue(context, box)
+    human.elbow_position.FixValue(context, elbow)
+    sim.AdvanceTo(1.0)
+    s = _truth(sim, human)
+    np.testing.assert_allclose(s.hands["right"], box, atol=1e-9)
+    gaze = (elbow - s.eye) / np.linalg.norm(elbow - s.eye)
+    assert np.degrees(np.arccos(s.gaze @ gaze)) < 2.0  # aimed from the head centre (7 cm)
+    box = np.array([1.25, 0.3, 1.1])  # the object moves: the hand follows it
+    human.object_positions["tape_box"].FixValue(context, box)
+    sim.AdvanceTo(1.1)
+    np.testing.assert_allclose(_truth(sim, human).hands["right"], box, atol=1e-9)
+    # Other scripts get no such ports.
+    _, plain, _ = _build(HumanConfig(driver=_walk_script()))
+    assert plain.object_positions == {} and plain.elbow_position is None
+    for bad, field_name in (
+        (Action("reach", toward="object"), "Action.object"),
+        (Action("offer", object="tape_box"), "Action.object"),
+        (Action("walk", target=[1.0, 0.0, 0.0], toward="tool"), "Action.toward"),
+        (Action("reach", toward="away"), "Action.toward"),
+    ):
+        with pytest.raises(ValueError, match=field_name):
+            bad.validate()
+
+
+def test_build_diagram_wires_object_and_elbow_positions():
+    from attn_drake import lwr
+    from attn_drake.diagrams.build import build_diagram
+    from attn_drake.sims.scenario import Scenario
+
+    text = """
+station:
+  objects:
+  - {name: tape_box, model: tape_box.sdf, xyz: [0.60, 0.10, 0.80]}
+humans:
+- name: tester
+  driver: !ScriptedDriver
+    start: [1.3, 0.0, 3.14159]
+    actions:
+    - {kind: reach, toward: object, object: tape_box, duration: 0.5}
+    - {kind: look, toward: elbow, duration: 0.5}
+"""
+    scenario = yaml_load_typed(schema=Scenario, data=text)
+    scenario.validate()
+    diagram = build_diagram(scenario)
+    driver = diagram.GetSubsystemByName("tester_driver")
+    context = driver.GetMyContextFromRoot(diagram.CreateDefaultContext())
+    box = driver.GetInputPort("object_position_tape_box").Eval(context)
+    np.testing.assert_allclose(box, [0.60, 0.10, 0.80], atol=1e-9)  # its body origin
+    elbow = driver.GetInputPort("elbow_position").Eval(context)
+    points, _ = lwr.fk(np.array(scenario.station.initial_q))
+    np.testing.assert_allclose(elbow, points[lwr.ELBOW] + scenario.station.base_xyz, atol=1e-9)
+    scenario.humans[0].driver.actions[0].object = "bottle"
+    with pytest.raises(ValueError, match="Action.object: 'bottle'"):
+        build_diagram(scenario)
+
+
+def test_a_fake_offer_is_withdrawn_before_the_robot_arrives():
+    # Offer (held out by 1 s), withdraw at 2 s over 0.5 s: the hand is an offer only in
+    # [0, 2) s, then withdrawing (intent "none": the hand's real action), at rest from 2.5 s.
+    actions = [Action("offer", duration=1.0), Action("withdraw", at=2.0, duration=0.5)]
+    tl = Timeline(actions, MODEL, [1.6, 0.0, np.pi])
+    held = [1.6 - 0.4375, 0.14, 1.155]  # as in test_scripted_walk_moves_pelvis_...
+    np.testing.assert_allclose(tl.posture(1.5).hand_targets["right"], held, atol=1e-12)
+    assert tl.posture(1.99).intents["right"] == "offer"
+    p = tl.posture(2.25)  # halfway in time and in the way (minimum jerk)
+    rest = MODEL.arm(p.pelvis, np.pi, "right").hand
+    np.testing.assert_allclose(p.hand_targets["right"], 0.5 * (rest + held), atol=1e-12)
+    assert p.intents["right"] == "none"
+    assert tl.posture(2.5).hand_targets["right"] is None and tl.end_time == pytest.approx(2.5)
+    config = HumanConfig(driver=ScriptedDriver(start=[1.6, 0.0, np.pi], actions=actions))
+    diagram, human, _ = _build(config)
+    sim = Simulator(diagram)
+    sim.AdvanceTo(1.9)
+    assert _truth(sim, human).intents["right"] == "offer"
+    sim.AdvanceTo(2.1)
+    assert _truth(sim, human).intents["right"] == "none"
+    sim.AdvanceTo(2.6)
+    s = _truth(sim, human)
+    np.testing.assert_allclose(s.hands["right"], MODEL.arm(s.pelvis, np.pi, "right").hand)
+
+
+def test_repeated_look_aways():
+    # Away at 0, 2, 4 s and back at 1, 3, 5 s, each turn over 0.3 s.
+    actions = []
+    for k in range(3):
+        actions.append(Action("look", at=2.0 * k, toward="away", duration=0.3))
+        actions.append(Action("look", at=2.0 * k + 1.0, toward="robot", duration=0.3))
+    robot = [0.0, 0.0, 1.1]
+    tl = Timeline(actions, MODEL, [2.0, 0.0, np.pi], robot)
+    for k in range(3):
+        assert _gaze_angle(tl.posture(2.0 * k + 0.5), robot) == pytest.approx(123.0, abs=2.0)
+        assert _gaze_angle(tl.posture(2.0 * k + 1.5), robot) < 2.0
+    assert tl.end_time == pytest.approx(5.3)
+
+
+# --- tracker field of view --------------------------------------------------------------
+
+VIEW = SensorView(
+    xyz=[0.0, 0.0, 1.1],
+    horizontal_half_angle_deg=60.0,
+    vertical_half_angle_deg=45.0,
+    max_range=5.0,
+)
+
+
+def _standing(x, y, yaw=np.pi):
+    return MODEL.state("h", [x, y, MODEL.standing_pelvis_height], yaw)
+
+
+def test_tracker_sees_only_inside_its_field_of_view():
+    behind = _standing(-1.5, 0.5, 0.0)
+    tracker = Tracker(TrackingConfig(sensor=VIEW), behind)
+    context = tracker.CreateDefaultContext()
+    sim = Simulator(tracker, context)
+    cases = [
+        (behind, False),  # behind the robot
+        (_standing(0.5, 1.2), False),  # atan2(1.2, 0.5) = 67.4 deg to the side
+        (_standing(1.0, 1.2), True),  # atan2(1.2, 1.0) = 50.2 deg: in the view
+        (_standing(1.5, 0.0), True),
+        (_standing(5.5, 0.0), False),  # pelvis 5.50 m, head 5.52 m away: out of range
+    ]
+    for k, (truth, tracked) in enumerate(cases):
+        tracker.get_input_port().FixValue(context, AbstractValue.Make(truth))
+        sim.AdvanceTo(0.01 * k + 0.005)
+        perceived = tracker.get_output_port().Eval(context)
+        assert perceived.tracked is tracked, k
+        if tracked:
+            assert perceived is truth  # no noise: the state passes unchanged
+
+
+def test_tracker_needs_the_pelvis_or_the_head_in_view():
+    # A human at 1.5 m: pelvis at 0.950 m, head centre at 1.636 m.
+    human = _standing(1.5, 0.0)
+    for z, seen in ((1.6, True), (0.95, True), (1.3, False)):
+        # Sensor at z, +-10 deg vertically: at 1.6 m the head is 1.4 deg up and the pelvis
+        # 23.4 deg down; at 0.95 m the pelvis is level and the head 24.6 deg up; at 1.3 m
+        # the pelvis is 13.4 deg down and the head 12.8 deg up: both out, lost.
+        view = SensorView(xyz=[0.0, 0.0, z], vertical_half_angle_deg=10.0)
+        tracker = Tracker(TrackingConfig(sensor=view), human)
+        perceived = tracker.perceive(human, 0.0, 0)
+        assert perceived.tracked is seen, z
+
+
+def test_a_human_arriving_from_behind_is_tracked_once_in_view():
+    # Walks along y = 2 from x = -1 at 1 m/s; the view is +-45 deg about +x, so the pelvis
+    # and head (above it) enter it at atan2(2, x) = 45 deg: x = 2 m, t = 3 s.
+    walk = Action("walk", target=[3.0, 2.0, 0.0], speed=1.0)
+    view = SensorView(xyz=[0.0, 0.0, 1.1], horizontal_half_angle_deg=45.0)
+    config = HumanConfig(
+        driver=ScriptedDriver(start=[-1.0, 2.0, 0.0], actions=[walk]),
+        tracking=TrackingConfig(sensor=view),
+    )
+    diagram, human, _ = _build(config)
+    sim = Simulator(diagram)
+    for t, tracked in ((0.5, False), (2.95, False), (3.05, True), (4.0, True)):
+        sim.AdvanceTo(t)
+        assert _perceived(sim, human).tracked is tracked, t
+    with pytest.raises(ValueError, match="TrackingConfig.sensor.horizontal_half_angle_deg"):
+        TrackingConfig(sensor=SensorView(horizontal_half_angle_deg=-1.0)).validate()
+
+
+def test_yaml_loads_the_new_fields():
+    text = """
+name: tester
+driver: !ScriptedDriver
+  start: [-1.0, 2.0, 0.0]
+  actions:
+  - {kind: walk, target: [1.5, 0.3, 3.14159], speed: 3.0, accel: 2.0}
+  - {kind: reach, toward: object, object: tape_box, duration: 0.8}
+  - {kind: look, toward: elbow, duration: 0.3}
+tracking:
+  sensor: {xyz: [0.0, 0.0, 1.1], yaw_deg: 0.0, pitch_deg: 10.0,
+           horizontal_half_angle_deg: 60.0, vertical_half_angle_deg: 45.0, max_range: 5.0}
+"""
+    config = yaml_load_typed(schema=HumanConfig, data=text)
+    config.validate()
+    walk, reach, _ = config.driver.actions
+    assert walk.accel == 2.0 and reach.object == "tape_box"
+    assert config.tracking.sensor.max_range == 5.0 and not config.tracking.sensor.unlimited
