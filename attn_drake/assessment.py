@@ -2,7 +2,8 @@
 
 It holds every sensory input sigma of every behaviour (paper Section 2.2.2) for every human,
 hand and object. A value that is not known (human untracked, NaN, out of the workspace) is
-`None`, never a number: behaviours treat an unknown input as "releaser off".
+`None`, never a number: behaviours treat an unknown input as "releaser off". A human the
+tracker lost keeps fail-safe distances (`tracked` False, `lost_s` set): only AVOID reads them.
 
 Units: metres, seconds, costs in [0, 1]. Names follow the paper: c_dist_rp = c_dist(r, p)
 (human pelvis to robot base), c_dist_hr = c_dist(h, r) (minimal robot-human body distance),
@@ -47,7 +48,8 @@ class HandAssessment(Immutable):
     c_reach_ht: float | None = None
     speed: float | None = None  # m/s, world frame
     holding: str | None = None  # name of the object this hand holds
-    offering: bool = False  # the hand is held out with an object, or open to take one
+    offering: bool = False  # offered to the robot (`attn_drake.offer`), empty or holding
+    approach_speed: float | None = None  # m/s toward the tool (positive: approaching)
 
 
 @dataclass(frozen=True)
@@ -61,6 +63,11 @@ class HumanAssessment(Immutable):
     c_visib_hr: float | None = None
     space: str | None = None
     hands: tuple[HandAssessment, ...] = ()
+    # c_dist_hr without the hand of the executing handover (None: not its target human)
+    c_dist_hr_exempt: float | None = None
+    lost_s: float | None = None  # untracked: time since last seen (fail-safe distances)
+    good_cycles: int = 0  # consecutive good perception cycles (trusted once enough)
+    seen: tuple[float, float, float] | None = None  # last good sighting: (t, c_dist_rp, c_dist_hr)
 
     def hand(self, name: str) -> HandAssessment | None:
         return next((h for h in self.hands if h.name == name), None)
@@ -91,6 +98,7 @@ class Assessment(Immutable):
     d_gt: float | None = None  # tool to place target
     c_reach_rt: float | None = None  # robot reachability of the place target
     tool_position: tuple[float, float, float] | None = None
+    handover: tuple[str, str] | None = None  # (human, hand) of the executing handover task
 
     def human(self, name: str) -> HumanAssessment | None:
         return next((h for h in self.humans if h.name == name), None)

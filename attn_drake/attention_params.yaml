@@ -25,9 +25,12 @@ avoid:
   pelvis_stop_distance: 0.1  # eq. (13) as printed: sigma[1], pelvis distance
   # ours, after ISO/TS 15066 speed-and-separation monitoring (protective stop): stop while
   # sigma[2], the minimal robot-human body distance, is below stop_distance; resume only once
-  # it exceeds resume_distance (hysteresis). Waived while that human offers a hand (handover).
+  # it exceeds resume_distance (hysteresis). Over every body part; the only exemption is the
+  # target hand of the executing handover within handover_radius of the tool (ours).
   stop_distance: 0.2
   resume_distance: 0.3
+  handover_radius: 0.5  # ours, m
+  grab_speed: 0.5       # ours, m/s: the exempt hand moving at the tool faster stops the arm
 pick:
   d_max: 0.7
   d_release: 3.0
@@ -38,12 +41,10 @@ give:
   beta: 0.8
   gamma: 0.5      # ours
   d_max: 1.5      # ours: robot reach + human arm reach
-  still_speed: 0.1  # ours, m/s: first released only once the offered hand is still
 receive:
   beta: 0.75
   gamma: 0.5      # ours
   d_max: 1.5      # ours: robot reach + human arm reach
-  still_speed: 0.1  # ours, m/s: first released only once the offered hand is still
 executive:
   k_new_old: 3
   repeat_cycles: 3          # ours

@@ -23,23 +23,29 @@ Readings of the paper (decisions):
   a pickable object exists; RECEIVE a human with pelvis distance <= 3 m, a hand that offers an
   object with c_reach_ht < K_r, visible.
 - GIVE/RECEIVE need visibility to be released, but once released for a target they stay
-  released while it looks away, so eq. (18)'s alpha = -1 (move backwards) can act.
-  They also need the offered hand to be still (speed <= `still_speed`; unknown speed counts
-  as still) before they are first released: the planner plans the handover to the hand's
-  (and the held object's) pose at the request, so a hand still on its way out would be
-  reached where it no longer is. Once released they stay released while the hand moves.
+  released while it looks away, so eq. (18)'s alpha = -1 (move backwards) can act. Whether a
+  hand offers (held out, facing, and to start still and looking) is the one offer model
+  (`attn_drake.offer`), read from the assessment.
 - AVOID's eq. (13) stop uses sigma[1] < 0.1 m as printed (pelvis distance) or not visible.
   Our addition (ISO/TS 15066 speed-and-separation monitoring: a protective stop when the
   separation falls below the protective distance): alpha_avoid = 0 also while
-  sigma[2] = c_dist(h, r), the minimal robot-human body distance, is below
-  `avoid.stop_distance`; the stop holds, with hysteresis, until sigma[2] exceeds
-  `avoid.resume_distance` (previous activation's alpha 0 = stopped). Without it a hand reaching
-  into the moving arm never stops it. A stop for an unseen robot or a near pelvis ends as soon
-  as its cause does, unless the body is then within the resume distance. The body-distance
-  stop is waived while that human holds a hand out (offering): the hand invites the robot
-  (a handover brings the tool to it, ISO/TS 15066's hand-over collaborative operation, where
-  the speed is limited instead: AVOID's alpha still slows the arm). A hand held into the
-  workspace without offering (e.g. below the pelvis) is an intrusion and stops the arm.
+  sigma[2] = c_dist(h, r), the minimal robot-human body distance over *every* body part, is
+  below `avoid.stop_distance`; the stop holds, with hysteresis, until sigma[2] exceeds
+  `avoid.resume_distance` (previous activation's alpha 0 = stopped). A stop for an unseen
+  robot or a near pelvis ends as soon as its cause does, unless the body is then within the
+  resume distance.
+- The narrow handover exemption (DESIGN.md, safety model): the only body part AVOID's
+  distance stop does not see is the target hand of the handover task now executing
+  (`Assessment.handover`), and only in its final approach (that hand within
+  `avoid.handover_radius` of the tool): sigma[2] is then `c_dist_hr_exempt` (the body without
+  that hand's sphere). The forearm, the other hand, head and torso keep the full stop, and
+  that hand moving toward the tool faster than `avoid.grab_speed` stops the arm (sigma[4]).
+  Any other held-out hand is an obstacle like the rest of the body. (The tool's speed toward
+  the exempt hand is capped by the separation monitor, `attn_drake.ssm`.)
+- Fail-safe perception: AVOID senses every human in the poster with a known pelvis distance,
+  the lost ones included (their distances shrink since last seen and their visibility is
+  unknown, i.e. "not visible": a lost human within 3 m stops the arm). The other behaviours
+  sense tracked humans only.
 """
 
 from __future__ import annotations
@@ -160,6 +166,11 @@ def _tracked(a: Assessment):
     return (h for h in a.humans if h.tracked and h.c_dist_rp is not None)
 
 
+def _present(a: Assessment):
+    """Tracked humans and lost ones (fail-safe distances): everyone AVOID must respect."""
+    return (h for h in a.humans if h.c_dist_rp is not None)
+
+
 class Search(_Behavior):
     """Always released, constant period p_sr; senses the nearest human's pelvis distance."""
 
@@ -196,7 +207,8 @@ class Track(_Behavior):
 class Avoid(_Behavior):
     """Eqs. (12), (13): the most dangerous human within 3 m slows or stops the arm.
 
-    sigma = (c_dist_rp, c_dist_hr, c_visib_hr, 1.0 if a hand is offered else 0.0).
+    sigma = (c_dist_rp, c_dist_hr (exempt hand left out in a handover's final approach),
+    c_visib_hr, 1.0 if the exempt hand moves at the tool faster than `grab_speed` else 0.0).
     """
 
     name = AVOID
@@ -205,13 +217,33 @@ class Avoid(_Behavior):
         p = self.params.avoid
         return p.beta * h.c_dist_rp + p.gamma * (h.c_dist_hr or 0.0)
 
+    def _sigma(self, a: Assessment, h: HumanAssessment) -> tuple:
+        """This human's sigma, with the narrow handover exemption (module docstring)."""
+        p = self.params.avoid
+        d_hr, grab = h.c_dist_hr, 0.0
+        if h.tracked and a.handover is not None and a.handover[0] == h.name:
+            hand = h.hand(a.handover[1])
+            final = hand is not None and hand.c_dist_rt is not None
+            if final and hand.c_dist_rt <= p.handover_radius and h.c_dist_hr_exempt is not None:
+                d_hr = h.c_dist_hr_exempt
+                approach = hand.approach_speed
+                grab = 1.0 if approach is not None and approach > p.grab_speed else 0.0
+        return (h.c_dist_rp, d_hr, h.c_visib_hr, grab)
+
     def sense(self, a):
-        near = [h for h in _tracked(a) if h.c_dist_rp <= self.params.interaction[1]]
+        near = [h for h in _present(a) if h.c_dist_rp <= self.params.interaction[1]]
         if not near:
             return None
-        h = min(near, key=self._position_term)
-        offering = 1.0 if any(hand.offering for hand in h.hands) else 0.0
-        return (h.c_dist_rp, h.c_dist_hr, h.c_visib_hr, offering), Target(human=h.name)
+        p = self.params.avoid
+        best = None
+        for h in near:
+            sigma = self._sigma(a, h)
+            d_hr = sigma[1] or 0.0
+            stopping = sigma[0] < p.pelvis_stop_distance or d_hr < p.resume_distance or sigma[3]
+            key = (0, d_hr) if stopping else (1, p.beta * sigma[0] + p.gamma * d_hr)
+            if best is None or key < best[0]:
+                best = (key, sigma, h.name)
+        return best[1], Target(human=best[2])
 
     def monitor(self, sigma, last, elapsed_s):
         p = self.params.avoid
@@ -220,13 +252,14 @@ class Avoid(_Behavior):
         return p.beta * sigma[0] + p.gamma * d_hr + p.delta * v + p.lam
 
     def blind_only(self, sigma) -> bool:
-        """The arm is stopped only because the robot is not visible: no pelvis within
-        `pelvis_stop_distance` and no body within `resume_distance` (unless offering)."""
-        if len(sigma) < 4 or sigma[0] is None:
+        """The arm is stopped only because the human looks away (visibility known and above
+        K_visibility): no pelvis within `pelvis_stop_distance`, no body within
+        `resume_distance`, no grabbing hand. A lost human's unknown visibility is a full stop."""
+        if len(sigma) < 4 or sigma[0] is None or sigma[2] is None:  # unknown: a full stop
             return False
         p = self.params.avoid
-        visible = sigma[2] is not None and sigma[2] < self.params.k_visibility
-        body = (sigma[1] or 0.0) < p.resume_distance and not sigma[3]
+        visible = sigma[2] < self.params.k_visibility
+        body = (sigma[1] or 0.0) < p.resume_distance or bool(sigma[3])
         return not visible and sigma[0] >= p.pelvis_stop_distance and not body
 
     def alpha(self, sigma, level, stopped=False):
@@ -234,8 +267,7 @@ class Avoid(_Behavior):
         visible = sigma[2] is not None and sigma[2] < self.params.k_visibility
         d_hr = sigma[1] or 0.0
         limit = p.resume_distance if stopped else p.stop_distance
-        near = d_hr < limit and not sigma[3]
-        if sigma[0] < p.pelvis_stop_distance or not visible or near:
+        if sigma[0] < p.pelvis_stop_distance or not visible or d_hr < limit or sigma[3]:
             return 0.0
         return level / self.p_max
 
@@ -338,10 +370,9 @@ class _Handover(_Behavior):
         return sigma[1] is not None and sigma[1] < self.params.k_visibility
 
     def _engage(self, a, sigma, target) -> bool:
-        """First release: the human sees the robot and the offered hand is still."""
-        hand = a.human(target.human).hand(target.hand)
-        still = hand.speed is None or hand.speed <= self._hp().still_speed
-        return self._visible(sigma) and still
+        """First release: the human sees the robot (the offer model already asked for a
+        still hand and a look at the arm when the offer started)."""
+        return self._visible(sigma)
 
     def alpha(self, sigma, level, stopped=False):
         return level / self.p_max if self._visible(sigma) else -1.0

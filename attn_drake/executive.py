@@ -173,6 +173,13 @@ def _set(state: ExecutiveState, **changes) -> ExecutiveState:
     return replace(state, **changes)
 
 
+def handover_of(state: ExecutiveState) -> tuple[str, str] | None:
+    """(human, hand) of the handover task now executing, else None (AVOID's exemption)."""
+    if state.task in (GIVE, RECEIVE) and state.target is not None and state.target.hand:
+        return (state.target.human, state.target.hand)
+    return None
+
+
 def outputs_of(state: ExecutiveState) -> ExecutiveOutputs:
     return ExecutiveOutputs(state.request, state.alpha, state.grip)
 

@@ -6,9 +6,11 @@ The CSV (120 Hz) has, per person (giver / taker) and segment, `<person>_<seg>_{x
 yaw ← hip local −y projected on the floor, shoulders ← L/RUArm, elbows ← L/RFArm,
 wrists and hands ← L/RHand (the hand segment origin; the recording has no finger points).
 Velocities are the central differences of the recording. Every point of a replayed state is
-a view into one interpolated table row (one allocation per query). Decision: a right hand held more
-than `HOLD_OUT_DISTANCE` in front of the hip (along the facing) gets the person's intent,
-"offer" for the giver, "take" for the taker; else "none".
+a view into one interpolated table row (one allocation per query). Decision: a right hand held out
+by the offer model's one test (`attn_drake.offer.held_out`: more than `offer_reach` ahead of
+its shoulder along the facing, above the hip) gets the person's intent, "offer" for the giver,
+"take" for the taker; else "none". The intent is the hand's real action (the Holder's); the
+robot perceives offers from posture with the same test and the same reach.
 """
 
 from __future__ import annotations
@@ -22,11 +24,11 @@ import numpy as np
 
 import attn_drake.models
 from attn_drake.human import INTENT_NONE, INTENT_OFFER, INTENT_TAKE, HumanState
+from attn_drake.offer import OfferParams, held_out
 
 PERSONS = ("giver", "taker")
 SEGMENTS = ("hip", "head", "LUArm", "LFArm", "LHand", "RUArm", "RFArm", "RHand")
 SIDE_PREFIX = {"left": "L", "right": "R"}
-HOLD_OUT_DISTANCE = 0.30  # m
 DEFAULT_CSV = "kth_handover/kth_handover_sample_merged.csv"
 
 
@@ -102,6 +104,7 @@ class MocapReplay:
         time_scale=1.0,
         loop=False,
         start_s=0.0,
+        offer_reach: float | None = None,
     ):
         if not time_scale > 0.0:
             raise ValueError(f"mocap time_scale: must be > 0, got {time_scale}")
@@ -109,6 +112,7 @@ class MocapReplay:
         if not 0.0 <= start_s < duration:
             raise ValueError(f"mocap start_s: must lie in [0, {duration:.3f}) s, got {start_s}")
         self.start_s = start_s
+        self.offer_reach = OfferParams().reach if offer_reach is None else offer_reach
         c, s = np.cos(yaw), np.sin(yaw)
         self.R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
         self.p = np.asarray(xyz, float)
@@ -150,7 +154,8 @@ class MocapReplay:
         held = not self.loop and tr >= self.duration
         p = list(self._row(tr).reshape(-1, 3))  # views, one per point
         hip, hand, yaw = p[_ROW["hip"]].tolist(), p[_ROW["RHand"]].tolist(), float(p[_YAW][0])
-        reach = (hand[0] - hip[0]) * math.cos(yaw) + (hand[1] - hip[1]) * math.sin(yaw)
+        shoulder = p[_ROW["RUArm"]].tolist()
+        out = held_out(hand, shoulder, hip[2], yaw, self.offer_reach)
         gx, gy, gz = p[_GAZE].tolist()
         zero = np.zeros(3)  # the velocities of a held last frame
         hands = {"left": p[_ROW["LHand"]], "right": p[_ROW["RHand"]]}
@@ -173,7 +178,7 @@ class MocapReplay:
             },
             intents={
                 "left": INTENT_NONE,
-                "right": self._role if reach > HOLD_OUT_DISTANCE else INTENT_NONE,
+                "right": self._role if out else INTENT_NONE,
             },
             height=height,
         )

@@ -47,6 +47,8 @@ class AvoidParams:
     pelvis_stop_distance: float = 0.1  # eq. (13): stop when sigma[1] (pelvis) < this
     stop_distance: float = 0.2  # ours (ISO/TS 15066): stop when sigma[2] (body) < this ...
     resume_distance: float = 0.3  # ... and resume only once sigma[2] > this
+    handover_radius: float = 0.5  # ours: the exempt hand counts as in final approach within this
+    grab_speed: float = 0.5  # ours: the exempt hand moving at the tool faster than this stops it
 
 
 @dataclass
@@ -64,7 +66,6 @@ class HandoverParams:
     beta: float = 0.8  # weight of the distance term f^1
     gamma: float = 0.5  # 1/max hand speed, per m/s
     d_max: float = 1.5
-    still_speed: float = 0.1  # ours: first release only once the offered hand is this still
 
 
 @dataclass
@@ -134,8 +135,8 @@ class AttentionParams:
             "avoid.stop_distance": self.avoid.stop_distance,
             "give.gamma": self.give.gamma,
             "receive.gamma": self.receive.gamma,
-            "give.still_speed": self.give.still_speed,
-            "receive.still_speed": self.receive.still_speed,
+            "avoid.handover_radius": self.avoid.handover_radius,
+            "avoid.grab_speed": self.avoid.grab_speed,
             "pick.d_release": self.pick.d_release,
             "place.d_release": self.place.d_release,
             "executive.k_new_old": self.executive.k_new_old,

@@ -154,6 +154,7 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram
     connect(body_poses, spatial.GetInputPort("body_poses"))
     connect(held_by, spatial.GetInputPort("held_by"))
     connect(grip, spatial.GetInputPort("grip"))
+    connect(executive.GetOutputPort("handover"), spatial.GetInputPort("handover"))
     assessment = spatial.GetOutputPort("assessment")
     for name, behavior in behaviors.items():
         connect(assessment, behavior.GetInputPort("assessment"))

@@ -25,7 +25,7 @@ from attn_drake.behaviors import BehaviorStatus
 from attn_drake.behaviors import step as behavior_step
 from attn_drake.clock import Clock
 from attn_drake.executive import Executive as ExecutiveCore
-from attn_drake.executive import ExecutiveState
+from attn_drake.executive import ExecutiveState, handover_of
 from attn_drake.params import AttentionParams
 from attn_drake.tasks import IDLE, TASKS
 
@@ -129,9 +129,12 @@ class Executive(LeafSystem):
         - alpha
         - grip
         - task_numbers
+        - handover
 
     ``task`` is the `ExecutiveState` (abstract), ``plan_request`` the current `PlanRequest`
-    or None (abstract, the same request until a new one replaces it), ``alpha`` (1) the speed
+    or None (abstract, the same request until a new one replaces it), ``handover`` the
+    (human, hand) of the executing handover or None (abstract, `handover_of`, for the spatial
+    reasoning's exemption input), ``alpha`` (1) the speed
     modulation, ``grip`` (1: 1 close, 0 open), ``task_numbers`` (3) the `TASK_FIELDS`
     (`task_numbers`). ``plan`` (abstract `PlanResult`) and ``progress`` (4: tau, duration,
     alpha_s, done) may be unconnected in tests.
@@ -171,6 +174,12 @@ class Executive(LeafSystem):
         self.DeclareStateOutputPort("alpha", self._alpha)
         self.DeclareStateOutputPort("grip", self._grip)
         self.DeclareStateOutputPort("task_numbers", self._numbers)
+        self.DeclareAbstractOutputPort(
+            "handover",
+            lambda: AbstractValue.Make(None),
+            lambda context, output: output.set_value(handover_of(self._get(context))),
+            prerequisites_of_calc={self.abstract_state_ticket(self._state)},
+        )
 
     def _get(self, context) -> ExecutiveState:
         return context.get_abstract_state(self._state).get_value()

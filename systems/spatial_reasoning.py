@@ -5,7 +5,8 @@ among them OUR READING of c_reach(h, t): the human's reachability cost of the ha
 position). Every period it reads the arm state, the plant's body poses (object positions), who
 holds what, the perceived humans and, when connected, the gripper command, and stores the new
 `Assessment` in its abstract state; the output is that state (a state output port), so it
-depends on no input.
+depends on no input. ``handover`` (abstract, optional): (human, hand) of the executing
+handover task, the executive's `handover` output (one cycle late), for AVOID's exemption.
 ``human_numbers_<name>`` (5, for the loggers) holds `HUMAN_FIELDS` of that human's entry
 (`human_numbers`), a discrete state group written by the same update: a state output port, so
 logging it runs no Python.
@@ -18,6 +19,7 @@ logging it runs no Python.
     - body_poses
     - held_by
     - grip (optional)
+    - handover (optional)
     - human_<name> (one per human)
     output_ports:
     - assessment
@@ -105,6 +107,7 @@ class SpatialReasoning(LeafSystem):
         )
         self._held_by = self.DeclareAbstractInputPort("held_by", AbstractValue.Make({}))
         self._grip = self.DeclareVectorInputPort("grip", 1)
+        self._handover = self.DeclareAbstractInputPort("handover", AbstractValue.Make(None))
         self._humans = [
             self.DeclareAbstractInputPort(f"human_{n}", AbstractValue.Make(HumanState(name=n)))
             for n in human_names
@@ -121,6 +124,7 @@ class SpatialReasoning(LeafSystem):
         objects = {n: poses[i].translation() for n, i in self._objects}
         grip = self._grip.Eval(context)[0] if self._grip.HasValue(context) else None
         held = self._held_by.Eval(context) if self._held_by.HasValue(context) else {}
+        handover = self._handover.Eval(context) if self._handover.HasValue(context) else None
         previous = context.get_abstract_state(self._state).get_value()
         value = assess(
             self._scene,
@@ -131,6 +135,7 @@ class SpatialReasoning(LeafSystem):
             held,
             grip,
             previous if previous.time < context.get_time() else None,
+            handover,
         )
         state.get_mutable_abstract_state(self._state).set_value(value)
         for name, group in self._numbers:

@@ -118,14 +118,56 @@ def test_avoid_protective_stop_on_body_distance_with_hysteresis():
     assert all(f.released for f in fired)
 
 
-def test_avoid_body_stop_waived_for_an_offered_hand():
-    # the same 0.15 m with the right hand held out (offering): f = 2.01 + 0.162 + 1.67 = 3.842
-    # -> 3, alpha 0.3 (slowed, not stopped); not offering: stop
-    out = HandAssessment("right", offering=True)
+def test_avoid_offered_hand_is_an_obstacle_outside_a_handover():
+    # body 0.15 m with the right hand held out (offering), no handover running: stop
+    out = HandAssessment("right", c_dist_rt=0.3, offering=True)
     s = first("avoid", Assessment(humans=(human(1.0, 0.15, hands=(out,)),)))
-    assert s.sigma == (1.0, 0.15, 0.2, 1.0) and s.alpha == pytest.approx(0.3)
-    s = first("avoid", Assessment(humans=(human(1.0, 0.15, hands=(HandAssessment("right"),)),)))
-    assert s.sigma[3] == 0.0 and s.alpha == 0.0
+    assert s.sigma == (1.0, 0.15, 0.2, 0.0) and s.alpha == 0.0
+
+
+def handover_human(d_rt=0.3, exempt=0.35, approach=0.0, name="bob"):
+    hand = HandAssessment("right", c_dist_rt=d_rt, offering=True, approach_speed=approach)
+    return replace(human(1.0, 0.15, hands=(hand,), name=name), c_dist_hr_exempt=exempt)
+
+
+def test_avoid_exempts_only_the_handover_hand_in_final_approach():
+    # handover (bob, right), hand 0.3 m from the tool (<= 0.5): sigma[2] = the body without
+    # that hand, 0.35: f = 2.01 + 1.08 * 0.35 + 1.67 = 4.058 -> 4, alpha 0.4
+    a = Assessment(humans=(handover_human(),), handover=("bob", "right"))
+    s = first("avoid", a)
+    assert s.sigma == (1.0, 0.35, 0.2, 0.0) and s.alpha == pytest.approx(0.4)
+    # the hand 0.6 m from the tool (not the final approach): the whole body, 0.15: stop
+    s = first("avoid", replace(a, humans=(handover_human(d_rt=0.6),)))
+    assert s.sigma[1] == 0.15 and s.alpha == 0.0
+    # the handover is with the left hand: the right one is an obstacle
+    s = first("avoid", replace(a, handover=("bob", "left")))
+    assert s.alpha == 0.0
+    # the forearm (in the exempt distance) within 0.2 m: stop
+    s = first("avoid", replace(a, humans=(handover_human(exempt=0.12),)))
+    assert s.alpha == 0.0
+    # the exempt hand moving at the tool at 0.8 m/s (> grab_speed 0.5): stop
+    s = first("avoid", replace(a, humans=(handover_human(approach=0.8),)))
+    assert s.sigma[3] == 1.0 and s.alpha == 0.0
+    assert not make_behavior("avoid", P).blind_only(s.sigma)
+
+
+def test_avoid_picks_the_human_in_the_stop_band():
+    # bob is in a handover (exempt, 0.35 m); alice's body is 0.18 m from the arm, her pelvis
+    # farther (2.5 m): AVOID targets her and stops
+    alice = human(2.5, 0.18, name="alice")
+    a = Assessment(humans=(handover_human(), alice), handover=("bob", "right"))
+    s = first("avoid", a)
+    assert s.target == Target(human="alice") and s.alpha == 0.0
+
+
+def test_avoid_stops_for_a_lost_human_and_never_as_blind_only():
+    # lost (fail-safe distances, visibility unknown) at 1.5 m, body 0.8 m: a full stop
+    lost = HumanAssessment(name="bob", tracked=False, c_dist_rp=1.5, c_dist_hr=0.8, lost_s=0.2)
+    s = first("avoid", Assessment(humans=(lost,)))
+    assert s.released and s.alpha == 0.0 and s.target == Target(human="bob")
+    assert not make_behavior("avoid", P).blind_only(s.sigma)
+    # a lost human is not sensed by the other behaviours
+    assert first("search", Assessment(humans=(lost,))).target == Target()
 
 
 def test_avoid_resumes_once_visible_beyond_resume_distance():
@@ -209,18 +251,11 @@ def moving(speed):
     return HandAssessment(name="right", c_dist_rt=0.35, c_reach_ht=0.3, offering=True, speed=speed)
 
 
-def test_handover_first_release_waits_for_a_still_hand():
-    # a hand at 0.5 m/s (> still_speed 0.1) is on its way out: not released; at 0.05 it is.
-    # Once released, the hand may move again and the behaviour stays released.
-    scenes = [give_scene(hands=(moving(0.5),))] * 4 + [give_scene(hands=(moving(0.05),))] * 4
-    scenes += [give_scene(hands=(moving(0.5),))] * 4
+def test_handover_released_hand_may_move():
+    # stillness is the offer model's (a new offer); once released, the hand may move
+    scenes = [give_scene(hands=(moving(0.05),))] * 4 + [give_scene(hands=(moving(0.5),))] * 4
     fired = run("give", scenes, clock=FixedPeriod(4))
-    assert [f.released for f in fired] == [False, True, True]
-    bottle = offering(holding="bottle")
-    held = Assessment(humans=(human(1.2, 0.5, hands=(replace(bottle, speed=0.3),)),))
-    assert not first("receive", held).released
-    held = Assessment(humans=(human(1.2, 0.5, hands=(replace(bottle, speed=0.1),)),))
-    assert first("receive", held).released
+    assert [f.released for f in fired] == [True, True]
 
 
 def test_give_releaser():
@@ -255,11 +290,17 @@ def test_receive():
     assert not first("receive", far).released
 
 
-def test_untracked_human_is_unknown():
+def test_untracked_human_is_unknown_except_to_avoid():
     ghost = HumanAssessment(name="bob", tracked=False, c_dist_rp=1.0, c_visib_hr=0.1)
-    for name in ("track", "avoid", "give", "receive"):
+    for name in ("track", "give", "receive"):
         s = first(name, Assessment(humans=(ghost,), holding="tape_box"))
         assert not s.released and s.period == 10
+    # AVOID: a lost human (fail-safe distances) counts; its unknown body distance counts as 0
+    s = first("avoid", Assessment(humans=(ghost,)))
+    assert s.released and s.alpha == 0.0
+    # a human never seen has no distances: nobody for AVOID
+    never = HumanAssessment(name="bob", tracked=False)
+    assert not first("avoid", Assessment(humans=(never,))).released
 
 
 def test_fixed_period_keeps_level_and_alpha():

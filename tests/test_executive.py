@@ -178,12 +178,12 @@ def test_give_looking_away_backwards_unless_avoid_stops():
 @pytest.mark.parametrize(
     "sigma, alpha",
     [
-        ((1.2, 0.5, 0.8, 1.0), -1.0),  # only unseen: eq. (18) backs off (min(0, -1))
-        ((1.2, 0.5, 0.8, 0.0), -1.0),  # body 0.5 m >= resume 0.3 m: still only unseen
+        ((1.2, 0.5, 0.8, 0.0), -1.0),  # only unseen: eq. (18) backs off (min(0, -1))
         ((1.2, 0.25, 0.8, 0.0), 0.0),  # body within the resume distance: protective stop
-        ((1.2, 0.25, 0.8, 1.0), -1.0),  # ... waived for an offered hand
-        ((0.05, 0.5, 0.8, 1.0), 0.0),  # pelvis within 0.1 m (eq. 13)
-        ((1.2, None, 0.8, 1.0), -1.0),  # unknown body distance, offering: waived
+        ((1.2, 0.5, 0.8, 1.0), 0.0),  # the exempt hand grabs at the tool: stop
+        ((0.05, 0.5, 0.8, 0.0), 0.0),  # pelvis within 0.1 m (eq. 13)
+        ((1.2, None, 0.8, 0.0), 0.0),  # unknown body distance: stop
+        ((1.2, 0.5, None, 0.0), 0.0),  # unknown visibility (a lost human): stop
     ],
 )
 def test_avoid_blind_stop_lets_give_back_off(sigma, alpha):

@@ -23,7 +23,13 @@ from attn_drake.costmaps.assess import PlaceTarget, Scene, SpatialReasoningParam
 from attn_drake.costmaps.exact import visibility_cost
 from attn_drake.costmaps.maps import CostmapParams, load_costmaps
 from attn_drake.costmaps.reach import HumanReachParams
-from attn_drake.geometry import segment_segment_distance
+from attn_drake.geometry import (
+    capsule_distance,
+    human_capsules,
+    lwr_chain_points,
+    robot_capsules,
+    segment_segment_distance,
+)
 from attn_drake.human import HumanModel, HumanState
 from attn_drake.systems.spatial_reasoning import SpatialReasoning
 
@@ -115,7 +121,9 @@ def test_scripted_scene_matches_exact_values(maps):
     right = h.hand("right")
     assert right.c_dist_rt == pytest.approx(np.linalg.norm(tool - [0.40, 0.0, 1.3]))
     assert right.speed == pytest.approx(0.5)
-    assert right.holding == "tape_box" and right.offering  # 1.1 m in front of the shoulder
+    # 1.1 m in front of the shoulder, facing the robot, but moving at 0.5 m/s: a new offer
+    # needs a still hand (offer model)
+    assert right.holding == "tape_box" and not right.offering
     left = h.hand("left")
     assert not left.offering and left.holding is None and left.speed == 0.0
     # Reachability of the hand where it is: right arm, pelvis frame (facing -x: x -> -x, y -> -y)
@@ -249,6 +257,14 @@ def _reference(scene, t, q, humans, objects, held_by, grip, previous):
         d = segment_segment_distance(robot[0][:, None], robot[1][:, None], a[None], b[None])
         eye, g = known(h.eye), h.gaze
         f = np.array([math.cos(h.yaw), math.sin(h.yaw)])
+        to_base = (p_WB[:2] - pelvis[:2]) / np.linalg.norm(p_WB[:2] - pelvis[:2])
+        facing = f @ to_base >= math.cos(math.radians(params.offer.face_deg)) - 1e-12
+        looking = False
+        if eye is not None:
+            rays = chain[1:] - eye
+            cos = rays @ g / (np.linalg.norm(rays, axis=1) * np.linalg.norm(g))
+            looking = bool(np.any(cos >= math.cos(math.radians(params.offer.look_deg)) - 1e-12))
+        prev = previous.human(h.name) if previous is not None else None
         hands = []
         for side in ("left", "right"):
             p = known(h.hands.get(side))
@@ -258,12 +274,19 @@ def _reference(scene, t, q, humans, objects, held_by, grip, previous):
             rel = np.subtract(p, pelvis)
             local = [f @ rel[:2], f[0] * rel[1] - f[1] * rel[0], rel[2]]
             sh = known(h.shoulders.get(side))
-            out = sh is not None and f @ np.subtract(p, sh)[:2] > params.offer_reach
+            out = sh is not None and f @ np.subtract(p, sh)[:2] > params.offer.reach
+            out = out and p[2] > pelvis[2]
+            v = np.asarray(h.hand_velocities[side], float)
+            speed = float(np.linalg.norm(v))
+            was = prev is not None and prev.tracked and prev.hand(side).offering
+            start = looking and speed <= params.offer.still_speed
+            to_tool = (tool - p) / np.linalg.norm(tool - p)
             hands.append(HandAssessment(
                 name=side, position=p, c_dist_rt=float(np.linalg.norm(tool - p)),
                 c_reach_ht=float(maps.human_reach_cost(np.array([local]), side, h.height)[0]),
-                speed=float(np.linalg.norm(h.hand_velocities[side])),
-                holding=holders.get(f"{h.name}/{side}"), offering=bool(out and p[2] > pelvis[2]),
+                speed=speed, holding=holders.get(f"{h.name}/{side}"),
+                offering=bool(out and facing and (was or start)),
+                approach_speed=float(v @ to_tool),
             ))  # fmt: skip
         dist = float(np.hypot(pelvis[0] - p_WB[0], pelvis[1] - p_WB[1]))
         return HumanAssessment(
@@ -285,9 +308,31 @@ def _reference(scene, t, q, humans, objects, held_by, grip, previous):
             d_go=float(np.linalg.norm(tool - p)), c_reach_ro=float(c), held_by=held_by.get(name),
             placed=scene.target.contains(p),
         ))  # fmt: skip
+    def fail_safe(h):
+        fresh, N = human(h), params.reacquire_cycles
+        prev = previous.human(h.name) if previous is not None else None
+
+        def lost(seen, good):
+            rp = max(0.0, seen[1] - 2.0 * (t - seen[0]))
+            hr = max(0.0, seen[2] - 2.0 * (t - seen[0]))
+            return HumanAssessment(
+                name=h.name, c_dist_rp=rp, c_dist_hr=hr, space=space_of(rp),
+                lost_s=t - seen[0], good_cycles=good, seen=seen,
+            )  # fmt: skip
+
+        if fresh.tracked:
+            seen = (t, fresh.c_dist_rp, fresh.c_dist_hr)
+            good = N if prev is None else min(prev.good_cycles + 1, N)
+            return dataclasses.replace(fresh, good_cycles=good, seen=seen) if good >= N else lost(
+                seen, good
+            )
+        if prev is None or prev.seen is None or prev.seen[1] > 5.0:
+            return fresh
+        return lost(prev.seen, 0)
+
     holding = next((n for n in objects if held_by.get(n) == "robot"), None)
     return Assessment(
-        time=t, humans=tuple(human(h) for h in humans), objects=tuple(objs), holding=holding,
+        time=t, humans=tuple(fail_safe(h) for h in humans), objects=tuple(objs), holding=holding,
         gripper_closed=holding is not None if grip is None else grip > 0.5,
         d_gt=float(np.linalg.norm(tool - target)), c_reach_rt=float(reach[-1]),
         tool_position=tuple(map(float, tool)),
@@ -383,3 +428,64 @@ def test_assess_equals_reference_on_random_scenes(maps):
             a = assess(scene, t, q, humans, objects, held, grip, previous)
             _same(a, _reference(scene, t, q, humans, objects, held, grip, previous))
             previous = a
+
+
+def _scene(maps, **params):
+    return Scene(maps, np.eye(3), BASE, PlaceTarget(), SpatialReasoningParams(**params))
+
+
+def test_lost_human_stays_at_shrinking_distances_until_reacquired(maps):
+    """Fail-safe perception: alice (pelvis 1.5 m) is seen at t = 0.01, lost from t = 0.02:
+    her distances shrink by 2 m/s since 0.01 (at 0.51: 1.5 - 2 * 0.5 = 0.5); seen again at
+    0.52, she counts as tracked only from the 10th good cycle (0.61)."""
+    scene, q = _scene(maps), np.zeros(7)
+    seen, lost = _human(), _human(tracked=False)
+    objects = {n: np.array(p) for n, p in OBJECTS.items()}
+    previous, entries = None, {}
+    for k in range(1, 62):
+        t = round(0.01 * k, 2)
+        h = seen if k == 1 or k >= 52 else lost
+        previous = assess(scene, t, q, [h], objects, {}, None, previous)
+        entries[t] = previous.human("alice")
+    first = entries[0.01]
+    assert first.tracked and first.good_cycles == 10  # seen from the start: trusted
+    d_hr = first.c_dist_hr
+    at = entries[0.51]
+    assert not at.tracked and at.hands == () and at.c_visib_hr is None
+    assert at.c_dist_rp == pytest.approx(0.5) and at.lost_s == pytest.approx(0.5)
+    assert at.c_dist_hr == pytest.approx(max(0.0, d_hr - 1.0))
+    assert not entries[0.60].tracked and entries[0.60].good_cycles == 9
+    assert entries[0.60].c_dist_rp == pytest.approx(1.5)  # the fresh sighting, not grown
+    assert entries[0.61].tracked and entries[0.61].good_cycles == 10
+
+
+def test_nan_human_counts_as_lost_and_far_lost_human_is_forgotten(maps):
+    scene, q, objects = _scene(maps), np.zeros(7), {}
+    a = assess(scene, 0.01, q, [_human()], objects, {}, None, None)
+    nan = _human(pelvis=np.array([np.nan, 0.0, 0.95]))
+    a = assess(scene, 0.02, q, [nan], objects, {}, None, a)
+    h = a.human("alice")
+    assert not h.tracked and h.c_dist_rp == pytest.approx(1.5 - 0.02)
+    far = _human(pelvis=np.array([5.5, 0.0, 0.95]), head=np.array([5.5, 0.0, 1.64]))
+    a = assess(scene, 0.01, q, [far], objects, {}, None, None)
+    a = assess(scene, 0.02, q, [_human(tracked=False)], objects, {}, None, a)
+    assert a.human("alice").c_dist_rp is None  # last seen beyond 5 m: forgotten
+
+
+def test_handover_exempt_distance_leaves_out_only_that_hand(maps):
+    """The right hand (0.40, 0, 1.3) is the body part nearest the vertical arm; without it
+    (handover with alice's right hand) the next nearest part decides."""
+    scene, q = _scene(maps), np.zeros(7)
+    h = _human()
+    a = assess(scene, 0.01, q, [h], {}, {}, None, None, handover=("alice", "right"))
+    entry = a.human("alice")
+    rest = dataclasses.replace(h, hands={"left": h.hands["left"]})
+    expected = capsule_distance(
+        robot_capsules(np.asarray(lwr_chain_points(q, np.eye(3), BASE))), human_capsules(rest)
+    )
+    assert entry.c_dist_hr == pytest.approx(0.40 - 0.07 - 0.025 * 1.75)
+    assert entry.c_dist_hr_exempt == pytest.approx(max(0.0, expected))
+    assert entry.c_dist_hr_exempt > entry.c_dist_hr
+    assert a.handover == ("alice", "right")
+    other = assess(scene, 0.01, q, [h], {}, {}, None, None, handover=("bob", "right"))
+    assert other.human("alice").c_dist_hr_exempt is None

@@ -8,8 +8,19 @@ Readings and decisions:
 - c_visib_hr: eq. (3) rescaled, of the robot tool point from the human's eye along the gaze.
 - c_reach_ht, OUR READING: the human's reachability cost of that hand's current position (how
   comfortable the hand is where it is), looked up in the human reachability grid of that arm.
-- offering: the hand is held out, more than `offer_reach` in front of the shoulder along the
-  facing direction and above the pelvis (geometry only; intents are not perceivable).
+- offering: `attn_drake.offer` (held out, facing and, to start, still and looking at the arm;
+  geometry only, intents are not perceivable), with the previous cycle's value for the
+  hysteresis of a started offer.
+- The handover exemption's input (DESIGN.md, safety model): for the target human of the
+  handover task now executing (`handover` = (human, hand), the executive's, one cycle late),
+  `c_dist_hr_exempt` is the body distance without that hand's sphere; AVOID decides when it
+  applies. A hand's `approach_speed` is its speed toward the tool (positive: approaching).
+- Fail-safe perception (`_fail_safe`): unknown means dangerous. A human once seen and then
+  lost (dropout, NaN/inf, out of view) stays in the poster untracked (`tracked` False, no
+  hands, visibility unknown), at the last seen pelvis and body distances shrunk by
+  `lost_speed` x the time since last seen; after a loss the human counts as tracked again
+  only after `reacquire_cycles` consecutive good cycles. A human last seen beyond
+  `forget_distance` (pelvis) is forgotten; one never seen is not in the poster's distances.
 - Velocities of objects: finite differences against the previous assessment (zero at first).
 - Unknown values are None: an untracked human gives a HumanAssessment with tracked=False and
   no hands; a non-finite or out-of-workspace pelvis does the same; a non-finite or
@@ -29,7 +40,7 @@ tests/test_spatial_reasoning.py checks all of it against an independent referenc
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import NamedTuple
 
 import numpy as np
@@ -50,6 +61,7 @@ from attn_drake.geometry import (
     terms_distance,
 )
 from attn_drake.human import SIDES, HumanState
+from attn_drake.offer import OfferParams, faces, held_out, looks, offers
 
 ROBOT = "robot"
 
@@ -88,18 +100,30 @@ class PlaceTarget:
 
 @dataclass
 class SpatialReasoningParams:
-    """Update period, the offering test and the workspace outside which values are unknown."""
+    """Update period, the offer model, the workspace outside which values are unknown, and
+    the fail-safe handling of lost humans (module docstring)."""
 
     period: float = 0.01
-    offer_reach: float = 0.30  # metres in front of the shoulder
+    offer: OfferParams = field(default_factory=OfferParams)
     workspace_radius: float = 8.0  # metres, horizontal, from the robot base
     workspace_z: list[float] = field(default_factory=lambda: [-0.5, 3.0])
+    lost_speed: float = 2.0  # m/s, a lost human may have come this fast (ISO 13855, arm)
+    reacquire_cycles: int = 10  # good cycles after a loss before a human counts as tracked
+    forget_distance: float = 5.0  # m, pelvis: a human lost beyond this is forgotten
 
     def validate(self) -> None:
         if not self.period > 0:
             raise ValueError(f"SpatialReasoningParams.period must be > 0, got {self.period}")
-        if not self.offer_reach >= 0:
-            raise ValueError(f"SpatialReasoningParams.offer_reach must be >= 0: {self.offer_reach}")
+        self.offer.validate()
+        for name in ("lost_speed", "forget_distance"):
+            if not getattr(self, name) >= 0:
+                raise ValueError(
+                    f"SpatialReasoningParams.{name} must be >= 0, got {getattr(self, name)}"
+                )
+        if not self.reacquire_cycles >= 1:
+            raise ValueError(
+                f"SpatialReasoningParams.reacquire_cycles must be >= 1: {self.reacquire_cycles}"
+            )
         if not self.workspace_radius > 0:
             raise ValueError(
                 f"SpatialReasoningParams.workspace_radius must be > 0: {self.workspace_radius}"
@@ -198,12 +222,14 @@ class _Body(NamedTuple):
     c_dist_rp: float
     terms: PairTerms | None  # body capsules, for c_dist(h, r)
     gaze: tuple | None  # `_gaze`
-    hands: tuple  # per side: (side, None) or (side, position, c_reach_ht, speed, offering)
+    hands: tuple  # per side: (side, None) or (side, position, c_reach_ht, velocity, held out)
+    facing: bool  # the person faces the robot (`attn_drake.offer.faces`)
 
 
 def _body(scene: Scene, h: HumanState, pelvis: tuple) -> _Body:
     c_dist_rp = math.hypot(pelvis[0] - scene.workspace[0], pelvis[1] - scene.workspace[1])
     c, s = math.cos(h.yaw), math.sin(h.yaw)
+    offer = scene.params.offer
     hands = []
     for side in SIDES:
         p = _known(scene, h.hands.get(side))
@@ -216,20 +242,14 @@ def _body(scene: Scene, h: HumanState, pelvis: tuple) -> _Body:
             c * dx + s * dy, -s * dx + c * dy, p[2] - pelvis[2], side, h.height
         )
         v = h.hand_velocities.get(side)
-        if v is not None:
-            vx, vy, vz = _plain(v)
-            speed = math.sqrt(vx * vx + vy * vy + vz * vz)
-        else:
-            speed = None
+        velocity = tuple(float(x) for x in _plain(v)) if v is not None else None
+        if velocity is not None and not all(math.isfinite(x) for x in velocity):
+            velocity = None
         shoulder = _known(scene, h.shoulders.get(side))
-        offering = (
-            shoulder is not None
-            and c * (p[0] - shoulder[0]) + s * (p[1] - shoulder[1]) > scene.params.offer_reach
-            and p[2] > pelvis[2]
-        )
-        speed = speed if speed is not None and math.isfinite(speed) else None
-        hands.append((side, p, float(reach), speed, bool(offering)))
-    return _Body(c_dist_rp, human_terms(h), _gaze(scene, h), tuple(hands))
+        out = shoulder is not None and held_out(p, shoulder, pelvis[2], h.yaw, offer.reach)
+        hands.append((side, p, float(reach), velocity, out))
+    facing = faces(pelvis, h.yaw, scene.workspace[:2], offer.face_deg)
+    return _Body(c_dist_rp, human_terms(h), _gaze(scene, h), tuple(hands), facing)
 
 
 _POINTS = ("pelvis", "hands", "head", "eye", "gaze", "feet", "shoulders", "elbows", "wrists")
@@ -301,52 +321,131 @@ def body_distance(chain: list, h: HumanState, terms: PairTerms) -> float:
     return distance
 
 
-def assess_human(scene: Scene, h: HumanState, chain: list, holders: dict) -> HumanAssessment:
-    """One human's entry of the poster (chain: `lwr_chain_points` in the world, the tool last;
-    holders: holder -> object)."""
+def assess_human(
+    scene: Scene,
+    h: HumanState,
+    chain: list,
+    holders: dict,
+    previous: HumanAssessment | None = None,
+    handover: tuple[str, str] | None = None,
+) -> HumanAssessment:
+    """One human's entry of the poster as perceived this cycle (chain: `lwr_chain_points` in
+    the world, the tool last; holders: holder -> object; previous: this human's entry of the
+    last cycle, for the offer hysteresis; handover: (human, hand) of the executing handover).
+    Untracked or non-finite: `HumanAssessment(tracked=False)` (see `_fail_safe`)."""
     if not h.tracked:  # every other field is meaningless: no work, no memo
         return HumanAssessment(name=h.name, tracked=False)
     memo = scene._memo.get(h.name)
     holding = tuple(holders.get(f"{h.name}/{side}") for side in SIDES)
+    exempt = handover[1] if handover is not None and handover[0] == h.name else None
+    was = _offering_sides(previous)
+    key = (chain, holding, exempt, was)
     if memo is not None and _same_posture(memo[0], h):
-        if memo[2] == chain and memo[3] == holding:
-            return memo[4]
+        if memo[2] == key:
+            return memo[3]
         body = memo[1]
     else:
         pelvis = _known(scene, h.pelvis)
         body = _body(scene, h, pelvis) if pelvis is not None and math.isfinite(h.yaw) else None
-    if body is None:
+    if body is None or body.terms is None:  # no finite body: as lost
         value = HumanAssessment(name=h.name, tracked=False)
     else:
-        tool = chain[-1]
-        c_dist_hr = None
-        if body.terms is not None:  # a non-finite arm (no terms) gives max(0, NaN) = 0
-            c_dist_hr = max(0.0, body_distance(chain, h, body.terms))
-        hands = tuple(
-            HandAssessment(name=side)
-            if len(hand) == 2
-            else HandAssessment(
-                name=side,
-                position=hand[1],
-                c_dist_rt=math.dist(tool, hand[1]),
-                c_reach_ht=hand[2],
-                speed=hand[3],
-                holding=held,
-                offering=hand[4],
-            )
-            for hand, held, side in zip(body.hands, holding, SIDES)
-        )
-        value = HumanAssessment(
-            name=h.name,
-            tracked=True,
-            c_dist_rp=body.c_dist_rp,
-            c_dist_hr=c_dist_hr,
-            c_visib_hr=_visibility(tool, body.gaze),
-            space=space_of(body.c_dist_rp),
-            hands=hands,
-        )
-    scene._memo[h.name] = (h, body, chain, holding, value)
+        value = _entry(scene, h, body, chain, holding, exempt, was)
+    scene._memo[h.name] = (h, body, key, value)
     return value
+
+
+def _offering_sides(previous: HumanAssessment | None) -> tuple[str, ...]:
+    if previous is None or not previous.tracked:
+        return ()
+    return tuple(hand.name for hand in previous.hands if hand.offering)
+
+
+def _entry(scene, h, body: _Body, chain, holding, exempt, was) -> HumanAssessment:
+    tool = chain[-1]
+    offer = scene.params.offer
+    c_dist_hr = max(0.0, body_distance(chain, h, body.terms))
+    looking = body.gaze is not None and looks(body.gaze[0], body.gaze[1], chain[1:], offer.look_deg)
+    hands = []
+    for hand, held, side in zip(body.hands, holding, SIDES):
+        if len(hand) == 2:
+            hands.append(HandAssessment(name=side))
+            continue
+        _, p, reach, velocity, out = hand
+        d_rt = math.dist(tool, p)
+        speed = approach = None
+        if velocity is not None:
+            vx, vy, vz = velocity
+            speed = math.sqrt(vx * vx + vy * vy + vz * vz)
+            if d_rt > 0.0:
+                approach = (
+                    vx * (tool[0] - p[0]) + vy * (tool[1] - p[1]) + vz * (tool[2] - p[2])
+                ) / d_rt
+        offering = offers(out, body.facing, looking, speed, side in was, offer)
+        hands.append(
+            HandAssessment(
+                name=side,
+                position=p,
+                c_dist_rt=d_rt,
+                c_reach_ht=reach,
+                speed=speed,
+                holding=held,
+                offering=offering,
+                approach_speed=approach,
+            )
+        )
+    exempt_distance = None
+    if exempt is not None:
+        rest = {s: x for s, x in h.hands.items() if s != exempt}
+        terms = human_terms(replace(h, hands=rest))
+        arm = arm_terms(chain)
+        if terms is not None and arm is not None:
+            exempt_distance = max(0.0, terms_distance(arm, terms))
+    return HumanAssessment(
+        name=h.name,
+        tracked=True,
+        c_dist_rp=body.c_dist_rp,
+        c_dist_hr=c_dist_hr,
+        c_dist_hr_exempt=exempt_distance,
+        c_visib_hr=_visibility(tool, body.gaze),
+        space=space_of(body.c_dist_rp),
+        hands=tuple(hands),
+    )
+
+
+def _fail_safe(
+    fresh: HumanAssessment, previous: HumanAssessment | None, t: float, p: SpatialReasoningParams
+) -> HumanAssessment:
+    """The poster's entry of a human from this cycle's perception `fresh` and the last
+    cycle's entry (module docstring: a lost human stays, at distances shrunk since seen)."""
+    if fresh.tracked:
+        seen = (t, fresh.c_dist_rp, fresh.c_dist_hr)
+        if previous is None:  # seen from the start: trusted
+            return replace(fresh, good_cycles=p.reacquire_cycles, seen=seen)
+        good = min(previous.good_cycles + 1, p.reacquire_cycles)
+        if good >= p.reacquire_cycles:
+            return replace(fresh, good_cycles=good, seen=seen)
+        return _lost(fresh.name, seen, t, good, p)
+    if previous is None or previous.seen is None or previous.seen[1] > p.forget_distance:
+        return HumanAssessment(name=fresh.name, tracked=False)
+    return _lost(fresh.name, previous.seen, t, 0, p)
+
+
+def _lost(name: str, seen: tuple, t: float, good: int, p: SpatialReasoningParams):
+    """An untrusted human: last seen distances shrunk by `lost_speed` since, nothing else."""
+    t_seen, rp, hr = seen
+    grown = p.lost_speed * max(0.0, t - t_seen)
+    rp, hr = max(0.0, rp - grown), max(0.0, hr - grown)
+    return HumanAssessment(
+        name=name,
+        tracked=False,
+        c_dist_rp=rp,
+        c_dist_hr=hr,
+        space=space_of(rp),
+        lost_s=t - t_seen,
+        good_cycles=good,
+        seen=seen,
+    )
 
 
 def assess(
@@ -358,11 +457,13 @@ def assess(
     held_by: dict,
     grip: float | None = None,
     previous: Assessment | None = None,
+    handover: tuple[str, str] | None = None,
 ) -> Assessment:
     """The poster at `time` for arm joints q (7), perceived humans, object positions (world).
 
     `grip` is the gripper command (1 close, 0 open); None: the gripper is taken as closed iff
-    the robot holds an object.
+    the robot holds an object. `previous`: the last cycle's poster (velocities, offer
+    hysteresis, lost humans); `handover`: (human, hand) of the executing handover task.
     """
     chain = lwr_chain_points(q, scene.R_WB, scene.p_WB)
     tool = chain[-1]
@@ -398,9 +499,19 @@ def assess(
         )
     holding = next((n for n in objects if held_by.get(n) == ROBOT), None)
     holders = {v: k for k, v in held_by.items() if v is not None}
+    last = {h.name: h for h in previous.humans} if previous is not None else {}
     return Assessment(
         time=float(time),
-        humans=tuple(assess_human(scene, h, chain, holders) for h in humans),
+        humans=tuple(
+            _fail_safe(
+                assess_human(scene, h, chain, holders, last.get(h.name), handover),
+                last.get(h.name),
+                float(time),
+                scene.params,
+            )
+            for h in humans
+        ),
+        handover=handover,
         objects=tuple(objs),
         gripper_closed=holding is not None if grip is None else bool(grip > 0.5),
         holding=holding,

@@ -1,0 +1,57 @@
+"""The one offer model against hand-worked geometry."""
+
+import math
+
+import pytest
+
+from attn_drake.offer import OfferParams, faces, held_out, looks, offers
+
+P = OfferParams()
+
+
+def test_held_out_is_reach_ahead_of_the_shoulder_above_the_pelvis():
+    shoulder = (1.5, 0.23, 1.43)  # facing -x (yaw pi)
+    assert held_out((1.19, 0.23, 1.2), shoulder, 0.95, math.pi, 0.30)  # 0.31 ahead
+    assert not held_out((1.21, 0.23, 1.2), shoulder, 0.95, math.pi, 0.30)  # 0.29 ahead
+    assert not held_out((1.0, 0.23, 0.9), shoulder, 0.95, math.pi, 0.30)  # below the pelvis
+    assert not held_out((1.8, 0.23, 1.2), shoulder, 0.95, math.pi, 0.30)  # behind
+
+
+def test_faces_the_robot_within_face_deg():
+    assert faces((1.5, 0.0), math.pi, (0.0, 0.0), 60.0)
+    assert faces((1.5, 0.0), math.pi - math.radians(59.0), (0.0, 0.0), 60.0)
+    assert not faces((1.5, 0.0), math.pi - math.radians(61.0), (0.0, 0.0), 60.0)
+    assert not faces((1.5, 0.0), 0.0, (0.0, 0.0), 60.0)  # back to the robot
+
+
+def test_looks_at_some_point_of_the_arm():
+    eye, gaze = (1.5, 0.0, 1.6), (-1.0, 0.0, 0.0)
+    assert looks(eye, gaze, [(0.0, 0.0, 1.6)], 60.0)
+    # (0, 0, 3.2): atan(1.6 / 1.5) = 46.8 deg off the gaze: within 60, not within 45
+    assert looks(eye, gaze, [(0.0, 0.0, 3.2)], 60.0)
+    assert not looks(eye, gaze, [(0.0, 0.0, 3.2)], 45.0)
+    assert not looks(eye, (0.0, 1.0, 0.0), [(0.0, 0.0, 1.6)], 60.0)  # 90 deg aside
+    assert not looks(eye, (0.0, 0.0, 0.0), [(0.0, 0.0, 1.6)], 60.0)  # no gaze
+
+
+@pytest.mark.parametrize(
+    "out, facing, looking, speed, was, expected",
+    [
+        (True, True, True, 0.1, False, True),  # a new offer: still and looked at
+        (True, True, True, 0.2, False, False),  # moving faster than 0.15 m/s
+        (True, True, True, None, False, False),  # unknown speed is not still
+        (True, True, False, 0.0, False, False),  # not looking at the arm
+        (True, True, False, 0.8, True, True),  # a started offer lasts (look-away, moving)
+        (True, False, True, 0.0, True, False),  # turned away: no offer
+        (False, True, True, 0.0, True, False),  # withdrawn
+    ],
+)
+def test_offers_starts_still_and_looking_then_lasts(out, facing, looking, speed, was, expected):
+    assert offers(out, facing, looking, speed, was, P) is expected
+
+
+def test_params_validate():
+    with pytest.raises(ValueError, match="reach"):
+        OfferParams(reach=-0.1).validate()
+    with pytest.raises(ValueError, match="look_deg"):
+        OfferParams(look_deg=0.0).validate()
