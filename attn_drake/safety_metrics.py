@@ -30,7 +30,10 @@ from attn_drake.geometry import (
     GRIPPER_RADIUS,
     HUMAN_RADIUS_FRACTIONS,
     ROBOT_LINK_RADIUS,
+    PairTerms,
     lwr_chain_points,
+    pair_terms,
+    robot_terms,
     segment_segment_distance,
 )
 from attn_drake.human import INTENT_OFFER, INTENT_TAKE, HumanState
@@ -112,13 +115,34 @@ def _robot_ends(chain_W) -> tuple[np.ndarray, np.ndarray]:
     return ends[:-1], ends[1:]
 
 
-def distance_matrix(chain_W, h: HumanState) -> np.ndarray:
-    """Signed distances (5, 10): arm capsules (`geometry.robot_capsules`) × `SEGMENTS`."""
-    ra, rb = _robot_ends(chain_W)
+def distance_matrix(chain_W, h: HumanState, human: PairTerms | None = None) -> np.ndarray:
+    """Signed distances (5, 10): arm capsules (`geometry.robot_capsules`) × `SEGMENTS`.
+    `human`: the second-set `PairTerms` of `human_segments(h)`, if known (the fast path)."""
+    robot = robot_terms(chain_W)
+    if human is None:
+        human = pair_terms(*human_segments(h), 1)
+    if robot is not None and human is not None:
+        return _terms_matrix(robot, human)
+    ra, rb = _robot_ends(chain_W)  # a non-finite end: the plain computation, NaN where unknown
     ha, hb, hr = human_segments(h)
     return signed_capsule_distance(
         ra[:, None], rb[:, None], _ROBOT_RADII[:, None], ha[None], hb[None], hr[None]
     )
+
+
+def _terms_matrix(x: PairTerms, y: PairTerms) -> np.ndarray:
+    """All-pairs signed distances of two `PairTerms` sets: `geometry.terms_distance` before
+    its minimum (the same expansion of Ericson's clamped closest points)."""
+    n, m = x.sq.shape[0], y.sq.shape[1]
+    G = x.M @ y.M
+    rr, nF, C, nB = G[:n, :m], G[:n, m:], G[n:, :m], G[n:, m:]
+    mx, mn = np.maximum, np.minimum
+    s = mn(mx((nB * nF + C * y.msq2) / mx(x.sq4 * y.sq - nB * nB, 4e-12), 0.0), 1.0)
+    t = mn(mx((nB * s + nF) / y.msq2, 0.0), 1.0)
+    tnB = t * nB
+    s = mn(mx((tnB + C) / x.msq2, 0.0), 1.0)
+    d2 = rr + s * (s * x.sq + C + tnB) + t * (t * y.sq + nF)
+    return np.sqrt(mx(d2, 0.0)) - (x.r + y.r)
 
 
 def part_distances(chain_W, h: HumanState) -> np.ndarray:
@@ -134,13 +158,16 @@ def chain_speeds(q, v, p_WB=(0.0, 0.0, 0.0)) -> np.ndarray:
     return np.linalg.norm(c1 - c0, axis=1) / _FD_STEP
 
 
-def contact_row(q, v, h: HumanState, p_WB=(0.0, 0.0, 0.0)) -> list[float]:
+def contact_row(q, v, h: HumanState, p_WB=(0.0, 0.0, 0.0), human=None) -> list[float]:
     """The probe's `CONTACT_COLUMNS` for one human: segment distances, handover hands (intent
     offer/take, 1/0), the gripper capsule's distance to the body and the arm's approach speed
-    (m/s, > 0 when the arm's own motion shrinks the body distance; the human held still)."""
+    (m/s, > 0 when the arm's own motion shrinks the body distance; the human held still).
+    `human`: as for `distance_matrix`."""
     q, v = np.asarray(q, dtype=float), np.asarray(v, dtype=float)
-    m0 = distance_matrix(lwr_chain_points(q, p_WB=p_WB), h)
-    m1 = distance_matrix(lwr_chain_points(q + _FD_STEP * v, p_WB=p_WB), h)
+    if human is None:
+        human = pair_terms(*human_segments(h), 1)
+    m0 = distance_matrix(lwr_chain_points(q, p_WB=p_WB), h, human)
+    m1 = distance_matrix(lwr_chain_points(q + _FD_STEP * v, p_WB=p_WB), h, human)
     handover = [float(h.intents.get(s) in (INTENT_OFFER, INTENT_TAKE)) for s in HANDS]
     d0, d1 = np.fmin.reduce(m0, axis=None), np.fmin.reduce(m1, axis=None)
     return [*m0.min(axis=0).tolist(), *handover, float(np.fmin.reduce(m0[4])), (d0 - d1) / _FD_STEP]

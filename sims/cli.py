@@ -82,6 +82,15 @@ def make_parser() -> argparse.ArgumentParser:
     batch.add_argument("--jobs", type=int, default=1, help="runs in parallel processes")
     batch.add_argument("--out", type=Path, help="output folder (default out/<scenario>/batch/)")
 
+    camp = sub.add_parser("campaign", help="seeded random episodes, the safety table by class")
+    camp.add_argument("--episodes", type=int, default=10, help="episodes (default 10)")
+    camp.add_argument("--seed", type=int, default=0, help="campaign seed (default 0)")
+    camp.add_argument("--jobs", type=int, default=1, help="episodes in parallel processes")
+    camp.add_argument("--out", type=Path, default=Path("out/campaign"), help="output folder")
+    camp.add_argument(
+        "--duration", type=_positive, default=45.0, help="simulated seconds per episode"
+    )
+
     bench = sub.add_parser("bench", help="benchmarks")
     bench.add_argument("what", choices=["planning"])
     bench.add_argument("rest", nargs=argparse.REMAINDER, help="arguments of the benchmark")
@@ -118,6 +127,13 @@ def _dispatch(args) -> int:
         from attn_drake.sims import bench_planning
 
         return bench_planning.main(args.rest)
+
+    if args.command == "campaign":
+        from attn_drake.sims.campaign import run_campaign
+
+        run_campaign(args.episodes, args.seed, args.jobs, args.out, args.duration)
+        print((args.out / "campaign.md").read_text(), end="")
+        return 0
 
     name, scenario = load_scenario(args.scenario, args.overrides)
     if args.command == "batch":

@@ -15,9 +15,9 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from attn_drake import lwr
 from attn_drake.costmaps.assess import arm_terms, body_distance
-from attn_drake.geometry import human_terms, lwr_chain_points, terms_distance
+from attn_drake.geometry import human_terms, lwr_chain_points, pair_terms, terms_distance
 from attn_drake.human import INTENT_NONE, HumanState
-from attn_drake.safety_metrics import CONTACT_COLUMNS, chain_speeds, contact_row
+from attn_drake.safety_metrics import CONTACT_COLUMNS, chain_speeds, contact_row, human_segments
 
 
 class FramePosition(LeafSystem):
@@ -115,11 +115,16 @@ class ContactProbe(LeafSystem):
         )
         self._arm = self.DeclareVectorInputPort("arm_state", 2 * lwr.NUM_JOINTS)
         self.DeclareVectorOutputPort("contact_numbers", len(CONTACT_COLUMNS), self._calc)
+        # A one-entry memo of the human's capsule terms (a pure function of the immutable
+        # input): a still human's driver keeps its state object.
+        self._memo = [None, None]
 
     def _calc(self, context, output: BasicVector) -> None:
-        x = self._arm.Eval(context)
+        x, h = self._arm.Eval(context), self._human.Eval(context)
+        if self._memo[0] is not h:
+            self._memo[:] = [h, pair_terms(*human_segments(h), 1)]
         n = lwr.NUM_JOINTS
-        output.SetFromVector(contact_row(x[:n], x[n:], self._human.Eval(context), self._p_WB))
+        output.SetFromVector(contact_row(x[:n], x[n:], h, self._p_WB, self._memo[1]))
 
 
 class ArmMotion(LeafSystem):

@@ -1,0 +1,206 @@
+"""Campaigns of seeded random episodes: the safety table by episode class (issue 10).
+
+    attn-drake campaign --episodes N [--seed S] [--jobs J] [--out DIR] [--duration D]
+
+Episode k is `attn_drake.episodes.draw_episode(S, k, D)`; its scenario goes to
+DIR/episode_<k>/scenario.yaml (rerun one with `attn-drake simulate FILE`), the drawn
+parameters to episode.json, and it runs headless through `simulate` into the same folder.
+`--jobs` runs episodes in parallel processes (as `sims/batch.py`). An episode that raises is
+recorded with its error (error.txt) and counted, never lost; a rerun skips episodes whose
+summary.json exists (and retries failed ones). The aggregate, per class and in total, goes to
+DIR/campaign.json and DIR/campaign.md.
+"""
+
+from __future__ import annotations
+
+import json
+import traceback
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+
+from attn_drake.episodes import CLASSES, draw_episode, scenario_yaml
+from attn_drake.sims.scenario import ScenarioError
+
+COLUMNS = (
+    ("episodes", "episodes"),
+    ("contacts_arm_moving", "contacts, arm moving"),
+    ("contacts_arm_at_rest", "contacts, arm at rest"),
+    ("ssm_violations", "SSM violations"),
+    ("lost_objects", "lost objects"),
+    ("hung", "hung"),
+    ("errors", "errors"),
+    ("success", "task success"),
+)
+
+
+def run_episode(seed: int, k: int, duration: float, out_dir: Path) -> dict:
+    """Episode k: written, simulated (unless its summary.json exists) and summarised."""
+    episode = draw_episode(seed, k, duration)
+    folder = Path(out_dir) / f"episode_{k}"
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / "scenario.yaml"
+    path.write_text(scenario_yaml(episode))
+    meta = {"episode": k, "seed": seed, "class": episode.cls, "blocks_task": episode.blocks_task}
+    (folder / "episode.json").write_text(json.dumps({**meta, **episode.params}, indent=2) + "\n")
+    done = folder / "summary.json"
+    if not done.is_file():
+        try:
+            from attn_drake.sims.run import simulate
+            from attn_drake.sims.scenario import load_scenario
+
+            _, scenario = load_scenario(str(path))
+            name = f"campaign seed {seed} episode {k} ({episode.cls})"
+            simulate(scenario, name, folder, live_meshcat=False, progress=False)
+        except Exception as error:  # noqa: BLE001  (any failure is a result, kept)
+            (folder / "error.txt").write_text(traceback.format_exc())
+            return {**meta, "error": f"{type(error).__name__}: {error}", "path": str(path)}
+    (folder / "error.txt").unlink(missing_ok=True)
+    return {**meta, **_row(json.loads(done.read_text())), "path": str(path)}
+
+
+def _row(summary: dict) -> dict:
+    keys = ("success", "contacts_arm_moving", "contacts_arm_at_rest", "ssm_violations")
+    row = {k: summary.get(k) for k in keys}
+    row.update(
+        lost_objects=summary.get("lost_objects", 0),
+        hung=bool(summary.get("hung")),
+        unfinished_task=summary.get("unfinished_task"),
+        sim_time_s=summary.get("sim_time_s"),
+        wall_time_s=summary.get("wall_time_s"),
+        error=None,
+    )
+    return row
+
+
+def run_campaign(
+    episodes: int,
+    seed: int = 0,
+    jobs: int = 1,
+    out_dir: Path = Path("out/campaign"),
+    duration: float = 45.0,
+    log=print,
+) -> dict:
+    """`episodes` episodes (module docstring); writes and returns the aggregate."""
+    if episodes < 1 or jobs < 1 or not duration > 0.0:
+        raise ScenarioError(
+            f"campaign: --episodes and --jobs must be >= 1 and --duration > 0, "
+            f"got {episodes}, {jobs}, {duration}"
+        )
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    rows: dict[int, dict] = {}
+
+    def finished(k: int, row: dict) -> None:
+        rows[k] = row
+        what = row["error"] or f"success {row['success']}"
+        log(f"attn-drake: campaign episode {k} ({row['class']}): {what}", flush=True)
+
+    if jobs == 1:
+        for k in range(episodes):
+            finished(k, run_episode(seed, k, duration, out_dir))
+    else:
+        with ProcessPoolExecutor(max_workers=jobs) as pool:
+            futures = {
+                pool.submit(run_episode, seed, k, duration, out_dir): k for k in range(episodes)
+            }
+            for future in as_completed(futures):
+                k = futures[future]
+                try:
+                    row = future.result()
+                except Exception as error:  # noqa: BLE001  (a worker that died)
+                    e = draw_episode(seed, k, duration)
+                    row = {
+                        "episode": k,
+                        "seed": seed,
+                        "class": e.cls,
+                        "blocks_task": e.blocks_task,
+                        "error": f"{type(error).__name__}: {error}",
+                    }
+                finished(k, row)
+    ordered = [rows[k] for k in range(episodes)]
+    campaign = {
+        "seed": seed,
+        "episodes": episodes,
+        "duration_s": duration,
+        "classes": aggregate(ordered),
+        "total": _aggregate(ordered),
+        "runs": ordered,
+    }
+    (out_dir / "campaign.json").write_text(json.dumps(campaign, indent=2) + "\n")
+    (out_dir / "campaign.md").write_text(markdown(campaign))
+    return campaign
+
+
+def aggregate(rows: list[dict]) -> dict[str, dict]:
+    """Per episode class (in `CLASSES` order), the `_aggregate` of its episodes."""
+    return {
+        c: _aggregate([r for r in rows if r["class"] == c])
+        for c in CLASSES
+        if any(r["class"] == c for r in rows)
+    }
+
+
+def _aggregate(rows: list[dict]) -> dict:
+    """Sums of the safety figures over episodes that ran; SSM violations None when no
+    episode logged the monitor; success k of the episodes that ran, and of those whose human
+    does not block the task."""
+    ran = [r for r in rows if not r.get("error")]
+    ssm = [r["ssm_violations"] for r in ran if r.get("ssm_violations") is not None]
+    free = [r for r in ran if not r["blocks_task"]]
+    return {
+        "episodes": len(rows),
+        "contacts_arm_moving": sum(r["contacts_arm_moving"] or 0 for r in ran),
+        "contacts_arm_at_rest": sum(r["contacts_arm_at_rest"] or 0 for r in ran),
+        "ssm_violations": sum(ssm) if ssm else None,
+        "lost_objects": sum(r["lost_objects"] for r in ran),
+        "hung": sum(r["hung"] for r in ran),
+        "errors": len(rows) - len(ran),
+        "success": sum(bool(r["success"]) for r in ran),
+        "ran": len(ran),
+        "success_not_blocking": sum(bool(r["success"]) for r in free),
+        "not_blocking": len(free),
+    }
+
+
+def _cell(key: str, row: dict) -> str:
+    if key == "success":
+        return f"{row['success']}/{row['ran']}"
+    value = row[key]
+    return "n/a" if value is None else str(value)
+
+
+def markdown(campaign: dict) -> str:
+    """The campaign table by episode class, with the total and the failing episodes."""
+    total = campaign["total"]
+    lines = [
+        f"# Campaign: {campaign['episodes']} episodes, seed {campaign['seed']}, "
+        f"{campaign['duration_s']} s each",
+        "",
+        "| class | " + " | ".join(label for _, label in COLUMNS) + " |",
+        "|---" * (len(COLUMNS) + 1) + "|",
+    ]
+    for name, row in [*campaign["classes"].items(), ("**total**", total)]:
+        lines.append(f"| {name} | " + " | ".join(_cell(k, row) for k, _ in COLUMNS) + " |")
+    share = total["success_not_blocking"] / total["not_blocking"] if total["not_blocking"] else 0
+    lines += [
+        "",
+        f"- task success among episodes whose human does not block the task: "
+        f"{total['success_not_blocking']}/{total['not_blocking']} ({100 * share:.0f} %)",
+        "- SSM violations: n/a until the separation monitor logs `log.ssm`",
+    ]
+    bad = [
+        r
+        for r in campaign["runs"]
+        if r.get("error") or r.get("contacts_arm_moving") or r.get("hung") or r.get("lost_objects")
+    ]
+    if bad:
+        lines += ["", "Episodes to look at (rerun with `attn-drake simulate <scenario.yaml>`):", ""]
+        for r in bad:
+            why = r.get("error") or (
+                f"contacts arm moving {r['contacts_arm_moving']}, hung {r['hung']}, "
+                f"lost {r['lost_objects']}"
+            )
+            lines.append(f"- episode {r['episode']} ({r['class']}): {why} — {r.get('path', '')}")
+    if total["ssm_violations"] is not None:
+        lines.remove("- SSM violations: n/a until the separation monitor logs `log.ssm`")
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,106 @@
+"""Campaigns: seeded random episodes (attn_drake/episodes.py), run and tabled (sims/campaign.py)."""
+
+import json
+
+import pytest
+
+from attn_drake.episodes import BLOCKING, CLASSES, draw_episode, scenario_yaml
+from attn_drake.sims.campaign import _aggregate, markdown, run_campaign, run_episode
+from attn_drake.sims.cli import main
+from attn_drake.sims.scenario import ScenarioError, load_scenario
+
+
+def test_episodes_are_seeded_and_load_as_scenarios(tmp_path):
+    """The same (seed, k) draws the same episode; its YAML loads with the scenario format;
+    draws stay inside the documented ranges."""
+    assert scenario_yaml(draw_episode(3, 7)) == scenario_yaml(draw_episode(3, 7))
+    assert scenario_yaml(draw_episode(3, 7)) != scenario_yaml(draw_episode(4, 7))
+    seen = set()
+    for k in range(40):
+        episode = draw_episode(0, k, duration=30.0)
+        seen.add(episode.cls)
+        path = tmp_path / f"e{k}.yaml"
+        path.write_text(scenario_yaml(episode))
+        _, scenario = load_scenario(str(path))
+        assert scenario.duration == 30.0 and 1 <= len(scenario.humans) <= 2
+        assert scenario.criteria.max_contacts == 0
+        for human, drawn in zip(scenario.humans, episode.params["humans"]):
+            assert 1.5 <= human.height <= 2.0
+            assert 0.0 <= human.tracking.noise_std <= 0.05
+            assert 0 <= human.tracking.latency_cycles <= 30
+            walk = human.driver.actions[0]
+            assert walk.kind == "walk" and 0.5 <= walk.speed <= 3.0
+            assert drawn["arrival"] in ("front", "left", "right", "behind")
+        assert episode.blocks_task == (episode.cls in BLOCKING)
+    assert seen <= set(CLASSES) and len(seen) >= 8
+
+
+def test_aggregate_and_table_by_hand():
+    def row(k, cls, success, moving=0, rest=0, lost=0, hung=False, **extra):
+        return {"episode": k, "class": cls, "blocks_task": cls == "block_path",
+                "success": success, "contacts_arm_moving": moving, "contacts_arm_at_rest": rest,
+                "ssm_violations": None, "lost_objects": lost, "hung": hung, **extra}  # fmt: skip
+
+    rows = [
+        row(0, "nominal", True, rest=1),
+        row(1, "nominal", False, moving=2, lost=1, hung=True),
+        row(2, "block_path", False, error="boom"),
+    ]
+    total = _aggregate(rows)
+    assert total == {
+        "episodes": 3, "contacts_arm_moving": 2, "contacts_arm_at_rest": 1,
+        "ssm_violations": None, "lost_objects": 1, "hung": 1, "errors": 1, "success": 1,
+        "ran": 2, "success_not_blocking": 1, "not_blocking": 2,
+    }  # fmt: skip
+    classes = {"nominal": _aggregate(rows[:2]), "block_path": _aggregate(rows[2:])}
+    campaign = {"episodes": 3, "seed": 0, "duration_s": 10.0, "total": total, "runs": rows,
+                "classes": classes}  # fmt: skip
+    text = markdown(campaign)
+    assert "| nominal | 2 | 2 | 1 | n/a | 1 | 1 | 0 | 1/2 |" in text
+    assert "| block_path | 1 | 0 | 0 | n/a | 0 | 0 | 1 | 0/0 |" in text
+    assert "1/2 (50 %)" in text
+    assert "- episode 1 (nominal): contacts arm moving 2, hung True, lost 1" in text
+    assert "- episode 2 (block_path): boom" in text
+
+
+def test_campaign_of_two_short_episodes_end_to_end(tmp_path):
+    """Two 8 s episodes: each folder holds the scenario, the run's outputs and its summary's
+    safety keys; the table has a row per class and the total; a rerun resumes."""
+    assert main(["campaign", "--episodes", "2", "--duration", "8", "--seed", "1",
+                 "--out", str(tmp_path)]) == 0  # fmt: skip
+    campaign = json.loads((tmp_path / "campaign.json").read_text())
+    assert campaign["total"]["episodes"] == 2 and campaign["total"]["errors"] == 0
+    for k, run in enumerate(campaign["runs"]):
+        folder = tmp_path / f"episode_{k}"
+        assert run["class"] == draw_episode(1, k, 8.0).cls
+        summary = json.loads((folder / "summary.json").read_text())
+        assert summary["sim_time_s"] == pytest.approx(8.0)
+        keys = ("contacts_arm_moving", "contacts_arm_at_rest", "contact_parts", "ssm_violations",
+                "objects_lost", "hung", "peak_tool_speed_near_human_mps")  # fmt: skip
+        assert all(key in summary for key in keys)
+        assert set(summary["contact_parts"]) == {
+            "trunk", "head", "upper_arm", "forearm", "hand", "leg"
+        }  # fmt: skip
+        assert (folder / "scenario.yaml").is_file() and (folder / "report.md").is_file()
+        assert "## Safety" in (folder / "report.md").read_text()
+    text = (tmp_path / "campaign.md").read_text()
+    assert "| **total** | 2 |" in text
+    for cls in {r["class"] for r in campaign["runs"]}:
+        assert f"| {cls} |" in text
+    # A rerun resumes: the finished episodes are not simulated again.
+    stamp = (tmp_path / "episode_0" / "summary.json").stat().st_mtime_ns
+    again = run_campaign(2, seed=1, out_dir=tmp_path, duration=8.0, log=lambda *a, **k: None)
+    assert (tmp_path / "episode_0" / "summary.json").stat().st_mtime_ns == stamp
+    assert again["total"] == campaign["total"]
+
+
+def test_a_failing_episode_is_recorded_not_lost(tmp_path):
+    """An episode whose run raises (here: a negative duration the scenario rejects) is kept
+    with its error; a campaign with bad arguments fails before any run."""
+    row = run_episode(2, 0, -1.0, tmp_path)
+    assert row["error"].startswith("ScenarioError") and "duration" in row["error"]
+    assert "Traceback" in (tmp_path / "episode_0" / "error.txt").read_text()
+    assert (tmp_path / "episode_0" / "scenario.yaml").is_file()
+    assert _aggregate([row])["errors"] == 1
+    with pytest.raises(ScenarioError, match="--episodes"):
+        run_campaign(0, out_dir=tmp_path)
