@@ -29,6 +29,8 @@ avoid:
   # target hand of the executing handover within handover_radius of the tool (ours).
   stop_distance: 0.2
   resume_distance: 0.3
+  closing_speed: 0.05   # ours, m/s: the stop needs the body distance closing this fast ...
+  contact_distance: 0.05  # ours, m: ... except below this, always
   handover_radius: 0.5  # ours, m
   grab_speed: 0.5       # ours, m/s: the exempt hand moving at the tool faster stops the arm
 pick:

@@ -30,10 +30,14 @@ Readings of the paper (decisions):
   Our addition (ISO/TS 15066 speed-and-separation monitoring: a protective stop when the
   separation falls below the protective distance): alpha_avoid = 0 also while
   sigma[2] = c_dist(h, r), the minimal robot-human body distance over *every* body part, is
-  below `avoid.stop_distance`; the stop holds, with hysteresis, until sigma[2] exceeds
-  `avoid.resume_distance` (previous activation's alpha 0 = stopped). A stop for an unseen
-  robot or a near pelvis ends as soon as its cause does, unless the body is then within the
-  resume distance.
+  below `avoid.stop_distance` and *closing* (shrinking faster than `avoid.closing_speed`
+  since the last activation: someone reaches into the arm, or the arm moves into someone;
+  with hysteresis, within `avoid.resume_distance` once stopped), and always below
+  `avoid.contact_distance`. A person standing still near an arm that moves along them or
+  away is not a stop for AVOID: the separation monitor (`attn_drake.ssm`) bounds the speed
+  there and stops the arm before its protective separation is crossed. Without the closing
+  test a hand held out near the table froze every task (16 cm from the arm at home in
+  `pick_give`). A stop for an unseen robot or a near pelvis ends as soon as its cause does.
 - The narrow handover exemption (DESIGN.md, safety model): the only body part AVOID's
   distance stop does not see is the target hand of the handover task now executing
   (`Assessment.handover`), and only in its final approach (that hand within
@@ -113,7 +117,7 @@ def step(behavior, clock: Clock, status: BehaviorStatus, a: Assessment) -> Behav
         level = phi(behavior.monitor(sigma, last, elapsed_s), behavior.p_min, behavior.p_max)
         released = behavior.releaser(a, sigma, target, same and status.released)
         stopped = status.released and status.alpha == 0.0
-        alpha = behavior.alpha(sigma, level, stopped) if released else 1.0
+        alpha = behavior.alpha(sigma, level, stopped, last, elapsed_s) if released else 1.0
         out.update(sigma=sigma, target=target, released=released, alpha=alpha)
         return level
 
@@ -145,8 +149,10 @@ class _Behavior:
         """SEARCH and TRACK: released whenever the schema senses a target."""
         return True
 
-    def alpha(self, sigma, level, stopped: bool = False) -> float:
-        """SEARCH and TRACK do not modulate the arm speed (`stopped`: the last alpha was 0)."""
+    def alpha(self, sigma, level, stopped=False, last=None, elapsed_s=0.0) -> float:
+        """SEARCH and TRACK do not modulate the arm speed (`stopped`: the last alpha was 0;
+        `last`, `elapsed_s`: the previous activation's sigma for this target and the time
+        since it)."""
         return 1.0
 
     def _scale(self, d: float | None, d_max: float) -> float:
@@ -204,6 +210,22 @@ class Track(_Behavior):
         return p.beta * sigma[0] + p.gamma * _velocity(sigma, last, elapsed_s) + p.delta
 
 
+def avoid_distance(a: Assessment, h: HumanAssessment, p) -> tuple[float | None, bool]:
+    """(sigma[2], grabbing) of human `h` for AVOID (and the separation monitor): the body
+    distance, without the target hand of the executing handover in its final approach (that
+    hand within `p.handover_radius` of the tool), and whether that hand moves at the tool
+    faster than `p.grab_speed` (module docstring). `p`: `AvoidParams`."""
+    if not h.tracked or a.handover is None or a.handover[0] != h.name:
+        return h.c_dist_hr, False
+    hand = h.hand(a.handover[1])
+    if hand is None or hand.c_dist_rt is None or h.c_dist_hr_exempt is None:
+        return h.c_dist_hr, False
+    if hand.c_dist_rt > p.handover_radius:
+        return h.c_dist_hr, False
+    approach = hand.approach_speed
+    return h.c_dist_hr_exempt, approach is not None and approach > p.grab_speed
+
+
 class Avoid(_Behavior):
     """Eqs. (12), (13): the most dangerous human within 3 m slows or stops the arm.
 
@@ -218,17 +240,8 @@ class Avoid(_Behavior):
         return p.beta * h.c_dist_rp + p.gamma * (h.c_dist_hr or 0.0)
 
     def _sigma(self, a: Assessment, h: HumanAssessment) -> tuple:
-        """This human's sigma, with the narrow handover exemption (module docstring)."""
-        p = self.params.avoid
-        d_hr, grab = h.c_dist_hr, 0.0
-        if h.tracked and a.handover is not None and a.handover[0] == h.name:
-            hand = h.hand(a.handover[1])
-            final = hand is not None and hand.c_dist_rt is not None
-            if final and hand.c_dist_rt <= p.handover_radius and h.c_dist_hr_exempt is not None:
-                d_hr = h.c_dist_hr_exempt
-                approach = hand.approach_speed
-                grab = 1.0 if approach is not None and approach > p.grab_speed else 0.0
-        return (h.c_dist_rp, d_hr, h.c_visib_hr, grab)
+        d_hr, grab = avoid_distance(a, h, self.params.avoid)
+        return (h.c_dist_rp, d_hr, h.c_visib_hr, 1.0 if grab else 0.0)
 
     def sense(self, a):
         near = [h for h in _present(a) if h.c_dist_rp <= self.params.interaction[1]]
@@ -262,14 +275,25 @@ class Avoid(_Behavior):
         body = (sigma[1] or 0.0) < p.resume_distance or bool(sigma[3])
         return not visible and sigma[0] >= p.pelvis_stop_distance and not body
 
-    def alpha(self, sigma, level, stopped=False):
+    def alpha(self, sigma, level, stopped=False, last=None, elapsed_s=0.0):
         p = self.params.avoid
         visible = sigma[2] is not None and sigma[2] < self.params.k_visibility
         d_hr = sigma[1] or 0.0
         limit = p.resume_distance if stopped else p.stop_distance
-        if sigma[0] < p.pelvis_stop_distance or not visible or d_hr < limit or sigma[3]:
+        closing = d_hr < limit and self._closing(sigma, last, elapsed_s)
+        contact = d_hr < p.contact_distance
+        if sigma[0] < p.pelvis_stop_distance or not visible or closing or contact or sigma[3]:
             return 0.0
         return level / self.p_max
+
+    def _closing(self, sigma, last, elapsed_s) -> bool:
+        """The body distance shrinks faster than `closing_speed` since the last activation
+        (someone moves into the arm, or the arm into someone); unknown: closing."""
+        if last is None or elapsed_s <= 0.0:
+            return True  # a first sighting within the limit: stop, then judge the motion
+        if sigma[1] is None or last[1] is None:
+            return True
+        return (last[1] - sigma[1]) / elapsed_s > self.params.avoid.closing_speed
 
 
 def pickable(a: Assessment, params: AttentionParams):
@@ -304,7 +328,7 @@ class Pick(_Behavior):
     def releaser(self, a, sigma, target, was_released):
         return a.holding is None
 
-    def alpha(self, sigma, level, stopped=False):
+    def alpha(self, sigma, level, stopped=False, last=None, elapsed_s=0.0):
         return level / self.p_max
 
 
@@ -325,7 +349,7 @@ class Place(_Behavior):
     def releaser(self, a, sigma, target, was_released):
         return a.holding is not None
 
-    def alpha(self, sigma, level, stopped=False):
+    def alpha(self, sigma, level, stopped=False, last=None, elapsed_s=0.0):
         return level / self.p_max
 
 
@@ -374,7 +398,7 @@ class _Handover(_Behavior):
         still hand and a look at the arm when the offer started)."""
         return self._visible(sigma)
 
-    def alpha(self, sigma, level, stopped=False):
+    def alpha(self, sigma, level, stopped=False, last=None, elapsed_s=0.0):
         return level / self.p_max if self._visible(sigma) else -1.0
 
 

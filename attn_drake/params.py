@@ -47,6 +47,8 @@ class AvoidParams:
     pelvis_stop_distance: float = 0.1  # eq. (13): stop when sigma[1] (pelvis) < this
     stop_distance: float = 0.2  # ours (ISO/TS 15066): stop when sigma[2] (body) < this ...
     resume_distance: float = 0.3  # ... and resume only once sigma[2] > this
+    closing_speed: float = 0.05  # ours, m/s: a body distance shrinking faster is "closing"
+    contact_distance: float = 0.05  # ours, m: below this body distance always stop
     handover_radius: float = 0.5  # ours: the exempt hand counts as in final approach within this
     grab_speed: float = 0.5  # ours: the exempt hand moving at the tool faster than this stops it
 
@@ -136,6 +138,8 @@ class AttentionParams:
             "give.gamma": self.give.gamma,
             "receive.gamma": self.receive.gamma,
             "avoid.handover_radius": self.avoid.handover_radius,
+            "avoid.closing_speed": self.avoid.closing_speed,
+            "avoid.contact_distance": self.avoid.contact_distance,
             "avoid.grab_speed": self.avoid.grab_speed,
             "pick.d_release": self.pick.d_release,
             "place.d_release": self.place.d_release,

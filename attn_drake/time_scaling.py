@@ -34,6 +34,12 @@ sequence). The trade-off, stopping time against slowing every motion (k on the s
 
 `jerk_limit: None` runs plans unchanged (α = 1 then reproduces the plan's own timing).
 
+Protective stop (ours; DESIGN.md, safety model). A separation monitor may cap |α_s| by a
+limit (`protect`): above it, |α_s| falls toward the limit at the path deceleration the arm's
+joint limits allow (ᾱ = min_j a_j / |q'_j|, `attn_drake.ssm.stop_rate`), not at the comfort
+rate r, and the comfort tracker restarts from there (rate 0). Comfort smoothing never delays
+a protective stop.
+
 Stopping. From α_s = 1 at rest rate, α = 0 is reached after 1/r + r/a when r² ≤ a (the rate
 profile is a trapezoid), else after 2/√a; α_s falls symmetrically, so τ advances by half that
 time (`stop_advance`), plus at most one step for the discretisation.
@@ -114,6 +120,16 @@ def advance(
     """Eq. (20) on plain floats: smooth α, then τ ← clamp(τ + α_s Δt, 0, duration)."""
     alpha_s, rate = smooth_alpha(alpha_s, rate, alpha, dt, config)
     return _clip(tau + alpha_s * dt, 0.0, duration), alpha_s, rate
+
+
+def protect(alpha_s: float, rate: float, limit: float, stop_rate: float, dt: float):
+    """(α_s, α̇_s) with |α_s| brought toward `limit` at `stop_rate` (1/s) when above it."""
+    limit = max(0.0, limit)
+    if abs(alpha_s) <= limit:
+        return alpha_s, rate
+    magnitude = abs(alpha_s) - stop_rate * dt
+    magnitude = limit if magnitude <= limit + 1e-12 else magnitude  # no float residue
+    return math.copysign(magnitude, alpha_s), 0.0
 
 
 def step(

@@ -40,6 +40,7 @@ from attn_drake.systems.probe import (
     SeparationProbe,
 )
 from attn_drake.systems.spatial_reasoning import SpatialReasoning
+from attn_drake.systems.ssm import SeparationMonitor
 from attn_drake.systems.station import add_station
 from attn_drake.systems.time_scaling import TimeScaling
 from attn_drake.systems.views import CostmapView, PlanView
@@ -115,7 +116,12 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram
     )
     scaling = builder.AddNamedSystem(
         "time_scaling",
-        TimeScaling(config=scenario.time_scaling, initial_q=scenario.station.initial_q, dt=dt),
+        TimeScaling(
+            config=scenario.time_scaling,
+            initial_q=scenario.station.initial_q,
+            dt=dt,
+            stop_accel=scenario.safety.stop_accel if scenario.safety.ssm else None,
+        ),
     )
 
     connect = builder.Connect
@@ -170,6 +176,8 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram
     connect(executive.GetOutputPort("alpha"), scaling.GetInputPort("alpha"))
     connect(arm_state, scaling.GetInputPort("arm_state"))
     connect(scaling.GetOutputPort("desired_state"), station.arm_desired_state_input())
+    if scenario.safety.ssm:
+        _add_monitor(builder, scenario, assessment, arm_state, scaling, behaviors)
 
     _add_loggers(builder, dt, arm_state, behaviors, executive, scaling, spatial, names)
     _add_probes(builder, dt, scenario.station.base_xyz, station, arm_state, held_by, humans)
@@ -208,6 +216,35 @@ def _position(builder, plant, name: str, frame):
         system = builder.AddNamedSystem(name, FramePosition(plant, frame))
         builder.Connect(plant.get_body_poses_output_port(), system.get_input_port())
     return builder.GetSubsystemByName(name).get_output_port()
+
+
+def _add_monitor(builder, scenario, assessment, arm_state, scaling, behaviors) -> None:
+    """The ISO/TS 15066 separation monitor between the executive's alpha and the time
+    scaling (`safety.ssm`): T_r = the monitor's cycle, the perception's one-cycle lag and the
+    tracker latency; Z_d = 3 sigma of the tracker's position noise; logged as `log.ssm`."""
+    dt = scenario.time_step
+    reaction = {h.name: dt * (2 + h.tracking.latency_cycles) for h in scenario.humans}
+    z_d = {h.name: 3.0 * h.tracking.noise_std for h in scenario.humans}
+    monitor = builder.AddNamedSystem(
+        "separation_monitor",
+        SeparationMonitor(
+            scenario.safety,
+            scenario.attention,
+            RigidTransform(scenario.station.base_xyz),
+            reaction,
+            z_d,
+        ),
+    )
+    builder.Connect(assessment, monitor.GetInputPort("assessment"))
+    builder.Connect(arm_state, monitor.GetInputPort("arm_state"))
+    builder.Connect(scaling.GetOutputPort("path_velocity"), monitor.GetInputPort("path_velocity"))
+    if "avoid" in behaviors:
+        builder.Connect(
+            behaviors["avoid"].GetOutputPort("status"), monitor.GetInputPort("avoid_status")
+        )
+    builder.Connect(monitor.GetOutputPort("alpha_limit"), scaling.GetInputPort("alpha_limit"))
+    sink = builder.AddNamedSystem(f"{LOG_PREFIX}ssm", VectorLogSink(4, dt))
+    builder.Connect(monitor.GetOutputPort("ssm_numbers"), sink.get_input_port())
 
 
 def _place_in_right_hand(plant, body, human) -> None:

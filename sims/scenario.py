@@ -12,6 +12,7 @@ from attn_drake.behaviors import BEHAVIORS
 from attn_drake.costmaps.assess import SpatialReasoningParams
 from attn_drake.params import AttentionParams
 from attn_drake.sims.config_io import ScenarioError, apply_override, load_typed
+from attn_drake.ssm import SafetyConfig
 from attn_drake.systems.gripper import GripperConfig
 from attn_drake.systems.holder import HolderConfig
 from attn_drake.systems.human import HumanConfig
@@ -84,6 +85,7 @@ class Scenario:
     time_scaling: TimeScalingConfig = field(default_factory=TimeScalingConfig)
     gripper: GripperConfig = field(default_factory=GripperConfig)
     holder: HolderConfig = field(default_factory=HolderConfig)
+    safety: SafetyConfig = field(default_factory=SafetyConfig)
     criteria: Criteria = field(default_factory=Criteria)
 
     def validate(self) -> None:
@@ -97,7 +99,8 @@ class Scenario:
         names = [h.name for h in self.humans]
         if len(set(names)) != len(names):
             raise ValueError(f"humans: names must be unique, got {names}")
-        for item in (*self.humans, self.spatial, self.planner, self.time_scaling, self.gripper):
+        items = (*self.humans, self.spatial, self.planner, self.time_scaling, self.gripper)
+        for item in (*items, self.safety):
             item.validate()
         self.holder.validate()
         unknown = sorted(set(self.criteria.released) - set(BEHAVIORS))

@@ -18,8 +18,9 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem
 
+from attn_drake.ssm import stop_rate
 from attn_drake.tasks import PLANNING, READY, PlanResult
-from attn_drake.time_scaling import TimeScalingConfig, advance, executable
+from attn_drake.time_scaling import TimeScalingConfig, advance, executable, protect
 
 # Discrete state group `tracker`: α̇_s, id of the last plan started, whether a hold q is set.
 RATE, REQUEST_ID, HELD = 0, 1, 2
@@ -35,14 +36,20 @@ class TimeScaling(LeafSystem):
             - plan
             - alpha
             - arm_state
+            - alpha_limit (optional)
             output_ports:
             - desired_state
             - progress
+            - path_velocity
 
         ``plan``: abstract `PlanResult`; ``alpha`` (1): commanded speed ratio in [−1, 1] (1 when
         unconnected); ``arm_state`` (2n): measured positions and velocities. ``desired_state``
         (2n): q(τ), q'(τ)·α_s. ``progress`` (4): τ, duration, α_s, done (1 when τ ≥ duration) of
-    the trajectory being run (the plan slowed down by `jerk_stretch`).
+    the trajectory being run (the plan slowed down by `jerk_stretch`). ``alpha_limit`` (1,
+    optional, the separation monitor's): |α_s| is brought within it at the protective
+    deceleration `stop_accel` (rad/s² per joint), before the comfort smoothing
+    (`attn_drake.time_scaling.protect`). ``path_velocity`` (n): q'(τ), the path derivative at
+    α = 1 (zero without a trajectory), for the monitor.
     """
 
     def __init__(
@@ -51,9 +58,11 @@ class TimeScaling(LeafSystem):
         dt: float = 0.01,
         config: TimeScalingConfig | None = None,
         initial_q: np.ndarray | None = None,
+        stop_accel: list[float] | None = None,
     ):
         super().__init__()
         self._n, self._dt = num_joints, dt
+        self._stop_accel = stop_accel
         self._config = (config or TimeScalingConfig()).validate()
         if initial_q is not None and len(initial_q) != num_joints:
             raise ValueError(f"initial_q needs {num_joints} values, got {len(initial_q)}")
@@ -65,6 +74,7 @@ class TimeScaling(LeafSystem):
         )
         self._alpha = self.DeclareVectorInputPort("alpha", 1)
         self._arm_state = self.DeclareVectorInputPort("arm_state", 2 * num_joints)
+        self._limit = self.DeclareVectorInputPort("alpha_limit", 1)
         desired = np.zeros(2 * num_joints)
         if initial_q is not None:
             desired[:num_joints] = initial_q
@@ -72,10 +82,12 @@ class TimeScaling(LeafSystem):
         self._progress = self.DeclareDiscreteState(np.array([0.0, 0.0, 1.0, 1.0]))
         held = 0.0 if initial_q is None else 1.0
         self._tracker = self.DeclareDiscreteState(np.array([0.0, -1.0, held]))
+        self._path_velocity = self.DeclareDiscreteState(np.zeros(num_joints))
         self._trajectory = self.DeclareAbstractState(AbstractValue.Make(None))
         self.DeclarePeriodicUnrestrictedUpdateEvent(dt, 0.0, self._update)
         self.DeclareStateOutputPort("desired_state", self._desired)
         self.DeclareStateOutputPort("progress", self._progress)
+        self.DeclareStateOutputPort("path_velocity", self._path_velocity)
 
     def _update(self, context, state) -> None:
         discrete = context.get_discrete_state()
@@ -101,6 +113,12 @@ class TimeScaling(LeafSystem):
             tau, duration = 0.0, trajectory.duration
             state.get_mutable_abstract_state(self._trajectory).set_value(trajectory)
         alpha = float(self._alpha.Eval(context)[0]) if self._alpha.HasValue(context) else 1.0
+        if self._stop_accel is not None and self._limit.HasValue(context):
+            q_prime = context.get_discrete_state(self._path_velocity).value()
+            rate_max = stop_rate(q_prime, self._stop_accel)
+            limit = float(self._limit.Eval(context)[0])
+            alpha_s, rate = protect(alpha_s, rate, limit, rate_max, self._dt)
+            alpha = max(-limit, min(limit, alpha))
         new_tau, new_alpha_s, rate = advance(
             tau, alpha_s, rate, alpha, self._dt, duration, self._config
         )
@@ -109,6 +127,8 @@ class TimeScaling(LeafSystem):
             if trajectory is not None:
                 desired = trajectory.state(tau, alpha_s)
                 state.get_mutable_discrete_state(self._desired).set_value(desired)
+                path = trajectory.derivative(tau, 1) if tau < duration else np.zeros(self._n)
+                state.get_mutable_discrete_state(self._path_velocity).set_value(path)
             done = 1.0 if tau >= duration else 0.0
             state.get_mutable_discrete_state(self._progress).set_value(
                 [tau, duration, alpha_s, done]

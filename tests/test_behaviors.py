@@ -106,16 +106,19 @@ def test_avoid_stop_below_stop_distance():
     assert s.released and s.alpha == 0.0
 
 
-def test_avoid_protective_stop_on_body_distance_with_hysteresis():
-    # pelvis 1 m, visible, sensing every cycle; body distance sigma[2] per cycle:
-    # 0.5: f = 2.01 + 0.54 + 1.67 = 4.22 -> 4, alpha 0.4; 0.15 < 0.2: stop;
-    # 0.25: still stopped (< resume 0.3); 0.35: f = 2.01 + 0.378 + 1.67 = 4.058 -> 0.4;
-    # 0.25 again, not stopped before and >= 0.2: f = 2.01 + 0.27 + 1.67 = 3.95 -> 3, alpha 0.3;
-    # 0.19: stop.
-    d_hr = [0.5, 0.15, 0.25, 0.35, 0.25, 0.19]
+def test_avoid_protective_stop_on_a_closing_body_distance_with_hysteresis():
+    # pelvis 1 m, visible, sensing every cycle (10 ms); body distance sigma[2] per cycle:
+    # 0.5: f = 2.01 + 0.54 + 1.67 = 4.22 -> 4, alpha 0.4; 0.15 < 0.2, closing at 35 m/s: stop;
+    # 0.15 again (static, e.g. the arm stopped by a hand held still): not closing, the stop
+    # lifts: f = 2.01 + 0.162 + 1.67 = 3.842 -> 3, alpha 0.3; 0.12 (closing 3 m/s): stop;
+    # 0.18 (opening, inside resume 0.3): lifts, 3.86 -> 0.3; 0.04 (< contact 0.05): stop;
+    # 0.04 again, static: still stopped (contact)
+    d_hr = [0.5, 0.15, 0.15, 0.12, 0.18, 0.04, 0.04]
     fired = run("avoid", [Assessment(humans=(human(1.0, d),)) for d in d_hr], clock=FixedPeriod(1))
-    assert [f.alpha for f in fired] == pytest.approx([0.4, 0.0, 0.0, 0.4, 0.3, 0.0])
+    assert [f.alpha for f in fired] == pytest.approx([0.4, 0.0, 0.3, 0.0, 0.3, 0.0, 0.0])
     assert all(f.released for f in fired)
+    # a first sighting within the stop distance: stop (unknown motion)
+    assert first("avoid", Assessment(humans=(human(1.0, 0.15),))).alpha == 0.0
 
 
 def test_avoid_offered_hand_is_an_obstacle_outside_a_handover():

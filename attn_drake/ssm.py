@@ -1,0 +1,163 @@
+"""ISO/TS 15066 speed-and-separation monitoring (SSM): the largest safe path speed (pure).
+
+A redundant layer after the executive (DESIGN.md, safety model): it can only lower the speed.
+For every human in the poster (tracked or lost, at fail-safe distances), the protective
+separation distance of ISO/TS 15066 (5.5.4.2.3)
+
+    S_p = S_h + S_r + S_s + C + Z_d + Z_r,
+    S_h = v_h (T_r + T_s),  S_r = v_r T_r,  S_s = v_r T_s / 2,
+
+must stay below the current separation d (the minimal robot–human capsule distance). Our
+readings and decisions:
+- v_h: ISO 13855's 1.6 m/s, 2.0 m/s when the separation is below 0.5 m (the arm's speed).
+- v_r = α v₁, v₁ the largest speed of any point of the arm chain (joints, flange, tool) at
+  path speed α = 1 (from the path derivative q'(τ)): conservative, it does not ask whether the
+  point moves toward the person.
+- T_r: the robot's reaction, one cycle of the monitor plus the one-cycle lag of the
+  perception chain plus the tracker's latency (`reaction_s`, per human).
+- Stopping: a protective stop brings the path speed from α to 0 at the arm's deceleration
+  limit along the path, rate ᾱ = min_j a_j / |q'_j| (`stop_rate`, a_j = the protective
+  `stop_accel`, not the comfort bounds of the time scaling), so T_s = α / ᾱ and the point
+  covers S_s = α v₁ T_s / 2.
+- C = `intrusion` (0: the tracker sees the hands themselves), Z_d = 3 σ of the tracker's
+  position noise (per human), Z_r = `robot_uncertainty`.
+S_p(α) ≤ d is a quadratic in α; `max_alpha` returns its largest root in [0, 1] (0 when even
+a robot at rest is too close: v_h T_r + C + Z > d).
+- The handover exemption is AVOID's (`attn_drake.behaviors.avoid_distance`): in the final
+  approach the target hand is left out of d, and the tool's speed toward that hand is capped
+  at `hand_speed_cap` within `hand_cap_radius` of it instead.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from attn_drake import lwr
+from attn_drake.assessment import Assessment
+from attn_drake.behaviors import avoid_distance
+from attn_drake.geometry import lwr_chain_points
+from attn_drake.params import AvoidParams
+
+# Protective-stop deceleration per joint (rad/s²), ours: the LWR-IV datasheet gives none;
+# about 5x the comfort bound the paper's group planned with (lwr.PLAN_ACCELERATION).
+STOP_ACCEL = [5.0, 5.0, 5.0, 5.0, 8.0, 5.0, 5.0]
+
+
+@dataclass
+class SafetyConfig:
+    """The separation monitor (`ssm: false` leaves it out: the ablation)."""
+
+    ssm: bool = True
+    human_speed: float = 1.6  # m/s, ISO 13855 walking
+    near_human_speed: float = 2.0  # m/s, ISO 13855, separation below near_distance
+    near_distance: float = 0.5  # m
+    intrusion: float = 0.0  # C, m
+    robot_uncertainty: float = 0.01  # Z_r, m
+    stop_accel: list[float] = field(default_factory=lambda: list(STOP_ACCEL))
+    hand_speed_cap: float = 0.1  # m/s, tool toward the exempt handover hand ...
+    hand_cap_radius: float = 0.15  # ... within this of it, m
+
+    def validate(self) -> None:
+        for name in ("human_speed", "near_human_speed", "near_distance", "hand_cap_radius"):
+            if not getattr(self, name) > 0.0:
+                raise ValueError(f"safety.{name} must be > 0, got {getattr(self, name)}")
+        for name in ("intrusion", "robot_uncertainty", "hand_speed_cap"):
+            if not getattr(self, name) >= 0.0:
+                raise ValueError(f"safety.{name} must be >= 0, got {getattr(self, name)}")
+        a = self.stop_accel
+        if len(a) != lwr.NUM_JOINTS or not all(x > 0.0 for x in a):
+            raise ValueError(f"safety.stop_accel needs {lwr.NUM_JOINTS} positive values: {a}")
+
+
+def protective_separation(v_h, t_r, t_s, v_r, s_s, c, z_d, z_r) -> float:
+    """ISO/TS 15066 S_p = v_h (T_r + T_s) + v_r T_r + S_s + C + Z_d + Z_r."""
+    return v_h * (t_r + t_s) + v_r * t_r + s_s + c + z_d + z_r
+
+
+def stop_rate(q_prime, stop_accel) -> float:
+    """ᾱ: the path-speed deceleration (1/s) the joints' limits allow, min_j a_j / |q'_j|
+    (inf on a path that does not move)."""
+    rates = [a / abs(v) for a, v in zip(stop_accel, q_prime) if abs(v) > 1e-12]
+    return min(rates) if rates else math.inf
+
+
+def max_alpha(d: float, v1: float, rate: float, v_h: float, t_r: float, margin: float) -> float:
+    """Largest α in [0, 1] with S_p(α) ≤ d (module docstring), margin = C + Z_d + Z_r."""
+    c0 = v_h * t_r + margin - d
+    if c0 > 0.0:
+        return 0.0
+    inv = 0.0 if math.isinf(rate) else 1.0 / rate
+    a2, b = 0.5 * v1 * inv, v_h * inv + v1 * t_r
+    if a2 <= 1e-15:
+        return 1.0 if b <= 1e-15 else min(1.0, -c0 / b)
+    return min(1.0, (-b + math.sqrt(b * b - 4.0 * a2 * c0)) / (2.0 * a2))
+
+
+def point_speeds(q, q_prime, R_WB, p_WB, eps: float = 1e-4) -> tuple[float, np.ndarray]:
+    """Largest chain-point speed at α = 1 and the tool's velocity (world), by a forward
+    difference of `lwr_chain_points` along q'."""
+    q = np.asarray(q, float)
+    dq = np.asarray(q_prime, float)
+    a = np.asarray(lwr_chain_points(q, R_WB, p_WB))
+    b = np.asarray(lwr_chain_points(q + eps * dq, R_WB, p_WB))
+    v = (b - a) / eps
+    return float(np.max(np.linalg.norm(v[1:], axis=1))), v[-1]
+
+
+@dataclass(frozen=True)
+class Separation:
+    """The monitor's verdict for one cycle."""
+
+    limit: float = 1.0  # the largest |α| allowed
+    s_p: float = math.nan  # S_p of the deciding human at the allowed speed
+    separation: float = math.nan  # their current separation
+    human: str | None = None
+
+
+def monitor(
+    a: Assessment,
+    v1: float,
+    tool_velocity,
+    rate: float,
+    config: SafetyConfig,
+    avoid: AvoidParams,
+    reaction_s: dict[str, float],
+    z_d: dict[str, float],
+) -> Separation:
+    """The speed limit over every human of the poster (module docstring)."""
+    best = Separation()
+    for h in a.humans:
+        if h.c_dist_rp is None:
+            continue
+        d, _ = avoid_distance(a, h, avoid)
+        d = 0.0 if d is None else d
+        v_h = config.near_human_speed if d < config.near_distance else config.human_speed
+        t_r = reaction_s.get(h.name, 0.02)
+        margin = config.intrusion + z_d.get(h.name, 0.0) + config.robot_uncertainty
+        alpha = min(
+            max_alpha(d, v1, rate, v_h, t_r, margin), _hand_cap(a, h, tool_velocity, config)
+        )
+        if best.human is None or alpha < best.limit:
+            t_s = 0.0 if math.isinf(rate) else alpha / rate
+            v_r = alpha * v1
+            s_p = protective_separation(v_h, t_r, t_s, v_r, 0.5 * v_r * t_s, 0.0, margin, 0.0)
+            best = Separation(alpha, s_p, d, h.name)
+    return best
+
+
+def _hand_cap(a: Assessment, h, tool_velocity, config: SafetyConfig) -> float:
+    """The α cap that keeps the tool's speed toward the exempt handover hand ≤ the cap."""
+    if a.handover is None or a.handover[0] != h.name or a.tool_position is None:
+        return 1.0
+    hand = h.hand(a.handover[1]) if h.tracked else None
+    if hand is None or hand.position is None or hand.c_dist_rt > config.hand_cap_radius:
+        return 1.0
+    u = np.subtract(hand.position, a.tool_position)
+    n = float(np.linalg.norm(u))
+    v = np.asarray(tool_velocity, float)
+    # either direction of the path (α < 0 runs it backwards): the larger approach speed
+    toward = abs(float(v @ u) / n) if n > 0.0 else float(np.linalg.norm(v))
+    return 1.0 if toward <= config.hand_speed_cap else config.hand_speed_cap / toward

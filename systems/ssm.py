@@ -1,0 +1,103 @@
+"""SeparationMonitor: ISO/TS 15066 speed-and-separation monitoring between executive and arm.
+
+A thin adapter over `attn_drake.ssm.monitor`: from the poster (every human, lost ones at
+their fail-safe distances), the measured arm and the time scaling's path derivative q'(τ),
+it outputs the largest |α| the protective separation allows, as the time scaling's
+``alpha_limit`` (applied at the arm's deceleration limit, not the comfort bounds). AVOID's own
+protective stop (released, α = 0, not only because the robot is unseen) is passed on as a
+limit 0 too, so it also decelerates at the arm's limits. The outputs are computed from the
+inputs (no state, like the probes): every input is a state output, so there is no algebraic
+loop and no cycle of delay is added.
+
+.. pydrake_system::
+
+    name: SeparationMonitor
+    input_ports:
+    - assessment
+    - arm_state
+    - path_velocity
+    - avoid_status (optional)
+    output_ports:
+    - alpha_limit
+    - ssm_numbers
+
+``ssm_numbers`` (4, logged as ``log.ssm``): S_p, separation (of the deciding human), the limit,
+and v₁ (the largest arm-point speed at α = 1), NaN where no human is in the poster.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from attn_drake import lwr
+from attn_drake.assessment import Assessment
+from attn_drake.behaviors import Avoid
+from attn_drake.params import AttentionParams
+from attn_drake.ssm import SafetyConfig, monitor, point_speeds, stop_rate
+
+SSM_FIELDS = ("s_p", "separation", "limit", "v1")
+
+
+class SeparationMonitor(LeafSystem):
+    """The speed-and-separation monitor (module docstring).
+
+    Args:
+        config: `SafetyConfig`.
+        params: the attention parameters (AVOID's handover exemption and stop).
+        robot_base_pose: X_WB of the LWR base.
+        reaction_s, z_d: per human name, T_r (s) and Z_d (m) (from the tracker's latency and
+            noise).
+    """
+
+    def __init__(
+        self,
+        config: SafetyConfig,
+        params: AttentionParams,
+        robot_base_pose: RigidTransform,
+        reaction_s: dict[str, float],
+        z_d: dict[str, float],
+    ):
+        super().__init__()
+        config.validate()
+        self._config, self._params = config, params
+        self._avoid = Avoid(params)
+        X = robot_base_pose.GetAsMatrix4()
+        self._R, self._p = X[:3, :3].copy(), X[:3, 3].copy()
+        self._reaction, self._z_d = dict(reaction_s), dict(z_d)
+        self._assessment = self.DeclareAbstractInputPort(
+            "assessment", AbstractValue.Make(Assessment())
+        )
+        self._arm = self.DeclareVectorInputPort("arm_state", 2 * lwr.NUM_JOINTS)
+        self._path = self.DeclareVectorInputPort("path_velocity", lwr.NUM_JOINTS)
+        self._avoid_status = self.DeclareAbstractInputPort(
+            "avoid_status", AbstractValue.Make(object())
+        )
+        numbers = self.DeclareVectorOutputPort("ssm_numbers", 4, self._calc_numbers)
+        self._numbers = numbers
+        self.DeclareVectorOutputPort(
+            "alpha_limit",
+            1,
+            lambda context, out: out.SetAtIndex(0, numbers.Eval(context)[2]),
+        )
+
+    def _calc_numbers(self, context, output: BasicVector) -> None:
+        a = self._assessment.Eval(context)
+        q = self._arm.Eval(context)[: lwr.NUM_JOINTS]
+        q_prime = self._path.Eval(context)
+        v1, tool_velocity = point_speeds(q, q_prime, self._R, self._p)
+        rate = stop_rate(q_prime, self._config.stop_accel)
+        verdict = monitor(
+            a, v1, tool_velocity, rate, self._config, self._params.avoid, self._reaction, self._z_d
+        )
+        limit = verdict.limit
+        if self._avoid_status.HasValue(context):
+            s = self._avoid_status.Eval(context)
+            if s.released and s.alpha == 0.0 and not self._avoid.blind_only(s.sigma):
+                limit = 0.0
+        s_p = verdict.s_p if verdict.human is not None else math.nan
+        output.SetFromVector(np.array([s_p, verdict.separation, limit, v1]))

@@ -1,0 +1,139 @@
+"""ISO/TS 15066 speed-and-separation monitoring: hand-worked S_p, the monitor system, the
+protective stop in the time scaling, and the `safety.ssm` switch."""
+
+import math
+
+import numpy as np
+import pytest
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform
+
+from attn_drake.assessment import Assessment, HandAssessment, HumanAssessment
+from attn_drake.behaviors import BehaviorStatus
+from attn_drake.params import AttentionParams
+from attn_drake.ssm import (
+    SafetyConfig,
+    max_alpha,
+    monitor,
+    protective_separation,
+    stop_rate,
+)
+from attn_drake.systems.ssm import SeparationMonitor
+from attn_drake.time_scaling import TimeScalingConfig, protect, smooth_alpha
+
+P = AttentionParams()
+
+
+def test_max_alpha_solves_s_p_equal_to_the_separation():
+    # d = 0.2 m (< 0.5: v_h = 2.0), v1 = 0.5 m/s, stop rate 10 /s, T_r = 0.03 s, Z = 0.01 m:
+    # 0.025 a^2 + 0.215 a - 0.13 = 0 -> a = (-0.215 + sqrt(0.059225)) / 0.05 = 0.5672
+    a = max_alpha(0.2, 0.5, 10.0, 2.0, 0.03, 0.01)
+    assert a == pytest.approx(0.56725, abs=1e-4)
+    t_s = a / 10.0
+    s_p = protective_separation(2.0, 0.03, t_s, a * 0.5, a * 0.5 * t_s / 2, 0.0, 0.0, 0.01)
+    assert s_p == pytest.approx(0.2)
+    # far: no clamp; a robot at rest too close (v_h T_r + Z = 0.07 > 0.05): stop
+    assert max_alpha(1.0, 0.5, 10.0, 1.6, 0.03, 0.01) == 1.0
+    assert max_alpha(0.05, 0.5, 10.0, 2.0, 0.03, 0.01) == 0.0
+
+
+def test_stop_rate_from_the_joint_limits():
+    # q' = (0.5, -0.25, 0...) with a = 5 rad/s^2: min(5 / 0.5, 5 / 0.25) = 10 /s
+    assert stop_rate([0.5, -0.25, 0, 0, 0, 0, 0], [5.0] * 7) == pytest.approx(10.0)
+    assert math.isinf(stop_rate([0.0] * 7, [5.0] * 7))
+
+
+def walker(d_hr, name="bob"):
+    return HumanAssessment(name=name, tracked=True, c_dist_rp=1.0, c_dist_hr=d_hr, c_visib_hr=0.1)
+
+
+def test_monitor_clamps_for_a_person_walking_at_the_arm():
+    """A person walking at the arm: as the separation shrinks the allowed alpha falls (1.6 m/s
+    beyond 0.5 m, 2.0 within), down to a stop once v_h T_r + Z exceeds it."""
+    c = SafetyConfig()
+    limits = []
+    for d in (1.0, 0.5, 0.3, 0.2, 0.1, 0.06):
+        s = monitor(Assessment(humans=(walker(d),)), 0.5, np.zeros(3), 10.0, c, P.avoid,
+                    {"bob": 0.03}, {"bob": 0.0})  # fmt: skip
+        limits.append(s.limit)
+        assert s.human == "bob" and s.separation == d
+    assert limits[0] == 1.0 and limits[3] == pytest.approx(0.56725, abs=1e-4)
+    assert all(x >= y for x, y in zip(limits, limits[1:])) and limits[-1] == 0.0
+    # a lost human (fail-safe distances) counts too
+    # (default T_r 0.02 s: v_h T_r + Z = 0.05 > 0.04)
+    lost = HumanAssessment(name="bob", tracked=False, c_dist_rp=1.0, c_dist_hr=0.04)
+    s = monitor(Assessment(humans=(lost,)), 0.5, np.zeros(3), 10.0, c, P.avoid, {}, {})
+    assert s.limit == 0.0
+
+
+def test_monitor_caps_the_tool_speed_toward_the_exempt_hand():
+    # handover with bob's right hand 0.1 m ahead of the tool (x); tool at 0.4 m/s along x
+    # at alpha 1: the cap 0.1 m/s gives alpha <= 0.25; the exempt distance 0.4 m is free
+    hand = HandAssessment("right", position=(0.1, 0.0, 1.0), c_dist_rt=0.1, approach_speed=0.0)
+    bob = HumanAssessment(name="bob", tracked=True, c_dist_rp=1.0, c_dist_hr=0.0,
+                          c_dist_hr_exempt=0.4, c_visib_hr=0.1, hands=(hand,))  # fmt: skip
+    a = Assessment(humans=(bob,), handover=("bob", "right"), tool_position=(0.0, 0.0, 1.0))
+    s = monitor(a, 0.4, np.array([0.4, 0.0, 0.0]), 10.0, SafetyConfig(), P.avoid, {}, {})
+    assert s.limit == pytest.approx(0.25) and s.separation == 0.4
+    # without the handover the hand is part of the body: 0 m, stop
+    s = monitor(Assessment(humans=(bob,), tool_position=(0, 0, 1)), 0.4, np.zeros(3), 10.0,
+                SafetyConfig(), P.avoid, {}, {})  # fmt: skip
+    assert s.limit == 0.0
+
+
+def test_protective_stop_is_faster_than_the_comfort_stop():
+    # stop rate 10 /s: |alpha_s| 1 -> 0 in 10 cycles of 10 ms; the comfort tracker (r = 1,
+    # a = 2) needs 1.5 s
+    alpha_s, rate, steps = 1.0, 0.0, 0
+    while alpha_s > 0.0:
+        alpha_s, rate = protect(alpha_s, rate, 0.0, 10.0, 0.01)
+        steps += 1
+    assert steps == 10
+    config, alpha_s, rate, comfort = TimeScalingConfig(), 1.0, 0.0, 0
+    while alpha_s > 0.0:
+        alpha_s, rate = smooth_alpha(alpha_s, rate, 0.0, 0.01, config)
+        comfort += 1
+    assert comfort >= 140
+    assert protect(-0.8, 0.0, 0.5, 10.0, 0.01) == (pytest.approx(-0.7), 0.0)  # backwards too
+    assert protect(0.3, 0.2, 0.5, 10.0, 0.01) == (0.3, 0.2)  # within the limit: untouched
+
+
+def _monitor_system():
+    system = SeparationMonitor(SafetyConfig(), P, RigidTransform([0, 0, 0.75]), {}, {})
+    context = system.CreateDefaultContext()
+    system.GetInputPort("arm_state").FixValue(context, np.zeros(14))
+    q_prime = np.array([0.0, 0.4, 0.0, 0.0, 0.0, 0.0, 0.0])  # J2 swings the upright arm
+    system.GetInputPort("path_velocity").FixValue(context, q_prime)
+    return system, context
+
+
+def test_monitor_system_outputs_the_limit_and_numbers():
+    system, context = _monitor_system()
+    port = system.GetInputPort("assessment")
+    port.FixValue(context, AbstractValue.Make(Assessment(humans=(walker(2.0),))))
+    numbers = system.GetOutputPort("ssm_numbers").Eval(context)
+    # J2 at 0.4 rad/s, tool 1.178 - 0.31 + 0.10 = 0.968 m from J2: v1 = 0.387 m/s
+    assert numbers[3] == pytest.approx(0.4 * (1.178 - 0.31 + 0.10), rel=1e-3)
+    assert numbers[2] == 1.0 and system.GetOutputPort("alpha_limit").Eval(context)[0] == 1.0
+    port.FixValue(context, AbstractValue.Make(Assessment(humans=(walker(0.05),))))
+    assert system.GetOutputPort("alpha_limit").Eval(context)[0] == 0.0
+    # AVOID's protective stop is passed on as a limit 0; its look-away stop is not
+    port.FixValue(context, AbstractValue.Make(Assessment(humans=(walker(2.0),))))
+    stop = BehaviorStatus("avoid", released=True, alpha=0.0, sigma=(1.0, 0.1, 0.1, 0.0))
+    system.GetInputPort("avoid_status").FixValue(context, AbstractValue.Make(stop))
+    assert system.GetOutputPort("alpha_limit").Eval(context)[0] == 0.0
+    blind = BehaviorStatus("avoid", released=True, alpha=0.0, sigma=(1.0, 0.8, 0.9, 0.0))
+    system.GetInputPort("avoid_status").FixValue(context, AbstractValue.Make(blind))
+    assert system.GetOutputPort("alpha_limit").Eval(context)[0] == 1.0
+
+
+def test_safety_ssm_switch_builds_with_and_without_the_monitor():
+    from attn_drake.diagrams.build import build_diagram
+    from attn_drake.sims.scenario import load_scenario
+
+    _, scenario = load_scenario("too_close")
+    assert build_diagram(scenario).HasSubsystemNamed("separation_monitor")
+    _, scenario = load_scenario("too_close", ["safety.ssm=false"])
+    assert not build_diagram(scenario).HasSubsystemNamed("separation_monitor")
+    with pytest.raises(ValueError, match="stop_accel"):
+        SafetyConfig(stop_accel=[1.0]).validate()
