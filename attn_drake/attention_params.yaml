@@ -58,3 +58,6 @@ executive:
   lift_offset: [0.0, 0.0, 0.15]
   retreat_offset: [0.2, 0.0, 0.05]  # ours: after a handover, back from the hand (see executive)
   fresh_offer_s: 0.5        # ours: a spent handover hand counts again once withdrawn this long
+  stall_timeout_s: 20.0     # ours: a task without progress this long is given up (fallback)
+  max_plan_failures: 3      # ours: ... or whose plans failed this many times in a row
+  give_up_retry_s: 10.0     # ours: the pause after a give-up before a task starts again

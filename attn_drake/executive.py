@@ -62,6 +62,14 @@ Decisions (our readings):
   flag for a cycle or two). A hand still held out after handing the robot a bottle is not a
   request to have it back, nor is the hand that just took the cube an offer to return it;
   without this the robot started GIVE back toward the giver's lingering hand.
+- Give-up and recovery (ours; DESIGN.md: nothing waits forever). A task whose progress
+  (its sub-step changing, or the trajectory's tau advancing) stalls for `stall_timeout_s`
+  ends failed with a reason ("blocked by <human>" when AVOID or the visibility clause holds
+  the arm, else "no progress"), and so does a task whose plans failed `max_plan_failures`
+  times in a row ("no path"). The executive then runs the FALLBACK task: the arm goes home
+  (its holding pose near the body) carrying what it holds, and waits there; no other task
+  starts for `give_up_retry_s`, after which the 3.2.2 rules try again. The fallback is
+  itself bounded by the stall timeout.
 - Success checks at the end: PICK and RECEIVE hold the object, PLACE finds it `placed`.
 - Outside a task the gripper is closed exactly when the robot holds an object.
 """
@@ -86,6 +94,7 @@ from attn_drake.immutable import Immutable
 from attn_drake.params import AttentionParams
 from attn_drake.tasks import (
     FAILED,
+    FALLBACK,
     GIVE,
     GOAL_CONFIG,
     GOAL_GRASP,
@@ -109,8 +118,9 @@ STEPS = {
     PLACE: ("approach", "open", "retreat"),
     GIVE: ("reach", "wait_take", "open", "retract"),
     RECEIVE: ("reach", "wait_object", "close", "retract"),
+    FALLBACK: ("home",),
 }
-MOTIONS = {"approach", "lift", "retreat", "reach", "retract"}
+MOTIONS = {"approach", "lift", "retreat", "reach", "retract", "home"}
 
 
 @dataclass(frozen=True)
@@ -142,6 +152,9 @@ class ExecutiveState(Immutable):
     spent_hand: tuple[str, str] | None = None  # (human, hand) of the last handover
     spent_offer_s: float = 0.0  # when the spent hand was last seen offering
     grasp_offset_m: float = 0.0  # tool to object centre at the current plan's grasp
+    progress_s: float = 0.0  # when the task last progressed (sub-step change, tau advance)
+    tau: float = 0.0  # the trajectory's tau when last seen
+    plan_failures: int = 0  # plans failed in a row
     phases: tuple[PhaseRecord, ...] = ()
 
 
@@ -171,6 +184,24 @@ def _set(state: ExecutiveState, **changes) -> ExecutiveState:
     if all(getattr(state, k) == v for k, v in changes.items()):
         return state
     return replace(state, **changes)
+
+
+def phase_log(state: ExecutiveState, t: float) -> tuple[PhaseRecord, ...]:
+    """Every phase of the run: the ended ones and the task running at time `t`, recorded as
+    not successful with the reason "unfinished (<step>)"."""
+    if state.task == IDLE:
+        return state.phases
+    target = state.target or Target()
+    running = PhaseRecord(
+        state.task,
+        target.human,
+        target.object,
+        state.task_start_s,
+        t,
+        False,
+        f"unfinished ({state.step})",
+    )
+    return state.phases + (running,)
 
 
 def handover_of(state: ExecutiveState) -> tuple[str, str] | None:
@@ -262,11 +293,37 @@ class Executive:
         state = self._select(state, statuses, a, t)
         if state.task != IDLE:
             state = self._run_step(state, a, plan, progress, t)
+        if state.task != IDLE:
+            state = self._watch_progress(state, statuses, a, progress, t)
         state = _set(state, alpha=self._alpha(state, statuses))
         return state, outputs_of(state)
 
+    def _watch_progress(self, state, statuses, a, progress, t) -> ExecutiveState:
+        """Give up a task that has not progressed for `stall_timeout_s` (module docstring)."""
+        tau = float(progress[0])
+        if state.step in MOTIONS and state.ready_s is not None and abs(tau - state.tau) > 1e-6:
+            return replace(state, tau=tau, progress_s=t)
+        if t - state.progress_s < self.ex.stall_timeout_s - 1e-9:
+            return state
+        avoid = statuses.get(AVOID)
+        stopped = avoid is not None and avoid.released and avoid.alpha <= 0.0
+        who = avoid.target.human if stopped and avoid.target is not None else None
+        return self._give_up(state, a, t, f"blocked by {who}" if who else "no progress")
+
+    def _give_up(self, state, a, t, reason) -> ExecutiveState:
+        """End the task failed with `reason`, then run the fallback (unless it was the
+        fallback itself); no task starts for `give_up_retry_s`."""
+        fallback = state.task == FALLBACK
+        state = self._end(state, a, t, False, f"given up: {reason}")
+        state = replace(state, idle_until_s=t + self.ex.give_up_retry_s, plan_failures=0)
+        if fallback:
+            return state
+        return self._start(state, FALLBACK, Target(object=a.holding), t)
+
     def _select(self, state, statuses, a, t) -> ExecutiveState:
         ind = self.indication(statuses, a, state.spent_hand)
+        if state.task == FALLBACK:
+            return state  # runs to its end
         if state.task == IDLE:
             state = _set(state, grip=1.0 if a.holding is not None else 0.0)
             if ind is None or t < state.idle_until_s - 1e-9:
@@ -302,7 +359,7 @@ class Executive:
         return self._enter(state, STEPS[task][0], t)
 
     def _enter(self, state, step, t) -> ExecutiveState:
-        state = replace(state, step=step, step_start_s=t, ready_s=None)
+        state = replace(state, step=step, step_start_s=t, ready_s=None, progress_s=t, tau=0.0)
         if step in MOTIONS:
             goal, holding = self._goal(state.task, step, state.target, bool(state.failure))
             if state.failure:
@@ -327,6 +384,8 @@ class Executive:
             holding = obj if task == GIVE else None
             goal = Goal(GOAL_HANDOVER, object=obj, human=target.human, hand=target.hand)
             return goal, holding
+        if task == FALLBACK:  # home, carrying what the robot holds
+            return Goal(GOAL_CONFIG, q=self.home_q), obj
         holding = obj if task == RECEIVE else None  # retreat / retract
         if step == "retract" and not failed:  # back from the hand, not all the way home
             offset = tuple(self.ex.retreat_offset)
@@ -439,12 +498,17 @@ class Executive:
         if plan is None or plan.request_id != state.request.request_id:
             return state
         if plan.status == FAILED:
+            failures = state.plan_failures + 1
+            if failures >= self.ex.max_plan_failures or state.task == FALLBACK:
+                why = f"no path ({failures} plans failed in a row: {plan.reason})"
+                return self._give_up(state, a, t, why)
+            state = replace(state, plan_failures=failures)
             return self._end(state, a, t, False, f"planning failed: {plan.reason}")
         if plan.status != READY:
             return state
         if state.ready_s is None:
             offset = float(dict(plan.info).get("grasp_offset_m", 0.0))
-            return replace(state, ready_s=t, grasp_offset_m=offset)
+            return replace(state, ready_s=t, grasp_offset_m=offset, plan_failures=0, progress_s=t)
         duration = getattr(plan.trajectory, "duration", None)
         same = duration is None or progress[1] >= duration - 1e-6
         if t > state.ready_s and progress[3] >= 0.5 and same:

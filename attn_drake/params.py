@@ -83,6 +83,9 @@ class ExecutiveParams:
     # after a handover: (back, left, up) metres away from the hand, back = toward the robot
     retreat_offset: list[float] = field(default_factory=lambda: [0.2, 0.0, 0.05])
     fresh_offer_s: float = 0.5  # a spent handover hand counts again after this long withdrawn
+    stall_timeout_s: float = 20.0  # a task without progress this long is given up
+    max_plan_failures: int = 3  # a task whose plans failed this many times in a row is given up
+    give_up_retry_s: float = 10.0  # after a give-up no task starts again before this long
 
 
 @dataclass
@@ -150,6 +153,7 @@ class AttentionParams:
             "executive.handover_timeout_s": self.executive.handover_timeout_s,
             "executive.retry_delay_s": self.executive.retry_delay_s,
             "executive.fresh_offer_s": self.executive.fresh_offer_s,
+            "executive.give_up_retry_s": self.executive.give_up_retry_s,
         }
         for name, value in gains.items():
             _check(value >= 0, name, value, "must be >= 0")
@@ -168,6 +172,10 @@ class AttentionParams:
         )
         repeat = self.executive.repeat_cycles
         _check(repeat >= 1, "executive.repeat_cycles", repeat, "must be >= 1")
+        stall = self.executive.stall_timeout_s
+        _check(stall > 0, "executive.stall_timeout_s", stall, "must be > 0")
+        failures = self.executive.max_plan_failures
+        _check(failures >= 1, "executive.max_plan_failures", failures, "must be >= 1")
         for name in ("lift_offset", "retreat_offset"):
             offset = getattr(self.executive, name)
             _check(len(offset) == 3, f"executive.{name}", offset, "must have 3 elements")

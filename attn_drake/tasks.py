@@ -14,7 +14,8 @@ from attn_drake.immutable import Immutable
 
 # Tasks (the executive's states besides IDLE) and their dominant behaviours.
 IDLE, PICK, PLACE, GIVE, RECEIVE = "IDLE", "PICK", "PLACE", "GIVE", "RECEIVE"
-TASKS = (PICK, PLACE, GIVE, RECEIVE)
+FALLBACK = "FALLBACK"  # the safe fallback after a task was given up (executive)
+TASKS = (PICK, PLACE, GIVE, RECEIVE, FALLBACK)
 
 # Goal kinds understood by the planner.
 GOAL_GRASP = "grasp"  # reach a grasp of `object` (grasp planner chooses the grasp)

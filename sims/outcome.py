@@ -19,6 +19,7 @@ import numpy as np
 from attn_drake import safety_metrics as sm
 from attn_drake.costmaps.assess import PlaceTarget
 from attn_drake.diagrams.build import LOG_PREFIX
+from attn_drake.executive import phase_log
 from attn_drake.metrics import separation
 from attn_drake.sims.scenario import Scenario
 from attn_drake.systems.attention import TASK_INDEX
@@ -72,7 +73,7 @@ def phases(diagram, context) -> list[dict]:
     if executive is None:
         return []
     state = executive.GetOutputPort("task").Eval(executive.GetMyContextFromRoot(context))
-    return [asdict(phase) for phase in state.phases]
+    return [asdict(phase) for phase in phase_log(state, context.get_time())]
 
 
 def check_criteria(diagram, context, scenario: Scenario) -> dict[str, bool]:

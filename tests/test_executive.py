@@ -576,3 +576,69 @@ def test_place_to_give_with_real_behaviour_levels():
     # At d_gt = 0.5 PLACE's level is 7 (9 * 0.5 / 0.7 + 1 = 7.43): gap 2, PLACE is kept.
     tasks, _ = _place_then_human(0.5)
     assert GIVE not in tasks and tasks[-1] == PLACE
+
+
+def test_a_blocked_place_is_given_up_and_the_fallback_runs():
+    """A person blocks the basket: AVOID holds the arm (alpha 0) with the plan READY and tau
+    stuck at 1.0. After stall_timeout_s = 20 s the PLACE ends failed "given up: blocked by
+    bob", the FALLBACK (home, carrying the box) starts at once; no PLACE for 10 s after."""
+    from attn_drake.tasks import FALLBACK
+
+    d = placing()
+    blocked = statuses(st("place", 8, 0.8, PLACE_T), st("avoid", 1, 0.0, Target(human="bob")))
+    a = scene(holding="tape_box", held_by="robot")
+    d.step(blocked, a, d.ready(), RUNNING)  # READY seen at t = 0.04
+    start = d.cycle
+    d.step(blocked, a, d.ready(), RUNNING, n=1990)  # tau 1.0 throughout: no progress
+    assert d.state.task == PLACE  # 19.9 s without progress
+    d.step(blocked, a, d.ready(), RUNNING, n=11)
+    record = d.state.phases[-1]
+    assert (record.task, record.success) == (PLACE, False)
+    assert record.reason == "given up: blocked by bob"
+    assert record.end_s == pytest.approx((start + 2000) * 0.01, abs=0.011)
+    assert d.state.task == FALLBACK and d.state.step == "home"
+    req = d.out.plan_request
+    assert req.goal.kind == GOAL_CONFIG and req.goal.q == HOME and req.holding == "tape_box"
+    d.finish_motion(blocked, a)
+    assert d.state.task == IDLE and d.state.phases[-1].task == FALLBACK
+    assert d.state.phases[-1].success
+    d.step(statuses(st("place", 8, 0.8, PLACE_T)), a, n=900)  # within give_up_retry_s
+    assert d.state.task == IDLE
+    d.step(statuses(st("place", 8, 0.8, PLACE_T)), a, n=200)
+    assert d.state.task == PLACE  # tries again
+
+
+def test_progress_resets_the_stall_clock():
+    d = placing()
+    s = statuses(st("place", 8, 0.8, PLACE_T))
+    a = scene(holding="tape_box", held_by="robot")
+    for k in range(3000):  # 30 s of a slow motion: tau advances every cycle
+        d.step(s, a, d.ready(), (k * 1e-3, 5.0, 0.1, 0.0))
+    assert d.state.task == PLACE and not d.state.phases
+
+
+def test_plans_failing_in_a_row_are_given_up():
+    """Plans fail three times in a row (each retried after retry_delay_s): the third ends
+    "given up: no path ..." and the fallback runs."""
+    from attn_drake.tasks import FALLBACK
+
+    d = Driver()
+    s = statuses(st("pick", 5, 0.5, BOX))
+    for k in range(3):
+        while d.state.task != PICK:
+            d.step(s, scene())
+        d.step(s, scene(), PlanResult(d.state.request.request_id, FAILED, reason="no IK"))
+    reasons = [p.reason for p in d.state.phases]
+    assert reasons[:2] == ["planning failed: no IK"] * 2
+    assert reasons[2] == "given up: no path (3 plans failed in a row: no IK)"
+    assert d.state.task == FALLBACK
+
+
+def test_phase_log_lists_the_running_task_as_unfinished():
+    from attn_drake.executive import phase_log
+
+    d = placing()
+    log = phase_log(d.state, 5.0)
+    assert len(log) == 1 and (log[0].task, log[0].success, log[0].end_s) == (PLACE, False, 5.0)
+    assert log[0].reason == "unfinished (approach)"
+    assert phase_log(ExecutiveState(), 5.0) == ()
