@@ -236,7 +236,7 @@ def _r1(value: float) -> float:
     return round(float(value), 3)
 
 
-def draw_episode(seed: int, k: int, duration: float = 45.0) -> Episode:
+def draw_episode(seed: int, k: int, duration: float = 60.0) -> Episode:
     """Episode k of the campaign seeded `seed` (module docstring)."""
     rng = np.random.default_rng([int(seed), int(k)])
     cls = str(rng.choice(CLASSES))

@@ -13,7 +13,7 @@ postures. Definitions (DESIGN.md, "Safety model"):
   A contact is the robot's fault when the arm was moving at its start or moved while in it.
 - Handover contact: a hand whose intent is "offer"/"take" while the executive runs GIVE or
   RECEIVE is meant to meet the gripper; its contacts are counted apart, never as collisions.
-- SSM violation: a cycle with separation < S_p (the monitor's `log.ssm` row, `SSM_COLUMNS`)
+- SSM violation: a cycle with separation < S_p − 1 mm (`log.ssm`, `SSM_COLUMNS`)
   while the arm moves toward the nearest human (approach speed > `MOVING_SPEED`).
 - Lost object: not held, and below the table top by more than `LOST_DROP` or outside the table
   footprint and outside the basket; each entry into that state is an event.
@@ -58,10 +58,14 @@ PART_SEGMENTS = {p: [i for i, s in enumerate(SEGMENTS) if s.split("_", 1)[-1] ==
 # The per-human probe row (`contact_row`): segment distances, handover hands, gripper distance,
 # the arm's approach speed toward the human.
 CONTACT_COLUMNS = (*SEGMENTS, "handover_left", "handover_right", "gripper_distance", "approach")
-# The separation monitor's logged row (`log.ssm`), one per cycle: S_p (m), the separation it
-# measured (m, min over humans), its input alpha and its clamped output alpha.
-SSM_COLUMNS = ("S_p", "separation", "alpha_in", "alpha_out")
+# The separation monitor's logged row (`log.ssm`), one per cycle: S_p (m) and the separation
+# it measured (m, of the deciding human) are read; further columns (systems/ssm.py: its alpha
+# limit, the arm's speed at alpha 1) are not.
+SSM_COLUMNS = ("S_p", "separation")
 MOVING_SPEED = 0.01  # m/s: an arm point faster than this is moving
+# m: a monitor that clamps alpha holds the separation at S_p (equal to rounding): a violation
+# is a separation below S_p by more than this.
+SSM_TOLERANCE = 0.001
 NEAR_HUMAN = 0.5  # m: "near a human", for the tool's peak speed
 LOST_DROP = 0.05  # m below the table top
 TABLE_HALF_SIZE = (0.40, 0.60)  # models/table.sdf: top 0.8 x 1.2 m centred on table_xyz
@@ -245,10 +249,12 @@ def human_contacts(t, rows, arm_speed, handover_task=None) -> dict:
 
 
 def ssm_violations(t, ssm, approach, moving=MOVING_SPEED) -> tuple[int, float]:
-    """Cycles (and their time, s) with separation < S_p while the arm approaches the nearest
-    human faster than `moving`. `ssm` (T, `SSM_COLUMNS`); `approach` (T,) m/s."""
+    """Cycles (and their time, s) with separation < S_p - `SSM_TOLERANCE` while the arm
+    approaches the nearest human faster than `moving`. `ssm` (T, `SSM_COLUMNS`...);
+    `approach` (T,) m/s."""
     ssm, approach = np.asarray(ssm, dtype=float), np.asarray(approach, dtype=float)
-    bad = (ssm[:, 1] < ssm[:, 0]) & (np.nan_to_num(approach, nan=0.0) > moving)
+    below = ssm[:, 1] < ssm[:, 0] - SSM_TOLERANCE
+    bad = below & (np.nan_to_num(approach, nan=0.0) > moving)
     n = int(np.count_nonzero(bad))
     return n, round(n * _period(np.asarray(t)), 4)
 

@@ -77,7 +77,7 @@ def run_campaign(
     seed: int = 0,
     jobs: int = 1,
     out_dir: Path = Path("out/campaign"),
-    duration: float = 45.0,
+    duration: float = 60.0,
     log=print,
 ) -> dict:
     """`episodes` episodes (module docstring); writes and returns the aggregate."""

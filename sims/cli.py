@@ -88,7 +88,7 @@ def make_parser() -> argparse.ArgumentParser:
     camp.add_argument("--jobs", type=int, default=1, help="episodes in parallel processes")
     camp.add_argument("--out", type=Path, default=Path("out/campaign"), help="output folder")
     camp.add_argument(
-        "--duration", type=_positive, default=45.0, help="simulated seconds per episode"
+        "--duration", type=_positive, default=60.0, help="simulated seconds per episode"
     )
 
     bench = sub.add_parser("bench", help="benchmarks")

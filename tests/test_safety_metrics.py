@@ -125,10 +125,13 @@ def test_handover_hand_contacts_are_counted_apart_only_during_a_handover():
 
 
 def test_ssm_violations_only_while_the_arm_approaches():
-    t = np.arange(6) * 0.01
+    t = np.arange(7) * 0.01
+    # [S_p, separation, ...]: clear, 10 cm inside twice, inside while the arm moves away or
+    # slower than 1 cm/s, unknown, held at S_p by the monitor (within 1 mm).
     ssm = np.array([[0.5, 0.6, 1, 1], [0.5, 0.4, 1, 1], [0.5, 0.4, 1, 0.5],
-                    [0.5, 0.3, 1, 0], [0.5, 0.3, 1, 0], [0.5, np.nan, 1, 0]])  # fmt: skip
-    approach = np.array([0.3, 0.3, 0.2, -0.1, 0.005, 0.3])  # away, then below 1 cm/s
+                    [0.5, 0.3, 1, 0], [0.5, 0.3, 1, 0], [0.5, np.nan, 1, 0],
+                    [0.471, 0.4705, 0.7, 0.2]])  # fmt: skip
+    approach = np.array([0.3, 0.3, 0.2, -0.1, 0.005, 0.3, 0.1])
     assert sm.ssm_violations(t, ssm, approach) == (2, pytest.approx(0.02))
 
 
