@@ -299,9 +299,9 @@ def lost_object_events(
 
 
 def unfinished(task_index, phases) -> str | None:
-    """The task running when the run ended: a phase listed "unfinished", else (until the
-    executive lists it) the logged task if not IDLE (`task_index` (T,), 0 = IDLE); None."""
-    if phases and phases[-1].get("reason") == "unfinished":
+    """The task running when the run ended: a phase listed "unfinished (<step>)", else the
+    logged task if not IDLE (`task_index` (T,), 0 = IDLE); None."""
+    if phases and phases[-1].get("reason", "").startswith("unfinished"):
         return phases[-1]["task"]
     if task_index is None or len(task_index) == 0 or task_index[-1] == 0:
         return None

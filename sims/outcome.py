@@ -69,6 +69,7 @@ def held_by(diagram, context) -> dict[str, str | None]:
 
 
 def phases(diagram, context) -> list[dict]:
+    """Every phase, the one running at the end listed "unfinished (<step>)" (`phase_log`)."""
     executive = _subsystem(diagram, "executive")
     if executive is None:
         return []

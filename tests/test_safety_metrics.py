@@ -171,7 +171,9 @@ def test_unfinished_and_hung():
     still, moving = np.zeros_like(t), np.where(t > 25, 0.1, 0.0)
     task = np.full_like(t, 2.0)  # PLACE (TASK_INDEX = 1 + position in TASKS)
     assert sm.unfinished(task, []) == "PLACE"
-    assert sm.unfinished(np.zeros(3), [{"task": "GIVE", "reason": "unfinished"}]) == "GIVE"
+    assert (
+        sm.unfinished(np.zeros(3), [{"task": "GIVE", "reason": "unfinished (approach)"}]) == "GIVE"
+    )
     assert sm.unfinished(np.zeros(3), [{"task": "PICK", "reason": "done"}]) is None
     assert sm.hung(t, still, "PLACE") and not sm.hung(t, moving, "PLACE")
     assert not sm.hung(t, still, None) and not sm.hung(t[:10], still[:10], "PLACE")
