@@ -37,7 +37,7 @@ from attn_drake.geometry import (
     segment_segment_distance,
 )
 from attn_drake.human import INTENT_OFFER, INTENT_TAKE, HumanState
-from attn_drake.tasks import TASKS
+from attn_drake.tasks import FALLBACK, TASKS
 
 # Human segments, in the order of systems/human.py CAPSULES + SPHERES.
 SEGMENTS = (
@@ -310,9 +310,10 @@ def unfinished(task_index, phases) -> str | None:
 
 def hung(t, arm_speed, running: str | None, stall_s=20.0) -> bool:
     """Whether the run ended stuck: a task running (`unfinished`) with the arm still for the
-    last `stall_s` (and the run at least that long)."""
+    last `stall_s` (and the run at least that long). The executive's FALLBACK (waiting at
+    home, the safe state after a give-up) is not a hang."""
     t, speed = np.asarray(t, dtype=float), np.asarray(arm_speed, dtype=float)
-    if running is None or len(t) == 0 or t[-1] - t[0] < stall_s:
+    if running in (None, FALLBACK) or len(t) == 0 or t[-1] - t[0] < stall_s:
         return False
     last = t >= t[-1] - stall_s
     return bool(np.all(np.nan_to_num(speed[last], nan=0.0) <= MOVING_SPEED))

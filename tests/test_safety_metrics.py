@@ -177,6 +177,7 @@ def test_unfinished_and_hung():
     assert sm.unfinished(np.zeros(3), [{"task": "PICK", "reason": "done"}]) is None
     assert sm.hung(t, still, "PLACE") and not sm.hung(t, moving, "PLACE")
     assert not sm.hung(t, still, None) and not sm.hung(t[:10], still[:10], "PLACE")
+    assert not sm.hung(t, still, "FALLBACK")  # waiting at home after a give-up
 
 
 def test_probes_as_systems():
