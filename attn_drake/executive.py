@@ -153,7 +153,7 @@ class ExecutiveState(Immutable):
     spent_offer_s: float = 0.0  # when the spent hand was last seen offering
     grasp_offset_m: float = 0.0  # tool to object centre at the current plan's grasp
     progress_s: float = 0.0  # when the task last progressed (sub-step change, tau advance)
-    tau: float = 0.0  # the trajectory's tau when last seen
+    tau: float = 0.0  # the trajectory's tau at the last progress
     plan_failures: int = 0  # plans failed in a row
     phases: tuple[PhaseRecord, ...] = ()
 
@@ -301,7 +301,8 @@ class Executive:
     def _watch_progress(self, state, statuses, a, progress, t) -> ExecutiveState:
         """Give up a task that has not progressed for `stall_timeout_s` (module docstring)."""
         tau = float(progress[0])
-        if state.step in MOTIONS and state.ready_s is not None and abs(tau - state.tau) > 1e-6:
+        moved = abs(tau - state.tau) > self.ex.progress_tau_s
+        if state.step in MOTIONS and state.ready_s is not None and moved:
             return replace(state, tau=tau, progress_s=t)
         if t - state.progress_s < self.ex.stall_timeout_s - 1e-9:
             return state

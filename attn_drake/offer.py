@@ -6,7 +6,8 @@ motion driver's held-out test. No private thresholds elsewhere (DESIGN.md, safet
 
 A hand *offers* when
 - it is **held out**: more than `reach` in front of its shoulder along the person's facing
-  (horizontal), and above the pelvis (`held_out`, the one geometric test, measured one way);
+  (horizontal), and above the pelvis (`reach_out` / `held_out`, the one geometric test,
+  measured one way; a started offer lasts down to `reach - release_margin`);
 - its person **faces the robot**: the robot base within `face_deg` of the facing (horizontal);
 - and, to *start* an offer, the hand is **nearly still** (speed ≤ `still_speed`; unknown speed
   is not still) and the person **looks at the robot** (the gaze within `look_deg` of some point
@@ -33,9 +34,10 @@ class OfferParams:
     still_speed: float = 0.15  # m/s, a new offer needs the hand this still
     face_deg: float = 60.0  # the robot base within this of the facing
     look_deg: float = 60.0  # the gaze within this of a point of the arm, to start an offer
+    release_margin: float = 0.10  # m, a started offer lasts until the hand is reach - this out
 
     def validate(self) -> None:
-        for name in ("reach", "still_speed"):
+        for name in ("reach", "still_speed", "release_margin"):
             if not getattr(self, name) >= 0.0:
                 raise ValueError(f"OfferParams.{name} must be >= 0, got {getattr(self, name)}")
         for name in ("face_deg", "look_deg"):
@@ -45,11 +47,18 @@ class OfferParams:
                 )
 
 
+def reach_out(hand, shoulder, pelvis_z: float, yaw: float) -> float:
+    """How far (m) the hand lies ahead of the shoulder along the facing `yaw` (horizontal);
+    -inf when it is not above the pelvis height."""
+    if not hand[2] > pelvis_z:
+        return -math.inf
+    return math.cos(yaw) * (hand[0] - shoulder[0]) + math.sin(yaw) * (hand[1] - shoulder[1])
+
+
 def held_out(hand, shoulder, pelvis_z: float, yaw: float, reach: float) -> bool:
     """The hand lies more than `reach` ahead of the shoulder along the facing `yaw`
     (horizontal) and above the pelvis height."""
-    forward = math.cos(yaw) * (hand[0] - shoulder[0]) + math.sin(yaw) * (hand[1] - shoulder[1])
-    return forward > reach and hand[2] > pelvis_z
+    return reach_out(hand, shoulder, pelvis_z, yaw) > reach
 
 
 def faces(pelvis, yaw: float, robot_xy, face_deg: float) -> bool:
@@ -77,17 +86,21 @@ def looks(eye, gaze, points, look_deg: float) -> bool:
 
 
 def offers(
-    is_held_out: bool,
+    forward: float,
     is_facing: bool,
     is_looking: bool,
     speed: float | None,
     was_offering: bool,
     params: OfferParams,
 ) -> bool:
-    """Whether the hand offers this cycle (module docstring): held out and facing, and either
-    already offering or, to start, still and looked at the robot."""
-    if not (is_held_out and is_facing):
+    """Whether the hand offers this cycle (module docstring): `forward` = `reach_out`. To
+    start: more than `reach` out, facing, still and looking at the robot; a started offer
+    lasts while more than `reach - release_margin` out and facing (a Schmitt trigger, so
+    tracker noise near the threshold does not flicker it)."""
+    if not is_facing:
         return False
     if was_offering:
-        return True
+        return forward > params.reach - params.release_margin
+    if not forward > params.reach:
+        return False
     return is_looking and speed is not None and speed <= params.still_speed

@@ -35,19 +35,20 @@ def test_looks_at_some_point_of_the_arm():
 
 
 @pytest.mark.parametrize(
-    "out, facing, looking, speed, was, expected",
+    "forward, facing, looking, speed, was, expected",
     [
-        (True, True, True, 0.1, False, True),  # a new offer: still and looked at
-        (True, True, True, 0.2, False, False),  # moving faster than 0.15 m/s
-        (True, True, True, None, False, False),  # unknown speed is not still
-        (True, True, False, 0.0, False, False),  # not looking at the arm
-        (True, True, False, 0.8, True, True),  # a started offer lasts (look-away, moving)
-        (True, False, True, 0.0, True, False),  # turned away: no offer
-        (False, True, True, 0.0, True, False),  # withdrawn
+        (0.35, True, True, 0.1, False, True),  # a new offer: out, still and looked at
+        (0.35, True, True, 0.2, False, False),  # moving faster than 0.15 m/s
+        (0.35, True, True, None, False, False),  # unknown speed is not still
+        (0.35, True, False, 0.0, False, False),  # not looking at the arm
+        (0.25, True, True, 0.0, False, False),  # not out far enough to start (0.30)
+        (0.25, True, False, 0.8, True, True),  # a started offer lasts down to 0.20 m out
+        (0.19, True, True, 0.0, True, False),  # withdrawn below 0.30 - 0.10
+        (0.35, False, True, 0.0, True, False),  # turned away: no offer
     ],
 )
-def test_offers_starts_still_and_looking_then_lasts(out, facing, looking, speed, was, expected):
-    assert offers(out, facing, looking, speed, was, P) is expected
+def test_offers_starts_still_and_looking_then_lasts(forward, facing, looking, speed, was, expected):
+    assert offers(forward, facing, looking, speed, was, P) is expected
 
 
 def test_params_validate():

@@ -274,8 +274,10 @@ def _reference(scene, t, q, humans, objects, held_by, grip, previous):
             rel = np.subtract(p, pelvis)
             local = [f @ rel[:2], f[0] * rel[1] - f[1] * rel[0], rel[2]]
             sh = known(h.shoulders.get(side))
-            out = sh is not None and f @ np.subtract(p, sh)[:2] > params.offer.reach
-            out = out and p[2] > pelvis[2]
+            forward = f @ np.subtract(p, sh)[:2] if sh is not None and p[2] > pelvis[2] else -1.0
+            was = prev is not None and prev.tracked and prev.hand(side).offering
+            limit = params.offer.reach - (params.offer.release_margin if was else 0.0)
+            out = forward > limit
             v = np.asarray(h.hand_velocities[side], float)
             speed = float(np.linalg.norm(v))
             was = prev is not None and prev.tracked and prev.hand(side).offering
@@ -308,6 +310,7 @@ def _reference(scene, t, q, humans, objects, held_by, grip, previous):
             d_go=float(np.linalg.norm(tool - p)), c_reach_ro=float(c), held_by=held_by.get(name),
             placed=scene.target.contains(p),
         ))  # fmt: skip
+
     def fail_safe(h):
         fresh, N = human(h), params.reacquire_cycles
         prev = previous.human(h.name) if previous is not None else None
@@ -323,8 +326,10 @@ def _reference(scene, t, q, humans, objects, held_by, grip, previous):
         if fresh.tracked:
             seen = (t, fresh.c_dist_rp, fresh.c_dist_hr)
             good = N if prev is None else min(prev.good_cycles + 1, N)
-            return dataclasses.replace(fresh, good_cycles=good, seen=seen) if good >= N else lost(
-                seen, good
+            return (
+                dataclasses.replace(fresh, good_cycles=good, seen=seen)
+                if good >= N
+                else lost(seen, good)
             )
         if prev is None or prev.seen is None or prev.seen[1] > 5.0:
             return fresh

@@ -61,7 +61,7 @@ from attn_drake.geometry import (
     terms_distance,
 )
 from attn_drake.human import SIDES, HumanState
-from attn_drake.offer import OfferParams, faces, held_out, looks, offers
+from attn_drake.offer import OfferParams, faces, looks, offers, reach_out
 
 ROBOT = "robot"
 
@@ -222,7 +222,7 @@ class _Body(NamedTuple):
     c_dist_rp: float
     terms: PairTerms | None  # body capsules, for c_dist(h, r)
     gaze: tuple | None  # `_gaze`
-    hands: tuple  # per side: (side, None) or (side, position, c_reach_ht, velocity, held out)
+    hands: tuple  # per side: (side, None) or (side, position, c_reach_ht, velocity, reach_out)
     facing: bool  # the person faces the robot (`attn_drake.offer.faces`)
 
 
@@ -246,7 +246,7 @@ def _body(scene: Scene, h: HumanState, pelvis: tuple) -> _Body:
         if velocity is not None and not all(math.isfinite(x) for x in velocity):
             velocity = None
         shoulder = _known(scene, h.shoulders.get(side))
-        out = shoulder is not None and held_out(p, shoulder, pelvis[2], h.yaw, offer.reach)
+        out = -math.inf if shoulder is None else reach_out(p, shoulder, pelvis[2], h.yaw)
         hands.append((side, p, float(reach), velocity, out))
     facing = faces(pelvis, h.yaw, scene.workspace[:2], offer.face_deg)
     return _Body(c_dist_rp, human_terms(h), _gaze(scene, h), tuple(hands), facing)
