@@ -118,19 +118,20 @@ class CostmapView(LeafSystem):
             )
             for name in human_names
         }
-        for name in human_names:  # initial visibility only: the controls panel owns it after
-            for layer, visible in (
-                ("distance", True),
-                ("visibility", False),
-                ("reachability", False),
-            ):
-                meshcat.SetProperty(f"/costmaps/{name}/{layer}", "visible", visible)
-        meshcat.SetProperty("/costmaps/robot_reachability", "visible", False)
+        for path in self.paths(human_names):  # hidden at first; the controls panel owns it
+            meshcat.SetProperty(path, "visible", False)
         self._draw_robot_reach(np.asarray(X_WB), spacing)
         self._drawn = self.DeclareAbstractState(
             AbstractValue.Make(_Drawn((None,) * len(human_names)))
         )
         self.DeclarePeriodicUnrestrictedUpdateEvent(period_s, 0.0, self._update)
+
+    @staticmethod
+    def paths(human_names: list[str]) -> list[str]:
+        """The scene-tree path of each map's cloud."""
+        layers = ("distance", "visibility", "reachability")
+        humans = [f"/costmaps/{name}/{layer}" for name in human_names for layer in layers]
+        return ["/costmaps/robot_reachability", *humans]
 
     def _draw_robot_reach(self, X_WB: np.ndarray, spacing: float) -> None:
         axis = np.arange(-1.0, 1.0 + 1e-9, spacing)

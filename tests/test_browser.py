@@ -1,6 +1,18 @@
-"""Meshcat in a real browser (Debian chromium through Playwright) and the offline replay."""
+"""Meshcat in a real browser (Debian chromium through Playwright) and the offline replay.
 
+The live-view tests run `attn-drake simulate` in a subprocess at real-time rate 1 and read
+poses from the page's three.js scene tree while it runs.
+"""
+
+import math
+import queue
+import re
 import shutil
+import signal
+import subprocess
+import sys
+import threading
+import time
 
 import pytest
 from pydrake.geometry import Meshcat
@@ -8,6 +20,7 @@ from pydrake.systems.analysis import Simulator
 
 from attn_drake.diagrams.build import build_diagram
 from attn_drake.sims.scenario import Scenario
+from attn_drake.systems.views import CostmapView
 
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 ARGS = [
@@ -30,6 +43,39 @@ SCENE_PATHS = """() => {
   walk(viewer.scene_tree, "");
   return out;
 }"""
+
+# The world position of a scene-tree path (three.js is y-up: distances are what we compare).
+POSITION = """(path) => {
+  let node = viewer.scene_tree;
+  for (const name of path.split("/").filter(n => n)) {
+    node = node.children[name];
+    if (!node) return null;
+  }
+  node.object.updateWorldMatrix(true, false);
+  return Array.from(node.object.matrixWorld.elements.slice(12, 15));
+}"""
+VISIBLE = """(path) => {
+  let node = viewer.scene_tree;
+  for (const name of path.split("/").filter(n => n)) {
+    node = node.children[name];
+    if (!node) return null;
+  }
+  return node.object.visible;
+}"""
+# The HUD quad's texture source (a PNG data URL), or null before it is loaded.
+HUD_TEXTURE = """() => {
+  const hud = viewer.scene_tree.children.hud;
+  const text = hud && hud.children.text;
+  let src = null;
+  if (text) text.object.traverse(o => {
+    const m = o.material && (Array.isArray(o.material) ? o.material[0] : o.material);
+    if (m && m.map && m.map.image && m.map.image.src) src = m.map.image.src;
+  });
+  return src;
+}"""
+ANIMATED = "() => viewer.animator.actions.length"
+PALM = "/drake/visualizer/gripper/gripper_palm"
+LINK_7 = "/drake/visualizer/lwr4/lwr_link_7"
 
 pytestmark = pytest.mark.browser
 
@@ -88,3 +134,163 @@ def test_replay_loads_offline_without_requests(browser, meshcat_run, tmp_path):
     assert any(p.endswith("/visualizer/table") for p in paths)
     assert [u for u in requests if not u.startswith("file:") and not u.startswith("data:")] == []
     context.close()
+
+
+class Run:
+    """`attn-drake simulate ARGS` in a subprocess; its stdout lines collected by a thread."""
+
+    def __init__(self, *args: str):
+        self.proc = subprocess.Popen(
+            [sys.executable, "-u", "-m", "attn_drake.sims.cli", "simulate", *args],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.DEVNULL,
+            text=True,
+        )
+        self.lines: queue.Queue[str] = queue.Queue()
+        self.seen: list[str] = []
+        threading.Thread(target=self._read, daemon=True).start()
+
+    def _read(self) -> None:
+        for line in self.proc.stdout:
+            self.lines.put(line)
+
+    def wait_for(self, pattern: str, timeout_s: float = 60.0) -> re.Match:
+        """The first printed line matching `pattern` (a regex), waiting for it."""
+        deadline = time.monotonic() + timeout_s
+        for line in self.seen:
+            if match := re.search(pattern, line):
+                return match
+        while time.monotonic() < deadline:
+            try:
+                line = self.lines.get(timeout=0.2)
+            except queue.Empty:
+                if self.proc.poll() is not None and self.lines.empty():
+                    break
+                continue
+            self.seen.append(line)
+            if match := re.search(pattern, line):
+                return match
+        raise AssertionError(f"no line matching {pattern!r}; printed: {self.seen}")
+
+    def close(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.kill()
+        self.proc.wait()
+
+
+def _watch(page, paths: list[str], until, timeout_s: float) -> dict:
+    """Poll the live page every 0.2 s for each path's largest distance from its first position
+    and the distinct HUD textures, until `until(seen)`, the timeout, or a replay animation is
+    loaded (the run has ended: what moves then is the replay, so we stop looking)."""
+    first = {path: page.evaluate(POSITION, path) for path in paths}
+    seen = {"moved": dict.fromkeys(paths, 0.0), "hud": set(), "animated": False}
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline and not until(seen):
+        if page.evaluate(ANIMATED):
+            seen["animated"] = True
+            break
+        for path in paths:
+            p = page.evaluate(POSITION, path)
+            seen["moved"][path] = max(seen["moved"][path], math.dist(first[path], p))
+        if src := page.evaluate(HUD_TEXTURE):
+            seen["hud"].add(src)
+        time.sleep(0.2)
+    return seen
+
+
+def _open_live(browser, run: Run, must_contain: str):
+    """A page on the run's live Meshcat (no reconnecting: after the run another process may
+    serve that port), once `must_contain` is in its scene tree."""
+    url = run.wait_for(r"Meshcat is live at (\S+)").group(1)
+    page = browser.new_page()
+    page.goto(url + "?reconnect_ms=-1")
+    return page, _scene_paths(page, must_contain, timeout_s=40)
+
+
+def test_live_view_moves_the_arm_and_redraws_the_hud(browser, tmp_path):
+    # The whole 60 s scenario at real-time rate 1: the page may take 10-20 s to show the
+    # scene on a loaded machine. From any sim time before the place, the tool moves > 10 cm
+    # within 20 s (it travels 33 cm in the first 10 s, lifts at 11 s, places from 14 s), and
+    # the HUD text changes (alpha, periods, task) several times; a still arm under PD stays
+    # within a millimetre.
+    run = Run("pick_place", "--realtime", "1", "--out", str(tmp_path))
+    try:
+        page, _ = _open_live(browser, run, "gripper_palm")
+        seen = _watch(
+            page,
+            [PALM, LINK_7],
+            lambda s: s["moved"][PALM] > 0.1 and s["moved"][LINK_7] > 0.05 and len(s["hud"]) > 1,
+            timeout_s=40,
+        )
+        page.close()
+    finally:
+        run.close()
+    assert not seen["animated"], f"the run ended before it was seen moving: {seen['moved']}"
+    assert seen["moved"][PALM] > 0.1, seen["moved"]
+    assert seen["moved"][LINK_7] > 0.05, seen["moved"]
+    assert len(seen["hud"]) > 1, "the HUD texture never changed"
+
+
+def test_live_view_moves_a_walking_human_costmaps_hidden(browser, tmp_path):
+    # At real-time rate 0.5 the walker (1 m/s for ~7 s, then leaving at 1.2 m/s) is still
+    # walking when the page shows the scene; 0.5 m is half a second of walking.
+    run = Run("walk_by", "--realtime", "0.5", "--out", str(tmp_path))
+    trunk = "/drake/visualizer/walker/trunk"
+    try:
+        page, paths = _open_live(browser, run, "walker/trunk")
+        clouds = CostmapView.paths(["walker"])
+        hidden_at_start = [page.evaluate(VISIBLE, path) for path in clouds]
+        seen = _watch(page, [trunk], lambda s: s["moved"][trunk] > 0.5, timeout_s=30)
+        hidden_later = [page.evaluate(VISIBLE, path) for path in clouds]
+        drawn = page.evaluate(SCENE_PATHS)
+        page.close()
+    finally:
+        run.close()
+    assert [p for p in paths if p.startswith("/costmaps/walker/")], paths
+    assert all(f"{path}/<object>" in drawn for path in clouds), "a cloud was never drawn"
+    assert hidden_at_start == [False] * len(clouds)
+    assert hidden_later == [False] * len(clouds)  # drawing a cloud does not show it
+    assert not seen["animated"], f"the run ended before it was seen moving: {seen['moved']}"
+    assert seen["moved"][trunk] > 0.5, seen["moved"]
+
+
+@pytest.fixture(scope="module")
+def kept_open(tmp_path_factory):
+    """`simulate pick_place --duration 6 --no-meshcat --keep-open`, once it serves the replay."""
+    out = tmp_path_factory.mktemp("pick_place")
+    run = Run("pick_place", "--duration", "6", "--no-meshcat", "--keep-open", "--out", str(out))
+    try:
+        run.url = run.wait_for(r"replay served at (\S+); Ctrl-C to exit", 120).group(1)
+        run.out = out
+        yield run
+    finally:
+        run.close()
+
+
+def test_keep_open_serves_the_replay_until_ctrl_c(browser, kept_open):
+    assert kept_open.proc.poll() is None
+    page = browser.new_page()
+    page.goto(kept_open.url + "?reconnect_ms=-1")
+    _scene_paths(page, "gripper_palm")
+    page.wait_for_function(ANIMATED, timeout=20000)
+    connected = page.evaluate("() => viewer.connection.readyState")
+    duration = page.evaluate("() => viewer.animator.duration")
+    page.close()
+    kept_open.proc.send_signal(signal.SIGINT)
+    code = kept_open.proc.wait(timeout=20)
+    assert connected == 1  # WebSocket.OPEN: no "No connection to server"
+    assert duration == pytest.approx(6.0, abs=0.1)
+    assert code in (0, 1)  # exited by itself on Ctrl-C (1: the criteria are not met in 6 s)
+
+
+def test_replay_scrubs_to_different_arm_poses(browser, kept_open):
+    page = browser.new_page()
+    page.goto((kept_open.out / "replay.html").as_uri())
+    _scene_paths(page, "gripper_palm")
+    poses = {}
+    for t in (0.0, 5.0):
+        page.evaluate(f"() => {{ viewer.animator.pause(); viewer.animator.seek({t}); }}")
+        poses[t] = page.evaluate(POSITION, PALM)
+    page.close()
+    # The tool is 20 cm from home 2.7 s into the run, 31 cm by 5 s (the headless log).
+    assert math.dist(poses[0.0], poses[5.0]) > 0.2, poses
