@@ -478,13 +478,19 @@ def test_nan_human_counts_as_lost_and_far_lost_human_is_forgotten(maps):
 
 
 def test_handover_exempt_distance_leaves_out_only_that_hand(maps):
-    """The right hand (0.40, 0, 1.3) is the body part nearest the vertical arm; without it
-    (handover with alice's right hand) the next nearest part decides."""
+    """The right hand (0.40, 0, 1.3) is the body part nearest the vertical arm; without its
+    envelope (handover with alice's right hand) the next nearest part decides."""
     scene, q = _scene(maps), np.zeros(7)
     h = _human()
     a = assess(scene, 0.01, q, [h], {}, {}, None, None, handover=("alice", "right"))
     entry = a.human("alice")
-    rest = dataclasses.replace(h, hands={"left": h.hands["left"]})
+    # the envelope: the hand sphere and the last 0.10 m of the forearm (elbow (1.2, 0.1, 1.3)
+    # to wrist (0.95, 0, 1.3), 0.269 m long: cut at 0.169 m from the elbow)
+    e, w = h.elbows["right"], h.wrists["right"]
+    cut = e + (w - e) * (np.linalg.norm(w - e) - 0.10) / np.linalg.norm(w - e)
+    rest = dataclasses.replace(
+        h, hands={"left": h.hands["left"]}, wrists={**h.wrists, "right": cut}
+    )
     expected = capsule_distance(
         robot_capsules(np.asarray(lwr_chain_points(q, np.eye(3), BASE))), human_capsules(rest)
     )

@@ -13,8 +13,10 @@ Readings and decisions:
   hysteresis of a started offer.
 - The handover exemption's input (DESIGN.md, safety model): for the target human of the
   handover task now executing (`handover` = (human, hand), the executive's, one cycle late),
-  `c_dist_hr_exempt` is the body distance without that hand's sphere; AVOID decides when it
-  applies. A hand's `approach_speed` is its speed toward the tool (positive: approaching).
+  `c_dist_hr_exempt` is the body distance without that hand's envelope (`without_hand`: the
+  hand sphere and the last `handover_envelope` of the forearm, where the fingers and the held
+  object meet the gripper); AVOID decides when it applies. A hand's `approach_speed` is its
+  speed toward the tool (positive: approaching).
 - Fail-safe perception (`_fail_safe`): unknown means dangerous. A human once seen and then
   lost (dropout, NaN/inf, out of view) stays in the poster untracked (`tracked` False, no
   hands, visibility unknown), at the last seen pelvis and body distances shrunk by
@@ -110,12 +112,13 @@ class SpatialReasoningParams:
     lost_speed: float = 2.0  # m/s, a lost human may have come this fast (ISO 13855, arm)
     reacquire_cycles: int = 10  # good cycles after a loss before a human counts as tracked
     forget_distance: float = 5.0  # m, pelvis: a human lost beyond this is forgotten
+    handover_envelope: float = 0.10  # m of forearm before the wrist exempt with the hand
 
     def validate(self) -> None:
         if not self.period > 0:
             raise ValueError(f"SpatialReasoningParams.period must be > 0, got {self.period}")
         self.offer.validate()
-        for name in ("lost_speed", "forget_distance"):
+        for name in ("lost_speed", "forget_distance", "handover_envelope"):
             if not getattr(self, name) >= 0:
                 raise ValueError(
                     f"SpatialReasoningParams.{name} must be >= 0, got {getattr(self, name)}"
@@ -355,6 +358,19 @@ def assess_human(
     return value
 
 
+def without_hand(h: HumanState, side: str, envelope: float) -> HumanState:
+    """`h` without its `side` hand's envelope: the hand sphere and the last `envelope` metres
+    of the forearm before the wrist (the fingers and wrist region a handover meets)."""
+    hands = {s: x for s, x in h.hands.items() if s != side}
+    wrists = dict(h.wrists)
+    elbow, wrist = h.elbows.get(side), h.wrists.get(side)
+    if elbow is not None and wrist is not None:
+        e, w = np.asarray(elbow, float), np.asarray(wrist, float)
+        length = float(np.linalg.norm(w - e))
+        wrists[side] = e + (w - e) * (max(0.0, length - envelope) / length) if length > 0 else e
+    return replace(h, hands=hands, wrists=wrists)
+
+
 def _offering_sides(previous: HumanAssessment | None) -> tuple[str, ...]:
     if previous is None or not previous.tracked:
         return ()
@@ -396,8 +412,7 @@ def _entry(scene, h, body: _Body, chain, holding, exempt, was) -> HumanAssessmen
         )
     exempt_distance = None
     if exempt is not None:
-        rest = {s: x for s, x in h.hands.items() if s != exempt}
-        terms = human_terms(replace(h, hands=rest))
+        terms = human_terms(without_hand(h, exempt, scene.params.handover_envelope))
         arm = arm_terms(chain)
         if terms is not None and arm is not None:
             exempt_distance = max(0.0, terms_distance(arm, terms))
