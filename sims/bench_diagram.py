@@ -9,9 +9,11 @@ MeshcatVisualizer (recording off), their ratio; with `--repeat` the best of N ru
 spread (worst / best); with `--profile` the Python time per 10 ms cycle spent in each
 system's update (cProfile cumulative time of `_update` methods). With `--live-view` it
 compares instead the two ways `attn-drake simulate` runs, both recording the replay:
-`--no-meshcat` (poses recorded only) and the live view (poses also sent to the browser),
-without a browser and with one connected (a websocket client in another process that reads
-and drops what Meshcat sends, standing for a browser on its own cores; the HUD then redraws).
+`--no-meshcat` (poses recorded only) and the live view (poses also sent to the browser):
+the CPU cost of one visualizer publish each way, then the real-time factors of both modes
+switched every 0.5 s simulated within the same runs, without a browser and with one
+connected (a websocket client in another process that reads and drops what Meshcat sends,
+standing for a browser on its own cores).
 """
 
 import argparse
@@ -21,11 +23,10 @@ import subprocess
 import sys
 import time
 
-import numpy as np
 from pydrake.geometry import Meshcat
 from pydrake.systems.analysis import Simulator
 
-from attn_drake.diagrams.build import build_diagram
+from attn_drake.diagrams.build import VISUALIZER_PERIOD_S, build_diagram
 from attn_drake.sims.run import start_recording
 from attn_drake.sims.scenario import DEFAULT_SCENARIO, load_scenario
 
@@ -70,55 +71,73 @@ def _connect_client(meshcat: Meshcat, timeout_s: float = 10.0) -> subprocess.Pop
 
 
 def live_view_cost(
-    scenario, duration: float, repeat: int = 2, meshcat=None, client: bool = False
+    scenario,
+    duration: float,
+    repeat: int = 2,
+    meshcat=None,
+    client: bool = False,
+    window: float = 0.5,
 ) -> dict:
-    """Real-time factors of `simulate`'s diagram recording headless (`--no-meshcat`) and with
-    the live view (with `client`: watched by a connected client), alternated `repeat` times on
-    one diagram in this process (best of each), and the live view's cost 1 - live / headless,
-    for wall and CPU time."""
+    """Real-time factors of `simulate`'s diagram recording without (`--no-meshcat`) and with
+    the live view, and the live view's cost 1 - live / headless (wall and CPU time).
+
+    One diagram in this process runs `duration` simulated seconds 2 x `repeat` times, switching
+    the live view on and off every `window` simulated seconds, in opposite phase on alternate
+    runs: both modes then cover the same simulated stretches, and the machine's load, which
+    varies second by second here, falls on both alike. With `client`, a connected client
+    watches throughout (so the HUD, drawn only while watched, redraws in both modes)."""
     meshcat = meshcat or Meshcat()
     diagram = build_diagram(scenario, meshcat=meshcat)
     simulator = Simulator(diagram)
     visualizer = diagram.GetSubsystemByName("visualizer")
-
-    def rate(live: bool, warmup: float = 0.5) -> tuple[float, float]:
-        visualizer.DeleteRecording()
-        simulator.reset_context(diagram.CreateDefaultContext())
-        simulator.Initialize()
-        start_recording(visualizer, live)
-        simulator.AdvanceTo(warmup)
-        wall, cpu = time.perf_counter(), time.process_time()
-        simulator.AdvanceTo(warmup + duration)
-        return duration / (time.perf_counter() - wall), duration / (time.process_time() - cpu)
-
-    def watched_rate() -> tuple[float, float]:
-        viewer = _connect_client(meshcat)
-        try:
-            return rate(True)
-        finally:
+    spent = {False: [0.0, 0.0], True: [0.0, 0.0]}  # mode -> [wall, CPU] seconds
+    viewer = _connect_client(meshcat) if client else None
+    try:
+        for run in range(2 * max(1, repeat)):
+            visualizer.DeleteRecording()
+            simulator.reset_context(diagram.CreateDefaultContext())
+            simulator.Initialize()
+            for k in range(int(round(duration / window))):
+                live = (k + run) % 2 == 1
+                start_recording(visualizer, live)  # a new recording: timing only
+                wall, cpu = time.perf_counter(), time.process_time()
+                simulator.AdvanceTo((k + 1) * window)
+                meshcat.Flush()  # the websocket thread's share counts too
+                spent[live][0] += time.perf_counter() - wall
+                spent[live][1] += time.process_time() - cpu
+    finally:
+        if viewer is not None:
             viewer.kill()
             viewer.wait()
-
-    live_rate = watched_rate if client else lambda: rate(True)
-    runs = []
-    for i in range(max(1, repeat)):  # ABBA order: a drift of the machine's load cancels
-        if i % 2 == 0:
-            headless = rate(False)
-            runs.append((headless, live_rate()))
-        else:
-            live = live_rate()
-            runs.append((rate(False), live))
+    simulated = max(1, repeat) * duration  # per mode
     result = {}
     for label, k in (("wall", 0), ("cpu", 1)):
-        headless, live = max(r[0][k] for r in runs), max(r[1][k] for r in runs)
-        pair_cost = float(np.median([1.0 - r[1][k] / r[0][k] for r in runs]))
-        result[label] = {
-            "headless": headless,
-            "live": live,
-            "cost": 1.0 - live / headless,
-            "median_pair_cost": pair_cost,
-        }
+        headless, live = simulated / spent[False][k], simulated / spent[True][k]
+        result[label] = {"headless": headless, "live": live, "cost": 1.0 - live / headless}
     return result
+
+
+def publish_cost(scenario, meshcat: Meshcat, publishes: int = 300) -> dict[bool, float]:
+    """CPU µs of one visualizer publish while recording, without (False) and with (True) the
+    live view, in the scenario's initial scene; less noisy than whole-run rates on a busy
+    machine. The live view's cost per simulated second is the difference times 1/period."""
+    meshcat.Delete()
+    diagram = build_diagram(scenario, meshcat=meshcat)
+    visualizer = diagram.GetSubsystemByName("visualizer")
+    context = diagram.CreateDefaultContext()
+    visualizer_context = visualizer.GetMyContextFromRoot(context)
+    cost = {}
+    for live in (False, True, False, True):  # the second pass of each counts
+        visualizer.DeleteRecording()
+        start_recording(visualizer, live)
+        cpu = time.process_time()
+        for i in range(publishes):
+            context.SetTime(i * VISUALIZER_PERIOD_S)
+            visualizer.ForcedPublish(visualizer_context)
+        meshcat.Flush()  # the websocket thread's share counts too
+        cost[live] = 1e6 * (time.process_time() - cpu) / publishes
+    visualizer.DeleteRecording()
+    return cost
 
 
 def profile_updates(scenario, duration: float) -> list[tuple[str, float]]:
@@ -150,9 +169,15 @@ def main(argv=None) -> None:
     name, scenario = load_scenario(args.scenario)
     meshcat = Meshcat()
     if args.live_view:
+        publish = publish_cost(scenario, meshcat)
+        added_ms = 1e-3 * (publish[True] - publish[False]) / VISUALIZER_PERIOD_S
         print(
-            f"{name}: {args.duration:.1f} s simulated after 0.5 s, recording the replay, "
-            f"best of {max(1, args.repeat)}"
+            f"{name}: one visualizer publish {publish[False]:.0f} µs CPU recording only, "
+            f"{publish[True]:.0f} µs with the live view: +{added_ms:.1f} ms per simulated s"
+        )
+        print(
+            f"{name}: {2 * max(1, args.repeat)} x {args.duration:.1f} s simulated, recording the "
+            f"replay, the live view switched every 0.5 s"
         )
         for client in (False, True):
             cost = live_view_cost(scenario, args.duration, args.repeat, meshcat, client)
@@ -161,8 +186,7 @@ def main(argv=None) -> None:
                 print(
                     f"  {watched} real-time factor ({label:4s}) --no-meshcat "
                     f"{r['headless']:6.2f}   live view {r['live']:6.2f}   "
-                    f"cost {100 * r['cost']:5.1f} % (median of pairs "
-                    f"{100 * r['median_pair_cost']:5.1f} %)"
+                    f"cost {100 * r['cost']:5.1f} %"
                 )
         return
     runs = [

@@ -40,7 +40,8 @@ def _write_graph(diagram, out: Path) -> Path:
 
 
 def start_recording(visualizer, live: bool) -> None:
-    """Record the poses for `replay.html`; with `live` also send them to the browser now."""
+    """Record the poses for `replay.html`; with `live` also send them to the browser now.
+    (Meshcat starts a new recording on each call: call it once per run.)"""
     visualizer.StartRecording(set_transforms_while_recording=live)
 
 
