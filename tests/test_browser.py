@@ -18,6 +18,7 @@ import pytest
 from pydrake.geometry import Meshcat
 from pydrake.systems.analysis import Simulator
 
+from attn_drake.costmaps.maps import load_costmaps
 from attn_drake.diagrams.build import build_diagram
 from attn_drake.sims.scenario import Scenario
 from attn_drake.systems.views import CostmapView
@@ -136,6 +137,12 @@ def test_replay_loads_offline_without_requests(browser, meshcat_run, tmp_path):
     context.close()
 
 
+@pytest.fixture(scope="module")
+def grids():
+    """The costmap grids in the cache, so that a run's page does not wait ~1 min for them."""
+    load_costmaps()
+
+
 class Run:
     """`attn-drake simulate ARGS` in a subprocess; its stdout lines collected by a thread."""
 
@@ -207,7 +214,7 @@ def _open_live(browser, run: Run, must_contain: str):
     return page, _scene_paths(page, must_contain, timeout_s=40)
 
 
-def test_live_view_moves_the_arm_and_redraws_the_hud(browser, tmp_path):
+def test_live_view_moves_the_arm_and_redraws_the_hud(browser, grids, tmp_path):
     # The whole 60 s scenario at real-time rate 1: the page may take 10-20 s to show the
     # scene on a loaded machine. From any sim time before the place, the tool moves > 10 cm
     # within 20 s (it travels 33 cm in the first 10 s, lifts at 11 s, places from 14 s), and
@@ -231,7 +238,7 @@ def test_live_view_moves_the_arm_and_redraws_the_hud(browser, tmp_path):
     assert len(seen["hud"]) > 1, "the HUD texture never changed"
 
 
-def test_live_view_moves_a_walking_human_costmaps_hidden(browser, tmp_path):
+def test_live_view_moves_a_walking_human_costmaps_hidden(browser, grids, tmp_path):
     # At real-time rate 0.5 the walker (1 m/s for ~7 s, then leaving at 1.2 m/s) is still
     # walking when the page shows the scene; 0.5 m is half a second of walking.
     run = Run("walk_by", "--realtime", "0.5", "--out", str(tmp_path))
@@ -255,7 +262,7 @@ def test_live_view_moves_a_walking_human_costmaps_hidden(browser, tmp_path):
 
 
 @pytest.fixture(scope="module")
-def kept_open(tmp_path_factory):
+def kept_open(grids, tmp_path_factory):
     """`simulate pick_place --duration 6 --no-meshcat --keep-open`, once it serves the replay."""
     out = tmp_path_factory.mktemp("pick_place")
     run = Run("pick_place", "--duration", "6", "--no-meshcat", "--keep-open", "--out", str(out))
