@@ -624,7 +624,7 @@ def test_plans_failing_in_a_row_are_given_up():
 
     d = Driver()
     s = statuses(st("pick", 5, 0.5, BOX))
-    for k in range(3):
+    for _ in range(3):
         while d.state.task != PICK:
             d.step(s, scene())
         d.step(s, scene(), PlanResult(d.state.request.request_id, FAILED, reason="no IK"))
