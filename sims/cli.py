@@ -58,6 +58,13 @@ def make_parser() -> argparse.ArgumentParser:
     dia = sub.add_parser("diagram", help="draw the scenario's diagram (SVG)")
     _add_scenario_args(dia)
     dia.add_argument("--out", type=Path, help="output file (default out/<scenario>/diagram.svg)")
+    dia.add_argument(
+        "--view",
+        choices=["paper", "full"],
+        default="paper",
+        help="paper: the Figure-5 architecture, loggers/probes/views folded (default); "
+        "full: every system and port",
+    )
 
     sub.add_parser("scenarios", help="list the shipped scenarios")
 
@@ -147,7 +154,7 @@ def _dispatch(args) -> int:
         from attn_drake.sims.run import write_diagram
 
         out = args.out or Path("out") / name / "diagram.svg"
-        print(write_diagram(scenario, out))
+        print(write_diagram(scenario, out, args.view))
         return 0
     if args.command == "plan":
         from attn_drake.sims.plan_once import plan_once

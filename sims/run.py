@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import json
-import shutil
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -14,6 +12,7 @@ from pydrake.geometry import Meshcat
 from pydrake.systems.analysis import Simulator
 
 from attn_drake.diagrams.build import build_diagram
+from attn_drake.sims.diagram_view import diagram_dot, render
 from attn_drake.sims.outcome import collect_signals, criteria_met, evaluate
 from attn_drake.sims.report import write_report
 from attn_drake.sims.scenario import Scenario
@@ -21,22 +20,15 @@ from attn_drake.sims.scenario import Scenario
 CHUNK_S = 0.1  # simulated seconds between progress updates
 
 
-def write_diagram(scenario: Scenario, out: Path) -> Path:
-    """Draw the scenario's diagram: SVG through Graphviz's `dot`, else the .dot source."""
-    return _write_graph(build_diagram(scenario), Path(out))
+def write_diagram(scenario: Scenario, out: Path, view: str = "paper") -> Path:
+    """Draw the scenario's diagram as built by `simulate` (with Meshcat, so the views and an
+    interactive human exist): `view` "paper" (Figure 5, folded) or "full". SVG through
+    Graphviz's `dot`, else the .dot source; returns the path written."""
+    return _write_graph(build_diagram(scenario, meshcat=Meshcat()), Path(out), view)
 
 
-def _write_graph(diagram, out: Path) -> Path:
-    out.parent.mkdir(parents=True, exist_ok=True)
-    dot_text = diagram.GetGraphvizString(max_depth=1)
-    dot = shutil.which("dot")
-    if dot is None:
-        fallback = out.with_suffix(".dot")
-        fallback.write_text(dot_text)
-        print("attn-drake: Graphviz `dot` not found; wrote the .dot source", file=sys.stderr)
-        return fallback
-    subprocess.run([dot, "-Tsvg", "-o", str(out)], input=dot_text.encode(), check=True)
-    return out
+def _write_graph(diagram, out: Path, view: str = "paper") -> Path:
+    return render(diagram_dot(diagram, view), Path(out))
 
 
 def start_recording(visualizer, live: bool) -> None:
