@@ -53,13 +53,41 @@ class MocapTrack:
 
 
 def load_track(path: str | Path, person: str) -> MocapTrack:
-    """Reads one person of the handover CSV."""
+    """Reads one person of the handover CSV; a file that is not one is a ValueError naming
+    the file and what is wrong (missing, not text, columns missing, a bad row)."""
     if person not in PERSONS:
         raise ValueError(f"mocap person: {person!r} is not one of {PERSONS}")
-    with open(path) as f:
-        header = f.readline().strip().split(",")
-    data = np.loadtxt(path, delimiter=",", skiprows=1)
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"{path}: {'is a folder' if path.is_dir() else 'no such file'}")
+    try:
+        with open(path) as f:
+            header = f.readline().strip().split(",")
+    except UnicodeDecodeError:
+        raise ValueError(f"{path}: not a text (CSV) file") from None
     col = {name: i for i, name in enumerate(header)}
+    needed = ["t"] + [
+        f"{person}_{s}_{c}" for s in SEGMENTS for c in (*"xyz", "qx", "qy", "qz", "qw")
+    ]
+    missing = [name for name in needed if name not in col]
+    if missing:
+        raise ValueError(
+            f"{path}: not a KTH handover CSV with the {person}: {len(missing)} columns missing "
+            f"({', '.join(missing[:3])}{', ...' if len(missing) > 3 else ''}); the first line "
+            "must name t and <person>_<segment>_<x|y|z|qx|qy|qz|qw> (BVH is not read)"
+        )
+    try:
+        data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    except ValueError as error:
+        raise ValueError(f"{path}: {error}") from None
+    if data.shape[0] < 2 or data.shape[1] != len(header):
+        raise ValueError(f"{path}: needs at least 2 rows of {len(header)} numbers")
+    used = data[:, [col[name] for name in needed]]
+    if not np.isfinite(used).all():
+        row = int(np.argmax(~np.isfinite(used).all(axis=1)))
+        raise ValueError(f"{path}: line {row + 2} has a value that is not a finite number")
+    if not np.all(np.diff(data[:, col["t"]]) > 0.0):
+        raise ValueError(f"{path}: the times t must increase from row to row")
     positions, quaternions = {}, {}
     for seg in SEGMENTS:
         positions[seg] = data[:, [col[f"{person}_{seg}_{c}"] for c in "xyz"]]

@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from pathlib import Path
 
-from attn_drake.sims.config_io import ScenarioError
+from attn_drake.sims.config_io import RunFailed, ScenarioError
 from attn_drake.sims.scenario import DEFAULT_SCENARIO, list_scenarios, load_scenario
 
 
@@ -28,9 +29,13 @@ def _add_scenario_args(parser: argparse.ArgumentParser) -> None:
 
 
 def _positive(text: str) -> float:
-    value = float(text)
-    if not value > 0.0:
-        raise argparse.ArgumentTypeError(f"must be positive, got {text}")
+    """A finite positive number (argparse type): `--duration inf` or text is an error."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
+    if not (value > 0.0 and math.isfinite(value)):
+        raise argparse.ArgumentTypeError(f"must be a finite positive number, got {text!r}")
     return value
 
 
@@ -43,7 +48,11 @@ def make_parser() -> argparse.ArgumentParser:
 
     sim = sub.add_parser("simulate", help="run a scenario (live in Meshcat unless --no-meshcat)")
     _add_scenario_args(sim)
-    sim.add_argument("--duration", type=_positive, help="simulated seconds (default: scenario)")
+    sim.add_argument(
+        "--duration",
+        type=_positive,
+        help="simulated seconds (default: the scenario's, at most 3600; this may exceed it)",
+    )
     sim.add_argument("--out", type=Path, help="output folder (default out/<scenario>/)")
     sim.add_argument("--no-meshcat", action="store_true", help="no live browser view")
     sim.add_argument(
@@ -105,15 +114,42 @@ def make_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = make_parser().parse_args(argv)
+    """Run a command; returns its exit status (2: a user mistake, one message on stderr)."""
+    try:
+        args = make_parser().parse_args(argv)
+    except SystemExit as exit_:  # argparse printed its usage line and message
+        return exit_.code if isinstance(exit_.code, int) else 2
     try:
         return _dispatch(args)
     except ScenarioError as error:
         print(f"attn-drake: error: {error}", file=sys.stderr)
         return 2
+    except RunFailed as error:
+        print(f"attn-drake: error: {error}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print("attn-drake: interrupted", file=sys.stderr)
         return 130
+
+
+def _output_folder(option: str, out: Path) -> Path:
+    """Create `out` (a folder) or raise a ScenarioError naming `option` and the path as given."""
+    if out.exists() and not out.is_dir():
+        raise ScenarioError(f"{option} {out}: is a file, not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        why = error.strerror or error
+        raise ScenarioError(f"{option} {out}: cannot create the folder ({why})") from None
+    return out
+
+
+def _output_file(option: str, out: Path) -> Path:
+    """Check that file `out` can be written (its folder created); ScenarioError if not."""
+    if out.is_dir():
+        raise ScenarioError(f"{option} {out}: is a folder; give a file such as diagram.svg")
+    _output_folder(option, out.parent)
+    return out
 
 
 def _dispatch(args) -> int:
@@ -138,6 +174,7 @@ def _dispatch(args) -> int:
     if args.command == "campaign":
         from attn_drake.sims.campaign import run_campaign
 
+        _output_folder("--out", args.out)
         run_campaign(args.episodes, args.seed, args.jobs, args.out, args.duration)
         print((args.out / "campaign.md").read_text(), end="")
         return 0
@@ -147,6 +184,7 @@ def _dispatch(args) -> int:
         from attn_drake.sims.batch import run_batch
 
         out = args.out or Path("out") / name / "batch"
+        _output_folder("--out", out)
         run_batch(args.scenario, args.overrides, args.trials, args.seed, args.jobs, out)
         print((out / "batch.md").read_text(), end="")
         return 0
@@ -164,14 +202,17 @@ def _dispatch(args) -> int:
 
     if args.duration is not None:
         scenario.duration = args.duration
+    out = _output_folder("--out", args.out or Path("out") / name)
     summary = simulate(
         scenario,
         name,
-        out_dir=args.out or Path("out") / name,
+        out_dir=out,
         live_meshcat=not args.no_meshcat,
         realtime=args.realtime,
         keep_open=args.keep_open,
     )
+    if summary.get("interrupted"):
+        return 130
     return 0 if summary.get("success", True) else 1
 
 

@@ -5,23 +5,35 @@ attentional parameters and ablation switches, the planner and controller setting
 to run, and the success criteria checked at the end.
 """
 
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from attn_drake.behaviors import BEHAVIORS
 from attn_drake.costmaps.assess import SpatialReasoningParams
+from attn_drake.human import SIDES
 from attn_drake.params import AttentionParams
-from attn_drake.sims.config_io import ScenarioError, apply_override, load_typed
+from attn_drake.sims.config_io import (
+    FieldError,
+    ScenarioError,
+    apply_override,
+    check_finite,
+    load_with_source,
+    override_path,
+    validate_tree,
+)
 from attn_drake.ssm import SafetyConfig
 from attn_drake.systems.gripper import GripperConfig
 from attn_drake.systems.holder import HolderConfig
 from attn_drake.systems.human import HumanConfig
 from attn_drake.systems.planner import PlannerConfig
-from attn_drake.systems.station import StationConfig
+from attn_drake.systems.station import StationConfig, models_dir
+from attn_drake.tasks import TASKS
 from attn_drake.time_scaling import TimeScalingConfig
 
 SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
 DEFAULT_SCENARIO = "handover_demo"
+MAX_DURATION_S = 3600.0  # a scenario's duration at most (1 h simulated); `--duration` may exceed it
 
 
 @dataclass
@@ -40,14 +52,14 @@ class BehaviorSetup:
     def validate(self, p_max: int) -> None:
         unknown = sorted(set(self.enabled) - set(BEHAVIORS))
         if unknown:
-            raise ValueError(f"behaviors.enabled: unknown {unknown}; known {BEHAVIORS}")
+            raise FieldError("behaviors.enabled", f"unknown {unknown}; known {BEHAVIORS}")
         for name, period in self.fixed_period.items():
             if name not in BEHAVIORS:
-                raise ValueError(f"behaviors.fixed_period: unknown behaviour {name!r}")
+                raise FieldError(f"behaviors.fixed_period.{name}", f"unknown behaviour {name!r}")
             if not 1 <= period <= p_max:
-                raise ValueError(f"behaviors.fixed_period.{name} must lie in [1, {p_max}]")
+                raise FieldError(f"behaviors.fixed_period.{name}", f"must lie in [1, {p_max}]")
         if self.fixed_period_all is not None and not 1 <= self.fixed_period_all <= p_max:
-            raise ValueError(f"behaviors.fixed_period_all must lie in [1, {p_max}]")
+            raise FieldError("behaviors.fixed_period_all", f"must lie in [1, {p_max}]")
 
     def period_of(self, name: str) -> int | None:
         """The fixed period of behaviour `name`, or None for the attentional clock."""
@@ -89,53 +101,156 @@ class Scenario:
     criteria: Criteria = field(default_factory=Criteria)
 
     def validate(self) -> None:
+        """Ranges and references of the whole tree (fields as dotted paths in FieldErrors)."""
         if not self.duration > 0.0:
-            raise ValueError(f"duration must be positive, got {self.duration}")
+            raise FieldError("duration", f"must be positive, got {self.duration}")
+        if self.duration > MAX_DURATION_S:
+            raise FieldError(
+                "duration",
+                f"{self.duration:g} s is above the {MAX_DURATION_S:g} s limit of a scenario "
+                "(a longer run needs `--duration S`)",
+            )
         if not 0.0 < self.time_step <= 0.1:
-            raise ValueError(f"time_step must lie in (0, 0.1] s, got {self.time_step}")
+            raise FieldError("time_step", f"must lie in (0, 0.1] s, got {self.time_step}")
         self.station.validate()
         self.attention.validate()
         self.behaviors.validate(self.attention.p_max)
         names = [h.name for h in self.humans]
         if len(set(names)) != len(names):
-            raise ValueError(f"humans: names must be unique, got {names}")
+            raise FieldError("humans", f"names must be unique, got {names}")
         items = (*self.humans, self.spatial, self.planner, self.time_scaling, self.gripper)
         for item in (*items, self.safety):
             item.validate()
         self.holder.validate()
         unknown = sorted(set(self.criteria.released) - set(BEHAVIORS))
         if unknown:
-            raise ValueError(f"criteria.released: unknown behaviours {unknown}")
-        objects = {o.name for o in self.station.objects}
-        for name in [*self.criteria.in_basket, *self.criteria.in_gripper, *self.criteria.in_hand]:
+            raise FieldError("criteria.released", f"unknown behaviours {unknown}")
+        self._validate_references()
+
+    def _validate_references(self) -> None:
+        """Every object, human, hand, task and model a field names exists."""
+        objects = [o.name for o in self.station.objects]
+        models = sorted(p.name for p in Path(models_dir()).glob("*.sdf"))
+        for i, o in enumerate(self.station.objects):
+            if not (Path(models_dir()) / o.model).is_file():
+                raise FieldError(
+                    f"station.objects.{i}.model",
+                    f"no model {o.model!r} in the models folder; there are {', '.join(models)}",
+                )
+
+        def obj(path: str, name: str) -> None:
             if name not in objects:
-                raise ValueError(
-                    f"criteria: unknown object {name!r}; objects are {sorted(objects)}"
+                raise FieldError(path, f"no object {name!r}; the objects are {objects}")
+
+        def hand(path: str, who: str) -> None:
+            human, _, side = who.partition("/")
+            if human not in names or side not in SIDES:
+                raise FieldError(
+                    path,
+                    f"{who!r} is not <human>/<side> with a human of {names} "
+                    f"and a side of {list(SIDES)}",
+                )
+
+        names = [h.name for h in self.humans]
+        held: dict[str, str] = {}
+        for i, h in enumerate(self.humans):
+            if h.holding is not None:
+                obj(f"humans.{i}.holding", h.holding)
+                if h.holding in held:
+                    raise FieldError(f"humans.{i}.holding", f"{h.holding!r} is held twice")
+                held[h.holding] = f"humans.{i}.holding"
+            for k, action in enumerate(getattr(h.driver, "actions", [])):
+                if action.toward == "object":
+                    obj(f"humans.{i}.driver.actions.{k}.object", action.object)
+        for k, hold in enumerate(self.holder.initial):
+            obj(f"holder.initial.{k}.object", hold.object)
+            if hold.object in held:
+                raise FieldError(
+                    f"holder.initial.{k}.object",
+                    f"{hold.object!r} is already held ({held[hold.object]})",
+                )
+            held[hold.object] = f"holder.initial.{k}"
+            if hold.holder != "robot":
+                hand(f"holder.initial.{k}.holder", hold.holder)
+        for key in ("in_basket", "in_gripper"):
+            for k, name in enumerate(getattr(self.criteria, key)):
+                obj(f"criteria.{key}.{k}", name)
+        for name, who in self.criteria.in_hand.items():
+            obj(f"criteria.in_hand.{name}", name)
+            hand(f"criteria.in_hand.{name}", who)
+        for k, task in enumerate(self.criteria.phases):
+            if task not in TASKS:
+                raise FieldError(
+                    f"criteria.phases.{k}", f"unknown task {task!r}; tasks are {TASKS}"
                 )
 
 
 def scenario_path(name_or_path: str) -> tuple[str, Path]:
-    """Resolve a scenario name (shipped) or a YAML path to (name, path)."""
+    """Resolve a shipped scenario's name or a path (any suffix, as given) to (name, path)."""
+    shipped = SCENARIO_DIR / f"{name_or_path}.yaml"
+    if "/" not in name_or_path and not Path(name_or_path).suffix and shipped.is_file():
+        return name_or_path, shipped
     path = Path(name_or_path)
-    if path.suffix in (".yaml", ".yml"):
-        return path.stem, path
-    return name_or_path, SCENARIO_DIR / f"{name_or_path}.yaml"
+    return path.stem, path
 
 
-def load_scenario(name_or_path: str, overrides: list[str] = ()) -> tuple[str, Scenario]:
-    """Load, override and validate a scenario; user mistakes raise ScenarioError."""
+def load_scenario(name_or_path: str, overrides: list[str] = (), warn=None) -> tuple[str, Scenario]:
+    """Load, override and validate a scenario; user mistakes raise ScenarioError.
+
+    Relative `csv:` paths in the file resolve against the file's folder (in a `--set`,
+    against the current folder). Validation (`check_scenario`) blames an error on the
+    override that caused it, else on the file and line. Warnings (e.g. an object that will
+    drop onto the table) go to `warn` (default: stderr).
+    """
     name, path = scenario_path(name_or_path)
-    if not path.is_file():
+    if not path.exists() and "/" not in name_or_path and not path.suffix:
         known = ", ".join(n for n, _ in list_scenarios())
-        raise ScenarioError(f"{path}: no such scenario file (shipped scenarios: {known})")
-    scenario = load_typed(Scenario, path)
+        raise ScenarioError(
+            f"{name_or_path}: no such scenario file or shipped scenario "
+            f"(shipped scenarios: {known})"
+        )
+    scenario, source = load_with_source(Scenario, path)
+    _resolve_paths(scenario, source.folder)
+    file_error, culprit = _first_error(scenario), None
     for assignment in overrides:
         scenario = apply_override(scenario, assignment)
+        source.overrides.append((override_path(assignment), assignment))
+        if file_error is None and culprit is None and _first_error(scenario) is not None:
+            culprit = assignment
+    error = _first_error(scenario) if overrides else file_error
+    if error is not None:
+        raise source.error(error, culprit)
+    from attn_drake.sims.scenario_geometry import check_files_and_geometry
+
     try:
-        scenario.validate()
-    except ValueError as error:
-        raise ScenarioError(f"{path}: {error}") from None
+        warnings = check_files_and_geometry(scenario)
+    except FieldError as error:
+        raise source.error(error) from None
+    for path_, message in warnings:
+        (warn or _warn)(f"attn-drake: warning: {source.where(path_)}: {path_}: {message}")
     return name, scenario
+
+
+def _first_error(scenario: Scenario) -> FieldError | None:
+    """The first finiteness, range or reference error of `scenario`, or None."""
+    try:
+        check_finite(scenario)
+        validate_tree(scenario)
+    except FieldError as error:
+        return error
+    return None
+
+
+def _resolve_paths(scenario: Scenario, folder: Path) -> None:
+    """Relative file paths of a scenario file name files beside it."""
+    for human in scenario.humans:
+        csv = getattr(human.driver, "csv", "")
+        if csv and not Path(csv).is_absolute():
+            human.driver.csv = str(folder / csv)
+
+
+def _warn(message: str) -> None:
+    print(message, file=sys.stderr)
 
 
 def list_scenarios() -> list[tuple[str, str]]:

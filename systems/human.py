@@ -59,8 +59,18 @@ class ScriptedDriver:
         _check_pose("ScriptedDriver.robot_point", self.robot_point)
         if not self.noise_std >= 0.0:
             raise ValueError(f"ScriptedDriver.noise_std: must be >= 0, got {self.noise_std}")
-        for action in self.actions:
+        last = None  # (index, at) of the last action with an `at`
+        for k, action in enumerate(self.actions):
             action.validate()
+            if action.at is None:
+                continue
+            if last is not None and action.at < last[1]:
+                raise ValueError(
+                    f"ScriptedDriver.actions.{k}.at: {action.at} s is before the at: {last[1]} s "
+                    f"of action {last[0]}; actions run in list order, so `at` times must not "
+                    "decrease"
+                )
+            last = (k, action.at)
 
 
 @dataclass
@@ -172,8 +182,17 @@ class HumanConfig:
         if not self.body_mass > 0.0:
             raise ValueError(f"HumanConfig.body_mass: must be > 0, got {self.body_mass}")
         _check_pose("HumanConfig.shirt_rgba", self.shirt_rgba, 4)
+        if self.holding is not None and not self.holding:
+            raise ValueError("HumanConfig.holding: an object name, or null for empty-handed")
         self.driver.validate()
         self.tracking.validate()
+        if isinstance(self.driver, ScriptedDriver):  # compiles as it will run (events at once)
+            d = self.driver
+            model = HumanModel(self.height, self.body_mass)
+            try:
+                Timeline(d.actions, model, d.start, d.robot_point, (0.0,) * len(d.actions))
+            except ValueError as error:
+                raise ValueError(f"HumanConfig.driver: the script does not run: {error}") from None
 
 
 def _noise(seed: int, cycle: int, stream: int) -> np.random.Generator:

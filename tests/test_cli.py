@@ -75,7 +75,7 @@ def test_console_script_exits_nonzero_without_traceback(tmp_path):
         text=True,
     )
     assert result.returncode == 2
-    assert "duration must be positive" in result.stderr
+    assert "duration: must be positive" in result.stderr
     assert "Traceback" not in result.stderr
 
 
