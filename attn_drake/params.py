@@ -84,7 +84,7 @@ class ExecutiveParams:
     retreat_offset: list[float] = field(default_factory=lambda: [0.2, 0.0, 0.05])
     fresh_offer_s: float = 0.5  # a spent handover hand counts again after this long withdrawn
     stall_timeout_s: float = 20.0  # a task without progress this long is given up
-    progress_tau_s: float = 0.2  # progress: tau advanced this much (s of trajectory)
+    progress_tau_s: float = 0.5  # progress: tau advanced this much (s of trajectory)
     max_plan_failures: int = 3  # a task whose plans failed this many times in a row is given up
     give_up_retry_s: float = 10.0  # after a give-up no task starts again before this long
 

@@ -38,12 +38,15 @@ def run_episode(seed: int, k: int, duration: float, out_dir: Path) -> dict:
     episode = draw_episode(seed, k, duration)
     folder = Path(out_dir) / f"episode_{k}"
     folder.mkdir(parents=True, exist_ok=True)
-    path = folder / "scenario.yaml"
-    path.write_text(scenario_yaml(episode))
+    path, text = folder / "scenario.yaml", scenario_yaml(episode)
+    done = folder / "summary.json"
+    # resume only the very same episode: another seed, duration or episode format reruns
+    same = path.is_file() and path.read_text() == text
+    path.write_text(text)
     meta = {"episode": k, "seed": seed, "class": episode.cls, "blocks_task": episode.blocks_task}
     (folder / "episode.json").write_text(json.dumps({**meta, **episode.params}, indent=2) + "\n")
-    done = folder / "summary.json"
-    if not done.is_file():
+    if not (same and done.is_file()):
+        done.unlink(missing_ok=True)
         try:
             from attn_drake.sims.run import simulate
             from attn_drake.sims.scenario import load_scenario
