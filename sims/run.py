@@ -2,9 +2,15 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
+import shutil
+import signal
 import sys
+import tempfile
+import threading
 import time
+import traceback
 from pathlib import Path
 
 import numpy as np
@@ -12,6 +18,7 @@ from pydrake.geometry import Meshcat
 from pydrake.systems.analysis import Simulator
 
 from attn_drake.diagrams.build import build_diagram
+from attn_drake.sims.config_io import RunFailed
 from attn_drake.sims.diagram_view import diagram_dot, render
 from attn_drake.sims.outcome import collect_signals, criteria_met, evaluate
 from attn_drake.sims.report import write_report
@@ -37,6 +44,20 @@ def start_recording(visualizer, live: bool) -> None:
     visualizer.StartRecording(set_transforms_while_recording=live)
 
 
+RUN_FILES = (
+    "replay.html",
+    "diagram.svg",
+    "diagram.dot",
+    "signals.npz",
+    "summary.json",
+    "report.md",
+    "attention.png",
+    "motion.png",
+    "error.txt",
+)  # what a run writes: a new run replaces all of them (other files in the folder stay)
+ABORT_PRESSES = 3  # Ctrl-C presses that abort without writing (the first stops and writes)
+
+
 def simulate(
     scenario: Scenario,
     name: str,
@@ -51,16 +72,60 @@ def simulate(
     Always records the Meshcat scene (for `replay.html`), even without a live view; with
     `live_meshcat` it prints the address and the live view moves while it runs. With
     `keep_open` it keeps serving the replay afterwards until Ctrl-C.
+
+    Outputs are whole: they are written into a hidden `.partial-*` folder inside `out_dir`,
+    then replace every `RUN_FILES` entry of an earlier run at once. Ctrl-C (in the main
+    thread) stops at the next 0.1 s chunk and writes everything simulated so far, with
+    `"interrupted": true` in summary.json; the third press aborts at once. A run that fails
+    (diagram build, simulation, outputs) leaves `error.txt` (message, simulated time,
+    traceback) beside whatever it could write (replay, signals) and no summary.json, and
+    raises `RunFailed`; summary.json is always written last.
     """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
+    stage = Path(tempfile.mkdtemp(prefix=".partial-", dir=out_dir))
     meshcat = Meshcat()
     if live_meshcat:
         print(f"attn-drake: Meshcat is live at {meshcat.web_url()}", flush=True)
+    state = {"stage": "building the diagram", "sim_time": 0.0}
+    with _ctrl_c_stops() as stop:
+        try:
+            summary = _run(
+                scenario, name, stage, meshcat, live_meshcat, realtime, progress, stop, state
+            )
+        except BaseException as error:  # noqa: BLE001  (recorded in error.txt, then raised on)
+            (stage / "error.txt").write_text(
+                f"attn-drake: {name}: failed while {state['stage']} at t = "
+                f"{state['sim_time']:.2f} s simulated: {type(error).__name__}: {error}\n\n"
+                + traceback.format_exc()
+            )
+            _publish(stage, out_dir)
+            if isinstance(error, Exception):
+                raise RunFailed(
+                    f"{name}: the run failed while {state['stage']} ({type(error).__name__}: "
+                    f"{error}); details in {out_dir / 'error.txt'}"
+                ) from error
+            raise
+        _publish(stage, out_dir)
+    print(
+        f"attn-drake: {name}: {summary['sim_time_s']:.2f} s simulated in "
+        f"{summary['wall_time_s']:.2f} s (x{summary['real_time_factor']}), "
+        f"success {summary['success']}; wrote {out_dir}/",
+        flush=True,
+    )
+    if keep_open:
+        serve_until_interrupted(meshcat)
+    return summary
+
+
+def _run(scenario, name, out_dir, meshcat, live_meshcat, realtime, progress, stop, state):
+    """Build, simulate and write into `out_dir`; `state` tracks the stage for error.txt."""
     diagram = build_diagram(scenario, meshcat=meshcat)
+    state["stage"] = "drawing the diagram"
     _write_graph(diagram, out_dir / "diagram.svg")
     visualizer = diagram.GetSubsystemByName("visualizer")
 
+    state["stage"] = "initialising the simulator"
     simulator = Simulator(diagram)
     simulator.set_target_realtime_rate(realtime or 0.0)
     simulator.Initialize()
@@ -71,29 +136,40 @@ def simulate(
         progress = not live_meshcat and sys.stderr.isatty()
     bar = _progress_bar(scenario.duration, progress)
     start = time.perf_counter()
-    t, interrupted = 0.0, False
+    t, failure = 0.0, None
+    state["stage"] = "simulating"
     try:
-        while t < scenario.duration - 1e-9:
+        while t < scenario.duration - 1e-9 and not stop.is_set():
             t = min(t + CHUNK_S, scenario.duration)
             simulator.AdvanceTo(t)
+            state["sim_time"] = context.get_time()
             bar(t)
             if scenario.stop_when_done and criteria_met(diagram, context, scenario):
                 break
-    except KeyboardInterrupt:  # keep what was simulated: the outputs are written below
-        interrupted = True
+    except Exception as error:  # noqa: BLE001  (write what was simulated, then raise it)
+        failure = error
+    interrupted = stop.is_set()
+    if interrupted:
         print("\nattn-drake: interrupted; writing what was simulated", file=sys.stderr)
     wall = time.perf_counter() - start
     bar(None)
     sim_time = context.get_time()
+    state["sim_time"] = sim_time
 
+    state["stage"] = "writing the replay"
     visualizer.StopRecording()
     hud = diagram.GetSubsystemByName("hud")  # draws only while watched: the last text
     hud.draw(hud.GetMyContextFromRoot(context))
     visualizer.PublishRecording()
     (out_dir / "replay.html").write_text(meshcat.StaticHtml())
 
+    state["stage"] = "writing the signals"
     signals = collect_signals(diagram, context)
     np.savez_compressed(out_dir / "signals.npz", **signals)
+    if failure is not None:
+        state["stage"] = "simulating"
+        raise failure
+    state["stage"] = "evaluating the run"
     summary = {
         "scenario": name,
         "description": scenario.description,
@@ -103,16 +179,47 @@ def simulate(
         "interrupted": interrupted,
     }
     summary.update(evaluate(diagram, context, scenario, signals))
-    (out_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    state["stage"] = "writing the report"
     write_report(out_dir, summary, signals)
-    print(
-        f"attn-drake: {name}: {sim_time:.2f} s simulated in {wall:.2f} s "
-        f"(x{summary['real_time_factor']}), success {summary['success']}; wrote {out_dir}/",
-        flush=True,
-    )
-    if keep_open:
-        serve_until_interrupted(meshcat)
+    (out_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     return summary
+
+
+def _publish(stage: Path, out_dir: Path) -> None:
+    """Replace the earlier run's `RUN_FILES` in `out_dir` by the files of `stage`."""
+    for name in RUN_FILES:
+        (out_dir / name).unlink(missing_ok=True)
+    for path in stage.iterdir():
+        path.replace(out_dir / path.name)
+    shutil.rmtree(stage, ignore_errors=True)
+
+
+@contextlib.contextmanager
+def _ctrl_c_stops():
+    """Within: Ctrl-C sets the yielded event instead of raising inside a system's callback
+    (which Drake may report as another error); `ABORT_PRESSES` presses raise
+    KeyboardInterrupt. Outside the main thread (workers) nothing is installed."""
+    stop = threading.Event()
+    if threading.current_thread() is not threading.main_thread():
+        yield stop
+        return
+    presses = [0]
+
+    def handler(signum, frame):
+        presses[0] += 1
+        stop.set()
+        if presses[0] >= ABORT_PRESSES:
+            raise KeyboardInterrupt
+        if presses[0] == 1:
+            print(
+                "\nattn-drake: stopping; Ctrl-C twice more aborts without writing", file=sys.stderr
+            )
+
+    previous = signal.signal(signal.SIGINT, handler)
+    try:
+        yield stop
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def serve_until_interrupted(meshcat: Meshcat, poll_s: float = 0.2) -> None:
