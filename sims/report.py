@@ -8,6 +8,11 @@ c_visib_hr, hand distance to the tool, hand speed); the ground-truth probes'
 (`attn_drake.safety_metrics.CONTACT_COLUMNS`), `arm_motion` (tool speed, fastest arm point's
 speed) and `objects` (x, y, z, holder per object); `ssm` (`SSM_COLUMNS`) once the separation
 monitor logs it.
+
+Plots (phase bands from the summary's phases, legends right of the axes): `attention.png`
+(activations and released activations per second per behaviour in 1 s bins, clock periods in
+cycles), `motion.png` (α and α_s as logged from t = 0, τ, hand–tool distance, hand speed,
+separation and S_p) and, with a GIVE phase, `give.png` (the paper's Figure 6 in cycles).
 """
 
 from __future__ import annotations
@@ -30,6 +35,7 @@ PAPER_TIME = {
     "PLACE": (12.3, 3.4),
     "RECEIVE": (15.8, 6.1),
 }
+BEHAVIOR_ORDER = ("search", "track", "avoid", "pick", "place", "give", "receive")  # Figure 5
 PAPER_FAILURES = {"PICK": 10, "GIVE": 10, "PLACE": 9, "RECEIVE": 20}  # Table 4, per cent
 PAPER_TABLE3 = {
     "PICK": (0.28, 0.26, 0.49),
@@ -42,7 +48,12 @@ PAPER_TABLE3 = {
 def write_report(out_dir: Path, summary: dict, signals: dict) -> Path:
     """Write `report.md` and its PNG plots into `out_dir`; return the report's path."""
     out_dir = Path(out_dir)
-    plots = [_plot_attention(out_dir, signals), _plot_motion(out_dir, signals)]
+    phases = summary.get("phases", [])
+    plots = [
+        _plot_attention(out_dir, signals, phases),
+        _plot_motion(out_dir, signals, phases),
+        _plot_give(out_dir, signals, phases),
+    ]
     lines = [
         f"# {summary['scenario']}",
         "",
@@ -145,53 +156,237 @@ def _target(phase: dict) -> str:
     return f"{phase.get('object') or ''}{human}"
 
 
-def _plot_attention(out_dir: Path, signals: dict) -> Path | None:
-    names = sorted(k.split(".", 1)[1] for k in signals if k.startswith("behavior."))
-    if not names:
+# Plot style shared by the figures: one colour per task's band, legends right of the axes.
+PHASE_COLORS = {
+    "PICK": "#4e79a7",
+    "PLACE": "#59a14f",
+    "GIVE": "#e15759",
+    "RECEIVE": "#b07aa1",
+    "FALLBACK": "#9c755f",
+}
+LEGEND = {"loc": "upper left", "bbox_to_anchor": (1.01, 1.0), "fontsize": 8, "frameon": False}
+DPI = 90
+
+
+def activation_rate(
+    t: np.ndarray, fired: np.ndarray, bin_s: float = 1.0
+) -> tuple[np.ndarray, np.ndarray]:
+    """Activations per second in consecutive `bin_s` windows from t[0]: (bin edges, rate).
+    A behaviour of period p cycles of 10 ms gives 100 / p per second; a last partial bin is
+    divided by its own length."""
+    t, fired = np.asarray(t, float), np.asarray(fired) > 0.5
+    if len(t) == 0:
+        return np.array([0.0]), np.array([])
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else bin_s
+    edges = np.arange(t[0], t[-1] + dt, bin_s)
+    edges = np.append(edges, t[-1] + dt) if edges[-1] < t[-1] + dt - 1e-9 else edges
+    counts, _ = np.histogram(t[fired], bins=edges)
+    # Each sample stands for one cycle [t, t + dt): a bin's length in cycles times dt.
+    cycles, _ = np.histogram(t, bins=edges)
+    return edges, counts / np.maximum(cycles * dt, 1e-12)
+
+
+def phase_spans(phases: list[dict]) -> list[tuple[float, float, str]]:
+    """(start s, end s, label) per phase of the summary, e.g. "GIVE alice"."""
+    spans = []
+    for p in phases:
+        who = p.get("human") or p.get("object") or ""
+        spans.append((float(p["start_s"]), float(p["end_s"]), f"{p['task']} {who}".strip()))
+    return spans
+
+
+def _bands(axes, phases: list[dict], label_top: bool = True) -> None:
+    """Shade every phase on every axis; write its label above the first axis."""
+    axes = list(np.atleast_1d(axes))
+    low, high = axes[0].get_xlim()
+    last_x, row = -np.inf, 0
+    for start, end, label in phase_spans(phases):
+        task = label.split(" ", 1)[0]
+        color = PHASE_COLORS.get(task, "#bab0ac")
+        for ax in axes:
+            ax.axvspan(start, end, color=color, alpha=0.12, lw=0)
+        if label_top:
+            top, x = axes[0], (start + end) / 2
+            row = 1 - row if x - last_x < 0.12 * (high - low) else 0  # stagger close labels
+            last_x = x
+            top.text(
+                x,
+                1.02 + 0.16 * row,
+                label,
+                transform=top.get_xaxis_transform(),
+                ha="center",
+                va="bottom",
+                fontsize=8,
+                color=color,
+                clip_on=False,
+            )
+
+
+def _plot_attention(out_dir: Path, signals: dict, phases: list[dict] = ()) -> Path | None:
+    """Per behaviour: activations and released activations per second (1 s bins), and the
+    clock period in cycles on the right axis; phase bands behind."""
+    logged = {k.split(".", 1)[1] for k in signals if k.startswith("behavior.")}
+    names = [n for n in BEHAVIOR_ORDER if n in logged] + sorted(logged - set(BEHAVIOR_ORDER))
+    if not names or "t" not in signals:
         return None
     t = signals["t"]
-    fig, axes = plt.subplots(len(names), 1, figsize=(10, 1.3 * len(names) + 1), sharex=True)
-    for ax, name in zip(np.atleast_1d(axes), names):
+    fig, axes = plt.subplots(len(names), 1, figsize=(11, 1.25 * len(names) + 1.2), sharex=True)
+    axes = np.atleast_1d(axes)
+    for ax, name in zip(axes, names):
         period, activated, released, _ = signals[f"behavior.{name}"].T
-        ax.plot(t, period, color="tab:blue", lw=1)
-        fired = activated > 0.5
-        ax.vlines(t[fired], 0, period[fired], color="tab:gray", lw=0.5)
-        on = released > 0.5
-        ax.plot(t[on & fired], period[on & fired], "o", color="tab:red", ms=2)
-        ax.set_ylabel(name, rotation=0, ha="right")
-        ax.set_ylim(0, 11)
-    np.atleast_1d(axes)[-1].set_xlabel("time (s)")
-    fig.suptitle("periods (line), activations (bars), released activations (red)")
-    path = out_dir / "attention.png"
-    fig.savefig(path, dpi=90, bbox_inches="tight")
-    plt.close(fig)
-    return path
+        edges, rate = activation_rate(t, activated)
+        _, rate_released = activation_rate(t, (activated > 0.5) & (released > 0.5))
+        ax.stairs(rate, edges, fill=True, color="tab:gray", alpha=0.6, label="activations")
+        ax.stairs(rate_released, edges, color="tab:red", lw=1.2, label="released activations")
+        ax.set_ylim(0, 105)
+        ax.set_ylabel(f"{name.upper()}\n(1/s)", rotation=0, ha="right", va="center", fontsize=9)
+        right = ax.twinx()
+        right.plot(t, period, color="tab:blue", lw=0.8, label="period")
+        right.set_ylim(0, 11)
+        right.set_ylabel("period\n(cycles)", fontsize=7, color="tab:blue")
+        right.tick_params(labelsize=7, colors="tab:blue")
+    axes[-1].set_xlim(t[0], t[-1])
+    _bands(axes, phases)
+    handles = axes[0].get_legend_handles_labels()
+    period_handle = plt.Line2D([], [], color="tab:blue", lw=0.8)
+    axes[0].legend(
+        handles[0] + [period_handle],
+        handles[1] + ["clock period (cycles, right)"],
+        **{**LEGEND, "bbox_to_anchor": (1.08, 1.0)},
+    )
+    axes[-1].set_xlabel("time (s)")
+    fig.suptitle("Attention: activations per second of each behaviour (1 s bins), clock periods")
+    return _save(fig, out_dir / "attention.png")
 
 
-def _plot_motion(out_dir: Path, signals: dict) -> Path | None:
+def alpha_note(signals: dict) -> str | None:
+    """How α and α_s start in the log (row 0 is the initial state, before any update), when
+    they differ: α_s is the time scaling's own state, not a copy of α."""
+    if "executive" not in signals or "time_scaling" not in signals:
+        return None
+    alpha, alpha_s = signals["executive"][0, 1], signals["time_scaling"][0, 2]
+    if np.isclose(alpha, alpha_s):
+        return None
+    return f"at t = 0 the log has α = {alpha:.2f} and α_s = {alpha_s:.2f} (initial states)"
+
+
+def _plot_motion(out_dir: Path, signals: dict, phases: list[dict] = ()) -> Path | None:
+    """α and α_s, τ and the trajectory's duration, hand–tool distance, hand speed and (with
+    the separation monitor) separation and S_p, from the first logged sample."""
     if "time_scaling" not in signals:
         return None
     t = signals["t"]
     humans = [k for k in signals if k.startswith("human.")]
-    fig, axes = plt.subplots(4, 1, figsize=(10, 8), sharex=True)
+    rows = 5 if "ssm" in signals else 4
+    fig, axes = plt.subplots(rows, 1, figsize=(11, 1.9 * rows + 0.8), sharex=True)
     if "executive" in signals:
-        axes[0].plot(t, signals["executive"][:, 1], label="α (executive)")
-    axes[0].plot(t, signals["time_scaling"][:, 2], label="α_s (smoothed)")
-    axes[0].legend(loc="lower right")
-    axes[0].set_ylabel("α")
-    axes[1].plot(t, signals["time_scaling"][:, 0], label="τ")
-    axes[1].plot(t, signals["time_scaling"][:, 1], "--", label="duration")
-    axes[1].legend(loc="upper left")
+        axes[0].step(t, signals["executive"][:, 1], where="post", lw=1, label="α (executive)")
+    axes[0].plot(t, signals["time_scaling"][:, 2], lw=1.2, label="α_s (time scaling)")
+    axes[0].set_ylabel("α (1 = planned speed)")
+    axes[0].set_ylim(-1.1, 1.1)
+    note = alpha_note(signals)
+    if note:
+        axes[0].text(0.005, 0.04, note, transform=axes[0].transAxes, fontsize=7, color="0.3")
+    axes[1].plot(t, signals["time_scaling"][:, 0], label="τ (path time)")
+    axes[1].plot(t, signals["time_scaling"][:, 1], "--", label="trajectory duration")
     axes[1].set_ylabel("τ (s)")
     for key in humans:
-        axes[2].plot(t, signals[key][:, 3], label=key.split(".", 1)[1])
-        axes[3].plot(t, signals[key][:, 4], label=key.split(".", 1)[1])
-    if humans:
-        axes[2].legend(loc="upper right")
+        who = key.split(".", 1)[1]
+        axes[2].plot(t, signals[key][:, 3], lw=1, label=who)
+        axes[3].plot(t, signals[key][:, 4], lw=1, label=who)
     axes[2].set_ylabel("hand–tool (m)")
     axes[3].set_ylabel("hand speed (m/s)")
-    axes[3].set_xlabel("time (s)")
-    path = out_dir / "motion.png"
-    fig.savefig(path, dpi=90, bbox_inches="tight")
+    if "ssm" in signals:
+        axes[4].plot(t, signals["ssm"][:, 1], lw=1, label="separation")
+        axes[4].plot(t, signals["ssm"][:, 0], "--", lw=1, label="S_p (protective)")
+        axes[4].set_ylabel("distance (m)")
+    for ax in axes:
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(**LEGEND)
+    axes[-1].set_xlim(t[0], t[-1])
+    _bands(axes, phases)
+    axes[-1].set_xlabel("time (s)")
+    return _save(fig, out_dir / "motion.png")
+
+
+def give_window(phases: list[dict], signals: dict, lead_s: float = 2.0) -> dict | None:
+    """The series of the paper's Figure 6 for the first GIVE phase (the first successful one
+    if any), from `lead_s` before the executive selected it to its end, in cycles from the
+    window's start: GIVE and AVOID period / activated / released, the target hand's speed and
+    distance to the tool, and `selected_cycle` (the phase's start). None without a GIVE phase
+    or its signals."""
+    gives = [p for p in phases if p["task"] == "GIVE"]
+    gives = [p for p in gives if p.get("success")] or gives
+    if not gives or "t" not in signals or "behavior.give" not in signals:
+        return None
+    phase, t = gives[0], signals["t"]
+    inside = (t >= phase["start_s"] - lead_s) & (t < phase["end_s"])
+    if not inside.any():
+        return None
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.01
+    t0 = t[inside][0]
+    out = {
+        "phase": phase,
+        "cycle": np.rint((t[inside] - t0) / dt).astype(int),
+        "selected_cycle": int(np.rint((max(phase["start_s"], t0) - t0) / dt)),
+    }
+    for name in ("give", "avoid"):
+        if f"behavior.{name}" in signals:
+            period, activated, released, _ = signals[f"behavior.{name}"][inside].T
+            out[name] = {"period": period, "activated": activated > 0.5, "released": released > 0.5}
+    human = f"human.{phase.get('human')}"
+    if human in signals:
+        out["hand_tool_m"] = signals[human][inside, 3]
+        out["hand_speed_mps"] = signals[human][inside, 4]
+    return out
+
+
+def _plot_give(out_dir: Path, signals: dict, phases: list[dict]) -> Path | None:
+    """Figure 6 for one GIVE: a) activations (bars, height the period) and releases (red
+    circles) of GIVE and AVOID per cycle, b) hand speed, c) hand–tool distance."""
+    window = give_window(phases, signals)
+    if window is None:
+        return None
+    cycle, behaviors = window["cycle"], [n for n in ("give", "avoid") if n in window]
+    fig, axes = plt.subplots(
+        len(behaviors) + 2, 1, figsize=(11, 1.8 * (len(behaviors) + 2) + 0.8), sharex=True
+    )
+    for ax, name in zip(axes, behaviors):
+        b = window[name]
+        ax.vlines(cycle[b["activated"]], 0, b["period"][b["activated"]], color="0.3", lw=0.6)
+        on = b["activated"] & b["released"]
+        ax.plot(cycle[on], b["period"][on], "o", mfc="none", color="tab:red", ms=3)
+        ax.set_ylim(0, 11)
+        ax.set_ylabel(f"{name.upper()}\nperiod (cycles)")
+        ax.axvline(window["selected_cycle"], color="tab:red", ls=":", lw=1)
+        ax.legend(
+            [
+                plt.Line2D([], [], color="0.3"),
+                plt.Line2D([], [], ls="", marker="o", mfc="none", color="tab:red"),
+                plt.Line2D([], [], ls=":", color="tab:red"),
+            ],
+            ["activation (height: period)", "released", "GIVE selected"],
+            **LEGEND,
+        )
+    speed, distance = axes[len(behaviors)], axes[len(behaviors) + 1]
+    if "hand_speed_mps" in window:
+        speed.plot(cycle, window["hand_speed_mps"], color="tab:blue", lw=1)
+        distance.plot(cycle, window["hand_tool_m"], color="tab:green", lw=1)
+    speed.set_ylabel("hand speed (m/s)")
+    distance.set_ylabel("hand–tool (m)")
+    for ax in (speed, distance):
+        ax.axvline(window["selected_cycle"], color="tab:red", ls=":", lw=1)
+    distance.set_xlabel("cycle (10 ms)")
+    distance.set_xlim(cycle[0], cycle[-1])
+    p = window["phase"]
+    fig.suptitle(
+        f"GIVE {p.get('object') or ''} to {p.get('human')}: {p['start_s']:.2f}–{p['end_s']:.2f} s "
+        f"({'done' if p.get('success') else p.get('reason')}); cf. the paper's Figure 6"
+    )
+    return _save(fig, out_dir / "give.png")
+
+
+def _save(fig, path: Path) -> Path:
+    fig.savefig(path, dpi=DPI, bbox_inches="tight")
     plt.close(fig)
     return path
