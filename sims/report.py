@@ -271,13 +271,16 @@ def alpha_note(signals: dict) -> str | None:
 
 
 def _plot_motion(out_dir: Path, signals: dict, phases: list[dict] = ()) -> Path | None:
-    """α and α_s, τ and the trajectory's duration, hand–tool distance, hand speed and (with
-    the separation monitor) separation and S_p, from the first logged sample."""
+    """α and α_s, τ and the trajectory's duration, and when there are humans their hand–tool
+    distance and hand speed, and (when the separation monitor logged any) separation and S_p,
+    all from the first logged sample."""
     if "time_scaling" not in signals:
         return None
     t = signals["t"]
     humans = [k for k in signals if k.startswith("human.")]
-    rows = 5 if "ssm" in signals else 4
+    ssm = signals.get("ssm")
+    has_ssm = ssm is not None and bool(np.isfinite(ssm[:, :2]).any())
+    rows = 2 + 2 * bool(humans) + has_ssm
     fig, axes = plt.subplots(rows, 1, figsize=(11, 1.9 * rows + 0.8), sharex=True)
     if "executive" in signals:
         axes[0].step(t, signals["executive"][:, 1], where="post", lw=1, label="α (executive)")
@@ -290,16 +293,17 @@ def _plot_motion(out_dir: Path, signals: dict, phases: list[dict] = ()) -> Path 
     axes[1].plot(t, signals["time_scaling"][:, 0], label="τ (path time)")
     axes[1].plot(t, signals["time_scaling"][:, 1], "--", label="trajectory duration")
     axes[1].set_ylabel("τ (s)")
-    for key in humans:
-        who = key.split(".", 1)[1]
-        axes[2].plot(t, signals[key][:, 3], lw=1, label=who)
-        axes[3].plot(t, signals[key][:, 4], lw=1, label=who)
-    axes[2].set_ylabel("hand–tool (m)")
-    axes[3].set_ylabel("hand speed (m/s)")
-    if "ssm" in signals:
-        axes[4].plot(t, signals["ssm"][:, 1], lw=1, label="separation")
-        axes[4].plot(t, signals["ssm"][:, 0], "--", lw=1, label="S_p (protective)")
-        axes[4].set_ylabel("distance (m)")
+    if humans:
+        for key in humans:
+            who = key.split(".", 1)[1]
+            axes[2].plot(t, signals[key][:, 3], lw=1, label=who)
+            axes[3].plot(t, signals[key][:, 4], lw=1, label=who)
+        axes[2].set_ylabel("hand–tool (m)")
+        axes[3].set_ylabel("hand speed (m/s)")
+    if has_ssm:
+        axes[-1].plot(t, ssm[:, 1], lw=1, label="separation")
+        axes[-1].plot(t, ssm[:, 0], "--", lw=1, label="S_p (protective)")
+        axes[-1].set_ylabel("distance (m)")
     for ax in axes:
         if ax.get_legend_handles_labels()[0]:
             ax.legend(**LEGEND)

@@ -114,6 +114,10 @@ def test_write_report_without_give_or_logs(tmp_path):
     summary = {"scenario": "s", "sim_time_s": 1.0, "wall_time_s": 1.0, "real_time_factor": 1.0}
     write_report(tmp_path, dict(summary, phases=PHASES[:1]), _signals(2.0))
     assert (tmp_path / "attention.png").is_file() and not (tmp_path / "give.png").exists()
+    nobody = {k: v for k, v in _signals(2.0).items() if k not in ("human.alice", "ssm")}
+    (tmp_path / "nobody").mkdir()
+    write_report(tmp_path / "nobody", summary, nobody)
+    assert mpimg.imread(tmp_path / "nobody" / "motion.png").shape[0] > 150  # α and τ only
     empty = tmp_path / "empty"
     empty.mkdir()
     assert write_report(empty, summary, {}).is_file()
