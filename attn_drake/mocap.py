@@ -7,10 +7,10 @@ yaw ← hip local −y projected on the floor, shoulders ← L/RUArm, elbows ←
 wrists and hands ← L/RHand (the hand segment origin; the recording has no finger points).
 Velocities are the central differences of the recording. Every point of a replayed state is
 a view into one interpolated table row (one allocation per query). Decision: a right hand held out
-by the offer model's one test (`attn_drake.offer.held_out`: more than `offer_reach` ahead of
-its shoulder along the facing, above the hip) gets the person's intent, "offer" for the giver,
-"take" for the taker; else "none". The intent is the hand's real action (the Holder's); the
-robot perceives offers from posture with the same test and the same reach.
+by the offer model's one test (`attn_drake.offer.held_out`: more than the reach ahead of
+its shoulder along the facing, at waist height or above) gets the person's intent, "offer"
+for the giver, "take" for the taker; else "none". The intent is the hand's real action (the
+Holder's); the robot perceives offers from posture with the same test and the same reach.
 """
 
 from __future__ import annotations
@@ -132,7 +132,7 @@ class MocapReplay:
         time_scale=1.0,
         loop=False,
         start_s=0.0,
-        offer_reach: float | None = None,
+        offer: OfferParams | None = None,
     ):
         if not time_scale > 0.0:
             raise ValueError(f"mocap time_scale: must be > 0, got {time_scale}")
@@ -140,7 +140,7 @@ class MocapReplay:
         if not 0.0 <= start_s < duration:
             raise ValueError(f"mocap start_s: must lie in [0, {duration:.3f}) s, got {start_s}")
         self.start_s = start_s
-        self.offer_reach = OfferParams().reach if offer_reach is None else offer_reach
+        self.offer = OfferParams() if offer is None else offer
         c, s = np.cos(yaw), np.sin(yaw)
         self.R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
         self.p = np.asarray(xyz, float)
@@ -183,7 +183,7 @@ class MocapReplay:
         p = list(self._row(tr).reshape(-1, 3))  # views, one per point
         hip, hand, yaw = p[_ROW["hip"]].tolist(), p[_ROW["RHand"]].tolist(), float(p[_YAW][0])
         shoulder = p[_ROW["RUArm"]].tolist()
-        out = held_out(hand, shoulder, hip[2], yaw, self.offer_reach)
+        out = held_out(hand, shoulder, hip[2], p[_ROW["head"]][2], yaw, self.offer)
         gx, gy, gz = p[_GAZE].tolist()
         zero = np.zeros(3)  # the velocities of a held last frame
         hands = {"left": p[_ROW["LHand"]], "right": p[_ROW["RHand"]]}

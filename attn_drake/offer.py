@@ -6,8 +6,10 @@ motion driver's held-out test. No private thresholds elsewhere (DESIGN.md, safet
 
 A hand *offers* when
 - it is **held out**: more than `reach` in front of its shoulder along the person's facing
-  (horizontal), and above the pelvis (`reach_out` / `held_out`, the one geometric test,
-  measured one way; a started offer lasts down to `reach - release_margin`);
+  (horizontal), at waist height or above (`min_rise` of the pelvis-to-head height above the
+  pelvis: a hand just above the pelvis reaches over the table or the basket, it does not
+  offer) (`reach_out` / `held_out`, the one geometric test, measured one way; a started
+  offer lasts down to `reach - release_margin`);
 - its person **faces the robot**: the robot base within `face_deg` of the facing (horizontal);
 - and, to *start* an offer, the hand is **nearly still** (speed ≤ `still_speed`; unknown speed
   is not still) and the person **looks at the robot** (the gaze within `look_deg` of some point
@@ -35,9 +37,10 @@ class OfferParams:
     face_deg: float = 60.0  # the robot base within this of the facing
     look_deg: float = 60.0  # the gaze within this of a point of the arm, to start an offer
     release_margin: float = 0.10  # m, a started offer lasts until the hand is reach - this out
+    min_rise: float = 0.15  # the hand above the pelvis by this fraction of pelvis-to-head
 
     def validate(self) -> None:
-        for name in ("reach", "still_speed", "release_margin"):
+        for name in ("reach", "still_speed", "release_margin", "min_rise"):
             if not getattr(self, name) >= 0.0:
                 raise ValueError(f"OfferParams.{name} must be >= 0, got {getattr(self, name)}")
         for name in ("face_deg", "look_deg"):
@@ -47,18 +50,19 @@ class OfferParams:
                 )
 
 
-def reach_out(hand, shoulder, pelvis_z: float, yaw: float) -> float:
+def reach_out(hand, shoulder, pelvis_z: float, head_z: float, yaw: float, min_rise: float):
     """How far (m) the hand lies ahead of the shoulder along the facing `yaw` (horizontal);
-    -inf when it is not above the pelvis height."""
-    if not hand[2] > pelvis_z:
+    -inf unless it is held at least `min_rise` of the pelvis-to-head height above the pelvis
+    (waist height and up: where people hold an object out to hand it over)."""
+    if not hand[2] > pelvis_z + min_rise * (head_z - pelvis_z):
         return -math.inf
     return math.cos(yaw) * (hand[0] - shoulder[0]) + math.sin(yaw) * (hand[1] - shoulder[1])
 
 
-def held_out(hand, shoulder, pelvis_z: float, yaw: float, reach: float) -> bool:
-    """The hand lies more than `reach` ahead of the shoulder along the facing `yaw`
-    (horizontal) and above the pelvis height."""
-    return reach_out(hand, shoulder, pelvis_z, yaw) > reach
+def held_out(hand, shoulder, pelvis_z: float, head_z: float, yaw: float, params) -> bool:
+    """The hand lies more than `params.reach` ahead of the shoulder, held high enough
+    (`reach_out`); `params`: `OfferParams`."""
+    return reach_out(hand, shoulder, pelvis_z, head_z, yaw, params.min_rise) > params.reach
 
 
 def faces(pelvis, yaw: float, robot_xy, face_deg: float) -> bool:

@@ -4,17 +4,21 @@ import math
 
 import pytest
 
-from attn_drake.offer import OfferParams, faces, held_out, looks, offers
+from attn_drake.offer import OfferParams, faces, held_out, looks, offers, reach_out
 
 P = OfferParams()
 
 
-def test_held_out_is_reach_ahead_of_the_shoulder_above_the_pelvis():
-    shoulder = (1.5, 0.23, 1.43)  # facing -x (yaw pi)
-    assert held_out((1.19, 0.23, 1.2), shoulder, 0.95, math.pi, 0.30)  # 0.31 ahead
-    assert not held_out((1.21, 0.23, 1.2), shoulder, 0.95, math.pi, 0.30)  # 0.29 ahead
-    assert not held_out((1.0, 0.23, 0.9), shoulder, 0.95, math.pi, 0.30)  # below the pelvis
-    assert not held_out((1.8, 0.23, 1.2), shoulder, 0.95, math.pi, 0.30)  # behind
+def test_held_out_is_reach_ahead_of_the_shoulder_at_waist_height():
+    shoulder = (1.5, 0.23, 1.43)  # facing -x (yaw pi); pelvis 0.95, head 1.64 (span 0.69):
+    # waist = 0.95 + 0.15 * 0.69 = 1.0535
+    args = (0.95, 1.64, math.pi, P)
+    assert held_out((1.19, 0.23, 1.2), shoulder, *args)  # 0.31 ahead
+    assert not held_out((1.21, 0.23, 1.2), shoulder, *args)  # 0.29 ahead
+    assert held_out((1.0, 0.23, 1.06), shoulder, *args)  # just above the waist
+    assert not held_out((1.0, 0.23, 1.04), shoulder, *args)  # over the table, below the waist
+    assert not held_out((1.8, 0.23, 1.2), shoulder, *args)  # behind
+    assert reach_out((1.0, 0.23, 0.9), shoulder, 0.95, 1.64, math.pi, 0.15) == -math.inf
 
 
 def test_faces_the_robot_within_face_deg():

@@ -34,3 +34,59 @@ def test_dropout_near_the_arm_stops_it_until_seen_again(gap, tmp_path):
     # while she is unseen: the PD arm settles within 0.2 s of the protective stop
     assert np.max(_joint_speed(signals, 4.2, end)) < 0.01
     assert np.max(_joint_speed(signals, end, end + 1.0)) > 0.01  # resumed once seen again
+
+
+@pytest.mark.parametrize("height", [1.5, 2.0])
+def test_too_close_played_by_a_short_and_a_tall_person(height, tmp_path):
+    """`too_close`'s script played by a 1.5 m and a 2.0 m person: the arm is never at fault
+    for a contact (moving at its start or while in it), and the story still completes."""
+    _, scenario = load_scenario("too_close", [f"humans.0.height={height}"])
+    summary = simulate(scenario, "too_close", tmp_path, live_meshcat=False, progress=False)
+    assert summary["contacts_robot_fault"] == 0
+    assert summary["contacts_arm_moving"] == 0
+    assert [p["task"] for p in summary["phases"] if p["success"]] == ["PICK", "PLACE"]
+
+
+BLOCKER = """
+description: "A person holds a hand over the basket for 80 s"
+duration: 75.0
+station:
+  objects:
+  - {name: tape_box, model: tape_box.sdf, xyz: [0.60, 0.10, 0.80]}
+humans:
+- name: dave
+  driver: !ScriptedDriver
+    start: [0.55, -1.05, 1.5708]
+    actions:
+    - {kind: look, toward: robot, duration: 0.5}
+    - {kind: reach, at: 1.0, side: right, toward: point, target: [0.55, -0.45, 0.98], duration: 1.5}
+    - {kind: withdraw, at: 80.0, side: right, duration: 1.0}
+criteria:
+  in_basket: [tape_box]
+  phases: [PICK, PLACE]
+"""
+
+
+def test_a_person_blocking_the_basket_ends_place_with_a_reason_and_the_fallback_runs(tmp_path):
+    """dave keeps a hand over the basket: PICK completes, PLACE cannot reach the basket. It
+    ends "given up: ..." at most stall_timeout_s (20 s) after its last progress, the FALLBACK
+    takes the box home, and the arm never hits him."""
+    path = tmp_path / "blocker.yaml"
+    path.write_text(BLOCKER)
+    _, scenario = load_scenario(str(path))
+    summary = simulate(scenario, "blocker", tmp_path / "out", live_meshcat=False, progress=False)
+    phases = summary["phases"]
+    assert phases[0]["task"] == "PICK" and phases[0]["success"]
+    place = next(p for p in phases if p["task"] == "PLACE")
+    assert not place["success"] and place["reason"].startswith("given up")
+    with np.load(tmp_path / "out" / "signals.npz") as data:
+        signals = {k: data[k] for k in data.files}
+    t = signals["t"]
+    moving = (t >= place["start_s"]) & (t <= place["end_s"])
+    moving &= np.max(np.abs(signals["arm_state"][:, 7:]), axis=1) > 0.01
+    last_motion = t[moving][-1] if np.any(moving) else place["start_s"]
+    assert place["end_s"] - last_motion <= 20.0 + 0.5  # given up within stall_timeout_s
+    fallback = phases[phases.index(place) + 1]
+    assert fallback["task"] == "FALLBACK" and fallback["start_s"] == place["end_s"]
+    assert summary["contacts_robot_fault"] == 0
+    assert not summary["hung"]

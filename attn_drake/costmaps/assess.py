@@ -233,6 +233,7 @@ def _body(scene: Scene, h: HumanState, pelvis: tuple) -> _Body:
     c_dist_rp = math.hypot(pelvis[0] - scene.workspace[0], pelvis[1] - scene.workspace[1])
     c, s = math.cos(h.yaw), math.sin(h.yaw)
     offer = scene.params.offer
+    head = _known(scene, h.head)
     hands = []
     for side in SIDES:
         p = _known(scene, h.hands.get(side))
@@ -249,7 +250,9 @@ def _body(scene: Scene, h: HumanState, pelvis: tuple) -> _Body:
         if velocity is not None and not all(math.isfinite(x) for x in velocity):
             velocity = None
         shoulder = _known(scene, h.shoulders.get(side))
-        out = -math.inf if shoulder is None else reach_out(p, shoulder, pelvis[2], h.yaw)
+        out = -math.inf
+        if shoulder is not None and head is not None:
+            out = reach_out(p, shoulder, pelvis[2], head[2], h.yaw, offer.min_rise)
         hands.append((side, p, float(reach), velocity, out))
     facing = faces(pelvis, h.yaw, scene.workspace[:2], offer.face_deg)
     return _Body(c_dist_rp, human_terms(h), _gaze(scene, h), tuple(hands), facing)
