@@ -5,7 +5,9 @@ seen before starts its trajectory at τ = 0 (the planner planned it from the cur
 slowed down by `executable` so that the time-scaled jerk stays within `config.jerk_limit`;
 α_s and its rate carry over, so a new trajectory never makes α_s jump. Without a trajectory
 (or after it ends) the system holds the last desired configuration, initially `initial_q`
-(when `initial_q` is None, the measured `arm_state` position of the first update).
+(when `initial_q` is None, the measured `arm_state` position of the first update). α_s starts
+at `initial_alpha_s`, by default 0 (the arm at rest, as the executive's α = 0 in IDLE), so a
+first trajectory ramps up under the comfort bounds instead of starting at full speed.
 
 The trajectory is evaluated once per cycle, in the update: the desired state and the progress
 are discrete state groups and the outputs are Drake state output ports (copies made in C++),
@@ -59,6 +61,7 @@ class TimeScaling(LeafSystem):
         config: TimeScalingConfig | None = None,
         initial_q: np.ndarray | None = None,
         stop_accel: list[float] | None = None,
+        initial_alpha_s: float = 0.0,
     ):
         super().__init__()
         self._n, self._dt = num_joints, dt
@@ -79,7 +82,7 @@ class TimeScaling(LeafSystem):
         if initial_q is not None:
             desired[:num_joints] = initial_q
         self._desired = self.DeclareDiscreteState(desired)
-        self._progress = self.DeclareDiscreteState(np.array([0.0, 0.0, 1.0, 1.0]))
+        self._progress = self.DeclareDiscreteState(np.array([0.0, 0.0, initial_alpha_s, 1.0]))
         held = 0.0 if initial_q is None else 1.0
         self._tracker = self.DeclareDiscreteState(np.array([0.0, -1.0, held]))
         self._path_velocity = self.DeclareDiscreteState(np.zeros(num_joints))

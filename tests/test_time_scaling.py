@@ -170,12 +170,13 @@ def test_time_scaled_jerk_stays_within_the_lwr_bound(plan):
 # --- TimeScaling LeafSystem --------------------------------------------------------------------
 
 
-def _system_sim(initial_q=None, alpha=1.0, plan=None, config=FREE):
+def _system_sim(initial_q=None, alpha=1.0, plan=None, config=FREE, initial_alpha_s=1.0):
+    """The system alone; `initial_alpha_s` 1 (not the diagram's 0) so a plan runs on time."""
     from pydrake.systems.analysis import Simulator
 
     from attn_drake.systems.time_scaling import TimeScaling
 
-    system = TimeScaling(initial_q=initial_q, config=config)
+    system = TimeScaling(initial_q=initial_q, config=config, initial_alpha_s=initial_alpha_s)
     sim = Simulator(system)
     ctx = sim.get_mutable_context()
     system.GetInputPort("alpha").FixValue(ctx, [alpha])
@@ -278,3 +279,18 @@ def test_system_starts_a_new_plan_while_stopped():
     assert k > 1.5  # this plan has no jerk bound (≈20 rad/s³)
     np.testing.assert_allclose(progress, [0.0, k * back.duration, 0.0, 0.0])
     np.testing.assert_allclose(desired, np.concatenate([PATH[-1], np.zeros(7)]), atol=1e-9)
+
+
+def test_system_starts_at_rest_by_default():
+    """In the diagram alpha_s starts at 0: a first plan ramps up under the comfort bounds
+    (r = 1 /s, a = 2 /s^2: alpha_s = 1 after 1/r + r/a = 1.5 s), tau lags t."""
+    from attn_drake.systems.time_scaling import TimeScaling
+    from attn_drake.tasks import READY, PlanResult
+
+    system = TimeScaling(initial_q=np.zeros(7), config=FREE)
+    assert _outputs(system, system.CreateDefaultContext())[1][2] == 0.0
+    plan = PlanResult(request_id=1, status=READY, trajectory=TRAJ)
+    system, sim, ctx = _system_sim(initial_q=np.zeros(7), plan=plan, initial_alpha_s=0.0)
+    sim.AdvanceTo(0.5)
+    progress = _outputs(system, ctx)[1]
+    assert 0.0 < progress[2] < 0.5 and progress[0] < 0.25
