@@ -191,7 +191,7 @@ def _dispatch(args) -> int:
     if args.command == "diagram":
         from attn_drake.sims.run import write_diagram
 
-        out = args.out or Path("out") / name / "diagram.svg"
+        out = _output_file("--out", args.out or Path("out") / name / "diagram.svg")
         print(write_diagram(scenario, out, args.view))
         return 0
     if args.command == "plan":

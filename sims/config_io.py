@@ -64,7 +64,7 @@ class Source:
             if probe in self.lines:
                 return f"{self.file}:{self.lines[probe]}"
             probe = probe.rpartition(".")[0]
-        return self.file
+        return f"{self.file}:{self.lines['']}" if "" in self.lines else self.file
 
     def related_override(self, path: str) -> str | None:
         """The last override whose path contains `path` or lies inside it."""
@@ -147,9 +147,11 @@ def _compose(text: str, where: str):
     try:
         return yaml.compose(text, Loader=yaml.SafeLoader)
     except yaml.MarkedYAMLError as error:
-        mark = error.problem_mark or error.context_mark
+        mark, context = error.problem_mark or error.context_mark, error.context_mark
         line = f":{mark.line + 1}:{mark.column + 1}" if mark else ""
-        what = " ".join(x for x in (error.context, error.problem) if x)
+        what = error.problem or error.context or "syntax error"
+        if error.context and context is not None and error.problem:
+            what += f" ({error.context} at {context.line + 1}:{context.column + 1})"
         raise ScenarioError(f"{where}{line}: not valid YAML: {what}") from None
     except yaml.YAMLError as error:
         raise ScenarioError(f"{where}: not valid YAML: {_describe(error)}") from None
@@ -185,13 +187,13 @@ def _check(node, schema, path: str, lines: dict[str, int]) -> None:
         for i, item in enumerate(node.value):
             _check(item, args[0], join(path, i), lines)
     elif origin is dict:
-        for key, value in _mapping(node, path, "a mapping"):
+        for key, value in _mapping(node, path, "a mapping", lines):
             _check(value, args[1], join(path, key), lines)
     elif dataclasses.is_dataclass(schema):
         _check_fields(node, schema, path, lines)
 
 
-def _mapping(node, path: str, what: str) -> list[tuple[str, object]]:
+def _mapping(node, path: str, what: str, lines: dict[str, int]) -> list[tuple[str, object]]:
     """The (key, value node) pairs of a mapping node; duplicate keys are an error."""
     if not isinstance(node, yaml.MappingNode):
         raise FieldError(path, f"expected {what}, got {_kind(node)}")
@@ -203,6 +205,7 @@ def _mapping(node, path: str, what: str) -> list[tuple[str, object]]:
             raise FieldError(path, f"line {key_node.start_mark.line + 1}: a key must be a name")
         line = key_node.start_mark.line + 1
         if key in seen:
+            lines[join(path, key)] = line
             raise FieldError(join(path, key), f"given twice (lines {seen[key]} and {line})")
         seen[key] = line
         pairs.append((key, value))
@@ -212,7 +215,7 @@ def _mapping(node, path: str, what: str) -> list[tuple[str, object]]:
 def _check_fields(node, schema, path: str, lines: dict[str, int]) -> None:
     what = "a mapping of fields (`key: value`)"
     fields = {f.name: f.type for f in dataclasses.fields(schema)}
-    for key, value in _mapping(node, path, what):
+    for key, value in _mapping(node, path, what, lines):
         if key not in fields:
             close = difflib.get_close_matches(key, fields, n=1)
             hint = f" (did you mean {close[0]!r}?)" if close else ""
@@ -358,7 +361,7 @@ def check_finite(obj, path: str = "") -> None:
             check_finite(getattr(obj, f.name), join(path, f.name))
 
 
-_QUALIFIED = re.compile(r"^(\w+)\.(\w+)(?=[:\s])[:\s]*")
+_QUALIFIED = re.compile(r"^(\w+)\.(\w+(?:\.\w+)*)(?=[:\s])[:\s]*")
 
 
 def validate_tree(obj, path: str = "") -> None:
@@ -398,7 +401,7 @@ def _required_args(method) -> bool:
 def _locate(message: str, obj, path: str) -> FieldError:
     match = _QUALIFIED.match(message)
     names = {f.name for f in dataclasses.fields(obj)}
-    if match and match.group(1) == type(obj).__name__ and match.group(2) in names:
+    if match and match.group(1) == type(obj).__name__ and match.group(2).split(".")[0] in names:
         return FieldError(join(path, match.group(2)), message[match.end() :])
     return FieldError(path, message)
 

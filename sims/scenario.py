@@ -210,7 +210,7 @@ def load_scenario(name_or_path: str, overrides: list[str] = (), warn=None) -> tu
             f"(shipped scenarios: {known})"
         )
     scenario, source = load_with_source(Scenario, path)
-    _resolve_paths(scenario, source.folder)
+    _resolve_paths(scenario, source.folder.resolve())
     file_error, culprit = _first_error(scenario), None
     for assignment in overrides:
         scenario = apply_override(scenario, assignment)

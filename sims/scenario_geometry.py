@@ -38,25 +38,50 @@ BODY_CLEAR_FRACTION = 0.5  # of the trunk radius: a person may stand against the
 
 
 def check_files_and_geometry(scenario) -> list[tuple[str, str]]:
-    """Raise FieldError for a bad file or start; return the warnings as (path, message).
-    The geometry verdict is cached per workcell, holds and starts (a batch asks it again)."""
+    """Raise FieldError for a bad file or start; return the warnings as (path, message)."""
     starts = _human_starts(scenario)
+    workcell = _workcell(scenario)
+    if isinstance(workcell.verdict, FieldError):
+        raise FieldError(workcell.verdict.path, workcell.verdict.message)
+    _check_humans(scenario, starts, workcell)
+    return list(workcell.verdict)
+
+
+class _Workcell:
+    """The station alone at its initial state, its geometry owners and the objects' verdict
+    (warnings, or the first FieldError)."""
+
+    def __init__(self, scenario):
+        builder = DiagramBuilder()
+        try:
+            self.station = add_station(builder, scenario.station)
+        except RuntimeError as error:  # a model file Drake cannot parse
+            self.verdict = FieldError("station.objects", f"a model does not load: {error}")
+            return
+        self.diagram = builder.Build()
+        self.context = self.diagram.CreateDefaultContext()
+        try:
+            self.verdict = _check_objects(scenario, self)
+        except FieldError as error:
+            self.verdict = error
+
+    def query(self):
+        sg = self.station.scene_graph
+        return sg.get_query_output_port().Eval(sg.GetMyContextFromRoot(self.context))
+
+
+_WORKCELLS: dict[str, _Workcell] = {}  # by station and holds: a batch or campaign asks again
+
+
+def _workcell(scenario) -> _Workcell:
     held = sorted({h.holding for h in scenario.humans if h.holding})
     held += sorted({hold.object for hold in scenario.holder.initial})
-    people = [(p, tuple(xy), h.name, h.height) for (p, xy), h in zip(starts, scenario.humans)]
-    key = repr((scenario.station, held, people))
-    if key not in _VERDICTS:
-        try:
-            _VERDICTS[key] = _check_geometry(scenario, starts)
-        except FieldError as error:
-            _VERDICTS[key] = error
-    verdict = _VERDICTS[key]
-    if isinstance(verdict, FieldError):
-        raise FieldError(verdict.path, verdict.message)
-    return list(verdict)
-
-
-_VERDICTS: dict[str, list | FieldError] = {}
+    key = repr((scenario.station, held))
+    if key not in _WORKCELLS:
+        if len(_WORKCELLS) >= 4:
+            _WORKCELLS.pop(next(iter(_WORKCELLS)))
+        _WORKCELLS[key] = _Workcell(scenario)
+    return _WORKCELLS[key]
 
 
 def _human_starts(scenario) -> list[tuple[str, np.ndarray]]:
@@ -81,22 +106,12 @@ def _human_starts(scenario) -> list[tuple[str, np.ndarray]]:
     return starts
 
 
-def _check_geometry(scenario, starts) -> list[tuple[str, str]]:
-    builder = DiagramBuilder()
-    try:
-        station = add_station(builder, scenario.station)
-    except RuntimeError as error:  # a model file Drake cannot parse
-        raise FieldError("station.objects", f"a model does not load: {error}") from None
-    diagram = builder.Build()
-    context = diagram.CreateDefaultContext()
-    plant, scene_graph = station.plant, station.scene_graph
-    plant_context = plant.GetMyMutableContextFromRoot(context)
-    sg_context = scene_graph.GetMyContextFromRoot(context)
-    inspector = scene_graph.model_inspector()
-
-    def query():
-        return scene_graph.get_query_output_port().Eval(sg_context)
-
+def _check_objects(scenario, cell: _Workcell) -> list[tuple[str, str]]:
+    """Overlaps (error), nothing below (error) and drops (warnings) of the free objects."""
+    station = cell.station
+    plant, inspector = station.plant, station.scene_graph.model_inspector()
+    plant_context = plant.GetMyMutableContextFromRoot(cell.context)
+    query = cell.query
     held = {h.holding for h in scenario.humans if h.holding}
     held |= {hold.object for hold in scenario.holder.initial}
     owner = {}  # geometry id -> (kind, label): kind "object" or "fixed"
@@ -108,6 +123,7 @@ def _check_geometry(scenario, starts) -> list[tuple[str, str]]:
     for gid in inspector.GetAllGeometryIds():
         if gid not in owner:
             owner[gid] = ("fixed", _label(plant, inspector, gid))
+    cell.owner = owner
 
     warnings = []
     index = {o.name: i for i, o in enumerate(scenario.station.objects)}
@@ -135,20 +151,24 @@ def _check_geometry(scenario, starts) -> list[tuple[str, str]]:
                 (path, f"{name} is {drop:.2f} m in the air: it will fall onto {support}")
             )
 
+    return warnings
+
+
+def _check_humans(scenario, starts, cell: _Workcell) -> None:
+    """Each human's body axis at the start clear of the fixed geometry (error)."""
+    q = cell.query()
     for path, xy in starts:
         human = scenario.humans[int(path.split(".")[1])]
         radius = BODY_CLEAR_FRACTION * HUMAN_RADIUS_FRACTIONS["trunk"] * human.height
-        q = query()
         for z in np.linspace(0.1, 0.8 * human.height, 8):
             for d in q.ComputeSignedDistanceToPoint([xy[0], xy[1], z], radius):
-                kind, label = owner.get(d.id_G, ("fixed", "?"))
+                kind, label = cell.owner.get(d.id_G, ("fixed", "?"))
                 if kind == "fixed" and d.distance < radius:
                     raise FieldError(
                         path,
                         f"{human.name} starts at ({xy[0]:.2f}, {xy[1]:.2f}), inside or against "
                         f"{label} (its body axis needs {radius:.2f} m clear of it)",
                     )
-    return warnings
 
 
 def _deepest(query, owner, name) -> tuple[float, str] | None:
@@ -177,7 +197,14 @@ def _drop(plant, plant_context, body, X, query, owner, name) -> tuple[float, str
         plant.SetFreeBodyPose(plant_context, body, lowered)
         hit = _deepest(query(), owner, name)
         if hit is not None:
-            return drop, hit[1]
+            low, high = drop - DROP_STEP_M, drop  # free at low (or resting), touching at high
+            while high - low > 0.001 and low > REST_GAP_M:
+                mid = 0.5 * (low + high)
+                plant.SetFreeBodyPose(
+                    plant_context, body, RigidTransform(X.rotation(), X.translation() - [0, 0, mid])
+                )
+                low, high = (low, mid) if _deepest(query(), owner, name) else (mid, high)
+            return high, hit[1]
         drop += DROP_STEP_M
     return drop, None
 
