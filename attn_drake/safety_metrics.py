@@ -308,12 +308,27 @@ def unfinished(task_index, phases) -> str | None:
     return TASKS[int(task_index[-1]) - 1]
 
 
-def hung(t, arm_speed, running: str | None, stall_s=20.0) -> bool:
-    """Whether the run ended stuck: a task running (`unfinished`) with the arm still for the
-    last `stall_s` (and the run at least that long). The executive's FALLBACK (waiting at
-    home, the safe state after a give-up) is not a hang."""
+def hung(t, arm_speed, running: str | None, started_s: float | None, stall_s=20.0) -> bool:
+    """Whether the run ended stuck: a task running (`unfinished`) for longer than `stall_s`
+    (+ 1 s) with the arm still for the last `stall_s`, i.e. the executive failed to give it
+    up (its give-up ends a task that has not progressed for `stall_s`). An arm held still by
+    the safety rules while the executive keeps giving up with reasons is blocked, not hung
+    (`given_up`); the FALLBACK waiting at home is not a hang either."""
     t, speed = np.asarray(t, dtype=float), np.asarray(arm_speed, dtype=float)
     if running in (None, FALLBACK) or len(t) == 0 or t[-1] - t[0] < stall_s:
         return False
+    if started_s is not None and t[-1] - started_s < stall_s + 1.0:
+        return False
     last = t >= t[-1] - stall_s
     return bool(np.all(np.nan_to_num(speed[last], nan=0.0) <= MOVING_SPEED))
+
+
+def given_up(phases) -> dict[str, int]:
+    """How many phases the executive gave up, by reason kind ("blocked", "no path", ...)."""
+    counts: dict[str, int] = {}
+    for p in phases:
+        reason = p.get("reason", "")
+        if reason.startswith("given up: "):
+            kind = reason[len("given up: ") :].split(" (")[0].split(" by ")[0]
+            counts[kind] = counts.get(kind, 0) + 1
+    return counts

@@ -7,7 +7,10 @@ DIR/episode_<k>/scenario.yaml (rerun one with `attn-drake simulate FILE`), the d
 parameters to episode.json, and it runs headless through `simulate` into the same folder.
 `--jobs` runs episodes in parallel processes (as `sims/batch.py`). An episode that raises is
 recorded with its error (error.txt) and counted, never lost; a rerun skips episodes whose
-summary.json exists (and retries failed ones). The aggregate, per class and in total, goes to
+summary.json exists and whose scenario is the same (and retries failed ones). "given up:
+blocked" counts episodes in which the executive gave a task up because a person held the arm
+(AVOID, the visibility clause or the separation monitor): the safety rules at work, not a
+hang. The aggregate, per class and in total, goes to
 DIR/campaign.json and DIR/campaign.md.
 """
 
@@ -28,6 +31,7 @@ COLUMNS = (
     ("ssm_violations", "SSM violations"),
     ("lost_objects", "lost objects"),
     ("hung", "hung"),
+    ("blocked", "given up: blocked"),
     ("errors", "errors"),
     ("success", "task success"),
 )
@@ -67,6 +71,7 @@ def _row(summary: dict) -> dict:
     row.update(
         lost_objects=summary.get("lost_objects", 0),
         hung=bool(summary.get("hung")),
+        blocked=bool((summary.get("given_up") or {}).get("blocked")),
         unfinished_task=summary.get("unfinished_task"),
         sim_time_s=summary.get("sim_time_s"),
         wall_time_s=summary.get("wall_time_s"),
@@ -157,6 +162,7 @@ def _aggregate(rows: list[dict]) -> dict:
         "ssm_violations": sum(ssm) if ssm else None,
         "lost_objects": sum(r["lost_objects"] for r in ran),
         "hung": sum(r["hung"] for r in ran),
+        "blocked": sum(bool(r.get("blocked")) for r in ran),
         "errors": len(rows) - len(ran),
         "success": sum(bool(r["success"]) for r in ran),
         "ran": len(ran),

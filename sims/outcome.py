@@ -7,7 +7,8 @@ it: what `criteria.max_contacts` bounds), `handover_contacts`, `contact_time_s`,
 `max_overlap_m`, `contact_parts` (per part: contacts, time_s, max_overlap_m), `contact_events`,
 `arm_max_speed_in_contact_mps`, `arm_travel_in_contact_m`, `ssm_violations` and
 `ssm_violation_time_s` (None without a `log.ssm`), `peak_tool_speed_near_human_mps`,
-`objects_lost` (events), `lost_objects` (how many objects), `unfinished_task`, `hung`.
+`objects_lost` (events), `lost_objects` (how many objects), `unfinished_task`, `hung`,
+`given_up` (phases the executive gave up, by reason kind).
 """
 
 from __future__ import annotations
@@ -163,7 +164,9 @@ def safety(scenario: Scenario, signals: dict, phase_list: list[dict]) -> dict:
     out["lost_objects"] = len({e["object"] for e in out["objects_lost"]})
     running = sm.unfinished(task, phase_list)
     out["unfinished_task"] = running
-    out["hung"] = sm.hung(t, arm_speed, running)
+    started = phase_list[-1]["start_s"] if running is not None and phase_list else None
+    out["hung"] = sm.hung(t, arm_speed, running, started)
+    out["given_up"] = sm.given_up(phase_list)
     return out
 
 

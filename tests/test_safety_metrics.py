@@ -175,9 +175,19 @@ def test_unfinished_and_hung():
         sm.unfinished(np.zeros(3), [{"task": "GIVE", "reason": "unfinished (approach)"}]) == "GIVE"
     )
     assert sm.unfinished(np.zeros(3), [{"task": "PICK", "reason": "done"}]) is None
-    assert sm.hung(t, still, "PLACE") and not sm.hung(t, moving, "PLACE")
-    assert not sm.hung(t, still, None) and not sm.hung(t[:10], still[:10], "PLACE")
-    assert not sm.hung(t, still, "FALLBACK")  # waiting at home after a give-up
+    # t runs 0..29.5: a PLACE running since 0 with a still arm is hung; one that started at
+    # 15 s (less than 20 + 1 s before the end) may still be given up: not hung
+    assert sm.hung(t, still, "PLACE", 0.0) and not sm.hung(t, moving, "PLACE", 0.0)
+    assert not sm.hung(t, still, "PLACE", 15.0)
+    assert not sm.hung(t, still, None, None) and not sm.hung(t[:10], still[:10], "PLACE", 0.0)
+    assert not sm.hung(t, still, "FALLBACK", 0.0)  # waiting at home after a give-up
+    phases = [
+        {"reason": "given up: blocked by bob"},
+        {"reason": "given up: blocked by alice"},
+        {"reason": "given up: no path (3 plans failed in a row: no IK)"},
+        {"reason": "done"},
+    ]
+    assert sm.given_up(phases) == {"blocked": 2, "no path": 1}
 
 
 def test_probes_as_systems():
