@@ -7,11 +7,12 @@ import math
 import sys
 from pathlib import Path
 
-from attn_drake.sims.config_io import RunFailed, ScenarioError
-from attn_drake.sims.scenario import DEFAULT_SCENARIO, list_scenarios, load_scenario
+# pydrake and the project load inside `main`, so a Ctrl-C while they load is one message too.
 
 
 def _add_scenario_args(parser: argparse.ArgumentParser) -> None:
+    from attn_drake.sims.scenario import DEFAULT_SCENARIO
+
     parser.add_argument(
         "scenario",
         nargs="?",
@@ -116,6 +117,37 @@ def make_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     """Run a command; returns its exit status (2: a user mistake, one message on stderr)."""
     try:
+        if _load_modules():
+            raise KeyboardInterrupt
+        return _main(argv)
+    except KeyboardInterrupt:
+        print("attn-drake: interrupted", file=sys.stderr)
+        return 130
+
+
+def _load_modules() -> bool:
+    """Import pydrake and the project with Ctrl-C held back (a KeyboardInterrupt inside a
+    C++ module's initialisation surfaces as an ImportError); True if Ctrl-C was pressed."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        import attn_drake.sims.scenario  # noqa: F401
+
+        return False
+    pressed = []
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: pressed.append(signum))
+    try:
+        import attn_drake.sims.scenario  # noqa: F401
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    return bool(pressed)
+
+
+def _main(argv: list[str] | None) -> int:
+    from attn_drake.sims.config_io import RunFailed, ScenarioError
+
+    try:
         args = make_parser().parse_args(argv)
     except SystemExit as exit_:  # argparse printed its usage line and message
         return exit_.code if isinstance(exit_.code, int) else 2
@@ -127,13 +159,12 @@ def main(argv: list[str] | None = None) -> int:
     except RunFailed as error:
         print(f"attn-drake: error: {error}", file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
-        print("attn-drake: interrupted", file=sys.stderr)
-        return 130
 
 
 def _output_folder(option: str, out: Path) -> Path:
     """Create `out` (a folder) or raise a ScenarioError naming `option` and the path as given."""
+    from attn_drake.sims.config_io import ScenarioError
+
     if out.exists() and not out.is_dir():
         raise ScenarioError(f"{option} {out}: is a file, not a folder")
     try:
@@ -146,6 +177,8 @@ def _output_folder(option: str, out: Path) -> Path:
 
 def _output_file(option: str, out: Path) -> Path:
     """Check that file `out` can be written (its folder created); ScenarioError if not."""
+    from attn_drake.sims.config_io import ScenarioError
+
     if out.is_dir():
         raise ScenarioError(f"{option} {out}: is a folder; give a file such as diagram.svg")
     _output_folder(option, out.parent)
@@ -153,6 +186,8 @@ def _output_file(option: str, out: Path) -> Path:
 
 
 def _dispatch(args) -> int:
+    from attn_drake.sims.scenario import list_scenarios, load_scenario
+
     if args.command == "scenarios":
         for name, description in list_scenarios():
             print(f"{name:24s} {description}")

@@ -11,6 +11,7 @@ import tempfile
 import threading
 import time
 import traceback
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -83,13 +84,13 @@ def simulate(
     """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(prefix=".partial-", dir=out_dir))
-    meshcat = Meshcat()
-    if live_meshcat:
-        print(f"attn-drake: Meshcat is live at {meshcat.web_url()}", flush=True)
     state = {"stage": "building the diagram", "sim_time": 0.0}
     with _ctrl_c_stops() as stop:
+        stage = Path(tempfile.mkdtemp(prefix=".partial-", dir=out_dir))
         try:
+            meshcat = Meshcat()
+            if live_meshcat:
+                print(f"attn-drake: Meshcat is live at {meshcat.web_url()}", flush=True)
             summary = _run(
                 scenario, name, stage, meshcat, live_meshcat, realtime, progress, stop, state
             )
@@ -180,7 +181,9 @@ def _run(scenario, name, out_dir, meshcat, live_meshcat, realtime, progress, sto
     }
     summary.update(evaluate(diagram, context, scenario, signals))
     state["stage"] = "writing the report"
-    write_report(out_dir, summary, signals)
+    with warnings.catch_warnings():  # e.g. matplotlib on a run interrupted at t = 0
+        warnings.simplefilter("ignore")
+        write_report(out_dir, summary, signals)
     (out_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     return summary
 

@@ -374,48 +374,61 @@ def _start(args, **kwargs):
     )
 
 
+def _wait_for_run(out: Path, timeout_s: float = 60.0) -> None:
+    """Until `simulate` has started (its staging folder exists)."""
+    deadline = time.time() + timeout_s
+    while not list(out.glob(".partial-*")) and time.time() < deadline:
+        time.sleep(0.05)
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("delay_s", [1.0, 4.0, 7.0])
-def test_ctrl_c_at_any_moment_writes_what_was_simulated(tmp_path, delay_s):
-    """Interrupted while loading, building or simulating: exit 130, no traceback, and the
-    summary (interrupted), signals, report and replay of what was simulated."""
+@pytest.mark.parametrize("moment", ["loading", "building", "simulating"])
+def test_ctrl_c_at_any_moment_writes_what_was_simulated(tmp_path, moment):
+    """Interrupted while loading (nothing written), building the diagram or simulating:
+    exit 130, no traceback, and then the summary (interrupted), signals, report and replay
+    of what was simulated, no staging folder left."""
     out = tmp_path / "run"
     args = ["simulate", "hold", "--duration", "60", "--no-meshcat", "--out", str(out)]
     process = _start(args)
-    time.sleep(delay_s)
+    if moment == "loading":
+        time.sleep(0.5)
+    else:
+        _wait_for_run(out)
+        time.sleep(0.0 if moment == "building" else 3.0)
     process.send_signal(signal.SIGINT)
     _, err = process.communicate(timeout=120)
     assert "Traceback" not in err, err
     assert process.returncode == 130, err
-    if not (out / "summary.json").exists():  # stopped before the run started
-        assert not out.exists() or not any(p.name in ("signals.npz",) for p in out.iterdir())
+    if moment == "loading":
+        assert not out.exists()
         return
     summary = json.loads((out / "summary.json").read_text())
     assert summary["interrupted"] is True and summary["sim_time_s"] < 60
-    for name in ("signals.npz", "report.md", "replay.html"):
+    if moment == "simulating":
+        assert summary["sim_time_s"] > 0
+    for name in ("signals.npz", "report.md", "replay.html", "diagram.svg"):
         assert (out / name).is_file(), name
     assert not list(out.glob(".partial-*"))
 
 
 @pytest.mark.slow
 def test_three_ctrl_c_abort_with_an_error_file(tmp_path):
+    """Ctrl-C three times: abort at once; the folder holds error.txt, no summary."""
     out = tmp_path / "run"
     process = _start(["simulate", "hold", "--duration", "60", "--no-meshcat", "--out", str(out)])
-    deadline = time.time() + 60
-    while not list(out.glob(".partial-*")) and time.time() < deadline:
-        time.sleep(0.1)
-    time.sleep(1.0)
+    _wait_for_run(out)
+    time.sleep(3.0)
     for _ in range(3):
         process.send_signal(signal.SIGINT)
-        time.sleep(0.05)
+        time.sleep(0.02)
     _, err = process.communicate(timeout=120)
     assert process.returncode == 130, err
-    assert "Traceback" not in err
-    assert (
-        not (out / "summary.json").exists()
-        or json.loads((out / "summary.json").read_text())["interrupted"]
-    )
-    assert (out / "error.txt").is_file() or (out / "summary.json").is_file()
+    assert "Traceback" not in err, err
+    if (out / "summary.json").exists():  # the run finished writing between the presses
+        assert json.loads((out / "summary.json").read_text())["interrupted"] is True
+    else:
+        assert "KeyboardInterrupt" in (out / "error.txt").read_text()
+    assert not list(out.glob(".partial-*"))
 
 
 # --- property: mutated shipped scenarios --------------------------------------------------
