@@ -267,12 +267,14 @@ class Avoid(_Behavior):
     def blind_only(self, sigma) -> bool:
         """The arm is stopped only because the human looks away (visibility known and above
         K_visibility): no pelvis within `pelvis_stop_distance`, no body within
-        `resume_distance`, no grabbing hand. A lost human's unknown visibility is a full stop."""
+        `contact_distance`, no grabbing hand (the executive then lets a handover back off
+        along its path, away from the person; the separation monitor still bounds that
+        motion). A lost human's unknown visibility is a full stop."""
         if len(sigma) < 4 or sigma[0] is None or sigma[2] is None:  # unknown: a full stop
             return False
         p = self.params.avoid
         visible = sigma[2] < self.params.k_visibility
-        body = (sigma[1] or 0.0) < p.resume_distance or bool(sigma[3])
+        body = (sigma[1] or 0.0) < p.contact_distance or bool(sigma[3])
         return not visible and sigma[0] >= p.pelvis_stop_distance and not body
 
     def alpha(self, sigma, level, stopped=False, last=None, elapsed_s=0.0):

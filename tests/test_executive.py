@@ -179,7 +179,8 @@ def test_give_looking_away_backwards_unless_avoid_stops():
     "sigma, alpha",
     [
         ((1.2, 0.5, 0.8, 0.0), -1.0),  # only unseen: eq. (18) backs off (min(0, -1))
-        ((1.2, 0.25, 0.8, 0.0), 0.0),  # body within the resume distance: protective stop
+        ((1.2, 0.25, 0.8, 0.0), -1.0),  # body 0.25 m (no contact): still only unseen
+        ((1.2, 0.04, 0.8, 0.0), 0.0),  # body within the contact distance: protective stop
         ((1.2, 0.5, 0.8, 1.0), 0.0),  # the exempt hand grabs at the tool: stop
         ((0.05, 0.5, 0.8, 0.0), 0.0),  # pelvis within 0.1 m (eq. 13)
         ((1.2, None, 0.8, 0.0), 0.0),  # unknown body distance: stop
