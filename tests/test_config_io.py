@@ -75,3 +75,34 @@ def test_bad_override(assignment, words):
         apply_override(Root(), assignment)
     for word in words:
         assert word in str(info.value)
+
+
+def test_line_of_the_field_and_duplicate_keys(tmp_path):
+    path = tmp_path / "s.yaml"
+    path.write_text("count: 1\nitems:\n- {x: 1}\n- {x: one}\n")
+    with pytest.raises(ScenarioError, match=r"s.yaml:4: items.1.x: expected a number, got 'one'"):
+        load_typed(Root, path)
+    path.write_text("count: 1\nleaf: {x: 1, x: 2}\n")
+    with pytest.raises(ScenarioError, match=r"s.yaml:2: leaf.x: given twice"):
+        load_typed(Root, path)
+
+
+def test_finite_and_validate_tree_name_the_path():
+    from attn_drake.sims.config_io import FieldError, check_finite, validate_tree
+
+    @dataclass
+    class Checked:
+        v: float = 1.0
+
+        def validate(self):
+            if self.v < 0:
+                raise ValueError(f"Checked.v: must be >= 0, got {self.v}")
+
+    @dataclass
+    class Tree:
+        items: list[Checked] = field(default_factory=lambda: [Checked(), Checked(-1.0)])
+
+    with pytest.raises(FieldError, match=r"^items.1.v: must be >= 0"):
+        validate_tree(Tree())
+    with pytest.raises(FieldError, match=r"^items.0.v: must be a finite number"):
+        check_finite(Tree([Checked(float("nan"))]))
