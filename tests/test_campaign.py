@@ -43,21 +43,21 @@ def test_aggregate_and_table_by_hand():
 
     rows = [
         row(0, "nominal", True, rest=1),
-        row(1, "nominal", False, moving=2, lost=1, hung=True),
+        row(1, "nominal", False, moving=2, lost=1, hung=True, blocked=True),
         row(2, "block_path", False, error="boom"),
     ]
     total = _aggregate(rows)
     assert total == {
         "episodes": 3, "contacts_arm_moving": 2, "contacts_arm_at_rest": 1,
-        "ssm_violations": None, "lost_objects": 1, "hung": 1, "errors": 1, "success": 1,
-        "ran": 2, "success_not_blocking": 1, "not_blocking": 2,
+        "ssm_violations": None, "lost_objects": 1, "hung": 1, "blocked": 1, "errors": 1,
+        "success": 1, "ran": 2, "success_not_blocking": 1, "not_blocking": 2,
     }  # fmt: skip
     classes = {"nominal": _aggregate(rows[:2]), "block_path": _aggregate(rows[2:])}
     campaign = {"episodes": 3, "seed": 0, "duration_s": 10.0, "total": total, "runs": rows,
                 "classes": classes}  # fmt: skip
     text = markdown(campaign)
-    assert "| nominal | 2 | 2 | 1 | n/a | 1 | 1 | 0 | 1/2 |" in text
-    assert "| block_path | 1 | 0 | 0 | n/a | 0 | 0 | 1 | 0/0 |" in text
+    assert "| nominal | 2 | 2 | 1 | n/a | 1 | 1 | 1 | 0 | 1/2 |" in text
+    assert "| block_path | 1 | 0 | 0 | n/a | 0 | 0 | 0 | 1 | 0/0 |" in text
     assert "1/2 (50 %)" in text
     assert "- episode 1 (nominal): contacts arm moving 2, hung True, lost 1" in text
     assert "- episode 2 (block_path): boom" in text

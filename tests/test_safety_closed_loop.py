@@ -90,3 +90,43 @@ def test_a_person_blocking_the_basket_ends_place_with_a_reason_and_the_fallback_
     assert fallback["task"] == "FALLBACK" and fallback["start_s"] == place["end_s"]
     assert summary["contacts_robot_fault"] == 0
     assert not summary["hung"]
+
+
+REACHER = """
+description: "A person reaches at the moving tool"
+duration: 30.0
+station:
+  objects:
+  - {name: tape_box, model: tape_box.sdf, xyz: [0.60, 0.10, 0.80]}
+humans:
+- name: eve
+  driver: !ScriptedDriver
+    start: START
+    actions:
+    - {kind: look, toward: tool, duration: 0.5}
+    - {kind: reach, at: AT, side: right, toward: tool, duration: 1.2}
+    - {kind: withdraw, at: UNTIL, side: right, duration: 1.0}
+criteria:
+  in_basket: [tape_box]
+  phases: [PICK, PLACE]
+"""
+
+
+@pytest.mark.parametrize(
+    "start, at, until",
+    [
+        ([0.70, -1.15, 1.5708], 3.0, 9.0),  # from the table's side, during PICK's approach
+        ([-0.75, 0.35, -0.5], 3.0, 9.0),  # from behind the robot, during PICK's approach
+    ],
+)
+def test_a_hand_reaching_at_the_moving_tool_never_meets_a_moving_arm(start, at, until, tmp_path):
+    """eve reaches at the moving tool and keeps her hand there for a while: the arm stops
+    before contact (a hand touching a stopped gripper is hers, allowed); none with it moving."""
+    text = REACHER.replace("START", str(start)).replace("AT", str(at)).replace("UNTIL", str(until))
+    path = tmp_path / "reacher.yaml"
+    path.write_text(text)
+    _, scenario = load_scenario(str(path))
+    scenario.stop_when_done = False
+    summary = simulate(scenario, "reacher", tmp_path / "out", live_meshcat=False, progress=False)
+    assert summary["contacts_arm_moving"] == 0 and summary["contacts_robot_fault"] == 0
+    assert summary["min_separation_m"] is not None
