@@ -68,23 +68,25 @@ criteria:
 
 
 def test_a_person_blocking_the_basket_ends_place_with_a_reason_and_the_fallback_runs(tmp_path):
-    """dave keeps a hand over the basket: PICK completes, PLACE cannot reach the basket. It
-    ends "given up: ..." at most stall_timeout_s (20 s) after its last progress, the FALLBACK
-    takes the box home, and the arm never hits him."""
+    """dave keeps a hand over the basket: PICK completes, PLACE cannot reach the basket (no
+    plan keeps the human clearance, or the arm is held on the way). It is given up ("given
+    up: ...": 3 failed plans, or stall_timeout_s = 20 s without progress), the FALLBACK
+    takes the box home, PLACE is tried again later, and the arm never hits him."""
     path = tmp_path / "blocker.yaml"
     path.write_text(BLOCKER)
     _, scenario = load_scenario(str(path))
     summary = simulate(scenario, "blocker", tmp_path / "out", live_meshcat=False, progress=False)
     phases = summary["phases"]
     assert phases[0]["task"] == "PICK" and phases[0]["success"]
-    place = next(p for p in phases if p["task"] == "PLACE")
-    assert not place["success"] and place["reason"].startswith("given up")
+    first = next(p for p in phases if p["task"] == "PLACE")
+    place = next(p for p in phases if p["task"] == "PLACE" and p["reason"].startswith("given up"))
+    assert not any(p["success"] for p in phases if p["task"] == "PLACE")
     with np.load(tmp_path / "out" / "signals.npz") as data:
         signals = {k: data[k] for k in data.files}
     t = signals["t"]
-    moving = (t >= place["start_s"]) & (t <= place["end_s"])
+    moving = (t >= first["start_s"]) & (t <= place["end_s"])
     moving &= np.max(np.abs(signals["arm_state"][:, 7:]), axis=1) > 0.01
-    last_motion = t[moving][-1] if np.any(moving) else place["start_s"]
+    last_motion = t[moving][-1] if np.any(moving) else first["start_s"]
     assert place["end_s"] - last_motion <= 20.0 + 0.5  # given up within stall_timeout_s
     fallback = phases[phases.index(place) + 1]
     assert fallback["task"] == "FALLBACK" and fallback["start_s"] == place["end_s"]
