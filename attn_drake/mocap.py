@@ -1,22 +1,32 @@
-"""Recorded human motion: reader and replay of the KTH handover CSV (Khanna et al. 2023).
+"""Recorded human motion: import (BVH, joint-position CSV, the KTH handover CSV) and replay.
 
-The CSV (120 Hz) has, per person (giver / taker) and segment, `<person>_<seg>_{x,y,z,qx,qy,qz,qw}`
-(quaternion order x, y, z, w; segment local −y is the facing direction, z up). Mapping to
-`HumanState`: pelvis ← hip, head and eye ← head (no eye offset), gaze ← head local −y,
-yaw ← hip local −y projected on the floor, shoulders ← L/RUArm, elbows ← L/RFArm,
-wrists and hands ← L/RHand (the hand segment origin; the recording has no finger points).
-Velocities are the central differences of the recording. Every point of a replayed state is
-a view into one interpolated table row (one allocation per query). Decision: a right hand held out
-by the offer model's one test (`attn_drake.offer.held_out`: more than the reach ahead of
-its shoulder along the facing, at waist height or above) gets the person's intent, "offer"
-for the giver, "take" for the taker; else "none". The intent is the hand's real action (the
-Holder's); the robot perceives offers from posture with the same test and the same reach.
+A recording becomes a `MocapTrack`: times and our points (`mocap_joints.POINTS`: pelvis, head,
+shoulders, elbows, wrists; hands, head top if the map names them) in metres, z up, with a unit
+facing (horizontal) and gaze per frame and the person's height measured from it. Readers:
+`mocap_csv.read_csv`, `mocap_bvh.read_bvh`; `build_track` converts units (`UNITS`, or "auto":
+the one that makes the person 1.0-2.3 m tall) and up axis (`UP`, a proper rotation taking it to
++z), and derives the facing from the shoulder line and the gaze from the facing where the file
+has no rotations. Height: the head top's 95th-percentile height above the floor (z = 0), or the
+head joint's divided by `HEAD_JOINT_FRACTION`.
+
+`MocapReplay` plays a track placed in the workcell (`placement` "recording": the recording frame
+rotated by `yaw` about z, then moved by `xyz`; "root": the pelvis's floor point at the clip's
+first frame put at `xyz`, its facing turned to `yaw`), clipped to [`start_s`, `end_s`] of
+recording time at `time_scale`, optionally pausing at `hold_at_s` for `hold_for_s` (None:
+forever), then looping with the root motion carried forward (each pass starts where the last
+ended, turned by the clip's change of facing: the pelvis does not jump) or holding the last
+frame. Mapping to `HumanState`: pelvis, head and eye (no eye offset) ← head joint, gaze,
+yaw ← facing, shoulders, elbows, wrists, hands (the wrists if absent); velocities are the
+central differences of the recording, zero while held. Intent: a right hand held out by the
+project's one offer model (`attn_drake.offer.held_out`) gets the role's intent ("offer" for a
+giver, "take" for a taker, never for a passer-by), else "none".
 """
 
 from __future__ import annotations
 
 import math
 from bisect import bisect_right
+from collections import OrderedDict
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -24,12 +34,28 @@ import numpy as np
 
 import attn_drake.models
 from attn_drake.human import INTENT_NONE, INTENT_OFFER, INTENT_TAKE, HumanState
+from attn_drake.mocap_csv import read_csv, rotate
+from attn_drake.mocap_joints import JOINT_MAPS, POINTS, MocapError
 from attn_drake.offer import OfferParams, held_out
 
-PERSONS = ("giver", "taker")
-SEGMENTS = ("hip", "head", "LUArm", "LFArm", "LHand", "RUArm", "RFArm", "RHand")
-SIDE_PREFIX = {"left": "L", "right": "R"}
+__all__ = ["JOINT_MAPS", "MocapError", "MocapReplay", "MocapTrack", "rotate"]
+
 DEFAULT_CSV = "kth_handover/kth_handover_sample_merged.csv"
+ROLES = ("giver", "taker", "passerby")
+PLACEMENTS = ("recording", "root")
+UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001, "in": 0.0254, "cmu": 0.0254 / 0.45}
+_RX90 = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
+_RY90 = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
+UP = {  # a proper rotation taking the file's up axis to +z
+    "z": np.eye(3),
+    "y": _RX90,
+    "-y": _RX90.T,
+    "x": _RY90.T,
+    "-x": _RY90,
+    "-z": np.diag([1.0, -1.0, -1.0]),
+}
+HEAD_JOINT_FRACTION = 0.87  # of the height H: Winter's chin level, where the skull meets the neck
+HEIGHT_RANGE = (1.0, 2.3)  # m, an adult; "auto" units pick the unit landing here nearest 1.7
 
 
 def default_data_dir() -> Path:
@@ -44,85 +70,163 @@ def default_data_dir() -> Path:
 
 @dataclass(frozen=True)
 class MocapTrack:
-    """One person's recording: times (N,), and per segment positions (N, 3), quats (N, 4)."""
+    """A recording in metres, z up: times (N,), points {name: (N, 3)}, unit facing (N, 3,
+    horizontal) and gaze (N, 3), the measured height (m), where it came from, and whether the
+    facing and gaze came from the file's rotations ("rotations") or positions."""
 
-    person: str
     times: np.ndarray
-    positions: dict
-    quaternions: dict
+    points: dict
+    facing: np.ndarray
+    gaze: np.ndarray
+    height: float
+    source: str = ""
+    frames: str = "positions"
+
+    @property
+    def duration(self) -> float:
+        return float(self.times[-1] - self.times[0])
+
+
+def _unit(v: np.ndarray) -> np.ndarray | None:
+    n = np.linalg.norm(v, axis=-1, keepdims=True)
+    return None if not (n > 1e-9).all() else v / n
+
+
+def build_track(raw: dict, source: str, units: str = "auto", up: str = "z") -> MocapTrack:
+    """A reader's output (`read_csv` / `read_bvh`) in metres, z up, with facing, gaze, height."""
+    if up not in UP:
+        raise MocapError("up", f"{source}: up must be one of {', '.join(UP)}, got {up!r}")
+    C = UP[up]
+    points = {p: v @ C.T for p, v in raw["points"].items()}
+    for side in ("left", "right"):
+        points.setdefault(f"{side}_hand", points[f"{side}_wrist"])
+    rise = np.median(points["head"][:, 2] - points["pelvis"][:, 2])
+    if not rise > 0.0:
+        raise MocapError(
+            "up",
+            f"{source}: with up {up!r} the head is not above the pelvis (median {rise:.3g} file "
+            "units): set up: to the recording's vertical axis (x, y, z, -x, -y, -z)",
+        )
+    if "head_top" in points:
+        tall = float(np.percentile(points["head_top"][:, 2], 95))
+    else:
+        tall = float(np.percentile(points["head"][:, 2], 95)) / HEAD_JOINT_FRACTION
+    if units == "auto":
+        fits = [(abs(tall * s - 1.7), u) for u, s in UNITS.items()]
+        fits = [f for f in fits if HEIGHT_RANGE[0] <= tall * UNITS[f[1]] <= HEIGHT_RANGE[1]]
+        if not fits:
+            raise MocapError(
+                "units",
+                f"{source}: the person measures {tall:.4g} file units: no unit of "
+                f"{', '.join(UNITS)} makes that {HEIGHT_RANGE[0]}-{HEIGHT_RANGE[1]} m; set units:"
+                " (or check up: and that the floor is at 0)",
+            )
+        units = min(fits)[1]
+    if units not in UNITS:
+        raise MocapError(
+            "units", f"{source}: units must be auto or one of {', '.join(UNITS)}, got {units!r}"
+        )
+    scale = UNITS[units]
+    height = tall * scale
+    if not 0.5 < height < 2.5:
+        raise MocapError(
+            "units",
+            f"{source}: in {units} the person measures {height:.3g} m (not 0.5-2.5 m): set "
+            "units: (or check up: and that the floor is at 0)",
+        )
+    points = {p: v * scale for p, v in points.items()}
+    frames = "rotations" if raw.get("facing") is not None else "positions"
+    if raw.get("facing") is not None:
+        facing = raw["facing"] @ C.T
+    else:
+        across = points["right_shoulder"] - points["left_shoulder"]
+        facing = np.cross(np.array([0.0, 0.0, 1.0]), across)
+    facing = facing * np.array([1.0, 1.0, 0.0])
+    facing = _unit(facing)
+    if facing is None:
+        raise MocapError("csv", f"{source}: the facing is vertical (or the shoulders coincide)")
+    gaze = _unit(raw["gaze"] @ C.T) if raw.get("gaze") is not None else facing
+    if gaze is None:
+        raise MocapError("csv", f"{source}: a head rotation of zero length")
+    times = np.asarray(raw["times"], float)
+    return MocapTrack(times, points, facing, gaze, height, source, frames)
+
+
+_CACHE: OrderedDict = OrderedDict()
+_CACHE_SIZE = 8
+
+
+def read_recording(
+    path,
+    kind: str = "csv",
+    person: str = "",
+    joint_map="auto",
+    units: str = "auto",
+    up: str = "",
+    fps: float = 0.0,
+    key=None,
+) -> MocapTrack:
+    """The track of a recording (`kind` "csv" or "bvh"; `up` "" = the format's: z for CSV, y for
+    BVH), cached by `key` (with the file's size and time) for repeated validation."""
+    path = Path(path)
+    up = up or ("y" if kind == "bvh" else "z")
+    try:
+        stat = path.stat()
+        stamp = (stat.st_mtime_ns, stat.st_size)
+    except OSError:
+        stamp = None
+    cache_key = None
+    if stamp is not None and (key is not None or not isinstance(joint_map, dict)):
+        cache_key = (str(path.resolve()), stamp, kind, person, key or joint_map, units, up, fps)
+        if cache_key in _CACHE:
+            _CACHE.move_to_end(cache_key)
+            return _CACHE[cache_key]
+    if kind == "bvh":
+        from attn_drake.mocap_bvh import read_bvh
+
+        raw = read_bvh(path, joint_map, fps, up)
+    elif kind == "csv":
+        raw = read_csv(path, person, joint_map, fps)
+    else:
+        raise ValueError(f"mocap kind: {kind!r} is not csv or bvh")
+    track = build_track(raw, str(path), units, up)
+    if cache_key is not None:
+        _CACHE[cache_key] = track
+        while len(_CACHE) > _CACHE_SIZE:
+            _CACHE.popitem(last=False)
+    return track
 
 
 def load_track(path: str | Path, person: str) -> MocapTrack:
-    """Reads one person of the handover CSV; a file that is not one is a ValueError naming
-    the file and what is wrong (missing, not text, columns missing, a bad row)."""
-    if person not in PERSONS:
-        raise ValueError(f"mocap person: {person!r} is not one of {PERSONS}")
-    path = Path(path)
-    if not path.is_file():
-        raise ValueError(f"{path}: {'is a folder' if path.is_dir() else 'no such file'}")
-    try:
-        with open(path) as f:
-            header = f.readline().strip().split(",")
-    except UnicodeDecodeError:
-        raise ValueError(f"{path}: not a text (CSV) file") from None
-    col = {name: i for i, name in enumerate(header)}
-    needed = ["t"] + [
-        f"{person}_{s}_{c}" for s in SEGMENTS for c in (*"xyz", "qx", "qy", "qz", "qw")
-    ]
-    missing = [name for name in needed if name not in col]
-    if missing:
-        raise ValueError(
-            f"{path}: not a KTH handover CSV with the {person}: {len(missing)} columns missing "
-            f"({', '.join(missing[:3])}{', ...' if len(missing) > 3 else ''}); the first line "
-            "must name t and <person>_<segment>_<x|y|z|qx|qy|qz|qw> (BVH is not read)"
-        )
-    try:
-        data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-    except ValueError as error:
-        raise ValueError(f"{path}: {error}") from None
-    if data.shape[0] < 2 or data.shape[1] != len(header):
-        raise ValueError(f"{path}: needs at least 2 rows of {len(header)} numbers")
-    used = data[:, [col[name] for name in needed]]
-    if not np.isfinite(used).all():
-        row = int(np.argmax(~np.isfinite(used).all(axis=1)))
-        raise ValueError(f"{path}: line {row + 2} has a value that is not a finite number")
-    if not np.all(np.diff(data[:, col["t"]]) > 0.0):
-        raise ValueError(f"{path}: the times t must increase from row to row")
-    positions, quaternions = {}, {}
-    for seg in SEGMENTS:
-        positions[seg] = data[:, [col[f"{person}_{seg}_{c}"] for c in "xyz"]]
-        quaternions[seg] = data[:, [col[f"{person}_{seg}_q{c}"] for c in "xyzw"]]
-    return MocapTrack(person, data[:, col["t"]], positions, quaternions)
-
-
-def rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """Rotates vector v by unit quaternions q (..., 4) in (x, y, z, w) order."""
-    xyz, w = q[..., :3], q[..., 3:]
-    t = 2.0 * np.cross(xyz, v)
-    return v + w * t + np.cross(xyz, t)
+    """One person (`giver` / `taker`) of the KTH handover CSV; a ValueError names the file."""
+    if person not in ("giver", "taker"):
+        raise ValueError(f"mocap person: {person!r} is not one of ('giver', 'taker')")
+    return read_recording(path, "csv", person, "kth", "m", "z")
 
 
 def facing(q: np.ndarray) -> np.ndarray:
-    """The segment's facing direction (its local −y) in the recording frame."""
+    """A KTH segment's facing direction (its local −y) in the recording frame."""
     return rotate(q, np.array([0.0, -1.0, 0.0]))
 
 
-# Rows of 3 columns of the replay table: points of every segment, velocities of these, gaze,
-# and (yaw, 0, 0).
-_VELOCITY_SEGMENTS = ("hip", "LHand", "RHand")
-_ROW = {seg: i for i, seg in enumerate(SEGMENTS)}
-_VEL = {seg: len(SEGMENTS) + i for i, seg in enumerate(_VELOCITY_SEGMENTS)}
-_GAZE = len(SEGMENTS) + len(_VELOCITY_SEGMENTS)
+# Rows of 3 columns of the replay table: every point, the velocities of some, gaze, (yaw, 0, 0).
+_POINTS = (*POINTS, "left_hand", "right_hand")
+_VELOCITY_POINTS = ("pelvis", "left_hand", "right_hand")
+_ROW = {p: i for i, p in enumerate(_POINTS)}
+_VEL = {p: len(_POINTS) + i for i, p in enumerate(_VELOCITY_POINTS)}
+_GAZE = len(_POINTS) + len(_VELOCITY_POINTS)
 _YAW = _GAZE + 1
 
 
-class MocapReplay:
-    """A track placed in the workcell (rotation `yaw` about z, then translation `xyz`), played
-    from recording time `start_s` at `time_scale` recorded seconds per simulated second, looped
-    (back to the recording's start) or held at the last frame.
+def _rz(a: float) -> np.ndarray:
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
-    Every per-frame quantity is packed in one table row at construction, so a query is one
-    bisection and one row interpolation (the driver asks every 10 ms)."""
+
+class MocapReplay:
+    """A track placed, clipped, held and looped (module docstring); a query at simulation time
+    is one bisection and one row interpolation (the driver asks every 10 ms). Bad clip values
+    are MocapErrors naming the field."""
 
     def __init__(
         self,
@@ -133,40 +237,112 @@ class MocapReplay:
         loop=False,
         start_s=0.0,
         offer: OfferParams | None = None,
+        *,
+        end_s: float | None = None,
+        hold_at_s: float | None = None,
+        hold_for_s: float | None = None,
+        placement: str = "recording",
+        role: str = "passerby",
     ):
         if not time_scale > 0.0:
-            raise ValueError(f"mocap time_scale: must be > 0, got {time_scale}")
-        duration = float(track.times[-1] - track.times[0])
+            raise MocapError("time_scale", f"mocap time_scale: must be > 0, got {time_scale}")
+        duration = track.duration
         if not 0.0 <= start_s < duration:
-            raise ValueError(f"mocap start_s: must lie in [0, {duration:.3f}) s, got {start_s}")
-        self.start_s = start_s
-        self.offer = OfferParams() if offer is None else offer
-        c, s = np.cos(yaw), np.sin(yaw)
-        self.R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-        self.p = np.asarray(xyz, float)
+            raise MocapError(
+                "start_s",
+                f"mocap start_s: must lie in [0, {duration:.3f}) s of {track.source}, "
+                f"got {start_s}",
+            )
+        end = duration if end_s is None else end_s
+        if not start_s < end <= duration:
+            raise MocapError(
+                "end_s",
+                f"mocap end_s: must lie in (start_s {start_s}, {duration:.3f}] s of "
+                f"{track.source}, got {end_s}",
+            )
+        if hold_at_s is not None and not start_s <= hold_at_s <= end:
+            raise MocapError(
+                "hold_at_s",
+                f"mocap hold_at_s: must lie in [{start_s}, {end}] s of {track.source}, "
+                f"got {hold_at_s}",
+            )
+        if hold_for_s is not None and not hold_for_s >= 0.0:
+            raise MocapError("hold_for_s", f"mocap hold_for_s: must be >= 0, got {hold_for_s}")
+        if placement not in PLACEMENTS:
+            raise MocapError("placement", f"mocap placement: {placement!r} not in {PLACEMENTS}")
+        if role not in ROLES:
+            raise MocapError("role", f"mocap role: {role!r} is not one of {ROLES}")
         self.track, self.time_scale, self.loop = track, time_scale, loop
+        self.start_s, self.end_s = start_s, end
+        self.hold_at_s = hold_at_s
+        self.hold_for_s = math.inf if hold_for_s is None else hold_for_s
+        self.offer = OfferParams() if offer is None else offer
         self.times = track.times - track.times[0]
         self.duration = float(self.times[-1])
-        self.points = {seg: track.positions[seg] @ self.R.T + self.p for seg in SEGMENTS}
-        self.velocities = {
-            seg: np.gradient(pts, self.times, axis=0) * time_scale
-            for seg, pts in self.points.items()
-        }
-        self.gaze = facing(track.quaternions["head"]) @ self.R.T
-        hip_facing = facing(track.quaternions["hip"]) @ self.R.T
-        self.yaw = np.unwrap(np.arctan2(hip_facing[:, 1], hip_facing[:, 0]))
-        columns = [self.points[seg] for seg in SEGMENTS]
-        columns += [self.velocities[seg] for seg in _VELOCITY_SEGMENTS]
-        yaw = np.zeros((len(self.yaw), 3))
-        yaw[:, 0] = self.yaw
-        self._table = np.hstack([*columns, self.gaze, yaw])
         self._times = self.times.tolist()
-        self._role = INTENT_OFFER if track.person == "giver" else INTENT_TAKE
+        self._role = {"giver": INTENT_OFFER, "taker": INTENT_TAKE}.get(role, INTENT_NONE)
+        raw_yaw = np.unwrap(np.arctan2(track.facing[:, 1], track.facing[:, 0]))
+        if placement == "root":
+            rec = np.hstack([track.points["pelvis"], raw_yaw[:, None]])
+            pelvis_x, pelvis_y, _, yaw_a = self._interp(rec, start_s)
+            self.R = _rz(yaw - yaw_a)
+            self.p = np.asarray(xyz, float) - self.R @ np.array([pelvis_x, pelvis_y, 0.0])
+            yaw = yaw - yaw_a
+        else:
+            self.R, self.p = _rz(yaw), np.asarray(xyz, float)
+        self.floor_z = float(np.asarray(xyz, float)[2])
+        self.points = {p: track.points[p] @ self.R.T + self.p for p in _POINTS}
+        self.velocities = {
+            p: np.gradient(self.points[p], self.times, axis=0) * time_scale
+            for p in _VELOCITY_POINTS
+        }
+        self.gaze = track.gaze @ self.R.T
+        self.yaw = raw_yaw + yaw
+        yaw_col = np.zeros((len(self.yaw), 3))
+        yaw_col[:, 0] = self.yaw
+        columns = [self.points[p] for p in _POINTS]
+        columns += [self.velocities[p] for p in _VELOCITY_POINTS]
+        self._table = np.hstack([*columns, self.gaze, yaw_col])
+        # One pass of the loop: the planar motion taking the start's root pose to the end's.
+        a, b = self._row(start_s).reshape(-1, 3), self._row(end).reshape(-1, 3)
+        self._turn = float(b[_YAW][0] - a[_YAW][0])
+        R = _rz(self._turn)
+        ca = a[_ROW["pelvis"]] * np.array([1.0, 1.0, 0.0])
+        cb = b[_ROW["pelvis"]] * np.array([1.0, 1.0, 0.0])
+        self._passes = [(np.eye(3), np.zeros(3)), (R, cb - R @ ca)]
+
+    def _interp(self, table: np.ndarray, tr: float) -> np.ndarray:
+        times = (self.track.times - self.track.times[0]).tolist()
+        i = min(max(bisect_right(times, tr) - 1, 0), len(times) - 2)
+        w = min(max((tr - times[i]) / (times[i + 1] - times[i]), 0.0), 1.0)
+        return table[i] + w * (table[i + 1] - table[i])
+
+    def clip_time(self, t: float) -> tuple[float, int, bool]:
+        """(recording time, loop pass, held) shown at simulation time t."""
+        s, a, b = self.time_scale, self.start_s, self.end_s
+        if self.hold_at_s is not None:
+            t_hold = (self.hold_at_s - a) / s
+            if t >= t_hold:
+                if t < t_hold + self.hold_for_s:
+                    return self.hold_at_s, 0, True
+                t -= self.hold_for_s
+        u = max(t, 0.0) * s
+        if self.loop:
+            k = math.floor(u / (b - a))
+            return a + u - k * (b - a), k, False
+        return (b, 0, True) if u >= b - a else (a + u, 0, False)
 
     def recording_time(self, t: float) -> float:
         """Recording time shown at simulation time t."""
-        tr = self.start_s + t * self.time_scale
-        return tr % self.duration if self.loop else min(max(tr, 0.0), self.duration)
+        return self.clip_time(t)[0]
+
+    def _pass(self, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """The transform (R, d) of loop pass k: one pass's motion applied k times."""
+        R1, d1 = self._passes[1]
+        while len(self._passes) <= k:
+            R, d = self._passes[-1]
+            self._passes.append((R1 @ R, R1 @ d + d1))
+        return self._passes[k]
 
     def _row(self, tr: float) -> np.ndarray:
         """The table interpolated linearly at recording time tr."""
@@ -176,37 +352,41 @@ class MocapReplay:
         a = self._table[i]
         return a + w * (self._table[i + 1] - a)
 
-    def state(self, name: str, t: float, height: float = 1.75) -> HumanState:
-        """The replayed human at simulation time t."""
-        tr = self.recording_time(t)
-        held = not self.loop and tr >= self.duration
-        p = list(self._row(tr).reshape(-1, 3))  # views, one per point
-        hip, hand, yaw = p[_ROW["hip"]].tolist(), p[_ROW["RHand"]].tolist(), float(p[_YAW][0])
-        shoulder = p[_ROW["RUArm"]].tolist()
-        out = held_out(hand, shoulder, hip[2], p[_ROW["head"]][2], yaw, self.offer)
+    def state(self, name: str, t: float, height: float | None = None) -> HumanState:
+        """The replayed human at simulation time t (`height`: the track's measured one)."""
+        tr, k, held = self.clip_time(t)
+        row = self._row(tr)
+        if k:
+            R, d = self._pass(k)
+            row = row.reshape(-1, 3)
+            n = len(_POINTS)
+            row = np.vstack(
+                [row[:n] @ R.T + d, row[n:_YAW] @ R.T, row[_YAW:] + [self._turn * k, 0, 0]]
+            )
+        p = list(row.reshape(-1, 3))  # views, one per point
+        pelvis, hand, yaw = p[_ROW["pelvis"]], p[_ROW["right_hand"]].tolist(), float(p[_YAW][0])
+        shoulder = p[_ROW["right_shoulder"]].tolist()
+        out = held_out(hand, shoulder, pelvis[2], p[_ROW["head"]][2], yaw, self.offer)
         gx, gy, gz = p[_GAZE].tolist()
-        zero = np.zeros(3)  # the velocities of a held last frame
-        hands = {"left": p[_ROW["LHand"]], "right": p[_ROW["RHand"]]}
+        zero = np.zeros(3)  # the velocities of a held frame
+        hands = {"left": p[_ROW["left_hand"]], "right": p[_ROW["right_hand"]]}
         return HumanState(
             name=name,
-            pelvis=p[_ROW["hip"]],
+            pelvis=pelvis,
             yaw=(yaw + math.pi) % (2 * math.pi) - math.pi,
-            velocity=zero if held else p[_VEL["hip"]],
+            velocity=zero if held else p[_VEL["pelvis"]],
             head=p[_ROW["head"]],
             eye=p[_ROW["head"]],
             gaze=p[_GAZE] / math.sqrt(gx * gx + gy * gy + gz * gz),
-            feet=np.array((hip[0], hip[1], 0.0)),
-            shoulders={"left": p[_ROW["LUArm"]], "right": p[_ROW["RUArm"]]},
-            elbows={"left": p[_ROW["LFArm"]], "right": p[_ROW["RFArm"]]},
-            wrists=dict(hands),
+            feet=np.array((pelvis[0], pelvis[1], self.floor_z)),
+            shoulders={"left": p[_ROW["left_shoulder"]], "right": p[_ROW["right_shoulder"]]},
+            elbows={"left": p[_ROW["left_elbow"]], "right": p[_ROW["right_elbow"]]},
+            wrists={"left": p[_ROW["left_wrist"]], "right": p[_ROW["right_wrist"]]},
             hands=hands,
             hand_velocities={
-                "left": zero if held else p[_VEL["LHand"]],
-                "right": zero if held else p[_VEL["RHand"]],
+                "left": zero if held else p[_VEL["left_hand"]],
+                "right": zero if held else p[_VEL["right_hand"]],
             },
-            intents={
-                "left": INTENT_NONE,
-                "right": self._role if out else INTENT_NONE,
-            },
-            height=height,
+            intents={"left": INTENT_NONE, "right": self._role if out else INTENT_NONE},
+            height=self.track.height if height is None else height,
         )

@@ -24,7 +24,6 @@ from pydrake.math import RigidTransform
 from pydrake.systems.framework import DiagramBuilder
 
 from attn_drake.geometry import HUMAN_RADIUS_FRACTIONS
-from attn_drake.mocap import MocapReplay, load_track
 from attn_drake.sims.config_io import FieldError
 from attn_drake.systems.human import InteractiveDriver, MocapDriver, ScriptedDriver
 from attn_drake.systems.station import add_station
@@ -93,14 +92,10 @@ def _human_starts(scenario) -> list[tuple[str, np.ndarray]]:
             starts.append((f"{at}.start", np.array(d.start[:2], float)))
         elif isinstance(d, MocapDriver):
             try:
-                track = load_track(d.path(), d.person)
+                replay = d.replay()  # checked (and cached) by MocapDriver.validate
             except ValueError as error:
-                raise FieldError(f"{at}.csv", str(error)) from None
-            try:
-                replay = MocapReplay(track, d.xyz, d.yaw, d.time_scale, d.loop, d.start_s)
-            except ValueError as error:
-                field = "start_s" if "start_s" in str(error) else "time_scale"
-                raise FieldError(f"{at}.{field}", str(error)) from None
+                field, _, message = str(error).partition(": ")
+                raise FieldError(f"{at}.{field.split('.')[-1]}", message) from None
             pelvis = replay.state(human.name, 0.0, human.height).pelvis
             starts.append((f"{at}.xyz", np.array(pelvis[:2], float)))
     return starts

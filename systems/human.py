@@ -12,9 +12,11 @@ without an RNG in the context.
 import dataclasses
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 from pydrake.common.value import AbstractValue
+from pydrake.common.yaml import yaml_load
 from pydrake.geometry import (
     Capsule,
     CollisionFilterDeclaration,
@@ -33,7 +35,18 @@ from attn_drake.geometry import HUMAN_RADIUS_FRACTIONS
 from attn_drake.human import INTENT_NONE, INTENT_OFFER, INTENT_TAKE, SIDES, HumanModel, HumanState
 from attn_drake.human_script import HOLD_OUT, Action, Timeline, live_keys
 from attn_drake.immutable import Immutable
-from attn_drake.mocap import DEFAULT_CSV, MocapReplay, default_data_dir, load_track
+from attn_drake.mocap import (
+    DEFAULT_CSV,
+    MocapReplay,
+    MocapTrack,
+    default_data_dir,
+    read_recording,
+)
+from attn_drake.mocap import PLACEMENTS as MOCAP_PLACEMENTS
+from attn_drake.mocap import ROLES as MOCAP_ROLES
+from attn_drake.mocap import UNITS as MOCAP_UNITS
+from attn_drake.mocap import UP as MOCAP_UP
+from attn_drake.mocap_joints import MocapError, normalize_map
 from attn_drake.sensor_view import SensorView, in_view
 
 PERIOD = 0.01
@@ -75,30 +88,112 @@ class ScriptedDriver:
 
 @dataclass
 class MocapDriver:
-    """Replays one person of the KTH handover CSV. csv: file ("" = the shared sample);
-    xyz, yaw: placement of the recording frame in the world (rotation about z first);
-    start_s: recording time shown at simulation time 0; time_scale: recorded seconds per
-    simulated second; loop, else hold the last frame."""
+    """Replays a recording (docs/mocap.md). File: `csv` (a joint-position CSV; the KTH handover
+    CSV is one) or `bvh` (neither: the shipped KTH sample); `person`: the CSV column prefix of
+    a file of several people ("" for none or the only one); `role`: giver | taker | passerby
+    (the intent of a held-out right hand: offer, take, none); `joint_map`: auto | kth | cmu |
+    asf | a .yaml map; `units`: auto | m | cm | mm | in | cmu; `up`: the file's up axis ("" = z
+    for CSV, y for BVH); `fps` > 0 overrides the file's frame time or time column.
+    Placement: `xyz`, `yaw` of the recording frame (`placement: recording`, rotation about z
+    first) or of the pelvis's floor point and facing at the clip's start (`placement: root`).
+    Clip: recording time [`start_s`, `end_s`] (None: the end) at `time_scale` recorded
+    seconds per simulated second; pause at `hold_at_s` for `hold_for_s` (None: for ever);
+    then `loop` (root motion carried forward), else hold the last frame. `height`: 0 = measured
+    from the recording (the human's `height` is not used)."""
 
     csv: str = ""
-    person: str = "giver"
+    bvh: str = ""
+    person: str = ""
+    role: str = "passerby"
+    joint_map: str = "auto"
+    units: str = "auto"
+    up: str = ""
+    fps: float = 0.0
+    placement: str = "recording"
     xyz: list[float] = field(default_factory=lambda: [0.82, -0.16, 0.0])
-    yaw: float = np.pi  # with xyz: the giver's hip starts at (1.40, 0.00), facing the robot
+    yaw: float = np.pi  # with xyz: the KTH giver's hip starts at (1.40, 0.00), facing the robot
     start_s: float = 0.0
+    end_s: float | None = None
+    hold_at_s: float | None = None
+    hold_for_s: float | None = None
     time_scale: float = 1.0
     loop: bool = False
+    height: float = 0.0
 
     def validate(self) -> None:
+        """Field ranges, then the recording itself (read once, cached): a bad file or clip is a
+        ValueError `MocapDriver.<field>: <file>: ...`."""
         _check_pose("MocapDriver.xyz", self.xyz)
-        if self.person not in ("giver", "taker"):
-            raise ValueError(f"MocapDriver.person: {self.person!r} is not giver or taker")
+        if self.csv and self.bvh:
+            raise ValueError("MocapDriver.bvh: give one recording, csv: or bvh:, not both")
+        if self.role not in MOCAP_ROLES:
+            raise ValueError(f"MocapDriver.role: {self.role!r} is not one of {MOCAP_ROLES}")
+        if self.placement not in MOCAP_PLACEMENTS:
+            raise ValueError(
+                f"MocapDriver.placement: {self.placement!r} is not one of {MOCAP_PLACEMENTS}"
+            )
+        if self.up not in ("", *MOCAP_UP):
+            raise ValueError(f"MocapDriver.up: {self.up!r} is not one of {', '.join(MOCAP_UP)}")
+        if self.units not in ("auto", *MOCAP_UNITS):
+            raise ValueError(
+                f"MocapDriver.units: {self.units!r} is not auto or one of {', '.join(MOCAP_UNITS)}"
+            )
+        for name in ("fps", "start_s"):
+            if not getattr(self, name) >= 0.0:
+                raise ValueError(f"MocapDriver.{name}: must be >= 0, got {getattr(self, name)}")
         if not self.time_scale > 0.0:
             raise ValueError(f"MocapDriver.time_scale: must be > 0, got {self.time_scale}")
-        if not self.start_s >= 0.0:
-            raise ValueError(f"MocapDriver.start_s: must be >= 0, got {self.start_s}")
+        if self.height and not 0.5 < self.height < 2.5:
+            raise ValueError(f"MocapDriver.height: 0 or in (0.5, 2.5) m, got {self.height}")
+        self.replay()
 
     def path(self) -> str:
-        return self.csv or str(default_data_dir() / DEFAULT_CSV)
+        return self.bvh or self.csv or str(default_data_dir() / DEFAULT_CSV)
+
+    def track(self) -> MocapTrack:
+        """The recording (cached); a bad one is a ValueError `MocapDriver.<field>: ...`."""
+        joint_map, key = self.joint_map, None
+        try:
+            if joint_map.endswith((".yaml", ".yml")):
+                key = _map_key(joint_map)
+                joint_map = normalize_map(yaml_load(filename=self.joint_map), self.joint_map)
+            kind = "bvh" if self.bvh else "csv"
+            return read_recording(
+                self.path(), kind, self.person, joint_map, self.units, self.up, self.fps, key
+            )
+        except MocapError as error:
+            raise ValueError(f"MocapDriver.{error.field}: {error}") from None
+        except (OSError, RuntimeError, ValueError) as error:  # the YAML map
+            raise ValueError(f"MocapDriver.joint_map: {self.joint_map}: {error}") from None
+
+    def replay(self) -> MocapReplay:
+        """The placed, clipped replay of `track()`."""
+        track = self.track()
+        try:
+            return MocapReplay(
+                track,
+                self.xyz,
+                self.yaw,
+                self.time_scale,
+                self.loop,
+                self.start_s,
+                end_s=self.end_s,
+                hold_at_s=self.hold_at_s,
+                hold_for_s=self.hold_for_s,
+                placement=self.placement,
+                role=self.role,
+            )
+        except MocapError as error:
+            raise ValueError(f"MocapDriver.{error.field}: {error}") from None
+
+
+def _map_key(path: str):
+    """A cache key of a YAML map file: its path, size and time (a missing one: read to fail)."""
+    p = Path(path)
+    if not p.is_file():
+        raise MocapError("joint_map", f"{path}: no such joint map file")
+    stat = p.stat()
+    return (str(p.resolve()), stat.st_mtime_ns, stat.st_size)
 
 
 @dataclass
@@ -406,11 +501,10 @@ class MocapHuman(_HumanDriver):
 
     def __init__(self, name: str, height: float, config: MocapDriver):
         config.validate()
-        track = load_track(config.path(), config.person)
-        c = config
-        self._replay = MocapReplay(track, c.xyz, c.yaw, c.time_scale, c.loop, c.start_s)
-        self._name, self._height = name, height
-        initial = self._replay.state(name, 0.0, height)
+        self._replay = config.replay()
+        self._name = name
+        self._height = config.height or self._replay.track.height
+        initial = self._replay.state(name, 0.0, self._height)
         super().__init__(initial)
 
     def _next(self, context, clean, extra):

@@ -46,9 +46,12 @@ def test_track_shape_and_facing():
     track = load_track(CSV, "giver")
     assert track.times.shape == (801,)
     assert np.diff(track.times) == pytest.approx(1 / 120, abs=1e-5)
-    # The giver (x = -0.58) faces the taker (x = +0.67): hip facing ~ +x.
-    assert facing(track.quaternions["hip"][0])[0] > 0.95
-    assert track.positions["hip"][0, 2] == pytest.approx(0.878, abs=1e-3)
+    # The giver (x = -0.58) faces the taker (x = +0.67): hip facing ~ +x, from the quaternions.
+    assert track.frames == "rotations" and track.facing[0][0] > 0.95
+    np.testing.assert_allclose(track.facing[:, 2], 0.0)
+    assert track.points["pelvis"][0, 2] == pytest.approx(0.878, abs=1e-3)
+    # Height: the head joint's 95th-percentile height / 0.87.
+    assert track.height == pytest.approx(np.percentile(_raw("giver_head_z"), 95) / 0.87)
     with pytest.raises(ValueError, match="person"):
         load_track(CSV, "bystander")
 
@@ -101,12 +104,14 @@ def test_time_scale_loop_and_hold():
 
 @needs_data
 def test_handover_intents():
-    giver = MocapReplay(load_track(CSV, "giver"))
-    taker = MocapReplay(load_track(CSV, "taker"))
+    giver = MocapReplay(load_track(CSV, "giver"), role="giver")
+    taker = MocapReplay(load_track(CSV, "taker"), role="taker")
+    passerby = MocapReplay(load_track(CSV, "giver"))
     # Hands closest at t ~ 3.5 s: the giver offers, the taker takes; at the start both rest.
     assert giver.state("g", 3.5).intents["right"] == "offer"
     assert taker.state("t", 3.5).intents["right"] == "take"
     assert giver.state("g", 0.0).intents["right"] == "none"
+    assert passerby.state("g", 3.5).intents["right"] == "none"  # the role, not the prefix
 
 
 @needs_data
@@ -114,7 +119,9 @@ def test_mocap_driver_in_diagram():
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.01)
     plant.Finalize()
-    config = HumanConfig(name="g", driver=MocapDriver(person="giver", xyz=[2.0, 0.0, 0.0]))
+    config = HumanConfig(
+        name="g", driver=MocapDriver(person="giver", role="giver", xyz=[2.0, 0.0, 0.0])
+    )
     config.driver.yaw = np.pi
     human = add_human(builder, scene_graph, config)
     sim = Simulator(builder.Build())

@@ -11,7 +11,8 @@ humans:
   # at (0.79-0.81, 0.02-0.06, 1.09-1.11) from 20 s to 50 s, in front of the robot's shoulder
   # and within its reach, while the robot picks the box (13-21 s) and brings it.
   driver: !MocapDriver
-    person: taker
+    person: taker  # the CSV's column prefix
+    role: taker  # a held-out right hand takes
     xyz: [0.6, 0.16, 0.0]
     yaw: 0.0
     start_s: 2.25
