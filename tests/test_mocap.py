@@ -130,3 +130,23 @@ def test_mocap_driver_in_diagram():
     expected = MocapReplay(load_track(CSV, "giver"), xyz=(2.0, 0.0, 0.0), yaw=np.pi)
     np.testing.assert_allclose(s.hands["right"], expected.state("g", 3.5).hands["right"])
     assert s.eye[2] == pytest.approx(_raw("giver_head_z")[420], abs=0.01)
+
+
+@needs_data
+def test_looped_recording_has_no_jump():
+    # The KTH taker looped: across the seam the hip moves as much as in one frame of the
+    # recording (1/120 s), and the facing too; restarting at the recording's first frame
+    # instead would move the hip by the clip's drift.
+    replay = MocapReplay(load_track(CSV, "taker"), loop=True)
+    end, first = replay.state("t", replay.duration - 1e-6), replay.state("t", replay.duration)
+    step = np.abs(np.diff(load_track(CSV, "taker").points["pelvis"][:, :2], axis=0)).max()
+    assert np.linalg.norm(first.pelvis[:2] - end.pelvis[:2]) < 1e-5 + step
+    assert abs(first.yaw - end.yaw) < 1e-6
+    drift = replay.state("t", 0.0).pelvis - end.pelvis
+    assert np.linalg.norm(drift[:2]) > 10 * step  # what a plain restart would jump
+
+
+@needs_data
+def test_a_wrong_person_names_the_people():
+    with pytest.raises(ValueError, match=r"MocapDriver\.person: .*giver, taker"):
+        MocapDriver(person="bystander", role="taker").validate()
