@@ -40,6 +40,17 @@ def _positive(text: str) -> float:
     return value
 
 
+def _non_negative(text: str) -> float:
+    """A finite number >= 0 (argparse type), e.g. `plan --at 0`."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}") from None
+    if not (value >= 0.0 and math.isfinite(value)):
+        raise argparse.ArgumentTypeError(f"must be a finite number >= 0, got {text!r}")
+    return value
+
+
 def make_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="attn-drake",
@@ -82,15 +93,28 @@ def make_parser() -> argparse.ArgumentParser:
     cost.add_argument("action", choices=["build", "plot"])
     cost.add_argument("--out", type=Path, default=Path("out/costmaps"), help="PNG folder")
 
-    plan = sub.add_parser("plan", help="plan one request of a scenario and show it")
+    plan = sub.add_parser(
+        "plan", help="plan one request from a scenario's state at time T and show it"
+    )
     _add_scenario_args(plan)
     plan.add_argument(
         "--goal",
         default="grasp",
         choices=["grasp", "handover", "place"],
-        help="what to plan for: grasp the first object, hand over to the first human, place",
+        help="grasp a free object, hand over to/from an offered hand, place the held object",
     )
-    plan.add_argument("--no-meshcat", action="store_true")
+    plan.add_argument(
+        "--at",
+        type=_non_negative,
+        default=None,
+        metavar="T",
+        help="simulate to T s first and plan from the state there (default: the first time "
+        "the goal is possible, e.g. a hand held out for a handover)",
+    )
+    plan.add_argument("--no-meshcat", action="store_true", help="print the plan only")
+    plan.add_argument(
+        "--no-wait", action="store_true", help="exit after showing the plan (no Ctrl-C wait)"
+    )
 
     batch = sub.add_parser("batch", help="seeded runs of a scenario, Tables 3 and 4 as means ± std")
     _add_scenario_args(batch)
@@ -232,7 +256,15 @@ def _dispatch(args) -> int:
     if args.command == "plan":
         from attn_drake.sims.plan_once import plan_once
 
-        return plan_once(scenario, name, args.goal, not args.no_meshcat, Path("out"))
+        return plan_once(
+            scenario,
+            name,
+            args.goal,
+            not args.no_meshcat,
+            Path("out"),
+            at=args.at,
+            wait=not args.no_wait,
+        )
     from attn_drake.sims.run import simulate
 
     if args.duration is not None:

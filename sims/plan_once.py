@@ -1,17 +1,34 @@
-"""`attn-drake plan`: plan one request in a scenario's initial scene, print it, show it.
+"""`attn-drake plan`: plan one request from a scenario's state at time T, print it, show it.
 
-The request is the scenario's first natural one: grasp its first object, hand the first object
-over to the first human's right hand, or place it in the basket. The planner is the diagram's
-own (`planner` system), so the scene, the humans and the configuration are exactly those of
-`attn-drake simulate`. With Meshcat, the arm plays the trajectory once along the drawn tool
-trace, and the animation is saved as `out/<scenario>/plan.html`.
+The scenario is first simulated (headless, as fast as it goes) to T, so that a place can be
+planned while the robot holds an object and a handover while a hand is held out. The request
+is then made from the state at T:
+
+- grasp: the first object that nobody holds and that is not in the basket;
+- place: the object the robot holds, into the basket;
+- handover: a hand the spatial reasoning reports as offered (`HandAssessment.offering`):
+  GIVE the robot's object to an empty offered hand, else RECEIVE the object an offered hand
+  holds; of several, the hand with the lowest reachability cost c_reach(h, t).
+
+Without `at`, the run goes on (in 0.1 s steps) until such a request exists: grasp at t = 0,
+place once the robot carries an object outside PICK, handover at the first offered hand.
+The planner is the diagram's own (`planner` system), fed exactly as its update feeds it
+(arm state, perceived humans, who holds what, object poses, grasps), so the plan is the one
+`attn-drake simulate` would make at T. With Meshcat, the arm plays the trajectory once (the
+held object carried along) beside the drawn tool trace, the animation is saved as
+`out/<scenario>/plan.html` and, with `wait`, the view is served until Ctrl-C.
 """
+
+from __future__ import annotations
 
 from pathlib import Path
 
 import numpy as np
 from pydrake.geometry import Meshcat
+from pydrake.multibody.tree import BodyIndex
+from pydrake.systems.analysis import Simulator
 
+from attn_drake.assessment import Assessment
 from attn_drake.diagrams.build import build_diagram
 from attn_drake.sims.config_io import ScenarioError
 from attn_drake.sims.scenario import Scenario
@@ -24,45 +41,93 @@ from attn_drake.tasks import (
     PICK,
     PLACE,
     READY,
+    RECEIVE,
     Goal,
     PlanRequest,
 )
 
 FRAME_S = 1.0 / 30.0
+STEP_S = 0.1  # simulated seconds between checks for a request (without --at)
+ROBOT = "robot"
 
 
-def make_request(scenario: Scenario, goal: str) -> PlanRequest:
-    """The request `goal` names, for the scenario's first object (and first human)."""
+class NoRequest(Exception):
+    """The state at T allows no request for the goal (the message says why)."""
+
+
+def make_request(goal: str, assessment: Assessment, executive_task: str = "") -> PlanRequest:
+    """The request `goal` names in the situation `assessment` (module docstring); raises
+    `NoRequest` if there is none. `executive_task`: the executive's task (a place is asked
+    only outside PICK, when the object has been lifted)."""
+    if goal == "grasp":
+        free = [o.name for o in assessment.objects if o.held_by is None and not o.placed]
+        if not free:
+            raise NoRequest("no object lies free to grasp")
+        return PlanRequest(1, PICK, "approach", Goal(GOAL_GRASP, object=free[0]))
+    held = assessment.holding
+    if goal == "place":
+        if held is None:
+            raise NoRequest("the robot holds no object to place")
+        if executive_task == PICK:
+            raise NoRequest(f"the robot is still picking {held} (PICK)")
+        return PlanRequest(
+            1, PLACE, "approach", Goal(GOAL_PLACE, object=held, target="basket"), held
+        )
+    offered = [
+        (hand.c_reach_ht if hand.c_reach_ht is not None else np.inf, human.name, hand)
+        for human in assessment.humans
+        if human.tracked
+        for hand in human.hands
+        if hand.offering
+    ]
+    if not offered:
+        raise NoRequest("no hand is offered to the robot")
+    offered.sort(key=lambda entry: (entry[0], entry[1]))
+    if held is not None:
+        empty = [(name, hand) for _, name, hand in offered if hand.holding is None]
+        if not empty:
+            raise NoRequest(f"the robot holds {held} but no empty hand is offered")
+        name, hand = empty[0]
+        goal_ = Goal(GOAL_HANDOVER, object=held, human=name, hand=hand.name)
+        return PlanRequest(1, GIVE, "reach", goal_, held)
+    holding = [(name, hand) for _, name, hand in offered if hand.holding is not None]
+    if not holding:
+        raise NoRequest("the robot holds nothing and no offered hand holds an object")
+    name, hand = holding[0]
+    goal_ = Goal(GOAL_HANDOVER, object=hand.holding, human=name, hand=hand.name)
+    return PlanRequest(1, RECEIVE, "reach", goal_)
+
+
+def plan_once(
+    scenario: Scenario,
+    name: str,
+    goal: str,
+    meshcat: bool,
+    out_dir: Path,
+    at: float | None = None,
+    wait: bool = False,
+) -> int:
+    """Simulate to `at` (None: until the goal's request exists), plan it and show it; with
+    `wait`, serve Meshcat until Ctrl-C. Returns 0 if the plan is READY, else 1."""
     if not scenario.station.objects:
         raise ScenarioError("plan: the scenario has no object to plan for")
-    obj = scenario.station.objects[0].name
-    if goal == "grasp":
-        return PlanRequest(1, PICK, "approach", Goal(GOAL_GRASP, object=obj))
-    if goal == "place":
-        return PlanRequest(1, PLACE, "approach", Goal(GOAL_PLACE, object=obj, target="basket"), obj)
-    if not scenario.humans:
+    if goal == "handover" and not scenario.humans:
         raise ScenarioError("plan --goal handover: the scenario has no human")
-    human = scenario.humans[0].name
-    return PlanRequest(
-        1, GIVE, "reach", Goal(GOAL_HANDOVER, object=obj, human=human, hand="right"), obj
-    )
-
-
-def plan_once(scenario: Scenario, name: str, goal: str, meshcat: bool, out_dir: Path) -> int:
     viewer = Meshcat() if meshcat else None
+    if viewer is not None:
+        print(f"attn-drake: Meshcat is live at {viewer.web_url()}", flush=True)
     diagram = build_diagram(scenario, meshcat=viewer)
-    context = diagram.CreateDefaultContext()
+    simulator = Simulator(diagram)
+    simulator.Initialize()
+    context = simulator.get_context()
+    t, request = _advance(diagram, simulator, goal, at, scenario.duration)
     planner = diagram.GetSubsystemByName("planner")
-    humans = {
-        h.name: diagram.GetSubsystemByName(f"{h.name}_driver")
-        .GetOutputPort("human_state")
-        .Eval(diagram.GetSubsystemByName(f"{h.name}_driver").GetMyContextFromRoot(context))
-        for h in scenario.humans
-    }
-    q0 = np.asarray(scenario.station.initial_q)
-    request = make_request(scenario, goal)
-    result = planner.core.plan(request, q0, humans)
-    print(f"{name}: {request.task} {request.goal.kind} -> {result.status} {result.reason}".strip())
+    q, humans, held, held_by = _planner_inputs(planner, context)
+    result = planner.core.plan(request, q, humans, held, held_by)
+    target = " ".join(x for x in (request.goal.object, request.goal.human, request.goal.hand) if x)
+    status = f"{request.task} {request.goal.kind} -> {result.status} {result.reason}".strip()
+    print(f"{name} at t = {t:.2f} s: {status}")
+    print(f"  target: {target}")
     print(f"  planning {result.plan_time_s:.3f} s, eq.-19 cost {result.cost:.3f}")
     for key, value in result.info:
         if key != "path":
@@ -72,26 +137,93 @@ def plan_once(scenario: Scenario, name: str, goal: str, meshcat: bool, out_dir: 
     trajectory = result.trajectory
     print(f"  duration {trajectory.duration:.2f} s, peak jerk {trajectory.peak_jerk():.2f} rad/s³")
     if viewer is not None:
-        _animate(diagram, context, viewer, trajectory, scenario, out_dir / name / "plan.html")
+        hud = diagram.GetSubsystemByName("hud")
+        hud.draw(hud.GetMyContextFromRoot(context))
+        carried = request.holding or held
+        _animate(diagram, context, viewer, trajectory, scenario, carried, planner)
+        html = out_dir / name / "plan.html"
+        html.parent.mkdir(parents=True, exist_ok=True)
+        html.write_text(viewer.StaticHtml())
+        print(f"  animation saved as {html}")
+        if wait:
+            from attn_drake.sims.run import serve_until_interrupted
+
+            serve_until_interrupted(viewer)
     return 0
 
 
-def _animate(diagram, context, meshcat, trajectory, scenario, html: Path) -> None:
-    """Play the trajectory once in Meshcat (recorded) and save the recording as HTML."""
+def _advance(diagram, simulator, goal: str, at: float | None, duration: float):
+    """Simulate to `at` and make the request there, or (at None) until a request exists."""
+    context = simulator.get_context()
+    spatial = diagram.GetSubsystemByName("spatial_reasoning")
+    executive = diagram.GetSubsystemByName("executive")
+
+    def request_now() -> PlanRequest:
+        assessment = spatial.GetOutputPort("assessment").Eval(spatial.GetMyContextFromRoot(context))
+        task = executive.GetOutputPort("task").Eval(executive.GetMyContextFromRoot(context)).task
+        return make_request(goal, assessment, task)
+
+    if at is not None:
+        if at > 0.0:
+            simulator.AdvanceTo(at)
+        try:
+            return at, request_now()
+        except NoRequest as why:
+            raise ScenarioError(f"plan --goal {goal} --at {at:g}: {why} at t = {at:g} s") from None
+    t = 0.0
+    while True:
+        try:
+            return t, request_now()
+        except NoRequest as why:
+            if t >= duration - 1e-9:
+                raise ScenarioError(
+                    f"plan --goal {goal}: {why} at any time of the scenario (to {duration:g} s)"
+                ) from None
+        t = min(t + STEP_S, duration)
+        simulator.AdvanceTo(t)
+
+
+def _planner_inputs(planner, context):
+    """(q, humans, held, held_by) as the planner's update reads them at this context, with
+    the planning scene's object poses and grasps set the same way (`Planner._update`)."""
+    pc = planner.GetMyContextFromRoot(context)
+    q = planner.arm_port.Eval(pc)[:7]
+    humans = {n: p.Eval(pc) for n, p in planner.human_ports.items()}
+    held_by = planner.held_port.Eval(pc) or {}
+    held = next((o for o, who in held_by.items() if who == ROBOT), None)
+    core, scene = planner.core, planner.core.scene
+    core.grasps = dict(pc.get_abstract_state(planner.state_index).get_value().grasps)
+    if planner.body_poses_port is not None:
+        poses = planner.body_poses_port.Eval(pc)
+        scene.hold(None)
+        for obj, index in planner.object_bodies.items():
+            scene.set_object_pose(obj, poses[index])
+        if held is not None:
+            core.grasps[held] = scene.X_W_tool(q).inverse() @ poses[planner.object_bodies[held]]
+    return q, humans, held, held_by
+
+
+def _animate(diagram, context, meshcat, trajectory, scenario, carried, planner) -> None:
+    """Play the trajectory once in Meshcat (recorded, from t = 0 of the recording), the
+    carried object moving with the tool."""
     plant = diagram.GetSubsystemByName("plant")
     visualizer = diagram.GetSubsystemByName("visualizer")
     plant_context = plant.GetMyMutableContextFromRoot(context)
     arm = plant.GetModelInstanceByName("lwr4")
+    body = grasp = None
+    if carried is not None and carried in planner.object_bodies:
+        body = plant.get_body(BodyIndex(planner.object_bodies[carried]))
+        grasp = planner.core.grasps.get(carried)
     X_WB = np.eye(4)
     X_WB[:3, 3] = scenario.station.base_xyz
     meshcat.SetLine("/plan/tool_trace", tool_trace(trajectory, X_WB), 3.0)
     visualizer.StartRecording(set_transforms_while_recording=True)
     for t in np.arange(0.0, trajectory.duration + FRAME_S, FRAME_S):
+        q = trajectory.value(min(t, trajectory.duration))
         context.SetTime(float(t))
-        plant.SetPositions(plant_context, arm, trajectory.value(min(t, trajectory.duration)))
+        plant.SetPositions(plant_context, arm, q)
+        if body is not None and grasp is not None:
+            plant.SetFreeBodyPose(plant_context, body, planner.core.scene.X_W_tool(q) @ grasp)
         diagram.ForcedPublish(context)
     visualizer.StopRecording()
     visualizer.PublishRecording()
-    html.parent.mkdir(parents=True, exist_ok=True)
-    html.write_text(meshcat.StaticHtml())
-    print(f"  Meshcat {meshcat.web_url()}; animation saved as {html}")
