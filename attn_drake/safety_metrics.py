@@ -13,7 +13,9 @@ postures. Definitions (DESIGN.md, "Safety model"):
   A contact is the robot's fault when the arm was moving at its start or moved while in it.
 - Handover contact: a hand whose intent is "offer"/"take" while the executive runs GIVE or
   RECEIVE is meant to meet the gripper; its contacts are counted apart, never as collisions.
-- SSM violation: a cycle with separation < S_p − 1 mm (`log.ssm`, `SSM_COLUMNS`)
+- SSM violation: a cycle with separation < S_p − 1 mm (`log.ssm`, `SSM_COLUMNS`) in which
+  the arm still approaches the person more than `STOP_GRACE_S` after the monitor's limit
+  fell to 0 (`ssm_violations`)
   while the arm moves toward the nearest human (approach speed > `MOVING_SPEED`).
 - Lost object: not held, and below the table top by more than `LOST_DROP` or outside the table
   footprint and outside the basket; each entry into that state is an event.
@@ -66,6 +68,7 @@ MOVING_SPEED = 0.01  # m/s: an arm point faster than this is moving
 # m: a monitor that clamps alpha holds the separation at S_p (equal to rounding): a violation
 # is a separation below S_p by more than this.
 SSM_TOLERANCE = 0.001
+STOP_GRACE_S = 0.2  # s: a protective stop at the arm's limits plus the PD arm settling
 NEAR_HUMAN = 0.5  # m: "near a human", for the tool's peak speed
 LOST_DROP = 0.05  # m below the table top
 TABLE_HALF_SIZE = (0.40, 0.60)  # models/table.sdf: top 0.8 x 1.2 m centred on table_xyz
@@ -248,15 +251,27 @@ def human_contacts(t, rows, arm_speed, handover_task=None) -> dict:
     }
 
 
-def ssm_violations(t, ssm, approach, moving=MOVING_SPEED) -> tuple[int, float]:
-    """Cycles (and their time, s) with separation < S_p - `SSM_TOLERANCE` while the arm
-    approaches the nearest human faster than `moving`. `ssm` (T, `SSM_COLUMNS`...);
+def ssm_violations(
+    t, ssm, approach, moving=MOVING_SPEED, grace_s=STOP_GRACE_S
+) -> tuple[int, float]:
+    """Cycles (and their time, s) in which the arm still approaches the nearest human faster
+    than `moving` with the separation below S_p − `SSM_TOLERANCE` although the monitor's
+    limit (column 2) has been 0 for more than `grace_s`: ISO/TS 15066's S_p already holds
+    the reaction and the stopping distance, so the arm may close in while it stops; still
+    approaching after that is the violation. `ssm` (T, 4: S_p, separation, limit, v1);
     `approach` (T,) m/s."""
     ssm, approach = np.asarray(ssm, dtype=float), np.asarray(approach, dtype=float)
+    t = np.asarray(t, dtype=float)
     below = ssm[:, 1] < ssm[:, 0] - SSM_TOLERANCE
-    bad = below & (np.nan_to_num(approach, nan=0.0) > moving)
+    stopped_since = np.full(len(t), np.inf)
+    since = None
+    for i, limit in enumerate(ssm[:, 2] if ssm.shape[1] > 2 else np.zeros(len(t))):
+        since = (t[i] if since is None else since) if limit <= 0.0 else None
+        stopped_since[i] = t[i] - since if since is not None else -np.inf
+    late = stopped_since > grace_s + 1e-9
+    bad = below & late & (np.nan_to_num(approach, nan=0.0) > moving)
     n = int(np.count_nonzero(bad))
-    return n, round(n * _period(np.asarray(t)), 4)
+    return n, round(n * _period(t), 4)
 
 
 def peak_speed_near(speed, distance, near=NEAR_HUMAN) -> float | None:

@@ -124,15 +124,19 @@ def test_handover_hand_contacts_are_counted_apart_only_during_a_handover():
     assert not outside["events"][0]["arm_moving_at_start"]
 
 
-def test_ssm_violations_only_while_the_arm_approaches():
-    t = np.arange(7) * 0.01
-    # [S_p, separation, ...]: clear, 10 cm inside twice, inside while the arm moves away or
-    # slower than 1 cm/s, unknown, held at S_p by the monitor (within 1 mm).
-    ssm = np.array([[0.5, 0.6, 1, 1], [0.5, 0.4, 1, 1], [0.5, 0.4, 1, 0.5],
-                    [0.5, 0.3, 1, 0], [0.5, 0.3, 1, 0], [0.5, np.nan, 1, 0],
-                    [0.471, 0.4705, 0.7, 0.2]])  # fmt: skip
-    approach = np.array([0.3, 0.3, 0.2, -0.1, 0.005, 0.3, 0.1])
-    assert sm.ssm_violations(t, ssm, approach) == (2, pytest.approx(0.02))
+def test_ssm_violations_only_while_the_arm_approaches_after_its_stop_time():
+    t = np.arange(9) * 0.1
+    # [S_p, separation, limit, v1]: clear; 10 cm inside with the limit 0 from 0.1 s: the
+    # arm may still approach while it stops (grace 0.2 s), at 0.4 s and 0.5 s it must not;
+    # at 0.6 s it moves away, at 0.7 s slower than 1 cm/s; at 0.8 s the separation unknown.
+    ssm = np.array([[0.5, 0.6, 1, 1], [0.5, 0.4, 0, 1], [0.5, 0.4, 0, 1], [0.5, 0.4, 0, 1],
+                    [0.5, 0.4, 0, 1], [0.5, 0.4, 0, 1], [0.5, 0.3, 0, 0], [0.5, 0.3, 0, 0],
+                    [0.5, np.nan, 0, 0]])  # fmt: skip
+    approach = np.array([0.3, 0.3, 0.3, 0.3, 0.3, 0.3, -0.1, 0.005, 0.3])
+    assert sm.ssm_violations(t, ssm, approach) == (2, pytest.approx(0.2))
+    # held at S_p by a limit above 0 (within 1 mm): no violation
+    held = np.array([[0.471, 0.4705, 0.7, 0.2]])
+    assert sm.ssm_violations(t[:1], held, approach[:1]) == (0, 0.0)
 
 
 def test_peak_tool_speed_near_a_human():
