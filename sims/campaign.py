@@ -23,6 +23,7 @@ from pathlib import Path
 
 from attn_drake.episodes import CLASSES, draw_episode, scenario_yaml
 from attn_drake.sims.scenario import ScenarioError
+from attn_drake.ssm import SafetyConfig
 
 COLUMNS = (
     ("episodes", "episodes"),
@@ -37,6 +38,23 @@ COLUMNS = (
 )
 
 
+GOOD_SENSOR_SP_M = 0.2  # S_p of an arm at rest up to this: a person at the table is clear
+
+
+def good_sensor(params: dict) -> bool:
+    """Whether every human's tracker lets the arm work next to a person at the table: the
+    separation monitor's S_p at rest, v_h (T_r) + 3 sigma + Z_r with the defaults of
+    `attn_drake.ssm.SafetyConfig` and T_r = (2 + latency) cycles, at most `GOOD_SENSOR_SP_M`,
+    and no limited field of view (a person out of view near the arm is lost: a stop)."""
+    safety = SafetyConfig()
+    for h in params.get("humans", []):
+        t_r = 0.01 * (2 + h.get("latency_cycles", 0))
+        s_p = safety.human_speed * t_r + 3.0 * h.get("noise_m", 0.0) + safety.robot_uncertainty
+        if s_p > GOOD_SENSOR_SP_M or h.get("field_of_view"):
+            return False
+    return True
+
+
 def run_episode(seed: int, k: int, duration: float, out_dir: Path) -> dict:
     """Episode k: written, simulated (unless its summary.json exists) and summarised."""
     episode = draw_episode(seed, k, duration)
@@ -47,7 +65,13 @@ def run_episode(seed: int, k: int, duration: float, out_dir: Path) -> dict:
     # resume only the very same episode: another seed, duration or episode format reruns
     same = path.is_file() and path.read_text() == text
     path.write_text(text)
-    meta = {"episode": k, "seed": seed, "class": episode.cls, "blocks_task": episode.blocks_task}
+    meta = {
+        "episode": k,
+        "seed": seed,
+        "class": episode.cls,
+        "blocks_task": episode.blocks_task,
+        "good_sensor": good_sensor(episode.params),
+    }
     (folder / "episode.json").write_text(json.dumps({**meta, **episode.params}, indent=2) + "\n")
     if not (same and done.is_file()):
         done.unlink(missing_ok=True)
@@ -168,6 +192,8 @@ def _aggregate(rows: list[dict]) -> dict:
         "ran": len(ran),
         "success_not_blocking": sum(bool(r["success"]) for r in free),
         "not_blocking": len(free),
+        "success_good_sensor": sum(bool(r["success"]) for r in free if r.get("good_sensor")),
+        "good_sensor": sum(bool(r.get("good_sensor")) for r in free),
     }
 
 
@@ -194,8 +220,9 @@ def markdown(campaign: dict) -> str:
     lines += [
         "",
         f"- task success among episodes whose human does not block the task: "
-        f"{total['success_not_blocking']}/{total['not_blocking']} ({100 * share:.0f} %)",
-        "- SSM violations: n/a until the separation monitor logs `log.ssm`",
+        f"{total['success_not_blocking']}/{total['not_blocking']} ({100 * share:.0f} %); "
+        f"of those with a good sensor (S_p at rest <= {GOOD_SENSOR_SP_M} m, full view): "
+        f"{total['success_good_sensor']}/{total['good_sensor']}",
     ]
     bad = [
         r

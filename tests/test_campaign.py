@@ -42,7 +42,7 @@ def test_aggregate_and_table_by_hand():
                 "ssm_violations": None, "lost_objects": lost, "hung": hung, **extra}  # fmt: skip
 
     rows = [
-        row(0, "nominal", True, rest=1),
+        row(0, "nominal", True, rest=1, good_sensor=True),
         row(1, "nominal", False, moving=2, lost=1, hung=True, blocked=True),
         row(2, "block_path", False, error="boom"),
     ]
@@ -50,7 +50,8 @@ def test_aggregate_and_table_by_hand():
     assert total == {
         "episodes": 3, "contacts_arm_moving": 2, "contacts_arm_at_rest": 1,
         "ssm_violations": None, "lost_objects": 1, "hung": 1, "blocked": 1, "errors": 1,
-        "success": 1, "ran": 2, "success_not_blocking": 1, "not_blocking": 2,
+        "success": 1, "ran": 2, "good_sensor": 1, "success_good_sensor": 1,
+        "success_not_blocking": 1, "not_blocking": 2,
     }  # fmt: skip
     classes = {"nominal": _aggregate(rows[:2]), "block_path": _aggregate(rows[2:])}
     campaign = {"episodes": 3, "seed": 0, "duration_s": 10.0, "total": total, "runs": rows,
@@ -58,7 +59,7 @@ def test_aggregate_and_table_by_hand():
     text = markdown(campaign)
     assert "| nominal | 2 | 2 | 1 | n/a | 1 | 1 | 1 | 0 | 1/2 |" in text
     assert "| block_path | 1 | 0 | 0 | n/a | 0 | 0 | 0 | 1 | 0/0 |" in text
-    assert "1/2 (50 %)" in text
+    assert "1/2 (50 %)" in text and "full view): 1/1" in text
     assert "- episode 1 (nominal): contacts arm moving 2, hung True, lost 1" in text
     assert "- episode 2 (block_path): boom" in text
 
@@ -104,3 +105,13 @@ def test_a_failing_episode_is_recorded_not_lost(tmp_path):
     assert _aggregate([row])["errors"] == 1
     with pytest.raises(ScenarioError, match="--episodes"):
         run_campaign(0, out_dir=tmp_path)
+
+
+def test_good_sensor_from_the_protective_separation_at_rest():
+    from attn_drake.sims.campaign import good_sensor
+
+    # S_p at rest = 1.6 (0.02 + 0.01 latency) + 3 noise + 0.01: 5 cycles, 2 cm: 0.182 m
+    assert good_sensor({"humans": [{"latency_cycles": 5, "noise_m": 0.02}]})
+    # 10 cycles, 2 cm: 0.262 m > 0.2; a limited field of view: not good
+    assert not good_sensor({"humans": [{"latency_cycles": 10, "noise_m": 0.02}]})
+    assert not good_sensor({"humans": [{"latency_cycles": 0, "field_of_view": {"xyz": [0, 0, 1]}}]})
