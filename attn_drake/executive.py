@@ -65,7 +65,8 @@ Decisions (our readings):
 - Give-up and recovery (ours; DESIGN.md: nothing waits forever). A task whose progress
   (its sub-step changing, or the trajectory's tau advancing) stalls for `stall_timeout_s`
   ends failed with a reason ("blocked by <human>" when AVOID or the visibility clause holds
-  the arm, else "no progress"), and so does a task whose plans failed `max_plan_failures`
+  the arm, "held by the separation monitor" when alpha > 0 but the time scaling's alpha_s is
+  held at 0, else "no progress"), and so does a task whose plans failed `max_plan_failures`
   times in a row ("no path"). The executive then runs the FALLBACK task: the arm goes home
   (its holding pose near the body) carrying what it holds, and waits there; no other task
   starts for `give_up_retry_s`, after which the 3.2.2 rules try again. The fallback is
@@ -309,7 +310,11 @@ class Executive:
         avoid = statuses.get(AVOID)
         stopped = avoid is not None and avoid.released and avoid.alpha <= 0.0
         who = avoid.target.human if stopped and avoid.target is not None else None
-        return self._give_up(state, a, t, f"blocked by {who}" if who else "no progress")
+        if who:
+            return self._give_up(state, a, t, f"blocked by {who}")
+        if state.alpha > 0.0 and abs(float(progress[2])) < 1e-3:  # alpha_s held at 0
+            return self._give_up(state, a, t, "held by the separation monitor")
+        return self._give_up(state, a, t, "no progress")
 
     def _give_up(self, state, a, t, reason) -> ExecutiveState:
         """End the task failed with `reason`, then run the fallback (unless it was the

@@ -643,3 +643,14 @@ def test_phase_log_lists_the_running_task_as_unfinished():
     assert len(log) == 1 and (log[0].task, log[0].success, log[0].end_s) == (PLACE, False, 5.0)
     assert log[0].reason == "unfinished (approach)"
     assert phase_log(ExecutiveState(), 5.0) == ()
+
+
+def test_a_stall_under_the_separation_monitor_names_it():
+    """alpha 0.8 from the executive, but the time scaling's alpha_s held at 0 (the monitor's
+    limit) for 20 s: "given up: held by the separation monitor"."""
+    d = placing()
+    s = statuses(st("place", 8, 0.8, PLACE_T))
+    a = scene(holding="tape_box", held_by="robot")
+    held = (1.0, 2.0, 0.0, 0.0)  # tau 1.0, alpha_s 0
+    d.step(s, a, d.ready(), held, n=2005)
+    assert d.state.phases[-1].reason == "given up: held by the separation monitor"
