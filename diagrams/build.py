@@ -15,9 +15,8 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-import numpy as np
 from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams
-from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.math import RigidTransform
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import VectorLogSink
 
@@ -47,9 +46,8 @@ from attn_drake.systems.views import CostmapView, PlanView
 
 LOG_PREFIX = "log."
 VISUALIZER_PERIOD_S = 1.0 / 32.0
-# The view: from the robot's right (-y) across the table; the HUD faces the camera.
+# The view: from the robot's right (-y) across the table (the HUD hangs under the camera).
 CAMERA = ([0.9, -2.2, 1.7], [0.6, 0.0, 1.05])
-X_W_HUD = RigidTransform(RotationMatrix.MakeZRotation(-np.pi / 2), [-0.2, 0.4, 1.75])
 
 
 def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram:
@@ -191,12 +189,27 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram
         )
         for human in humans:
             connect(human.perceived_human, costmap_view.GetInputPort(f"human_{human.config.name}"))
+        player = next((h for h in humans if h.driver.HasOutputPort("player")), None)
         hud = builder.AddNamedSystem(
-            "hud", Hud(meshcat, list(behaviors), X_WH=X_W_HUD, only_when_watched=True)
+            "hud",
+            Hud(
+                meshcat,
+                list(behaviors),
+                only_when_watched=True,
+                dt=dt,
+                player=player and player.config.name,
+                keys=player and player.driver.key_help,
+            ),
         )
         connect(executive.GetOutputPort("task"), hud.GetInputPort("task"))
         connect(executive.GetOutputPort("alpha"), hud.GetInputPort("alpha"))
         connect(assessment, hud.GetInputPort("assessment"))
+        connect(scaling.GetOutputPort("progress"), hud.GetInputPort("progress"))
+        if builder.HasSubsystemNamed("separation_monitor"):
+            monitor = builder.GetSubsystemByName("separation_monitor")
+            connect(monitor.GetOutputPort("ssm_numbers"), hud.GetInputPort("ssm_numbers"))
+        if player is not None:
+            connect(player.driver.GetOutputPort("player"), hud.GetInputPort("player"))
         for name, behavior in behaviors.items():
             connect(behavior.GetOutputPort("status"), hud.GetInputPort(f"status_{name}"))
         MeshcatVisualizer.AddToBuilder(

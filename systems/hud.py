@@ -1,35 +1,44 @@
-"""HUD: the attentional state as text in Meshcat (like the paper's Figure 15).
+"""HUD: the attentional state as large text fixed on screen in Meshcat (the paper's Figure 15).
 
 Meshcat has no text API, so the text is drawn into a PNG (PIL, in memory) and shown as the
-texture of a quad: an in-memory OBJ + MTL + PNG `Mesh` set with `Meshcat.SetObject`. Drawing
-costs a few milliseconds, so the periodic update redraws only when the text changed; the last
-drawn text is the system's state. (The browser loads the texture asynchronously and shows it at
-its next render, which any scene update triggers.)
+texture of a quad: an in-memory OBJ + MTL + PNG `Mesh` set with `Meshcat.SetObject`. The quad
+hangs under the browser camera (`HUD_PATH`, a child of the three.js camera object), at the
+bottom of the view 10 cm in front of the lens, so it stays in view (and in front of the scene)
+whatever the camera does. White text on near-black, emissive (`map_Ke`), so the scene's
+lights do not grey it; about 22 px high in a 720 px high view (75° field of view).
 
-With `only_when_watched`, it also draws only while a browser is connected: a recording keeps
-the scene's objects as they are at its end (only transforms are animated), so a headless run
-needs the last text alone, which `draw` puts up (`sims/run.py` calls it before writing the
-replay). Connecting later shows the text from the next change on.
+Drawing costs a few milliseconds, so the periodic update redraws only when the text changed;
+the last drawn text is the system's state. With `only_when_watched`, it also draws only while
+a browser is connected (`sims/run.py` calls `draw` for the last text of a headless run).
 """
 
 from __future__ import annotations
 
 import io
+import math
 from collections.abc import Mapping, Sequence
 
+import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 from pydrake.common import MemoryFile
 from pydrake.common.value import AbstractValue
 from pydrake.geometry import InMemoryMesh, Mesh, Meshcat, Rgba
-from pydrake.math import RigidTransform
+from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import LeafSystem
 
-from attn_drake.assessment import Assessment
+from attn_drake.assessment import Assessment, HumanAssessment
 from attn_drake.behaviors import BehaviorStatus
 from attn_drake.executive import ExecutiveState
 
-_MTL = "newmtl hud\nKa 1 1 1\nKd 1 1 1\nmap_Kd hud.png\n"
-_PIXELS = (512, 256)  # grayscale: a redraw (text, PNG, SetObject) costs ~4 ms CPU
+HUD_PATH = "/Cameras/default/rotated/hud"  # a child of the camera: fixed on screen
+_MTL = "newmtl hud\nKa 0 0 0\nKd 0 0 0\nKe 1 1 1\nmap_Ke hud.png\nmap_Kd hud.png\n"
+_FONT_PX, _LINE_PX, _MARGIN_PX, _WIDTH_PX, _COLUMN_PX = 28, 38, 14, 1180, 600
+_TOP_ROWS = 5  # left: task, target, alpha, holding, S_p; right: released (header + 4)
+_FOREGROUND, _BACKGROUND = 255, 16
+_DISTANCE = 0.1  # m in front of the camera (its near plane is at 0.01 m)
+_FOV_DEG = 75.0  # Meshcat's default perspective camera
+_SCREEN_PX = 720  # a typical view height: text size is given for it
+_TEXT_PX = 22  # on-screen glyph height in such a view
 
 
 def _quad_obj(width: float, height: float) -> str:
@@ -43,33 +52,90 @@ def _quad_obj(width: float, height: float) -> str:
     )
 
 
-def hud_text(
+def _font(size: int):
+    try:
+        return ImageFont.truetype("DejaVuSans.ttf", size)  # Debian's fonts-dejavu-core
+    except OSError:
+        return ImageFont.load_default(size=size)
+
+
+def _number(value: float | None, unit: str = "") -> str:
+    return "-" if value is None or not math.isfinite(value) else f"{value:.2f}{unit}"
+
+
+def hud_columns(
     task: ExecutiveState,
     statuses: Mapping[str, BehaviorStatus],
     alpha: float,
     holding: str | None,
-) -> str:
-    """The HUD lines: task and target, alpha, holding, released behaviours with their periods
-    (three to a line)."""
+    alpha_s: float | None = None,
+    ssm: Sequence[float] | None = None,
+    dt: float = 0.01,
+    player: str | None = None,
+    keys: str | None = None,
+) -> tuple[list[str], list[str], list[str]]:
+    """The HUD's (left, right, bottom) lines: task, step, target, α and α_s, what the robot
+    holds, S_p and separation (`ssm` = the monitor's numbers, None: no monitor); released
+    behaviours with their periods in cycles and ms (`dt` = one cycle, s); the player's own
+    state and the key help (interactive)."""
     target = task.target
     if target is None:
         who = "-"
     else:
-        parts = (target.object or target.place, target.human, target.hand)
-        who = " ".join(p for p in parts if p)
-    step = f" ({task.step})" if task.step else ""
-    held = holding or "nothing"
-    released = [f"{name.upper()} {s.period}" for name, s in statuses.items() if s.released]
-    rows = ["  ".join(released[i : i + 3]) for i in range(0, len(released), 3)] or ["-"]
-    return "\n".join(
-        [f"task  {task.task}{step}", f"target  {who}", f"alpha  {alpha:+.2f}   holding  {held}"]
-        + [f"released  {rows[0]}"]
-        + [f"  {row}" for row in rows[1:]]
-    )
+        where = target.object or target.place
+        to = " ".join(p for p in (target.human, target.hand) if p)
+        who = " → ".join(p for p in (where, to) if p) or "-"
+    left = [
+        f"TASK  {task.task}" + (f" · {task.step}" if task.step else ""),
+        f"TARGET  {who}",
+        f"α  {alpha:+.2f}     α_s  {'-' if alpha_s is None else f'{alpha_s:+.2f}'}",
+        f"HOLDING  {holding or 'nothing'}",
+    ]
+    if ssm is not None:
+        left.append(f"S_p  {_number(ssm[0], ' m')}     separation  {_number(ssm[1], ' m')}")
+    released = [
+        f"{name.upper()} {s.period} · {s.period * dt * 1000:.0f} ms"
+        for name, s in statuses.items()
+        if s.released
+    ]
+    right = ["RELEASED  (period: cycles · ms)"]
+    right += ["    ".join(released[i : i + 2]) for i in range(0, len(released), 2)] or ["-"]
+    bottom = [f"YOU  {player}"] if player is not None else []
+    if keys:
+        bottom.append(f"KEYS  {keys}")
+    return left, right, bottom
+
+
+def hud_text(*args, **kwargs) -> str:
+    """`hud_columns` as one text: left, then right, then bottom lines."""
+    return "\n".join(line for column in hud_columns(*args, **kwargs) for line in column)
+
+
+def player_line(state: str, seen: HumanAssessment | None) -> str:
+    """The player's line: the driver's own `state` and what the robot perceives of them."""
+    if seen is None or not seen.tracked:
+        return f"{state} · robot sees: not tracked"
+    hand = seen.hand("right")
+    held = f" · you hold {hand.holding}" if hand is not None and hand.holding else ""
+    offer = "offer" if hand is not None and hand.offering else "no offer"
+    return f"{state}{held} · robot sees: {offer}"
+
+
+def camera_placement(rows: int) -> tuple[RigidTransform, float, float]:
+    """(X_CH, width, height) of the quad in the camera frame (three.js: x right, y up, looking
+    along -z): centred at the bottom of the view, `_DISTANCE` ahead, sized for `_TEXT_PX`."""
+    image_h = rows * _LINE_PX + 2 * _MARGIN_PX
+    view_h = 2.0 * _DISTANCE * math.tan(math.radians(_FOV_DEG) / 2)  # metres at that depth
+    m_per_px = view_h / _SCREEN_PX * _TEXT_PX / _FONT_PX  # texture pixel -> metres
+    height, width = image_h * m_per_px, _WIDTH_PX * m_per_px
+    # quad +x (normal) -> camera +z, quad +y (width) -> camera +x, quad +z (up) -> camera +y
+    R = RotationMatrix(np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]]))
+    return RigidTransform(R, [0.0, -view_h / 2 + 0.02 * view_h, -_DISTANCE]), width, height
 
 
 class Hud(LeafSystem):
-    """Text quad in Meshcat showing the executive's task, alpha and the released behaviours.
+    """Text quad in Meshcat: the executive's task, α and α_s, the released behaviours, the
+    separation monitor's numbers and, in interactive mode, the player's own state.
 
     .. pydrake_system::
 
@@ -78,28 +144,36 @@ class Hud(LeafSystem):
         - task
         - status_<behavior> (one per behaviour present)
         - alpha
-        - assessment (optional, for "holding")
+        - assessment (optional, for "holding" and what the robot sees of the player)
+        - progress (optional: the time scaling's τ, duration, α_s, done)
+        - ssm_numbers (optional: the separation monitor's S_p, separation, limit, v₁)
+        - player (optional, abstract str: the interactive driver's state)
 
-    The quad (``width`` x ``height`` metres, facing +x) is placed at ``X_WH`` under ``path``;
-    ``only_when_watched``: redraw only while Meshcat has a connection (see the module).
+    Under `path` (default `HUD_PATH`, fixed on screen), placed by `camera_placement`.
+    ``dt``: one attentional cycle (for the periods in ms); ``player``: the interactive human's
+    name and ``keys`` its key help (both shown at the bottom); ``only_when_watched``: redraw
+    only while Meshcat has a connection (see the module).
     """
 
     def __init__(
         self,
         meshcat: Meshcat,
         behavior_names: Sequence[str],
-        path: str = "/hud",
-        X_WH: RigidTransform | None = None,
-        width: float = 1.0,
-        height: float = 0.5,
+        path: str = HUD_PATH,
         period_s: float = 0.1,
         only_when_watched: bool = False,
+        dt: float = 0.01,
+        player: str | None = None,
+        keys: str | None = None,
     ):
         super().__init__()
         self._meshcat, self._path = meshcat, path
         self._only_when_watched = only_when_watched
+        self._dt, self._player, self._keys = dt, player, keys
+        self._rows = _TOP_ROWS + (player is not None) + bool(keys)
+        X_CH, width, height = camera_placement(self._rows)
         self._obj = MemoryFile(_quad_obj(width, height), ".obj", "hud.obj")
-        self._font = ImageFont.load_default(size=22)  # loading costs ~10 ms: once
+        self._font = _font(_FONT_PX)  # loading costs ~10 ms: once
         self._task = self.DeclareAbstractInputPort("task", AbstractValue.Make(ExecutiveState()))
         self._statuses = {
             name: self.DeclareAbstractInputPort(f"status_{name}", AbstractValue.Make(object()))
@@ -109,37 +183,69 @@ class Hud(LeafSystem):
         self._assessment = self.DeclareAbstractInputPort(
             "assessment", AbstractValue.Make(Assessment())
         )
+        self._progress = self.DeclareVectorInputPort("progress", 4)
+        self._ssm = self.DeclareVectorInputPort("ssm_numbers", 4)
+        self._player_port = self.DeclareAbstractInputPort("player", AbstractValue.Make(""))
         self._text = self.DeclareAbstractState(AbstractValue.Make(""))
         self.DeclarePeriodicUnrestrictedUpdateEvent(period_s, 0.0, self._update)
-        meshcat.SetTransform(path, X_WH or RigidTransform([-0.8, 0.0, 1.3]))
+        meshcat.SetTransform(path, X_CH)
 
-    def text(self, context) -> str:
-        """The text of the inputs now."""
+    def columns(self, context) -> tuple[list[str], list[str], list[str]]:
+        """The (left, right, bottom) lines of the inputs now."""
         statuses = {n: p.Eval(context) for n, p in self._statuses.items() if p.HasValue(context)}
         alpha = self._alpha.Eval(context)[0] if self._alpha.HasValue(context) else 0.0
-        holding = (
-            self._assessment.Eval(context).holding if self._assessment.HasValue(context) else None
+        a = self._assessment.Eval(context) if self._assessment.HasValue(context) else None
+        alpha_s = self._progress.Eval(context)[2] if self._progress.HasValue(context) else None
+        ssm = self._ssm.Eval(context) if self._ssm.HasValue(context) else None
+        player = None
+        if self._player is not None:
+            state = self._player_port.Eval(context) if self._player_port.HasValue(context) else ""
+            player = player_line(state or "-", a.human(self._player) if a else None)
+        return hud_columns(
+            self._task.Eval(context),
+            statuses,
+            alpha,
+            a.holding if a else None,
+            alpha_s=alpha_s,
+            ssm=ssm,
+            dt=self._dt,
+            player=player,
+            keys=self._keys,
         )
-        return hud_text(self._task.Eval(context), statuses, alpha, holding)
+
+    def text(self, context) -> str:
+        """The text of the inputs now (left, right, then bottom lines)."""
+        return "\n".join(line for column in self.columns(context) for line in column)
 
     def draw(self, context) -> None:
         """Draw the text of the inputs now (e.g. the last frame of a headless recording)."""
-        self._draw(self.text(context))
+        self._draw(self.columns(context))
 
     def _update(self, context, state) -> None:
         if self._only_when_watched and not self._meshcat.GetNumActiveConnections():
             return
-        text = self.text(context)
+        columns = self.columns(context)
+        text = "\n".join(line for column in columns for line in column)
         if text == context.get_abstract_state(self._text).get_value():
             return
-        self._draw(text)
+        self._draw(columns)
         state.get_mutable_abstract_state(self._text).set_value(text)
 
-    def _draw(self, text: str) -> None:
-        image = Image.new("L", _PIXELS, 240)
-        ImageDraw.Draw(image).multiline_text((12, 10), text, font=self._font, fill=20, spacing=8)
+    def image(self, columns) -> Image.Image:
+        """The HUD picture of (left, right, bottom) lines: grayscale, white on near-black."""
+        left, right, bottom = columns
+        size = (_WIDTH_PX, self._rows * _LINE_PX + 2 * _MARGIN_PX)
+        image = Image.new("L", size, _BACKGROUND)
+        draw = ImageDraw.Draw(image)
+        for x, y0, lines in ((0, 0, left), (_COLUMN_PX, 0, right), (0, _TOP_ROWS, bottom)):
+            for row, line in enumerate(lines):
+                xy = (_MARGIN_PX + x, _MARGIN_PX + (y0 + row) * _LINE_PX)
+                draw.text(xy, line, font=self._font, fill=_FOREGROUND)
+        return image
+
+    def _draw(self, columns) -> None:
         png = io.BytesIO()
-        image.save(png, format="PNG", compress_level=1)
+        self.image(columns).save(png, format="PNG", compress_level=1)
         supporting = {
             "hud.mtl": MemoryFile(_MTL, ".mtl", "hud.mtl"),
             "hud.png": MemoryFile(png.getvalue(), ".png", "hud.png"),

@@ -6,7 +6,6 @@ import dataclasses
 import pytest
 from pydrake.common.value import AbstractValue
 from pydrake.common.yaml import yaml_load_typed
-from pydrake.geometry import StartMeshcat
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import ConstantValueSource, ConstantVectorSource
@@ -17,7 +16,6 @@ from attn_drake.clock import AttentionalClock, FixedPeriod
 from attn_drake.executive import ExecutiveState
 from attn_drake.params import AttentionParams, from_dict
 from attn_drake.systems.attention import AttentionalBehavior, Executive, load_attention_params
-from attn_drake.systems.hud import Hud, hud_text
 from attn_drake.tasks import GOAL_GRASP, IDLE, PICK, READY, PlanResult
 
 P = AttentionParams()
@@ -176,99 +174,6 @@ def test_all_behaviours_initial_status():
         system = AttentionalBehavior(make_behavior(name, P), AttentionalClock())
         status = system.GetOutputPort("status").Eval(system.CreateDefaultContext())
         assert (status.name, status.period, status.level, status.released) == (name, 1, 10, False)
-
-
-def test_hud_text():
-    task = ExecutiveState(task=PICK, step="approach", target=Target(object="tape_box"))
-    statuses = {
-        "pick": BehaviorStatus("pick", period=5, released=True),
-        "avoid": BehaviorStatus("avoid", period=3, released=True),
-        "give": BehaviorStatus("give", period=2, released=False),
-    }
-    assert hud_text(task, statuses, 0.5, None).splitlines() == [
-        "task  PICK (approach)",
-        "target  tape_box",
-        "alpha  +0.50   holding  nothing",
-        "released  PICK 5  AVOID 3",
-    ]
-    many = {n: BehaviorStatus(n, period=k + 1, released=True) for k, n in enumerate(BEHAVIORS)}
-    assert hud_text(task, many, 0.5, None).splitlines()[3:] == [
-        "released  SEARCH 1  TRACK 2  AVOID 3",
-        "  PICK 4  PLACE 5  GIVE 6",
-        "  RECEIVE 7",
-    ]
-    give = ExecutiveState(task="GIVE", step="reach", target=Target("bob", "right", "tape_box"))
-    lines = hud_text(give, {}, -1.0, "tape_box").splitlines()
-    assert lines[1:] == [
-        "target  tape_box bob right",
-        "alpha  -1.00   holding  tape_box",
-        "released  -",
-    ]
-
-
-class CountingMeshcat:
-    """Stands in for Meshcat and counts the redraws."""
-
-    def __init__(self):
-        self.objects, self.transforms = [], []
-
-    def SetObject(self, path, shape, rgba):
-        self.objects.append(path)
-
-    def SetTransform(self, path, X):
-        self.transforms.append(path)
-
-
-def test_hud_redraws_only_when_text_changes():
-    meshcat = CountingMeshcat()
-    hud = Hud(meshcat, ["pick"], period_s=0.1)
-    context = hud.CreateDefaultContext()
-    hud.GetInputPort("task").FixValue(context, ExecutiveState())
-    hud.GetInputPort("alpha").FixValue(context, [1.0])
-    sim = Simulator(hud, context)
-    sim.AdvanceTo(0.95)  # ten updates, same text
-    assert meshcat.objects == ["/hud/text"] and meshcat.transforms == ["/hud"]
-    hud.GetInputPort("alpha").FixValue(sim.get_context(), [0.3])
-    sim.AdvanceTo(1.95)
-    assert len(meshcat.objects) == 2
-    state_text = sim.get_context().get_abstract_state(0).get_value()
-    assert "alpha  +0.30" in state_text
-
-
-class WatchedMeshcat(CountingMeshcat):
-    connections = 0
-
-    def GetNumActiveConnections(self):
-        return self.connections
-
-
-def test_hud_only_when_watched_draws_while_connected_and_on_request():
-    meshcat = WatchedMeshcat()
-    hud = Hud(meshcat, ["pick"], period_s=0.1, only_when_watched=True)
-    context = hud.CreateDefaultContext()
-    hud.GetInputPort("task").FixValue(context, ExecutiveState())
-    hud.GetInputPort("alpha").FixValue(context, [1.0])
-    sim = Simulator(hud, context)
-    sim.AdvanceTo(0.55)  # six updates, nobody connected
-    assert meshcat.objects == []
-    meshcat.connections = 1
-    sim.AdvanceTo(0.65)  # the next update draws the text
-    assert meshcat.objects == ["/hud/text"]
-    meshcat.connections = 0
-    hud.draw(sim.get_context())  # the last frame of a headless recording
-    assert meshcat.objects == ["/hud/text"] * 2
-
-
-def test_hud_in_meshcat():
-    meshcat = StartMeshcat()
-    hud = Hud(meshcat, ["pick"], path="/attention/hud")
-    context = hud.CreateDefaultContext()
-    hud.GetInputPort("task").FixValue(context, ExecutiveState())
-    hud.GetInputPort("status_pick").FixValue(context, BehaviorStatus("pick", released=True))
-    hud.GetInputPort("alpha").FixValue(context, [1.0])
-    assert not meshcat.HasPath("/attention/hud/text")
-    Simulator(hud, context).AdvanceTo(0.05)
-    assert meshcat.HasPath("/attention/hud/text")
 
 
 @dataclasses.dataclass

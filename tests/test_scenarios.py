@@ -6,6 +6,7 @@ from pydrake.systems.analysis import Simulator
 
 from attn_drake.diagrams.build import build_diagram
 from attn_drake.sims.scenario import DEFAULT_SCENARIO, list_scenarios, load_scenario
+from attn_drake.systems.hud import HUD_PATH
 
 NAMES = [name for name, _ in list_scenarios()]
 
@@ -40,4 +41,4 @@ def test_meshcat_has_the_workcell():
         assert meshcat.HasPath(f"{prefix}/{obj.name}"), obj.name
     for human in scenario.humans:
         assert meshcat.HasPath(f"{prefix}/{human.name}"), human.name
-    assert meshcat.HasPath("/hud")
+    assert meshcat.HasPath(HUD_PATH)

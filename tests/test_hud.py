@@ -1,0 +1,147 @@
+"""The HUD: its text for fixed inputs, the drawing (size, contrast) and when it redraws."""
+
+import math
+
+import numpy as np
+from pydrake.geometry import Meshcat
+from pydrake.systems.analysis import Simulator
+
+from attn_drake.assessment import Assessment, HandAssessment, HumanAssessment
+from attn_drake.behaviors import BehaviorStatus
+from attn_drake.diagrams.build import build_diagram
+from attn_drake.executive import ExecutiveState, Target
+from attn_drake.sims.scenario import load_scenario
+from attn_drake.systems.hud import (
+    _FONT_PX,
+    _FOV_DEG,
+    _SCREEN_PX,
+    HUD_PATH,
+    Hud,
+    camera_placement,
+    hud_columns,
+    hud_text,
+)
+from attn_drake.systems.human import KEY_HELP
+
+GIVE_TASK = ExecutiveState(task="GIVE", step="reach", target=Target("alice", "right", "cube"))
+STATUSES = {
+    "give": BehaviorStatus("give", period=4, released=True),
+    "track": BehaviorStatus("track", period=2, released=True),
+    "avoid": BehaviorStatus("avoid", period=1, released=True),
+    "pick": BehaviorStatus("pick", period=9, released=False),
+}
+
+
+def test_hud_columns_for_a_give():
+    left, right, bottom = hud_columns(
+        GIVE_TASK, STATUSES, 0.62, "cube", alpha_s=0.551, ssm=[0.853, 1.204, 1.0, 0.3]
+    )
+    assert left == [
+        "TASK  GIVE · reach",
+        "TARGET  cube → alice right",
+        "α  +0.62     α_s  +0.55",
+        "HOLDING  cube",
+        "S_p  0.85 m     separation  1.20 m",
+    ]
+    assert right == [
+        "RELEASED  (period: cycles · ms)",
+        "GIVE 4 · 40 ms    TRACK 2 · 20 ms",
+        "AVOID 1 · 10 ms",
+    ]
+    assert bottom == []
+
+
+def test_hud_without_monitor_nobody_and_nothing_released():
+    left, right, _ = hud_columns(ExecutiveState(), {}, 0.0, None, ssm=None)
+    assert left == ["TASK  IDLE", "TARGET  -", "α  +0.00     α_s  -", "HOLDING  nothing"]
+    assert right[1:] == ["-"]
+    left, _, _ = hud_columns(ExecutiveState(), {}, 0.0, None, ssm=[math.nan] * 4)
+    assert left[-1] == "S_p  -     separation  -"  # no human in the poster
+    # periods in ms follow the cycle: 5 cycles of 20 ms
+    status = {"pick": BehaviorStatus("pick", period=5, released=True)}
+    assert hud_columns(ExecutiveState(), status, 0.0, None, dt=0.02)[1][1] == "PICK 5 · 100 ms"
+
+
+def _fixed_hud(player=None, keys=None, **kwargs):
+    meshcat = Meshcat()
+    hud = Hud(meshcat, list(STATUSES), period_s=0.1, player=player, keys=keys, **kwargs)
+    context = hud.CreateDefaultContext()
+    hud.GetInputPort("task").FixValue(context, GIVE_TASK)
+    for name, status in STATUSES.items():
+        hud.GetInputPort(f"status_{name}").FixValue(context, status)
+    hud.GetInputPort("alpha").FixValue(context, [0.5])
+    hud.GetInputPort("progress").FixValue(context, [1.0, 4.0, 0.25, 0.0])
+    hud.GetInputPort("ssm_numbers").FixValue(context, [0.9, 1.5, 1.0, 0.2])
+    hand = HandAssessment("right", holding="cube", offering=True)
+    you = HumanAssessment("you", tracked=True, hands=(HandAssessment("left"), hand))
+    hud.GetInputPort("assessment").FixValue(context, Assessment(humans=(you,), holding=None))
+    hud.GetInputPort("player").FixValue(context, "hand out (ask) · gaze: robot")
+    return meshcat, hud, context
+
+
+def test_hud_system_text_has_every_field():
+    _, hud, context = _fixed_hud(player="you", keys=KEY_HELP)
+    text = hud.text(context).splitlines()
+    assert "α  +0.50     α_s  +0.25" in text
+    assert "S_p  0.90 m     separation  1.50 m" in text
+    assert "GIVE 4 · 40 ms    TRACK 2 · 20 ms" in text
+    assert "YOU  hand out (ask) · gaze: robot · you hold cube · robot sees: offer" in text
+    assert f"KEYS  {KEY_HELP}" in text
+    assert (
+        text
+        == hud_text(
+            GIVE_TASK,
+            STATUSES,
+            0.5,
+            None,
+            alpha_s=0.25,
+            ssm=[0.9, 1.5, 1.0, 0.2],
+            player="hand out (ask) · gaze: robot · you hold cube · robot sees: offer",
+            keys=KEY_HELP,
+        ).splitlines()
+    )
+
+
+def test_hud_image_is_large_white_on_near_black_and_fits_the_view():
+    _, hud, context = _fixed_hud(player="you", keys=KEY_HELP)
+    image = np.asarray(hud.image(hud.columns(context)))
+    assert image.max() == 255 and np.median(image) <= 20  # white text on near-black
+    X_CH, width, height = camera_placement(7)
+    view_h = 2 * abs(X_CH.translation()[2]) * math.tan(math.radians(_FOV_DEG) / 2)
+    screen_per_texture = height / image.shape[0] / (view_h / _SCREEN_PX)
+    assert _FONT_PX * screen_per_texture >= 20  # font size in px of a 720 px high view
+    assert height < 0.4 * view_h and width < 1.33 * view_h  # fits a 4:3 view, bottom band
+    assert (image[:, -8:] < 128).all()  # no line runs off the right edge
+
+
+def test_hud_hangs_under_the_camera_and_redraws_only_on_change():
+    meshcat, hud, context = _fixed_hud()
+    simulator = Simulator(hud, context)
+    simulator.AdvanceTo(0.05)
+    assert meshcat.HasPath(f"{HUD_PATH}/text") and HUD_PATH.startswith("/Cameras/default/")
+    meshcat.Delete(f"{HUD_PATH}/text")
+    simulator.AdvanceTo(0.55)  # five updates, the same text: not drawn again
+    assert not meshcat.HasPath(f"{HUD_PATH}/text")
+    hud.GetInputPort("alpha").FixValue(simulator.get_context(), [0.3])
+    simulator.AdvanceTo(0.65)
+    assert meshcat.HasPath(f"{HUD_PATH}/text")
+    assert "α  +0.30" in simulator.get_context().get_abstract_state(0).get_value()
+
+
+def test_hud_only_when_watched_draws_on_request():
+    meshcat, hud, context = _fixed_hud(only_when_watched=True)
+    Simulator(hud, context).AdvanceTo(0.55)  # nobody connected: nothing drawn
+    assert not meshcat.HasPath(f"{HUD_PATH}/text")
+    hud.draw(context)  # the last frame of a headless recording
+    assert meshcat.HasPath(f"{HUD_PATH}/text")
+
+
+def test_diagram_feeds_the_hud_alpha_s_the_monitor_and_the_player():
+    _, scenario = load_scenario("interactive", [])
+    meshcat = Meshcat()
+    diagram = build_diagram(scenario, meshcat)
+    context = diagram.CreateDefaultContext()
+    hud = diagram.GetSubsystemByName("hud")
+    text = hud.text(hud.GetMyContextFromRoot(context))
+    assert "α_s  +0.00" in text and "S_p  " in text and "separation" in text
+    assert "YOU  hand down · gaze: robot" in text and "KEYS  H hand out" in text
