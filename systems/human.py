@@ -198,22 +198,27 @@ def _map_key(path: str):
 
 @dataclass
 class InteractiveDriver:
-    """A person plays the human from Meshcat: keys W/S/A/D step the walk target by `step`
-    (forward/back/left/right), Q/E turn it by `turn_step` (deg), G toggles the gaze between
-    the robot and away, H holds out / withdraws the right hand, T toggles offer/take; the
-    sliders place the held-out hand (trunk frame, fractions of H). The body walks to the
-    target at `speed`, turning at `turn_rate` (deg/s)."""
+    """A person plays the human from Meshcat (keys: `KEY_HELP`). H is the one handover key:
+    it holds out the right hand, asking for the robot's object if the hand is empty, offering
+    the object it holds otherwise; H again withdraws it. W/S/A/D step the walk target by
+    `step` (forward/back/left/right), Q/E turn it by `turn_step` (deg), G toggles the gaze
+    between the robot and away; the sliders place the held-out hand (trunk frame, fractions
+    of H). The body walks to the target at `speed`, turning at `turn_rate` (deg/s); the hand
+    moves at most `hand_speed` (m/s) toward where it is sent. With `frame_camera`, the
+    browser's camera starts behind the human's right shoulder, looking toward the robot."""
 
     start: list[float] = field(default_factory=lambda: [1.9, 0.0, np.pi])
     step: float = 0.25
     turn_step: float = 15.0
     speed: float = 1.0
     turn_rate: float = 90.0
+    hand_speed: float = 0.8
     robot_point: list[float] = field(default_factory=lambda: [0.0, 0.0, 1.1])
+    frame_camera: bool = True
 
     def validate(self) -> None:
         _check_pose("InteractiveDriver.start", self.start)
-        for name in ("step", "turn_step", "speed", "turn_rate"):
+        for name in ("step", "turn_step", "speed", "turn_rate", "hand_speed"):
             if not getattr(self, name) > 0.0:
                 raise ValueError(
                     f"InteractiveDriver.{name}: must be > 0, got {getattr(self, name)}"
@@ -520,7 +525,8 @@ class _Controls(Immutable):
     pose: tuple  # x, y, yaw now
     gaze_robot: bool = True
     hand_out: bool = False
-    take: bool = False
+    take: bool = False  # the held-out hand asks for an object (else offers the one it holds)
+    hand: tuple | None = None  # right hand point now (trunk frame: forward, outward, up); rest
     clicks: tuple = ()
 
 
@@ -532,10 +538,17 @@ _BUTTONS = (
     ("turn left", "KeyQ"),
     ("turn right", "KeyE"),
     ("gaze toward/away", "KeyG"),
-    ("hold out/withdraw right hand", "KeyH"),
-    ("take/offer", "KeyT"),
+    ("hand out: offer/ask for the object", "KeyH"),
 )
+KEY_HELP = "H hand out/back: offer or ask for the object · WASD walk · QE turn · G gaze"
 _SLIDERS = (("hand forward", 0.0, 0.45), ("hand outward", -0.3, 0.3), ("hand height", 0.4, 1.0))
+_CAMERA_BACK, _CAMERA_RIGHT, _CAMERA_UP = 1.8, 0.6, 2.2  # m, behind the right shoulder
+
+
+def button_name(human: str, key: str) -> str:
+    """The Meshcat button of `human`'s interactive driver for keyboard code `key` ("KeyH")."""
+    label = next(label for label, k in _BUTTONS if k == key)
+    return f"{human}: {label} ({key[3:]})"
 
 
 class InteractiveHuman(_HumanDriver):
@@ -544,16 +557,25 @@ class InteractiveHuman(_HumanDriver):
     .. pydrake_system::
 
         name: InteractiveHuman
+        input_ports:
+        - held_by
         output_ports:
         - human_state
+        - player
+
+    `held_by` (the Holder's): whether the right hand holds an object when H holds it out
+    (then it offers it, else it asks for one: intent "offer" / "take"). `player` (abstract
+    str): the player's own state for the HUD; `key_help` is the key help shown beside it.
     """
+
+    key_help = KEY_HELP
 
     def __init__(self, name: str, model: HumanModel, config: InteractiveDriver, meshcat):
         config.validate()
         if meshcat is None:
             raise ValueError("InteractiveDriver needs a meshcat")
         self._name, self._model, self._config, self._meshcat = name, model, config, meshcat
-        self._buttons = [f"{name}: {label} ({key[3:]})" for label, key in _BUTTONS]
+        self._buttons = [button_name(name, key) for _, key in _BUTTONS]
         for button, (_, key) in zip(self._buttons, _BUTTONS):
             meshcat.AddButton(button, key)
         self._sliders = [f"{name}: {label}" for label, _, _ in _SLIDERS]
@@ -561,10 +583,21 @@ class InteractiveHuman(_HumanDriver):
             if slider in meshcat.GetSliderNames():
                 meshcat.DeleteSlider(slider)
             meshcat.AddSlider(slider, lo, hi, 0.01, value)
+        rest = model.arm([0.0, 0.0, model.standing_pelvis_height], 0.0, "right").hand
+        self._rest = np.array([rest[0], -rest[1], rest[2]])  # forward, outward, up (yaw 0)
         start = tuple(float(v) for v in config.start)
         controls = _Controls(start, start, clicks=(0,) * len(_BUTTONS))
         super().__init__(self._compose(controls), controls)
+        self._held = self.DeclareAbstractInputPort("held_by", AbstractValue.Make({}))
+        self.DeclareAbstractOutputPort(
+            "player",
+            lambda: AbstractValue.Make(""),
+            self._calc_player,
+            prerequisites_of_calc={self.abstract_state_ticket(self._state_index)},
+        )
         self.DeclareInitializationUnrestrictedUpdateEvent(self._ignore_earlier_clicks)
+        if config.frame_camera:
+            self.DeclareInitializationPublishEvent(self._frame_camera)
 
     def _ignore_earlier_clicks(self, context, state):
         """A new simulation starts from the clicks made so far (Meshcat counts from its start)."""
@@ -573,6 +606,31 @@ class InteractiveHuman(_HumanDriver):
         value = dataclasses.replace(s, extra=dataclasses.replace(s.extra, clicks=clicks))
         state.get_mutable_abstract_state(self._state_index).set_value(value)
 
+    def _frame_camera(self, context):
+        """The camera behind the human's right shoulder, looking past them at the robot."""
+        x, y, yaw = context.get_abstract_state(self._state_index).get_value().extra.pose
+        f, _, o = self._model.trunk_axes(yaw, "right")
+        eye = np.array([x, y, 0.0]) - _CAMERA_BACK * f + _CAMERA_RIGHT * o
+        eye[2] = _CAMERA_UP
+        robot = np.asarray(self._config.robot_point, float)
+        look = 0.5 * (np.array([x, y, 1.0]) + robot)
+        self._meshcat.SetCameraPose(camera_in_world=eye, target_in_world=look)
+
+    def _calc_player(self, context, output):
+        c = context.get_abstract_state(self._state_index).get_value().extra
+        moving = np.hypot(c.target[0] - c.pose[0], c.target[1] - c.pose[1]) > 1e-3
+        if c.hand_out:
+            hand = "hand out (ask)" if c.take else "hand out (offer)"
+        else:
+            hand = "hand back" if c.hand is not None else "hand down"
+        gaze = "gaze: robot" if c.gaze_robot else "gaze: away"
+        output.set_value(" · ".join((["walking"] if moving else []) + [hand, gaze]))
+
+    def _holds(self, context) -> bool:
+        """Whether the right hand holds an object (the Holder's record)."""
+        held_by = self._held.Eval(context) if self._held.HasValue(context) else {}
+        return f"{self._name}/right" in (held_by or {}).values()
+
     def _compose(self, c: _Controls, previous: HumanState | None = None) -> HumanState:
         m, (x, y, yaw) = self._model, c.pose
         pelvis = np.array([x, y, m.standing_pelvis_height])
@@ -580,10 +638,11 @@ class InteractiveHuman(_HumanDriver):
         look = robot if c.gaze_robot else 2 * m.head_center(pelvis) - robot
         head_yaw, head_pitch = m.look_at(pelvis, yaw, look)
         targets, intents = {}, {s: INTENT_NONE for s in SIDES}
-        if c.hand_out:
+        if c.hand is not None:
             f, u, o = m.trunk_axes(yaw, "right")
-            fw, out, up = (self._meshcat.GetSliderValue(s) * m.height for s in self._sliders)
+            fw, out, up = c.hand
             targets["right"] = np.array([x, y, 0.0]) + fw * f + out * o + up * u
+        if c.hand_out:
             intents["right"] = INTENT_TAKE if c.take else INTENT_OFFER
         return m.state(
             self._name,
@@ -605,17 +664,38 @@ class InteractiveHuman(_HumanDriver):
         step = self._config.step
         dx, dy = step * ((new["forward"] - new["back"]) * fwd + (new["left"] - new["right"]) * left)
         yaw += np.radians(self._config.turn_step) * (new["turn left"] - new["turn right"])
+        hand_out = c.hand_out ^ bool(new["hand out: offer/ask for the object"] % 2)
+        take = (not self._holds(context)) if hand_out and not c.hand_out else c.take
         c = dataclasses.replace(
             c,
             target=(x + dx, y + dy, yaw),
             pose=self._walk(c.pose, (x + dx, y + dy, yaw)),
             gaze_robot=c.gaze_robot ^ bool(new["gaze toward/away"] % 2),
-            hand_out=c.hand_out ^ bool(new["hold out/withdraw right hand"] % 2),
-            take=c.take ^ bool(new["take/offer"] % 2),
+            hand_out=hand_out,
+            take=take,
+            hand=self._move_hand(c.hand, hand_out),
             clicks=clicks,
         )
         human = self._compose(c, clean)
         return human, human, c
+
+    def _move_hand(self, hand, out: bool):
+        """One step of the right hand (trunk frame) toward the sliders' point (held out) or
+        its rest, at most `hand_speed`; None once back at rest."""
+        if hand is None and not out:
+            return None
+        m = self._model
+        goal = (
+            np.array([self._meshcat.GetSliderValue(s) * m.height for s in self._sliders])
+            if out
+            else self._rest
+        )
+        now = self._rest if hand is None else np.asarray(hand)
+        d = goal - now
+        dist, max_step = float(np.linalg.norm(d)), self._config.hand_speed * PERIOD
+        if dist <= max_step:
+            return None if not out else tuple(float(v) for v in goal)
+        return tuple(float(v) for v in now + d * (max_step / dist))
 
     def _walk(self, pose, target):
         """One step of walking toward the target pose at the configured speed and turn rate."""

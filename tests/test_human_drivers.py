@@ -24,6 +24,7 @@ from attn_drake.systems.human import (
     Tracker,
     TrackingConfig,
     add_human,
+    button_name,
     exclude_human_collisions,
 )
 
@@ -296,23 +297,19 @@ def test_interactive_keys_move_the_human(meshcat):
     sim.AdvanceTo(0.1)
     for _ in range(2):  # two presses of W: walk 0.5 m forward (toward -x)
         meshcat._InjectWebsocketMessage(_msgpack(type="button", name="p: forward (W)"))
-    meshcat._InjectWebsocketMessage(
-        _msgpack(type="button", name="p: hold out/withdraw right hand (H)")
-    )
+    meshcat._InjectWebsocketMessage(_msgpack(type="button", name=button_name("p", "KeyH")))
     sim.AdvanceTo(1.0)
     s = _truth(sim, human)
     np.testing.assert_allclose(s.pelvis[:2], [1.5, 0.0], atol=1e-9)
-    assert s.intents["right"] == "offer"
+    assert s.intents["right"] == "take"  # an empty hand held out asks for the object
     meshcat._InjectWebsocketMessage(_msgpack(type="slider", name="p: hand height", value=0.8))
-    meshcat._InjectWebsocketMessage(_msgpack(type="button", name="p: take/offer (T)"))
-    sim.AdvanceTo(1.1)
+    sim.AdvanceTo(1.5)  # the hand moves there at most 0.8 m/s
     s = _truth(sim, human)
-    assert s.intents["right"] == "take"
     assert s.hands["right"][2] == pytest.approx(0.8 * 1.75)
     assert s.gaze[0] < -0.9  # looking at the robot, at -x
     meshcat._InjectWebsocketMessage(_msgpack(type="button", name="p: gaze toward/away (G)"))
     meshcat._InjectWebsocketMessage(_msgpack(type="button", name="p: turn left (Q)"))
-    sim.AdvanceTo(1.5)
+    sim.AdvanceTo(2.0)
     s = _truth(sim, human)
     assert s.gaze[0] > 0.0  # looking away
     assert s.yaw == pytest.approx(np.pi + np.radians(15.0) - 2 * np.pi)  # turned 15 deg left

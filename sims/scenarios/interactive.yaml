@@ -1,5 +1,10 @@
-description: "You play the human from the browser (W/S/A/D walk, Q/E turn, G gaze, H hand, T take/offer)"
+description: "You play the human from the browser: H holds out your hand to ask for / offer the object; W/S/A/D walk, Q/E turn, G gaze"
 # Run with: attn-drake simulate interactive --realtime 1   and open the Meshcat address.
+# The camera starts behind your right shoulder; the HUD at the bottom of the view shows the
+# robot's task, your own state (hand, gaze, what the robot perceives) and the keys.
+# A handover: press W four times (to 1.5 m from the robot), then H: your empty hand asks for
+# the object; the robot picks the tape box and gives it to you; H again takes your hand back.
+# Holding it, H offers it back: the robot receives it (and places it in the basket).
 duration: 600.0
 stop_when_done: false
 station:
@@ -9,4 +14,4 @@ station:
 humans:
 - name: you
   driver: !InteractiveDriver
-    start: [3.5, 0.0, 3.14159]
+    start: [2.5, 0.0, 3.14159]
