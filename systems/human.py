@@ -644,6 +644,8 @@ class InteractiveHuman(_HumanDriver):
             targets["right"] = np.array([x, y, 0.0]) + fw * f + out * o + up * u
         if c.hand_out:
             intents["right"] = INTENT_TAKE if c.take else INTENT_OFFER
+        elif c.take and c.hand is not None:  # an asking hand keeps what it got on the way back
+            intents["right"] = INTENT_TAKE
         return m.state(
             self._name,
             pelvis,

@@ -2,9 +2,9 @@ description: "You play the human from the browser: H holds out your hand to ask 
 # Run with: attn-drake simulate interactive --realtime 1   and open the Meshcat address.
 # The camera starts behind your right shoulder; the HUD at the bottom of the view shows the
 # robot's task, your own state (hand, gaze, what the robot perceives) and the keys.
-# A handover: press W four times (to 1.5 m from the robot), then H: your empty hand asks for
-# the object; the robot picks the tape box and gives it to you; H again takes your hand back.
-# Holding it, H offers it back: the robot receives it (and places it in the basket).
+# A handover: press W five times (to 1.25 m from the robot; from farther away your hand is
+# out of its reach), then H: your empty hand asks for the object; the robot picks the tape box and
+# gives it to you (about 30 s); H again takes your hand back with it.
 duration: 600.0
 stop_when_done: false
 station:
