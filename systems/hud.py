@@ -2,7 +2,8 @@
 
 Meshcat has no text API, so the text is drawn into a PNG (PIL, in memory) and shown as the
 texture of a quad: an in-memory OBJ + MTL + PNG `Mesh` set with `Meshcat.SetObject`. The quad
-hangs under the browser camera (`HUD_PATH`, a child of the three.js camera object), at the
+hangs under the browser camera (`HUD_PATH`: a child of the three.js camera object, whose node is
+`.../rotated/<object>`; a child of `.../rotated` would stay behind when the camera orbits), at the
 bottom of the view 10 cm in front of the lens, so it stays in view (and in front of the scene)
 whatever the camera does. White text on near-black, emissive (`map_Ke`), so the scene's
 lights do not grey it; about 22 px high in a 720 px high view (75° field of view).
@@ -30,7 +31,7 @@ from attn_drake.assessment import Assessment, HumanAssessment
 from attn_drake.behaviors import BehaviorStatus
 from attn_drake.executive import ExecutiveState
 
-HUD_PATH = "/Cameras/default/rotated/hud"  # a child of the camera: fixed on screen
+HUD_PATH = "/Cameras/default/rotated/<object>/hud"  # a child of the camera: on screen
 _MTL = "newmtl hud\nKa 0 0 0\nKd 0 0 0\nKe 1 1 1\nmap_Ke hud.png\nmap_Kd hud.png\n"
 _FONT_PX, _LINE_PX, _MARGIN_PX, _WIDTH_PX, _COLUMN_PX = 28, 38, 14, 1180, 600
 _TOP_ROWS = 5  # left: task, target, alpha, holding, S_p; right: released (header + 4)

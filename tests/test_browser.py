@@ -65,7 +65,10 @@ VISIBLE = """(path) => {
 }"""
 # The HUD quad's texture source (a PNG data URL), or null before it is loaded.
 HUD_TEXTURE = """() => {
-  const hud = viewer.scene_tree.children.hud;
+  let hud = viewer.scene_tree;  // HUD_PATH: under the camera
+  for (const name of ["Cameras", "default", "rotated", "<object>", "hud"]) {
+    hud = hud && hud.children[name];
+  }
   const text = hud && hud.children.text;
   let src = null;
   if (text) text.object.traverse(o => {
@@ -301,3 +304,73 @@ def test_replay_scrubs_to_different_arm_poses(browser, kept_open):
     page.close()
     # The tool is 20 cm from home 2.7 s into the run, 31 cm by 5 s (the headless log).
     assert math.dist(poses[0.0], poses[5.0]) > 0.2, poses
+
+
+# The HUD in the camera's frame and in normalised device coordinates (the view is [-1, 1]²),
+# and whether its texture is the emissive map (not greyed by the lights).
+HUD_IN_VIEW = """() => {
+  let node = viewer.scene_tree;
+  for (const name of ["Cameras", "default", "rotated", "<object>", "hud", "text"]) {
+    node = node && node.children[name];
+  }
+  if (!node) return null;
+  let mesh = null;
+  node.object.traverse(o => { if (o.isMesh) mesh = o; });
+  if (!mesh) return null;
+  const camera = viewer.camera;
+  camera.updateMatrixWorld(true);
+  mesh.geometry.computeBoundingBox();
+  const box = mesh.geometry.boundingBox, corners = [];
+  for (const x of [box.min.x, box.max.x]) for (const y of [box.min.y, box.max.y])
+    for (const z of [box.min.z, box.max.z]) {
+      const p = mesh.localToWorld(camera.position.clone().set(x, y, z));
+      corners.push(p.clone().project(camera).toArray());
+    }
+  const centre = mesh.localToWorld(camera.position.clone().set(0, 0, 0));
+  const material = Array.isArray(mesh.material) ? mesh.material[0] : mesh.material;
+  return {
+    ndc: corners,
+    in_camera: camera.worldToLocal(centre.clone()).toArray(),
+    camera: camera.position.toArray(),
+    emissive_map: !!(material && material.emissiveMap),
+  };
+}"""
+ORBIT = """() => {
+  const c = viewer.camera.position;
+  const r = Math.hypot(c.x, c.z);
+  const a = Math.atan2(c.z, c.x) + 2.0;  // ~115 degrees around the vertical (three.js y up)
+  viewer.camera.position.set(r * Math.cos(a), c.y + 0.5, r * Math.sin(a));
+  viewer.controls.update();
+  viewer.set_dirty();
+}"""
+
+
+def test_hud_is_fixed_on_screen_under_the_camera(browser):
+    from attn_drake.executive import ExecutiveState
+    from attn_drake.systems.hud import HUD_PATH, Hud
+
+    meshcat = Meshcat()
+    hud = Hud(meshcat, [])
+    context = hud.CreateDefaultContext()
+    hud.GetInputPort("task").FixValue(context, ExecutiveState())
+    hud.GetInputPort("alpha").FixValue(context, [1.0])
+    hud.draw(context)
+    assert HUD_PATH == "/Cameras/default/rotated/<object>/hud"  # the camera's own node
+    page = browser.new_page(viewport={"width": 1280, "height": 720})
+    page.goto(meshcat.web_url() + "?reconnect_ms=-1")
+    _scene_paths(page, "<object>/hud/text", timeout_s=40)
+    page.wait_for_function(f"() => ({HUD_IN_VIEW})() !== null", timeout=40000)
+    before = page.evaluate(HUD_IN_VIEW)
+    page.evaluate(ORBIT)
+    page.wait_for_timeout(200)
+    after = page.evaluate(HUD_IN_VIEW)
+    page.close()
+    assert math.dist(before["camera"], after["camera"]) > 1.0  # the camera did orbit
+    for seen in (before, after):
+        x, y, z = seen["in_camera"]
+        assert z == pytest.approx(-0.1, abs=1e-6) and y < 0  # 10 cm ahead, low in the view
+        assert all(-1 <= u <= 1 and -1 <= v <= 1 for u, v, _ in seen["ndc"]), seen["ndc"]
+        assert max(v for _, v, _ in seen["ndc"]) < 0  # in the bottom half
+    flat = [[u for corner in seen["ndc"] for u in corner] for seen in (before, after)]
+    assert flat[0] == pytest.approx(flat[1], abs=1e-6)  # the same place on screen
+    assert before["emissive_map"]
