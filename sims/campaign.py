@@ -237,6 +237,6 @@ def markdown(campaign: dict) -> str:
                 f"lost {r['lost_objects']}"
             )
             lines.append(f"- episode {r['episode']} ({r['class']}): {why} — {r.get('path', '')}")
-    if total["ssm_violations"] is not None:
-        lines.remove("- SSM violations: n/a until the separation monitor logs `log.ssm`")
+    if total["ssm_violations"] is None:
+        lines.append("- SSM violations: n/a (no episode logged the separation monitor, `log.ssm`)")
     return "\n".join(lines) + "\n"
