@@ -59,6 +59,7 @@ executive:
   retreat_offset: [0.2, 0.0, 0.05]  # ours: after a handover, back from the hand (see executive)
   fresh_offer_s: 0.5        # ours: a spent handover hand counts again once withdrawn this long
   stall_timeout_s: 20.0     # ours: a task without progress this long is given up (fallback)
+  release_grace_s: 0.3      # ours: a first sub-step's dominant may flicker unreleased this long
   progress_tau_s: 0.5       # ours: progress = tau advanced this much since the last progress
   max_plan_failures: 3      # ours: ... or whose plans failed this many times in a row
   give_up_retry_s: 10.0     # ours: the pause after a give-up before a task starts again

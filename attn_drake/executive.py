@@ -16,6 +16,11 @@ Decisions (our readings):
   level(old dominant) - level(indicating behaviour) > K_new_old for `repeat_cycles` consecutive
   cycles (levels are phi(f_b), the attentional periods). After the first sub-step the robot is
   committed (grasping, handing over) and the task runs to its end or failure.
+- A dominant behaviour whose release drops during the first sub-step aborts the task only
+  after `release_grace_s` without it (ours): tracker noise flickers a releaser (an offered
+  hand's reach cost, its held-out test) for a cycle or two, and every flicker aborted and
+  restarted a handover (a campaign RECEIVE restarted 30 times in 60 s); the arm holds
+  (alpha_task 0) meanwhile.
 - The task's target (human, hand, object) is the dominant behaviour's target when the task
   starts and stays fixed for the task (no re-targeting, which would mean re-planning).
 - alpha = min(alpha_avoid, alpha_task) (alpha of a behaviour that is not released: 1); AVOID's
@@ -156,6 +161,7 @@ class ExecutiveState(Immutable):
     progress_s: float = 0.0  # when the task last progressed (sub-step change, tau advance)
     tau: float = 0.0  # the trajectory's tau at the last progress
     plan_failures: int = 0  # plans failed in a row
+    unreleased_s: float | None = None  # since when the first sub-step's dominant is unreleased
     phases: tuple[PhaseRecord, ...] = ()
 
 
@@ -271,6 +277,8 @@ class Executive:
             return 0.0
         dom = statuses.get(DOMINANT.get(state.task, ""))
         a_task = dom.alpha if dom is not None and dom.released else 1.0
+        if state.unreleased_s is not None:
+            a_task = 0.0  # the dominant's release flickered off: hold until it returns
         if state.step in MOTIONS and state.ready_s is None:
             return 0.0
         return min(a_avoid, a_task)
@@ -342,7 +350,13 @@ class Executive:
             return self._enter(state, early, t)
         dom = statuses.get(DOMINANT[state.task])
         if dom is None or not dom.released:
+            if state.unreleased_s is None:
+                state = replace(state, unreleased_s=t)
+            if t - state.unreleased_s < self.ex.release_grace_s - 1e-9:
+                return state  # a flicker of the perception (the arm holds meanwhile)
             return self._end(state, a, t, False, "dominant behaviour no longer released")
+        if state.unreleased_s is not None:
+            state = replace(state, unreleased_s=None)
         if ind is None or ind.task == state.task:
             return _set(state, candidate="", candidate_count=0)
         gap = self._level(statuses, DOMINANT[state.task]) - self._level(statuses, ind.behavior)
@@ -365,7 +379,9 @@ class Executive:
         return self._enter(state, STEPS[task][0], t)
 
     def _enter(self, state, step, t) -> ExecutiveState:
-        state = replace(state, step=step, step_start_s=t, ready_s=None, progress_s=t, tau=0.0)
+        state = replace(
+            state, step=step, step_start_s=t, ready_s=None, progress_s=t, tau=0.0, unreleased_s=None
+        )
         if step in MOTIONS:
             goal, holding = self._goal(state.task, step, state.target, bool(state.failure))
             if state.failure:

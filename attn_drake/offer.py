@@ -8,8 +8,8 @@ A hand *offers* when
 - it is **held out**: more than `reach` in front of its shoulder along the person's facing
   (horizontal), at waist height or above (`min_rise` of the pelvis-to-head height above the
   pelvis: a hand just above the pelvis reaches over the table or the basket, it does not
-  offer) (`reach_out` / `held_out`, the one geometric test, measured one way; a started
-  offer lasts down to `reach - release_margin`);
+  offer) (`hold_out` / `held_out`, the one geometric test, measured one way; a started
+  offer lasts down to `reach - release_margin` out and `min_rise - rise_margin` up);
 - its person **faces the robot**: the robot base within `face_deg` of the facing (horizontal);
 - and, to *start* an offer, the hand is **nearly still** (speed ≤ `still_speed`; unknown speed
   is not still) and the person **looks at the robot** (the gaze within `look_deg` of some point
@@ -38,9 +38,10 @@ class OfferParams:
     look_deg: float = 60.0  # the gaze within this of a point of the arm, to start an offer
     release_margin: float = 0.10  # m, a started offer lasts until the hand is reach - this out
     min_rise: float = 0.15  # the hand above the pelvis by this fraction of pelvis-to-head
+    rise_margin: float = 0.15  # a started offer lasts down to min_rise - this (the pelvis)
 
     def validate(self) -> None:
-        for name in ("reach", "still_speed", "release_margin", "min_rise"):
+        for name in ("reach", "still_speed", "release_margin", "min_rise", "rise_margin"):
             if not getattr(self, name) >= 0.0:
                 raise ValueError(f"OfferParams.{name} must be >= 0, got {getattr(self, name)}")
         for name in ("face_deg", "look_deg"):
@@ -50,19 +51,21 @@ class OfferParams:
                 )
 
 
-def reach_out(hand, shoulder, pelvis_z: float, head_z: float, yaw: float, min_rise: float):
-    """How far (m) the hand lies ahead of the shoulder along the facing `yaw` (horizontal);
-    -inf unless it is held at least `min_rise` of the pelvis-to-head height above the pelvis
-    (waist height and up: where people hold an object out to hand it over)."""
-    if not hand[2] > pelvis_z + min_rise * (head_z - pelvis_z):
-        return -math.inf
-    return math.cos(yaw) * (hand[0] - shoulder[0]) + math.sin(yaw) * (hand[1] - shoulder[1])
+def hold_out(hand, shoulder, pelvis_z: float, head_z: float, yaw: float) -> tuple:
+    """(forward, rise) of a hand: how far (m) it lies ahead of the shoulder along the facing
+    `yaw` (horizontal), and its height above the pelvis as a fraction of the pelvis-to-head
+    height (waist height ≈ 0.15: where people hold an object out to hand it over)."""
+    forward = math.cos(yaw) * (hand[0] - shoulder[0]) + math.sin(yaw) * (hand[1] - shoulder[1])
+    span = head_z - pelvis_z
+    rise = (hand[2] - pelvis_z) / span if span > 0.0 else -math.inf
+    return forward, rise
 
 
 def held_out(hand, shoulder, pelvis_z: float, head_z: float, yaw: float, params) -> bool:
-    """The hand lies more than `params.reach` ahead of the shoulder, held high enough
-    (`reach_out`); `params`: `OfferParams`."""
-    return reach_out(hand, shoulder, pelvis_z, head_z, yaw, params.min_rise) > params.reach
+    """The hand lies more than `params.reach` ahead of the shoulder, at least
+    `params.min_rise` up (`hold_out`): the test that starts an offer; `params`: `OfferParams`."""
+    forward, rise = hold_out(hand, shoulder, pelvis_z, head_z, yaw)
+    return forward > params.reach and rise > params.min_rise
 
 
 def faces(pelvis, yaw: float, robot_xy, face_deg: float) -> bool:
@@ -91,20 +94,25 @@ def looks(eye, gaze, points, look_deg: float) -> bool:
 
 def offers(
     forward: float,
+    rise: float,
     is_facing: bool,
     is_looking: bool,
     speed: float | None,
     was_offering: bool,
     params: OfferParams,
 ) -> bool:
-    """Whether the hand offers this cycle (module docstring): `forward` = `reach_out`. To
-    start: more than `reach` out, facing, still and looking at the robot; a started offer
-    lasts while more than `reach - release_margin` out and facing (a Schmitt trigger, so
-    tracker noise near the threshold does not flicker it)."""
+    """Whether the hand offers this cycle (module docstring); `forward`, `rise` from
+    `hold_out`. To start: more than `reach` out and `min_rise` up, facing, still and looking
+    at the robot; a started offer lasts while more than `reach - release_margin` out and
+    `min_rise - rise_margin` up and facing (a Schmitt trigger, so tracker noise near the
+    thresholds does not flicker it)."""
     if not is_facing:
         return False
     if was_offering:
-        return forward > params.reach - params.release_margin
-    if not forward > params.reach:
+        return (
+            forward > params.reach - params.release_margin
+            and rise > params.min_rise - params.rise_margin
+        )
+    if not (forward > params.reach and rise > params.min_rise):
         return False
     return is_looking and speed is not None and speed <= params.still_speed

@@ -221,8 +221,17 @@ def test_receive_object_between_fingers_during_the_reach_closes_at_once():
 
 
 def test_abort_when_dominant_no_longer_released():
+    """A flicker shorter than release_grace_s (0.3 s) holds the arm (alpha 0) and goes on;
+    0.3 s without the release aborts."""
     d, a = giving()
-    d.step(statuses(st("give", 10, 1.0, BOB, released=False)), a)
+    unreleased = statuses(st("give", 10, 1.0, BOB, released=False))
+    d.step(unreleased, a, n=29)  # 0.28 s
+    assert d.state.task == GIVE and d.out.alpha == 0.0
+    d.step(statuses(st("give", 5, 0.5, BOB)), a)  # back: the grace clock resets
+    assert d.state.task == GIVE and d.state.unreleased_s is None
+    d.step(unreleased, a, n=30)
+    assert d.state.task == GIVE
+    d.step(unreleased, a)  # 0.30 s without the release
     assert d.state.task == IDLE
     assert d.state.phases[-1].reason == "dominant behaviour no longer released"
     assert d.state.grip == 1.0  # still holding

@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from attn_drake.offer import OfferParams, faces, held_out, looks, offers, reach_out
+from attn_drake.offer import OfferParams, faces, held_out, hold_out, looks, offers
 
 P = OfferParams()
 
@@ -18,7 +18,8 @@ def test_held_out_is_reach_ahead_of_the_shoulder_at_waist_height():
     assert held_out((1.0, 0.23, 1.06), shoulder, *args)  # just above the waist
     assert not held_out((1.0, 0.23, 1.04), shoulder, *args)  # over the table, below the waist
     assert not held_out((1.8, 0.23, 1.2), shoulder, *args)  # behind
-    assert reach_out((1.0, 0.23, 0.9), shoulder, 0.95, 1.64, math.pi, 0.15) == -math.inf
+    forward, rise = hold_out((1.0, 0.23, 0.9), shoulder, 0.95, 1.64, math.pi)
+    assert forward == pytest.approx(0.5) and rise == pytest.approx(-0.05 / 0.69)
 
 
 def test_faces_the_robot_within_face_deg():
@@ -39,20 +40,24 @@ def test_looks_at_some_point_of_the_arm():
 
 
 @pytest.mark.parametrize(
-    "forward, facing, looking, speed, was, expected",
+    "forward, rise, facing, looking, speed, was, expected",
     [
-        (0.35, True, True, 0.1, False, True),  # a new offer: out, still and looked at
-        (0.35, True, True, 0.2, False, False),  # moving faster than 0.15 m/s
-        (0.35, True, True, None, False, False),  # unknown speed is not still
-        (0.35, True, False, 0.0, False, False),  # not looking at the arm
-        (0.25, True, True, 0.0, False, False),  # not out far enough to start (0.30)
-        (0.25, True, False, 0.8, True, True),  # a started offer lasts down to 0.20 m out
-        (0.19, True, True, 0.0, True, False),  # withdrawn below 0.30 - 0.10
-        (0.35, False, True, 0.0, True, False),  # turned away: no offer
+        (0.35, 0.3, True, True, 0.1, False, True),  # a new offer: out, up, still, looked at
+        (0.35, 0.3, True, True, 0.2, False, False),  # moving faster than 0.15 m/s
+        (0.35, 0.3, True, True, None, False, False),  # unknown speed is not still
+        (0.35, 0.3, True, False, 0.0, False, False),  # not looking at the arm
+        (0.25, 0.3, True, True, 0.0, False, False),  # not out far enough to start (0.30)
+        (0.35, 0.1, True, True, 0.0, False, False),  # below the waist (0.15) to start
+        (0.25, 0.05, True, False, 0.8, True, True),  # a started offer lasts: 0.20 out, 0 up
+        (0.19, 0.3, True, True, 0.0, True, False),  # withdrawn below 0.30 - 0.10
+        (0.35, -0.01, True, True, 0.0, True, False),  # lowered below the pelvis
+        (0.35, 0.3, False, True, 0.0, True, False),  # turned away: no offer
     ],
 )
-def test_offers_starts_still_and_looking_then_lasts(forward, facing, looking, speed, was, expected):
-    assert offers(forward, facing, looking, speed, was, P) is expected
+def test_offers_starts_still_and_looking_then_lasts(
+    forward, rise, facing, looking, speed, was, expected
+):
+    assert offers(forward, rise, facing, looking, speed, was, P) is expected
 
 
 def test_params_validate():

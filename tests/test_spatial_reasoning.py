@@ -275,11 +275,16 @@ def _reference(scene, t, q, humans, objects, held_by, grip, previous):
             local = [f @ rel[:2], f[0] * rel[1] - f[1] * rel[0], rel[2]]
             sh = known(h.shoulders.get(side))
             head = known(h.head)
-            high = head is not None and p[2] > pelvis[2] + 0.15 * (head[2] - pelvis[2])
-            forward = f @ np.subtract(p, sh)[:2] if sh is not None and high else -1.0
             was = prev is not None and prev.tracked and prev.hand(side).offering
-            limit = params.offer.reach - (params.offer.release_margin if was else 0.0)
-            out = forward > limit
+            o = params.offer
+            out = False
+            if sh is not None and head is not None:
+                rise = (p[2] - pelvis[2]) / (head[2] - pelvis[2])
+                forward = f @ np.subtract(p, sh)[:2]
+                if was:
+                    out = forward > o.reach - o.release_margin and rise > o.min_rise - o.rise_margin
+                else:
+                    out = forward > o.reach and rise > o.min_rise
             v = np.asarray(h.hand_velocities[side], float)
             speed = float(np.linalg.norm(v))
             was = prev is not None and prev.tracked and prev.hand(side).offering

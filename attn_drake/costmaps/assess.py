@@ -63,7 +63,7 @@ from attn_drake.geometry import (
     terms_distance,
 )
 from attn_drake.human import SIDES, HumanState
-from attn_drake.offer import OfferParams, faces, looks, offers, reach_out
+from attn_drake.offer import OfferParams, faces, hold_out, looks, offers
 
 ROBOT = "robot"
 
@@ -225,7 +225,7 @@ class _Body(NamedTuple):
     c_dist_rp: float
     terms: PairTerms | None  # body capsules, for c_dist(h, r)
     gaze: tuple | None  # `_gaze`
-    hands: tuple  # per side: (side, None) or (side, position, c_reach_ht, velocity, reach_out)
+    hands: tuple  # per side: (side, None) or (side, position, c_reach_ht, velocity, hold_out)
     facing: bool  # the person faces the robot (`attn_drake.offer.faces`)
 
 
@@ -250,9 +250,9 @@ def _body(scene: Scene, h: HumanState, pelvis: tuple) -> _Body:
         if velocity is not None and not all(math.isfinite(x) for x in velocity):
             velocity = None
         shoulder = _known(scene, h.shoulders.get(side))
-        out = -math.inf
+        out = (-math.inf, -math.inf)
         if shoulder is not None and head is not None:
-            out = reach_out(p, shoulder, pelvis[2], head[2], h.yaw, offer.min_rise)
+            out = hold_out(p, shoulder, pelvis[2], head[2], h.yaw)
         hands.append((side, p, float(reach), velocity, out))
     facing = faces(pelvis, h.yaw, scene.workspace[:2], offer.face_deg)
     return _Body(c_dist_rp, human_terms(h), _gaze(scene, h), tuple(hands), facing)
@@ -400,7 +400,7 @@ def _entry(scene, h, body: _Body, chain, holding, exempt, was) -> HumanAssessmen
                 approach = (
                     vx * (tool[0] - p[0]) + vy * (tool[1] - p[1]) + vz * (tool[2] - p[2])
                 ) / d_rt
-        offering = offers(out, body.facing, looking, speed, side in was, offer)
+        offering = offers(*out, body.facing, looking, speed, side in was, offer)
         hands.append(
             HandAssessment(
                 name=side,
