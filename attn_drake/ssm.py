@@ -23,9 +23,14 @@ readings and decisions:
   position noise (per human), Z_r = `robot_uncertainty`.
 S_p(α) ≤ d is a quadratic in α; `max_alpha` returns its largest root in [0, 1] (0 when even
 a robot at rest is too close: v_h T_r + C + Z > d).
-- The handover exemption is AVOID's (`attn_drake.behaviors.avoid_distance`): in the final
-  approach the target hand is left out of d, and the tool's speed toward that hand is capped
-  at `hand_speed_cap` within `hand_cap_radius` of it instead.
+- Hand-over mode (ISO/TS 15066 treats a handover as a collaborative operation of its own,
+  not SSM: the person must be within any S_p to take the object). While AVOID's handover
+  exemption applies to the target person (`attn_drake.behaviors.avoid_distance`: the final
+  approach, the target hand's envelope left out), S_p is not applied to that person;
+  instead every arm point is capped at `handover_speed` and the tool's speed toward the hand
+  at `hand_speed_cap` within `hand_cap_radius` of it. AVOID keeps its stops for the rest of
+  their body (closing within 0.2 m, contact) and for a hand grabbing at the tool, and every
+  other person keeps the full S_p. The logged S_p of that person is NaN (not enforced).
 """
 
 from __future__ import annotations
@@ -59,9 +64,11 @@ class SafetyConfig:
     stop_accel: list[float] = field(default_factory=lambda: list(STOP_ACCEL))
     hand_speed_cap: float = 0.1  # m/s, tool toward the exempt handover hand ...
     hand_cap_radius: float = 0.15  # ... within this of it, m
+    handover_speed: float = 0.25  # m/s, every arm point in a handover's final approach
 
     def validate(self) -> None:
-        for name in ("human_speed", "near_human_speed", "near_distance", "hand_cap_radius"):
+        names = ("human_speed", "near_human_speed", "near_distance", "hand_cap_radius")
+        for name in (*names, "handover_speed"):
             if not getattr(self, name) > 0.0:
                 raise ValueError(f"safety.{name} must be > 0, got {getattr(self, name)}")
         for name in ("intrusion", "robot_uncertainty", "hand_speed_cap"):
@@ -134,18 +141,33 @@ def monitor(
             continue
         d, _ = avoid_distance(a, h, avoid)
         d = 0.0 if d is None else d
+        if _in_handover(a, h, d):  # hand-over mode: speed caps instead of S_p (docstring)
+            cap = config.handover_speed / v1 if v1 > config.handover_speed else 1.0
+            alpha = min(cap, _hand_cap(a, h, tool_velocity, config))
+            if best.human is None or alpha < best.limit:
+                best = Separation(alpha, math.nan, d, h.name)
+            continue
         v_h = config.near_human_speed if d < config.near_distance else config.human_speed
         t_r = reaction_s.get(h.name, 0.02)
         margin = config.intrusion + z_d.get(h.name, 0.0) + config.robot_uncertainty
-        alpha = min(
-            max_alpha(d, v1, rate, v_h, t_r, margin), _hand_cap(a, h, tool_velocity, config)
-        )
+        alpha = max_alpha(d, v1, rate, v_h, t_r, margin)
         if best.human is None or alpha < best.limit:
             t_s = 0.0 if math.isinf(rate) else alpha / rate
             v_r = alpha * v1
             s_p = protective_separation(v_h, t_r, t_s, v_r, 0.5 * v_r * t_s, 0.0, margin, 0.0)
             best = Separation(alpha, s_p, d, h.name)
     return best
+
+
+def _in_handover(a: Assessment, h, d: float) -> bool:
+    """AVOID's handover exemption applies to `h` now (its distance is the exempt one)."""
+    return (
+        h.tracked
+        and a.handover is not None
+        and a.handover[0] == h.name
+        and h.c_dist_hr_exempt is not None
+        and d == h.c_dist_hr_exempt
+    )
 
 
 def _hand_cap(a: Assessment, h, tool_velocity, config: SafetyConfig) -> float:

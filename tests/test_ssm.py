@@ -137,3 +137,20 @@ def test_safety_ssm_switch_builds_with_and_without_the_monitor():
     assert not build_diagram(scenario).HasSubsystemNamed("separation_monitor")
     with pytest.raises(ValueError, match="stop_accel"):
         SafetyConfig(stop_accel=[1.0]).validate()
+
+
+def test_handover_mode_caps_speed_instead_of_s_p_for_the_target_person_only():
+    """bob's handover in its final approach (hand 0.3 m from the tool, exempt distance
+    0.1 m, inside S_p): no S_p for him, every arm point capped at 0.25 m/s: with v1 = 0.5
+    alpha <= 0.5. alice, 0.1 m from the arm too, keeps the full S_p: a stop."""
+    hand = HandAssessment("right", position=(0.3, 0.0, 1.0), c_dist_rt=0.3, approach_speed=0.0)
+    bob = HumanAssessment(name="bob", tracked=True, c_dist_rp=1.0, c_dist_hr=0.0,
+                          c_dist_hr_exempt=0.1, c_visib_hr=0.1, hands=(hand,))  # fmt: skip
+    a = Assessment(humans=(bob,), handover=("bob", "right"), tool_position=(0.0, 0.0, 1.0))
+    reaction = {"bob": 0.1, "alice": 0.1}
+    s = monitor(a, 0.5, np.zeros(3), 10.0, SafetyConfig(), P.avoid, reaction, {})
+    assert s.limit == pytest.approx(0.5) and math.isnan(s.s_p)
+    alice = walker(0.1, name="alice")
+    a = Assessment(humans=(bob, alice), handover=("bob", "right"), tool_position=(0, 0, 1))
+    s = monitor(a, 0.5, np.zeros(3), 10.0, SafetyConfig(), P.avoid, reaction, {})
+    assert s.limit == 0.0 and s.human == "alice"
