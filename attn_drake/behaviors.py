@@ -235,10 +235,6 @@ class Avoid(_Behavior):
 
     name = AVOID
 
-    def _position_term(self, h: HumanAssessment) -> float:
-        p = self.params.avoid
-        return p.beta * h.c_dist_rp + p.gamma * (h.c_dist_hr or 0.0)
-
     def _sigma(self, a: Assessment, h: HumanAssessment) -> tuple:
         d_hr, grab = avoid_distance(a, h, self.params.avoid)
         return (h.c_dist_rp, d_hr, h.c_visib_hr, 1.0 if grab else 0.0)

@@ -37,10 +37,22 @@ __all__ = [
     "robot_terms",
     "segment_segment_distance",
     "terms_distance",
+    "terms_matrix",
 ]
 
 ROBOT_LINK_RADIUS = 0.07
 GRIPPER_RADIUS = 0.05
+# The human's shapes (systems/human.py's HumanGeometry draws them, in this order).
+HUMAN_CAPSULES = (
+    "trunk",
+    "left_leg",
+    "right_leg",
+    "left_upper_arm",
+    "right_upper_arm",
+    "left_forearm",
+    "right_forearm",
+)
+HUMAN_SPHERES = ("head", "left_hand", "right_hand")
 # Human radii as fractions of the height H; systems/human.py's HumanGeometry draws these.
 HUMAN_RADIUS_FRACTIONS = {
     "trunk": 0.075,
@@ -138,14 +150,14 @@ def _terms(segs: list, side: int) -> PairTerms | None:
     return PairTerms(M if side == 0 else M.T, q[0], q[1], q[2], q[3])
 
 
-def terms_distance(x: PairTerms, y: PairTerms) -> float:
-    """Minimal surface distance between two capsule sets (negative when they overlap).
+def terms_matrix(x: PairTerms, y: PairTerms) -> np.ndarray:
+    """All-pairs surface distances (N, M) between two capsule sets (negative when they
+    overlap).
 
-    All pairs at once, Ericson's clamped closest-point parameters (Real-Time Collision
-    Detection 5.1.9, as `segment_segment_distance`). One product x.M @ y.M gives every
-    needed dot product already combined: |r|^2, nF = -2 d2.r, C = 2 d1.r and nB = -2 d1.d2
-    (r = a0 - b0); the squared distance is expanded in them. About 30 numpy calls whatever
-    the number of capsules (the per-cycle c_dist(h, r)).
+    Ericson's clamped closest-point parameters (Real-Time Collision Detection 5.1.9, as
+    `segment_segment_distance`). One product x.M @ y.M gives every needed dot product already
+    combined: |r|^2, nF = -2 d2.r, C = 2 d1.r and nB = -2 d1.d2 (r = a0 - b0); the squared
+    distance is expanded in them. About 30 numpy calls whatever the number of capsules.
     """
     n, m = x.sq.shape[0], y.sq.shape[1]
     G = x.M @ y.M
@@ -156,7 +168,13 @@ def terms_distance(x: PairTerms, y: PairTerms) -> float:
     tnB = t * nB
     s = mn(mx((tnB + C) / x.msq2, 0.0), 1.0)  # re-solved for the clamped t (no-op if inside)
     d2 = rr + s * (s * x.sq + C + tnB) + t * (t * y.sq + nF)
-    return float(mn.reduce(np.sqrt(mx(d2, 0.0)) - (x.r + y.r), axis=None))
+    return np.sqrt(mx(d2, 0.0)) - (x.r + y.r)
+
+
+def terms_distance(x: PairTerms, y: PairTerms) -> float:
+    """Minimal surface distance between two capsule sets (negative when they overlap): the
+    minimum of `terms_matrix` (the per-cycle c_dist(h, r))."""
+    return float(np.minimum.reduce(terms_matrix(x, y), axis=None))
 
 
 def capsule_distance(x: Capsules, y: Capsules) -> float:

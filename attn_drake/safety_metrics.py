@@ -30,30 +30,21 @@ import numpy as np
 from attn_drake.costmaps.assess import PlaceTarget
 from attn_drake.geometry import (
     GRIPPER_RADIUS,
+    HUMAN_CAPSULES,
     HUMAN_RADIUS_FRACTIONS,
+    HUMAN_SPHERES,
     ROBOT_LINK_RADIUS,
     PairTerms,
     lwr_chain_points,
     pair_terms,
     robot_terms,
     segment_segment_distance,
+    terms_matrix,
 )
 from attn_drake.human import INTENT_OFFER, INTENT_TAKE, HumanState
 from attn_drake.tasks import FALLBACK, TASKS
 
-# Human segments, in the order of systems/human.py CAPSULES + SPHERES.
-SEGMENTS = (
-    "trunk",
-    "left_leg",
-    "right_leg",
-    "left_upper_arm",
-    "right_upper_arm",
-    "left_forearm",
-    "right_forearm",
-    "head",
-    "left_hand",
-    "right_hand",
-)
+SEGMENTS = HUMAN_CAPSULES + HUMAN_SPHERES  # the order of systems/human.py's shapes
 HANDS = {"left": SEGMENTS.index("left_hand"), "right": SEGMENTS.index("right_hand")}
 PARTS = ("trunk", "head", "upper_arm", "forearm", "hand", "leg")
 PART_SEGMENTS = {p: [i for i, s in enumerate(SEGMENTS) if s.split("_", 1)[-1] == p] for p in PARTS}
@@ -129,27 +120,12 @@ def distance_matrix(chain_W, h: HumanState, human: PairTerms | None = None) -> n
     if human is None:
         human = pair_terms(*human_segments(h), 1)
     if robot is not None and human is not None:
-        return _terms_matrix(robot, human)
+        return terms_matrix(robot, human)
     ra, rb = _robot_ends(chain_W)  # a non-finite end: the plain computation, NaN where unknown
     ha, hb, hr = human_segments(h)
     return signed_capsule_distance(
         ra[:, None], rb[:, None], _ROBOT_RADII[:, None], ha[None], hb[None], hr[None]
     )
-
-
-def _terms_matrix(x: PairTerms, y: PairTerms) -> np.ndarray:
-    """All-pairs signed distances of two `PairTerms` sets: `geometry.terms_distance` before
-    its minimum (the same expansion of Ericson's clamped closest points)."""
-    n, m = x.sq.shape[0], y.sq.shape[1]
-    G = x.M @ y.M
-    rr, nF, C, nB = G[:n, :m], G[:n, m:], G[n:, :m], G[n:, m:]
-    mx, mn = np.maximum, np.minimum
-    s = mn(mx((nB * nF + C * y.msq2) / mx(x.sq4 * y.sq - nB * nB, 4e-12), 0.0), 1.0)
-    t = mn(mx((nB * s + nF) / y.msq2, 0.0), 1.0)
-    tnB = t * nB
-    s = mn(mx((tnB + C) / x.msq2, 0.0), 1.0)
-    d2 = rr + s * (s * x.sq + C + tnB) + t * (t * y.sq + nF)
-    return np.sqrt(mx(d2, 0.0)) - (x.r + y.r)
 
 
 def part_distances(chain_W, h: HumanState) -> np.ndarray:

@@ -31,7 +31,7 @@ from pydrake.geometry import (
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import LeafSystem
 
-from attn_drake.geometry import HUMAN_RADIUS_FRACTIONS
+from attn_drake.geometry import HUMAN_CAPSULES, HUMAN_RADIUS_FRACTIONS, HUMAN_SPHERES
 from attn_drake.human import INTENT_NONE, INTENT_OFFER, INTENT_TAKE, SIDES, HumanModel, HumanState
 from attn_drake.human_script import HOLD_OUT, Action, Timeline, live_keys
 from attn_drake.immutable import Immutable
@@ -805,16 +805,7 @@ SKIN_RGBA = (0.87, 0.70, 0.58, 1.0)
 TROUSERS_RGBA = (0.25, 0.25, 0.3, 1.0)
 
 
-CAPSULES = (
-    "trunk",
-    "left_leg",
-    "right_leg",
-    "left_upper_arm",
-    "right_upper_arm",
-    "left_forearm",
-    "right_forearm",
-)
-SPHERES = ("head", "left_hand", "right_hand")
+CAPSULES, SPHERES = HUMAN_CAPSULES, HUMAN_SPHERES
 # Radii as fractions of H: the capsules the spatial reasoning measures distances to.
 _RADII = HUMAN_RADIUS_FRACTIONS
 

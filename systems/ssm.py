@@ -78,7 +78,6 @@ class SeparationMonitor(LeafSystem):
             "avoid_status", AbstractValue.Make(object())
         )
         numbers = self.DeclareVectorOutputPort("ssm_numbers", 4, self._calc_numbers)
-        self._numbers = numbers
         self.DeclareVectorOutputPort(
             "alpha_limit",
             1,
