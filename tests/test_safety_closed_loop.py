@@ -10,6 +10,19 @@ from attn_drake.sims.scenario import load_scenario
 pytestmark = pytest.mark.slow
 
 
+def _run(scenario, tmp_path, name):
+    """Simulate headless into tmp_path/out: the summary and the logged signals."""
+    summary = simulate(scenario, name, tmp_path / "out", live_meshcat=False, progress=False)
+    with np.load(tmp_path / "out" / "signals.npz") as data:
+        return summary, {k: data[k] for k in data.files}
+
+
+def _load_text(text, tmp_path):
+    path = tmp_path / "scenario.yaml"
+    path.write_text(text)
+    return load_scenario(str(path))[1]
+
+
 def _joint_speed(signals, t0, t1):
     t, arm = signals["t"], signals["arm_state"]
     inside = (t >= t0) & (t <= t1)
@@ -26,9 +39,7 @@ def test_dropout_near_the_arm_stops_it_until_seen_again(gap, tmp_path):
         "too_close", [f"duration={end + 3.0}", f"humans.0.tracking.dropout_intervals=[4.0, {end}]"]
     )
     scenario.stop_when_done = False
-    simulate(scenario, "dropout", tmp_path, live_meshcat=False, progress=False)
-    with np.load(tmp_path / "signals.npz") as data:
-        signals = {k: data[k] for k in data.files}
+    _, signals = _run(scenario, tmp_path, "dropout")
     assert np.max(_joint_speed(signals, 3.0, 4.0)) > 0.02  # the arm was moving
     # at rest (< 0.01 rad/s, about 1 cm/s at the tool: the campaign's "moving" threshold)
     # while she is unseen: the PD arm settles within 0.2 s of the protective stop
@@ -72,17 +83,12 @@ def test_a_person_blocking_the_basket_ends_place_with_a_reason_and_the_fallback_
     plan keeps the human clearance, or the arm is held on the way). It is given up ("given
     up: ...": 3 failed plans, or stall_timeout_s = 20 s without progress), the FALLBACK
     takes the box home, PLACE is tried again later, and the arm never hits him."""
-    path = tmp_path / "blocker.yaml"
-    path.write_text(BLOCKER)
-    _, scenario = load_scenario(str(path))
-    summary = simulate(scenario, "blocker", tmp_path / "out", live_meshcat=False, progress=False)
+    summary, signals = _run(_load_text(BLOCKER, tmp_path), tmp_path, "blocker")
     phases = summary["phases"]
     assert phases[0]["task"] == "PICK" and phases[0]["success"]
     first = next(p for p in phases if p["task"] == "PLACE")
     place = next(p for p in phases if p["task"] == "PLACE" and p["reason"].startswith("given up"))
     assert not any(p["success"] for p in phases if p["task"] == "PLACE")
-    with np.load(tmp_path / "out" / "signals.npz") as data:
-        signals = {k: data[k] for k in data.files}
     t = signals["t"]
     moving = (t >= first["start_s"]) & (t <= place["end_s"])
     moving &= np.max(np.abs(signals["arm_state"][:, 7:]), axis=1) > 0.01
@@ -117,7 +123,7 @@ criteria:
 @pytest.mark.parametrize(
     "start, at, until",
     [
-        ([0.70, -1.15, 1.5708], 3.0, 9.0),  # from the table's side, during PICK's approach
+        ([0.60, 0.85, -1.5708], 3.0, 9.0),  # from the table's side, during PICK's approach
         ([-0.75, 0.35, -0.5], 3.0, 9.0),  # from behind the robot, during PICK's approach
     ],
 )
@@ -125,10 +131,10 @@ def test_a_hand_reaching_at_the_moving_tool_never_meets_a_moving_arm(start, at, 
     """eve reaches at the moving tool and keeps her hand there for a while: the arm stops
     before contact (a hand touching a stopped gripper is hers, allowed); none with it moving."""
     text = REACHER.replace("START", str(start)).replace("AT", str(at)).replace("UNTIL", str(until))
-    path = tmp_path / "reacher.yaml"
-    path.write_text(text)
-    _, scenario = load_scenario(str(path))
+    scenario = _load_text(text, tmp_path)
     scenario.stop_when_done = False
-    summary = simulate(scenario, "reacher", tmp_path / "out", live_meshcat=False, progress=False)
+    summary, _ = _run(scenario, tmp_path, "reacher")
     assert summary["contacts_arm_moving"] == 0 and summary["contacts_robot_fault"] == 0
-    assert summary["min_separation_m"] is not None
+    # the reach was a real intrusion: her hand came within 0.2 m of the arm (measured 0.097 m
+    # from the side, 0.169 m from behind)
+    assert summary["min_separation_m"] < 0.2
