@@ -1,11 +1,15 @@
 """Batches of seeded runs of one scenario: the paper's Tables 3 and 4 as means ± std.
 
-    attn-drake batch [SCENARIO] --trials N [--seed S] [--jobs J] [--out DIR] [--set ...]
+    attn-drake batch [SCENARIO] --trials N [--seed S] [--jobs J | --scheduler ADDR] [--out DIR]
+                     [--set ...]
 
 Trial k runs the scenario with `random_seed` = S + k (the scripted humans' and the trackers'
 noise) and `planner.seed` = S + k, headless, through `simulate`, so every trial keeps its own
-replay, signals, summary and report in DIR/trial_<k>/. `--jobs` runs trials in parallel
-processes. The aggregate goes to DIR/batch.json and DIR/batch.md: per task, the phase times,
+replay, signals, summary and report in DIR/trial_<k>/. The trials run on the Dask runner
+(`attn_drake.sims.runner`: a LocalCluster of `--jobs` workers, default one per core, `--jobs 1`
+in this process, or `--scheduler tcp://host:port`); each finished trial is a row of
+DIR/results.csv, so a rerun resumes, and a trial that fails is counted (`errors`) and left out
+of the figures. The aggregate goes to DIR/batch.json and DIR/batch.md: per task, the phase times,
 failure rates, dominant and AVOID activation rates and the velocity attenuation, beside the
 paper's Tables 3 and 4 (20 trials there), plus how many trials met the scenario's criteria.
 What counts as a phase and a failure: `attn_drake.metrics.aggregate_phases`.
@@ -14,19 +18,20 @@ What counts as a phase and a failure: `attn_drake.metrics.aggregate_phases`.
 from __future__ import annotations
 
 import json
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
 
 from attn_drake.metrics import aggregate_phases, phase_metrics
 from attn_drake.sims.report import PAPER_FAILURES, PAPER_TABLE3, PAPER_TIME
-from attn_drake.sims.run import simulate
+from attn_drake.sims.runner import Trial, run_trials
 from attn_drake.sims.scenario import ScenarioError, load_scenario
 
 
-def run_trial(name: str, overrides: list[str], seed: int, out_dir: Path) -> dict:
-    """One seeded run: its summary and per-phase metrics (`phase_metrics`)."""
+def run_trial(out_dir: Path, name: str, overrides: list[str], seed: int) -> dict:
+    """One seeded run into `out_dir`: its summary and per-phase metrics (`phase_metrics`)."""
+    from attn_drake.sims.run import simulate
+
     sets = [*overrides, f"random_seed={seed}", f"planner.seed={seed}"]
     _, scenario = load_scenario(name, sets)
     summary = simulate(scenario, name, out_dir, live_meshcat=False, progress=False)
@@ -42,27 +47,34 @@ def run_trial(name: str, overrides: list[str], seed: int, out_dir: Path) -> dict
 
 
 def run_batch(
-    name: str, overrides: list[str], trials: int, seed: int, jobs: int, out_dir: Path
+    name: str,
+    overrides: list[str],
+    trials: int,
+    seed: int,
+    jobs: int | None,
+    out_dir: Path,
+    scheduler: str | None = None,
 ) -> dict:
     """`trials` seeded runs (module docstring); writes and returns the aggregate."""
-    if trials < 1 or jobs < 1:
+    if trials < 1 or (jobs is not None and jobs < 1):
         raise ScenarioError(f"batch: --trials and --jobs must be >= 1, got {trials}, {jobs}")
     load_scenario(name, overrides)  # a bad scenario or override fails here, not in a worker
     out_dir = Path(out_dir)
-    args = [(name, overrides, seed + k, out_dir / f"trial_{k}") for k in range(trials)]
-    if jobs == 1:
-        results = [run_trial(*a) for a in args]
-    else:
-        with ProcessPoolExecutor(max_workers=jobs) as pool:
-            results = list(pool.map(run_trial, *zip(*args)))
+    work = [
+        Trial(f"trial_{k}", run_trial, (name, list(overrides), seed + k)) for k in range(trials)
+    ]
+    outcomes = run_trials(work, out_dir, jobs=jobs, scheduler=scheduler, desc="batch")
+    results = [r.value for r in outcomes if r.ok]
     batch = {
         "scenario": name,
         "overrides": overrides,
         "trials": trials,
-        "seeds": [r["seed"] for r in results],
+        "errors": {r.id: r.error for r in outcomes if not r.ok},
+        "seeds": [seed + k for k in range(trials)],
         "runs_meeting_criteria": sum(bool(r["success"]) for r in results),
         "contacts": sum(r["contacts"] for r in results),
-        "identical_runs": all(r["phases"] == results[0]["phases"] for r in results),
+        "identical_runs": bool(results)
+        and all(r["phases"] == results[0]["phases"] for r in results),
         "tasks": aggregate_phases([row for r in results for row in _rows(r)]),
     }
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -92,6 +104,10 @@ def markdown(batch: dict) -> str:
         f"{batch['trials']}; robot-human contacts: {batch['contacts']}",
         "",
     ]
+    for trial, error in batch.get("errors", {}).items():
+        lines += [f"- {trial} failed (left out): {error}"]
+    if batch.get("errors"):
+        lines.append("")
     if batch["trials"] > 1 and batch["identical_runs"]:
         lines += [
             "- every trial ran the same: nothing in this scenario depends on the seed. Add "

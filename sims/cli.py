@@ -51,6 +51,24 @@ def _non_negative(text: str) -> float:
     return value
 
 
+def _add_runner_args(parser: argparse.ArgumentParser, what: str) -> None:
+    """--jobs / --scheduler of the Dask trial runner (`attn_drake.sims.runner`)."""
+    where = parser.add_mutually_exclusive_group()
+    where.add_argument(
+        "--jobs",
+        type=int,
+        default=None,
+        help=f"{what} in parallel: a local Dask cluster of J workers (default: one per core; "
+        "1: in this process)",
+    )
+    where.add_argument(
+        "--scheduler",
+        metavar="ADDR",
+        help="run on an existing Dask cluster, e.g. tcp://host:8786 (workers need attn-drake "
+        "and the output folder)",
+    )
+
+
 def make_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="attn-drake",
@@ -120,7 +138,7 @@ def make_parser() -> argparse.ArgumentParser:
     _add_scenario_args(batch)
     batch.add_argument("--trials", type=int, default=20, help="runs (default 20, the paper's)")
     batch.add_argument("--seed", type=int, default=0, help="seed of the first run")
-    batch.add_argument("--jobs", type=int, default=1, help="runs in parallel processes")
+    _add_runner_args(batch, "runs")
     batch.add_argument("--out", type=Path, help="output folder (default out/<scenario>/batch/)")
 
     camp = sub.add_parser("campaign", help="seeded random episodes, the safety table by class")
@@ -244,7 +262,9 @@ def _dispatch(args) -> int:
 
         out = args.out or Path("out") / name / "batch"
         _output_folder("--out", out)
-        run_batch(args.scenario, args.overrides, args.trials, args.seed, args.jobs, out)
+        run_batch(
+            args.scenario, args.overrides, args.trials, args.seed, args.jobs, out, args.scheduler
+        )
         print((out / "batch.md").read_text(), end="")
         return 0
     if args.command == "diagram":

@@ -46,6 +46,15 @@ def test_batch_of_two_runs_writes_every_trial_and_the_aggregate(tmp_path):
         assert (tmp_path / f"trial_{k}" / "replay.html").is_file()
     text = (tmp_path / "batch.md").read_text()
     assert "| PICK | 2 |" in text and "nothing in this scenario depends on the seed" in text
+    # a rerun resumes: both rows are there, nothing runs again, the same aggregate
+    rows = (tmp_path / "results.csv").read_text().splitlines()
+    assert len(rows) == 3 and all(",ok," in r for r in rows[1:])
+    stamp = (tmp_path / "trial_0" / "summary.json").stat().st_mtime_ns
+    again = ["batch", "pick_place", "--trials", "2", "--jobs", "1", "--out", str(tmp_path)]
+    assert main(again) == 0
+    assert (tmp_path / "results.csv").read_text().splitlines() == rows
+    assert (tmp_path / "trial_0" / "summary.json").stat().st_mtime_ns == stamp
+    assert json.loads((tmp_path / "batch.json").read_text())["tasks"] == batch["tasks"]
 
 
 def test_bad_batch_arguments_fail_before_any_run(tmp_path):
