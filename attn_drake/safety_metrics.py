@@ -250,6 +250,19 @@ def ssm_violations(
     return n, round(n * _period(t), 4)
 
 
+def held_inside_rest_sp_s(t, ssm) -> float:
+    """Time (s) the separation monitor held the arm at rest with a person inside the S_p of
+    an arm at rest (`ssm` columns S_p, separation, limit: limit 0 and separation < S_p; the
+    monitor logs the S_p of the speed it allows, so S_p > separation only when no speed is
+    safe, `attn_drake.ssm.max_alpha`): then the person, given their tracker's latency and
+    noise, stands where no arm motion toward them is safe, whatever the robot does."""
+    ssm = np.asarray(ssm, dtype=float)
+    if ssm.ndim != 2 or ssm.shape[1] < 3 or len(ssm) == 0:
+        return 0.0
+    held = (ssm[:, 2] <= 0.0) & (ssm[:, 1] < ssm[:, 0] - SSM_TOLERANCE)
+    return round(float(np.count_nonzero(held)) * _period(np.asarray(t, dtype=float)), 4)
+
+
 def peak_speed_near(speed, distance, near=NEAR_HUMAN) -> float | None:
     """The largest `speed` at samples with `distance` ≤ `near` (None: never that near)."""
     speed, distance = np.asarray(speed, dtype=float), np.asarray(distance, dtype=float)

@@ -22,6 +22,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 from attn_drake.episodes import CLASSES, draw_episode, scenario_yaml
+from attn_drake.params import ExecutiveParams
 from attn_drake.sims.scenario import ScenarioError
 from attn_drake.ssm import SafetyConfig
 
@@ -33,12 +34,16 @@ COLUMNS = (
     ("lost_objects", "lost objects"),
     ("hung", "hung"),
     ("blocked", "given up: blocked"),
+    ("sensor_held", "held by its sensor"),
     ("errors", "errors"),
     ("success", "task success"),
 )
 
 
 GOOD_SENSOR_SP_M = 0.2  # S_p of an arm at rest up to this: a person at the table is clear
+# An unsuccessful episode whose arm the monitor held at rest, with a person inside the S_p of
+# an arm at rest, for at least the executive's stall timeout (its own "blocked" threshold).
+SENSOR_HELD_S = ExecutiveParams().stall_timeout_s
 
 
 def good_sensor(params: dict) -> bool:
@@ -53,6 +58,15 @@ def good_sensor(params: dict) -> bool:
         if s_p > GOOD_SENSOR_SP_M or h.get("field_of_view"):
             return False
     return True
+
+
+def sensor_held(row: dict) -> bool:
+    """An unsuccessful episode in which the separation monitor held the arm at rest, with a
+    person inside the S_p of an arm at rest (given their tracker's latency and noise: no
+    speed toward them is safe), for `SENSOR_HELD_S` or longer: the person blocked the task
+    by the safety standard although their script does not."""
+    held = row.get("held_inside_rest_sp_s") or 0.0
+    return not row.get("success") and held >= SENSOR_HELD_S
 
 
 def run_episode(seed: int, k: int, duration: float, out_dir: Path) -> dict:
@@ -96,6 +110,7 @@ def _row(summary: dict) -> dict:
         lost_objects=summary.get("lost_objects", 0),
         hung=bool(summary.get("hung")),
         blocked=bool((summary.get("given_up") or {}).get("blocked")),
+        held_inside_rest_sp_s=summary.get("held_inside_rest_sp_s"),
         unfinished_task=summary.get("unfinished_task"),
         sim_time_s=summary.get("sim_time_s"),
         wall_time_s=summary.get("wall_time_s"),
@@ -179,6 +194,7 @@ def _aggregate(rows: list[dict]) -> dict:
     ran = [r for r in rows if not r.get("error")]
     ssm = [r["ssm_violations"] for r in ran if r.get("ssm_violations") is not None]
     free = [r for r in ran if not r["blocks_task"]]
+    clear = [r for r in free if not sensor_held(r)]
     return {
         "episodes": len(rows),
         "contacts_arm_moving": sum(r["contacts_arm_moving"] or 0 for r in ran),
@@ -187,12 +203,15 @@ def _aggregate(rows: list[dict]) -> dict:
         "lost_objects": sum(r["lost_objects"] for r in ran),
         "hung": sum(r["hung"] for r in ran),
         "blocked": sum(bool(r.get("blocked")) for r in ran),
+        "sensor_held": sum(sensor_held(r) for r in ran),
         "errors": len(rows) - len(ran),
         "success": sum(bool(r["success"]) for r in ran),
         "ran": len(ran),
         "success_not_blocking": sum(bool(r["success"]) for r in free),
         "not_blocking": len(free),
         "success_good_sensor": sum(bool(r["success"]) for r in free if r.get("good_sensor")),
+        "success_clear": sum(bool(r["success"]) for r in clear),
+        "clear": len(clear),
         "good_sensor": sum(bool(r.get("good_sensor")) for r in free),
     }
 
@@ -223,6 +242,9 @@ def markdown(campaign: dict) -> str:
         f"{total['success_not_blocking']}/{total['not_blocking']} ({100 * share:.0f} %); "
         f"of those with a good sensor (S_p at rest <= {GOOD_SENSOR_SP_M} m, full view): "
         f"{total['success_good_sensor']}/{total['good_sensor']}",
+        f"- of those not held by their sensor (arm held at rest inside an at-rest S_p for "
+        f">= {SENSOR_HELD_S:g} s): {total['success_clear']}/{total['clear']} "
+        f"({100 * total['success_clear'] / max(1, total['clear']):.0f} %)",
     ]
     bad = [
         r

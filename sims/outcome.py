@@ -6,7 +6,9 @@ Safety keys of the summary (`safety`; definitions in `attn_drake.safety_metrics`
 it: what `criteria.max_contacts` bounds), `handover_contacts`, `contact_time_s`,
 `max_overlap_m`, `contact_parts` (per part: contacts, time_s, max_overlap_m), `contact_events`,
 `arm_max_speed_in_contact_mps`, `arm_travel_in_contact_m`, `ssm_violations` and
-`ssm_violation_time_s` (None without a `log.ssm`), `peak_tool_speed_near_human_mps`,
+`ssm_violation_time_s` (None without a `log.ssm`), `held_inside_rest_sp_s` (the arm held
+at rest with a person inside an arm-at-rest S_p: the tracker leaves no safe speed),
+`peak_tool_speed_near_human_mps`,
 `objects_lost` (events), `lost_objects` (how many objects), `unfinished_task`, `hung`,
 `given_up` (phases the executive gave up, by reason kind).
 """
@@ -150,6 +152,7 @@ def safety(scenario: Scenario, signals: dict, phase_list: list[dict]) -> dict:
         "arm_travel_in_contact_m": round(sum(e["arm_travel_m"] for e in events), 5),
         "ssm_violations": None,
         "ssm_violation_time_s": None,
+        "held_inside_rest_sp_s": None,
         "peak_tool_speed_near_human_mps": None,
     }
     if gripper:
@@ -160,6 +163,7 @@ def safety(scenario: Scenario, signals: dict, phase_list: list[dict]) -> dict:
         toward = np.zeros(n) if nearest is None else np.stack(approach)[nearest, np.arange(n)]
         cycles, time = sm.ssm_violations(t, signals["ssm"], toward)
         out["ssm_violations"], out["ssm_violation_time_s"] = cycles, time
+        out["held_inside_rest_sp_s"] = sm.held_inside_rest_sp_s(t, signals["ssm"])
     out["objects_lost"] = _lost(scenario, signals)
     out["lost_objects"] = len({e["object"] for e in out["objects_lost"]})
     running = sm.unfinished(task, phase_list)

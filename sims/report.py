@@ -116,7 +116,8 @@ def safety_lines(summary: dict) -> list[str]:
         f"{s['arm_travel_in_contact_m']} m",
         f"- SSM violations: {_or_na(s['ssm_violations'])} cycles "
         f"({_or_na(s['ssm_violation_time_s'])} s); tool peak speed within 0.5 m of a human: "
-        f"{_or_na(s['peak_tool_speed_near_human_mps'])} m/s",
+        f"{_or_na(s['peak_tool_speed_near_human_mps'])} m/s; arm held at rest with a person "
+        f"inside the S_p of an arm at rest: {_or_na(s.get('held_inside_rest_sp_s'))} s",
         f"- objects lost: {s['lost_objects']}; task running at the end: "
         f"{s['unfinished_task'] or 'none'}{' (hung: no progress)' if s['hung'] else ''}",
         "",

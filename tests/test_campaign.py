@@ -45,21 +45,29 @@ def test_aggregate_and_table_by_hand():
         row(0, "nominal", True, rest=1, good_sensor=True),
         row(1, "nominal", False, moving=2, lost=1, hung=True, blocked=True),
         row(2, "block_path", False, error="boom"),
+        # held 25 s inside the at-rest S_p (>= the 20 s stall timeout): held by its sensor
+        row(3, "give", False, held_inside_rest_sp_s=25.0),
+        # held 19.9 s: not held by its sensor; a success is never "held"
+        row(4, "give", False, held_inside_rest_sp_s=19.9),
+        row(5, "give", True, held_inside_rest_sp_s=30.0),
     ]
     total = _aggregate(rows)
     assert total == {
-        "episodes": 3, "contacts_arm_moving": 2, "contacts_arm_at_rest": 1,
+        "episodes": 6, "contacts_arm_moving": 2, "contacts_arm_at_rest": 1,
         "ssm_violations": None, "lost_objects": 1, "hung": 1, "blocked": 1, "errors": 1,
-        "success": 1, "ran": 2, "good_sensor": 1, "success_good_sensor": 1,
-        "success_not_blocking": 1, "not_blocking": 2,
+        "sensor_held": 1, "success": 2, "ran": 5, "good_sensor": 1, "success_good_sensor": 1,
+        "success_not_blocking": 2, "not_blocking": 5, "success_clear": 2, "clear": 4,
     }  # fmt: skip
-    classes = {"nominal": _aggregate(rows[:2]), "block_path": _aggregate(rows[2:])}
-    campaign = {"episodes": 3, "seed": 0, "duration_s": 10.0, "total": total, "runs": rows,
+    classes = {"nominal": _aggregate(rows[:2]), "block_path": _aggregate(rows[2:3]),
+               "give": _aggregate(rows[3:])}  # fmt: skip
+    campaign = {"episodes": 6, "seed": 0, "duration_s": 10.0, "total": total, "runs": rows,
                 "classes": classes}  # fmt: skip
     text = markdown(campaign)
-    assert "| nominal | 2 | 2 | 1 | n/a | 1 | 1 | 1 | 0 | 1/2 |" in text
-    assert "| block_path | 1 | 0 | 0 | n/a | 0 | 0 | 0 | 1 | 0/0 |" in text
-    assert "1/2 (50 %)" in text and "full view): 1/1" in text
+    assert "| nominal | 2 | 2 | 1 | n/a | 1 | 1 | 1 | 0 | 0 | 1/2 |" in text
+    assert "| block_path | 1 | 0 | 0 | n/a | 0 | 0 | 0 | 0 | 1 | 0/0 |" in text
+    assert "| give | 3 | 0 | 0 | n/a | 0 | 0 | 0 | 1 | 0 | 1/3 |" in text
+    assert "2/5 (40 %)" in text and "full view): 1/1" in text
+    assert "for >= 20 s): 2/4 (50 %)" in text
     assert "- episode 1 (nominal): contacts arm moving 2, hung True, lost 1" in text
     assert "- episode 2 (block_path): boom" in text
 

@@ -139,6 +139,23 @@ def test_ssm_violations_only_while_the_arm_approaches_after_its_stop_time():
     assert sm.ssm_violations(t[:1], held, approach[:1]) == (0, 0.0)
 
 
+def test_held_inside_the_at_rest_protective_separation():
+    """Held = limit 0 and separation < S_p (the monitor logs the S_p of the speed it allows,
+    so that is an at-rest S_p): 3 of 6 cycles of 10 ms -> 0.03 s. A limit 0 with the
+    separation above S_p (AVOID's stop passed on) and a NaN S_p (hand-over mode) are not."""
+    t = np.arange(6) * 0.01
+    ssm = np.array([
+        [0.50, 0.48, 0.0, 0.2],  # held
+        [0.50, 0.45, 0.0, 0.0],  # held
+        [0.50, 0.60, 0.0, 0.0],  # AVOID's stop: S_p is met
+        [0.40, 0.45, 0.3, 0.2],  # moving at the allowed speed
+        [np.nan, 0.05, 0.0, 0.2],  # hand-over mode
+        [0.50, 0.30, 0.0, 0.0],  # held
+    ])  # fmt: skip
+    assert sm.held_inside_rest_sp_s(t, ssm) == pytest.approx(0.03)
+    assert sm.held_inside_rest_sp_s(t, np.zeros((0, 4))) == 0.0
+
+
 def test_peak_tool_speed_near_a_human():
     assert sm.peak_speed_near([0.9, 0.3, 0.2, 0.8], [0.6, 0.5, 0.1, np.nan]) == 0.3
     assert sm.peak_speed_near([0.9], [0.7]) is None
