@@ -743,7 +743,9 @@ class Tracker(LeafSystem):
         )
         self._input = self.DeclareAbstractInputPort("human_state", AbstractValue.Make(initial))
         buffer = (initial,) * (config.latency_cycles + 1)
-        self._index = self.DeclareAbstractState(AbstractValue.Make(_TrackerState(buffer, initial)))
+        # the first perception obeys the sensor too: a human out of its view is never seen
+        first = self.perceive(initial, 0.0, 0)
+        self._index = self.DeclareAbstractState(AbstractValue.Make(_TrackerState(buffer, first)))
         self.DeclareAbstractOutputPort(
             "perceived_human",
             lambda: AbstractValue.Make(initial),

@@ -620,6 +620,9 @@ def test_tracker_sees_only_inside_its_field_of_view():
     tracker = Tracker(TrackingConfig(sensor=VIEW), behind)
     context = tracker.CreateDefaultContext()
     sim = Simulator(tracker, context)
+    # before any update too: the first output obeys the view (it was the raw initial state,
+    # so a human behind the robot was seen for one cycle and then "lost" for good)
+    assert tracker.get_output_port().Eval(context).tracked is False
     cases = [
         (behind, False),  # behind the robot
         (_standing(0.5, 1.2), False),  # atan2(1.2, 0.5) = 67.4 deg to the side
