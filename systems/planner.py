@@ -600,6 +600,44 @@ class HumanAwarePlanner:
                 request.request_id, FAILED, f"planner error: {e}", None, time.perf_counter() - t0
             )
 
+    def optimized(self, request: PlanRequest, result: PlanResult, humans: dict) -> PlanResult:
+        """`result` (READY, from this planner's last `plan`, the planning scene as it left
+        it) with its path, approach tail kept, optimised by the cost-optimising peer
+        (`attn_drake.systems.path_optimizer`) on the same eq.-(19) cost, then timed and
+        checked as `plan` does; plan_time_s is `result`'s plus the optimisation and timing.
+        `result` itself (with its time added) when there is no cost or the optimised path
+        cannot be timed collision-free."""
+        from attn_drake.systems.path_optimizer import optimize_path
+
+        t0 = time.perf_counter()
+        info = dict(result.info)
+        cost = self.cost_function(
+            [h for h in humans.values() if h.tracked], self.target_hand(request, humans)
+        )
+        path, tail = info["path"], info["tail_points"]
+        head = path[: len(path) - tail]
+        if cost is None or len(head) < 2:
+            return result
+        out = optimize_path(head, cost, self.lower, self.upper, self.scene.path_free)
+        new = np.vstack([out.path, path[len(path) - tail :]])
+        try:
+            traj, samples = self.timed(new)
+        except PlanFailure:
+            new, traj, samples = path, result.trajectory, None
+        info.update(
+            path=new,
+            optimizer_iterations=out.iterations,
+            optimizer_accepted=out.accepted,
+            mechanical_work=mechanical_work(new, cost),
+        )
+        if samples is not None:
+            clearance = self.scene.human_clearance(samples, everyone=True)
+            info["min_human_clearance"] = float(np.min(clearance))
+        elapsed = result.plan_time_s + time.perf_counter() - t0
+        return PlanResult(
+            request.request_id, READY, "", traj, elapsed, path_cost(new, cost), tuple(info.items())
+        )
+
     def _hold(self, holding: str | None, q_now: np.ndarray) -> None:
         """Carry `holding` at its grasp, shrunk by the first of `HELD_MARGINS` with which
         `q_now` is free (the last one if none is)."""

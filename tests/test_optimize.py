@@ -73,3 +73,51 @@ def test_a_colliding_resampled_path_gives_none_and_bad_arguments_raise():
         optimise_path(through, None, LO, HI, wall_free, via=0)
     with pytest.raises(ValueError, match="step"):
         descend(through, None, LO, HI, wall_free, step=0.0)
+
+
+# --- the cost-optimising peer (systems/path_optimizer.py: a MathematicalProgram per step) ----
+
+
+def below_wall_free(path):
+    """No point of the densely sampled path inside the box |x| < 0.1, y < 0.2."""
+    for a, b in zip(path[:-1], path[1:]):
+        for u in np.linspace(0.0, 1.0, 50):
+            q = a + u * (b - a)
+            if abs(q[0]) < 0.1 and q[1] < 0.2:
+                return False
+    return True
+
+
+def test_peer_leaves_the_bump_within_limits_and_free_never_costlier():
+    from attn_drake.systems.path_optimizer import OptimizerConfig, optimize_path
+
+    # The path crosses just below the bump's centre (0, 0.5): cost 0.396 (as above). The
+    # upper limit y <= 0.55 forbids going over it, the wall |x| < 0.1, y < 0.2 going far
+    # under it: a path that stays at y >= 0.2 where |x| < 0.1 is at least 0.3 from the
+    # centre there, so its cost is at least about √(0.05π)·exp(-0.3²/0.05) = 0.396·e^-1.8
+    # = 0.066 (the Gaussian's integral along the line y = 0.2); it can get near that, far
+    # below a third of the start's cost.
+    hi = np.array([1.0, 0.55])
+    near = np.array([[-0.5, 0.5], [0.0, 0.47], [0.5, 0.5]])
+    before = path_cost(near, bump)
+    out = optimize_path(near, bump, LO, hi, below_wall_free, OptimizerConfig(iterations=60))
+    assert out.start_cost == pytest.approx(before)
+    assert out.accepted > 0
+    assert below_wall_free(out.path)
+    assert np.all(out.path >= LO) and np.all(out.path <= hi)
+    np.testing.assert_array_equal(out.path[[0, -1]], near[[0, -1]])
+    assert out.cost == pytest.approx(path_cost(out.path, bump))
+    assert 0.060 <= out.cost < before / 3
+
+
+def test_peer_returns_a_path_it_cannot_resample_free_unchanged():
+    from attn_drake.systems.path_optimizer import OptimizerConfig, optimize_path
+
+    # A checker that refuses every resampling (as one would whose every chord cuts into an
+    # obstacle): no step is taken and the given path comes back with its own cost.
+    path = np.array([[-0.5, 0.5], [0.0, 0.47], [0.5, 0.5]])
+    out = optimize_path(path, bump, LO, HI, lambda p: False)
+    assert out.path is path and out.accepted == 0
+    assert out.cost == out.start_cost == pytest.approx(path_cost(path, bump))
+    with pytest.raises(ValueError, match="trust"):
+        optimize_path(path, bump, LO, HI, lambda p: True, OptimizerConfig(trust=0.0))
