@@ -33,7 +33,12 @@ Decisions:
 - A held object's shapes are attached at the grasp pose the caller measures (the Planner
   takes it from the plant's body poses); `hold(..., margin)` shrinks them further when the
   object, pressed onto its support by the grasp, starts a lift in contact (planner's choice).
-- Edges are checked at points at most `edge_step` rad apart (max-norm), humans first (cheap).
+- Edges are checked at points at most `edge_step` rad apart (max-norm), humans first (cheap);
+  `edge_free(..., step=...)` / `path_free(..., step=...)` take another spacing, and
+  `edge_step_override` sets one for every check until it is reset to None (the planner's
+  final checks and retries use `fine_edge_step`: a collision region narrower than
+  `edge_step`, such as a held object dipping into its support for 0.02 rad of a 0.7 rad
+  edge, slips between 0.03 rad checks but not between 0.0075 rad ones).
 """
 
 from __future__ import annotations
@@ -95,6 +100,7 @@ class CollisionConfig:
     human_clearance: float = 0.10
     hand_clearance: float = 0.0  # arm and fingers to an exempt (handover) hand, metres
     edge_step: float = 0.03
+    fine_edge_step: float = 0.0075  # rad, the final path's edges and retries (planner)
     env_padding: float = 0.0
     finger_opening: float = 0.045  # each finger, metres (max 0.05)
 
@@ -102,8 +108,9 @@ class CollisionConfig:
         for name in ("human_clearance", "hand_clearance", "env_padding"):
             if getattr(self, name) < 0.0:
                 raise ValueError(f"CollisionConfig.{name} must be >= 0, got {getattr(self, name)}")
-        if not self.edge_step > 0.0:
-            raise ValueError(f"CollisionConfig.edge_step must be > 0, got {self.edge_step}")
+        for name in ("edge_step", "fine_edge_step"):
+            if not getattr(self, name) > 0.0:
+                raise ValueError(f"CollisionConfig.{name} must be > 0, got {getattr(self, name)}")
         if not 0.0 <= self.finger_opening <= 0.05:
             raise ValueError(
                 f"CollisionConfig.finger_opening must lie in [0, 0.05], got {self.finger_opening}"
@@ -176,6 +183,7 @@ class PlanningScene:
         self.held_radius = 0.0
         self.base_q = plant.GetPositions(self.context)
         self.allowed: list[tuple] = []  # (robot body, object body) pairs filtered
+        self.edge_step_override: float | None = None  # see the module docstring
         self._build_ik_plant()
 
     def _build_ik_plant(self) -> None:
@@ -401,19 +409,21 @@ class PlanningScene:
             ok[i] = self.checker.CheckConfigCollisionFree(self.full_q(qs[i]))
         return ok
 
-    def edge_free(self, q1: np.ndarray, q2: np.ndarray) -> bool:
-        """The straight segment q1-q2 is free at points `edge_step` apart (q1 excluded)."""
+    def edge_free(self, q1: np.ndarray, q2: np.ndarray, step: float | None = None) -> bool:
+        """The straight segment q1-q2 is free at points `step` apart (default: the override,
+        else `edge_step`; q1 excluded)."""
         q1, q2 = np.asarray(q1, dtype=float), np.asarray(q2, dtype=float)
-        n = max(1, int(np.ceil(np.max(np.abs(q2 - q1)) / self.config.edge_step)))
+        step = step or self.edge_step_override or self.config.edge_step
+        n = max(1, int(np.ceil(np.max(np.abs(q2 - q1)) / step)))
         qs = q1 + (q2 - q1) * (np.arange(1, n + 1) / n)[:, None]
         if not np.all(lwr.within_limits(qs)) or not np.all(self.human_free(qs)):
             return False
         return all(self.checker.CheckConfigCollisionFree(self.full_q(q)) for q in qs)
 
-    def path_free(self, path: np.ndarray) -> bool:
+    def path_free(self, path: np.ndarray, step: float | None = None) -> bool:
         path = np.asarray(path, dtype=float)
         return self.is_free(path[0]) and all(
-            self.edge_free(a, b) for a, b in zip(path[:-1], path[1:])
+            self.edge_free(a, b, step) for a, b in zip(path[:-1], path[1:])
         )
 
     def X_W_tool(self, q: np.ndarray) -> RigidTransform:

@@ -37,8 +37,14 @@ Decisions:
 - Timed trajectory in collision (the spline leaves the checked polyline near a via point):
   the trajectory is split at the via point nearest the collision and comes to rest there
   (the unsmoothed corner), repeated; at worst every via point is a stop, the polyline itself.
-- The polyline sampled in time can still graze an obstacle between its edge checks: then the
-  search is run again with another seed, up to `attempts` times.
+- Tight tail. A collision region narrower than the search's edge checks (`edge_step`,
+  0.03 rad) can lie on a "free" edge: sims/bench_planning.py's sweep trial 5 places the box
+  along a straight 0.73 rad edge whose configurations 0.68-0.71 of the way collide, so the
+  timed check failed and every retry, finding the same free edge, failed alike ("timed
+  trajectory in collision" on a feasible problem). So the straight start-goal edge and the
+  final path (smoothed, with its approach tail) are checked at `fine_edge_step` (0.0075 rad,
+  a few ms) before timing; a path that fails that or the timed check is searched again with
+  another seed and every edge of the retry at `fine_edge_step`, up to `attempts` times.
 - Each request is seeded with (`seed`, request_id): runs are reproducible unless a time
   limit (`time_limit_s` of the search, `smoothing_time_s` cap) cuts a loop short.
 - Handovers at the hand: GIVE (the request holds the object) presents the object's centre a
@@ -473,7 +479,9 @@ class HumanAwarePlanner:
         """The straight start-goal edge instead of `path` when it is free and no costlier
         (by the smoothing criterion)."""
         direct = path[[0, -1]]
-        if len(path) == 2 or not self.scene.edge_free(*direct):
+        if len(path) == 2 or not self.scene.edge_free(
+            *direct, self.config.collision.fine_edge_step
+        ):
             return path
         if cost is None:
             return direct
@@ -516,7 +524,8 @@ class HumanAwarePlanner:
         c, scene = self.config, self.scene
         direct = np.array([problem.start, problem.goal])
         cost = problem.cost if c.algorithm == "trrt" else None
-        if scene.edge_free(*direct) and (
+        fine = c.collision.fine_edge_step
+        if scene.edge_free(*direct, fine) and (
             cost is None
             or c.smoothing_criterion == "integral"
             or self.excess_work(direct, cost) <= c.direct_excess_work
@@ -536,6 +545,8 @@ class HumanAwarePlanner:
         path = self._direct_if_cheaper(path, cost)
         if problem.tail is not None:
             path = np.vstack([path, problem.tail])
+        if not scene.path_free(path, fine):  # grazes between the search's edge checks
+            raise PlanFailure(IN_COLLISION)
         traj, samples = self.timed(path)
         return path, traj, samples, outcome
 
@@ -577,6 +588,7 @@ class HumanAwarePlanner:
                 except PlanFailure as e:
                     if attempt == c.attempts - 1 or str(e) != IN_COLLISION:
                         raise
+                    scene.edge_step_override = c.collision.fine_edge_step  # the retries
             info = problem.info + (
                 ("path", path),
                 ("tail_points", 0 if problem.tail is None else len(problem.tail)),
@@ -599,6 +611,8 @@ class HumanAwarePlanner:
             return PlanResult(
                 request.request_id, FAILED, f"planner error: {e}", None, time.perf_counter() - t0
             )
+        finally:
+            scene.edge_step_override = None
 
     def optimized(self, request: PlanRequest, result: PlanResult, humans: dict) -> PlanResult:
         """`result` (READY, from this planner's last `plan`, the planning scene as it left

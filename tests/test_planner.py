@@ -32,6 +32,7 @@ Q0 = np.array([0.0, -0.5, 0.0, 1.3, 0.0, -1.3, 0.0])  # StationConfig.initial_q
 # A sweep of the arm across the table, J1 from +0.7 to -0.7 rad.
 QA = np.array([0.7, -1.1, 0.0, 0.8, 0.0, -0.9, 0.0])
 QB = QA * [-1, 1, 1, 1, 1, 1, 1]
+Q_HOME = np.array([1.4, -0.2, 0.0, 1.9, 0.0, -0.8, 0.0])  # sims/bench_planning.py HOME
 
 
 def _human(hand=None, x=1.5):
@@ -448,3 +449,32 @@ def test_a_start_touching_the_handover_hand_may_only_move_away(planner):
     qs = r.trajectory.sample(np.linspace(0.0, r.trajectory.duration, 50))
     assert np.min(planner.scene.hand_clearance(qs)) >= start - 1e-3
     assert planner.scene.hand_clearance(qs[-1:])[0] > start + 0.1
+
+
+def test_a_collision_thinner_than_the_edge_checks_is_found_and_planned_round():
+    # sims/bench_planning.py's sweep trial 5: after the pick, the straight edge from the grasp
+    # to the place above the basket is free at the search's 0.03 rad checks, but its
+    # configurations about 0.68-0.71 of the way (0.02 of 0.73 rad) collide. Before the fine
+    # checks every attempt returned that edge and failed the timed check ("timed trajectory
+    # in collision" on a feasible problem). Now the edge is found blocked at 0.0075 rad and
+    # the place plans round it, collision-free on 5 ms samples.
+    from attn_drake.sims.bench_planning import sweep_layout
+    from attn_drake.tasks import GOAL_PLACE, PLACE
+
+    station, human, _ = sweep_layout(5, 0)
+    p = HumanAwarePlanner(station, PlannerConfig(algorithm="rrtconnect"))
+    humans = {"human": human}
+    pick = p.plan(PlanRequest(1, PICK, "approach", Goal(GOAL_GRASP, "tape_box")), Q_HOME, humans)
+    assert pick.status == READY, pick.reason
+    request = PlanRequest(2, PLACE, "place", Goal(GOAL_PLACE, target="basket"), "tape_box")
+    place = p.plan(request, pick.trajectory.end, humans)
+    assert place.status == READY, place.reason
+    problem = p.resolve(request, pick.trajectory.end, humans)
+    edge = np.array([problem.start, problem.goal])
+    assert p.scene.edge_free(*edge, 0.03)
+    assert not p.scene.edge_free(*edge, p.config.collision.fine_edge_step)
+    u = np.linspace(0.0, 1.0, 365)  # 0.002 rad apart
+    bad = u[~p.scene.configs_free(edge[0] + u[:, None] * (edge[1] - edge[0]))]
+    assert 0.66 < bad.min() and bad.max() < 0.72
+    _check_trajectory(p, place.trajectory)
+    assert p.scene.edge_step_override is None  # reset after the request
