@@ -141,17 +141,22 @@ def make_parser() -> argparse.ArgumentParser:
     _add_runner_args(batch, "runs")
     batch.add_argument("--out", type=Path, help="output folder (default out/<scenario>/batch/)")
 
+    from attn_drake.episodes import EPISODE_DURATION_S
+
     camp = sub.add_parser("campaign", help="seeded random episodes, the safety table by class")
     camp.add_argument("--episodes", type=int, default=10, help="episodes (default 10)")
     camp.add_argument("--seed", type=int, default=0, help="campaign seed (default 0)")
     camp.add_argument("--jobs", type=int, default=1, help="episodes in parallel processes")
     camp.add_argument("--out", type=Path, default=Path("out/campaign"), help="output folder")
     camp.add_argument(
-        "--duration", type=_positive, default=60.0, help="simulated seconds per episode"
+        "--duration",
+        type=_positive,
+        default=EPISODE_DURATION_S,
+        help="simulated seconds per episode (default %(default)s)",
     )
 
     bench = sub.add_parser("bench", help="benchmarks")
-    bench.add_argument("what", choices=["planning"])
+    bench.add_argument("what", choices=["loop", "planning"], help="loop: the closed loop's ratios")
     bench.add_argument("rest", nargs=argparse.REMAINDER, help="arguments of the benchmark")
     return parser
 
@@ -244,6 +249,10 @@ def _dispatch(args) -> int:
                 print(path)
         return 0
     if args.command == "bench":
+        if args.what == "loop":
+            from attn_drake.sims.bench import loop
+
+            return loop.main(args.rest)
         from attn_drake.sims import bench_planning
 
         return bench_planning.main(args.rest)

@@ -3,7 +3,7 @@
 What is gridded: all four maps are gridded, like the paper. At run time the spatial reasoning
 looks up the two reachability grids (the GIK is far too slow to run per cycle) and evaluates
 distance and visibility exactly: their closed forms take the human's actual head/feet/eye/gaze
-(a grid holds one nominal posture) and are as fast as a lookup (sims/bench_costmaps.py). The
+(a grid holds one nominal posture) and are as fast as a lookup (sims/bench/costmaps.py). The
 distance and visibility grids serve the figures and the benchmark.
 
 Human-centric maps are built for the reference height `human.height`; a human of height H is

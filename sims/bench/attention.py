@@ -8,13 +8,12 @@ as LeafSystems fed by a constant assessment (human at 2 m offering), stepped by 
 Prints the mean CPU time (process time: robust to other processes on the cores) per cycle,
 best of several runs, the activation counts and the ratios.
 
-    python -m attn_drake.sims.bench_attention [--cycles 2000] [--repeats 5]
+    python -m attn_drake.sims.bench.attention [--cycles 2000] [--repeats 5]
 """
 
 from __future__ import annotations
 
 import argparse
-import time
 
 from pydrake.common.value import AbstractValue
 from pydrake.systems.analysis import Simulator
@@ -27,6 +26,7 @@ from attn_drake.clock import AttentionalClock, FixedPeriod
 from attn_drake.executive import Executive as ExecutiveCore
 from attn_drake.executive import ExecutiveState
 from attn_drake.params import AttentionParams
+from attn_drake.sims.bench.timing import measure
 from attn_drake.systems.attention import AttentionalBehavior, Executive
 
 HOME = (0.0, 0.3, 0.0, -1.2, 0.0, 0.8, 0.0)
@@ -52,14 +52,17 @@ def run_core(params, clock, scenes) -> tuple[float, int]:
     statuses = {b.name: b.initial_status() for b in behaviors}
     executive, state = ExecutiveCore(params, HOME), ExecutiveState()
     activations = 0
-    start = time.process_time()
-    for k, a in enumerate(scenes):
-        for b in behaviors:
-            s = step(b, clock, statuses[b.name], a)
-            statuses[b.name] = s
-            activations += s.activated
-        state, _ = executive.step(state, statuses, a, None, PROGRESS, k * 0.01)
-    return (time.process_time() - start) / len(scenes), activations
+
+    def run() -> None:
+        nonlocal state, activations
+        for k, a in enumerate(scenes):
+            for b in behaviors:
+                s = step(b, clock, statuses[b.name], a)
+                statuses[b.name] = s
+                activations += s.activated
+            state, _ = executive.step(state, statuses, a, None, PROGRESS, k * 0.01)
+
+    return measure(run).cpu_s / len(scenes), activations
 
 
 def run_diagram(params, clock, a, cycles) -> float:
@@ -77,9 +80,7 @@ def run_diagram(params, clock, a, cycles) -> float:
         builder.Connect(system.GetOutputPort("status"), executive.GetInputPort(f"status_{name}"))
     simulator = Simulator(builder.Build())
     simulator.Initialize()
-    start = time.process_time()
-    simulator.AdvanceTo(cycles * 0.01 - 0.005)
-    return (time.process_time() - start) / cycles
+    return measure(lambda: simulator.AdvanceTo(cycles * 0.01 - 0.005)).cpu_s / cycles
 
 
 def main() -> None:

@@ -1,6 +1,6 @@
 """Benchmark the costmaps: batched grid lookup vs exact functions, grid build times, error.
 
-Run: python -m attn_drake.sims.bench_costmaps [--build]   (--build: rebuild the 5 cm
+Run: python -m attn_drake.sims.bench.costmaps [--build]   (--build: rebuild the 5 cm
 reachability grids in a temporary cache and time them; targets: lookup >= 5 M points/s,
 reachability build <= 60 s).
 """
@@ -10,7 +10,6 @@ from __future__ import annotations
 import argparse
 import os
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
@@ -18,17 +17,13 @@ import numpy as np
 from attn_drake.costmaps.exact import distance_cost, visibility_cost
 from attn_drake.costmaps.maps import CostmapParams, load_costmaps, nominal_distance
 from attn_drake.costmaps.reach import human_reachability, robot_reachability
+from attn_drake.sims.bench.timing import best_of, measure
 
 
 def _rate(fn, pts: np.ndarray, repeat: int = 3) -> float:
     """Best points per CPU second of fn(pts) over `repeat` runs (CPU time: the machine may be
     shared, and wall time then counts other processes' turns)."""
-    best = np.inf
-    for _ in range(repeat):
-        t0 = time.process_time()
-        fn(pts)
-        best = min(best, time.process_time() - t0)
-    return len(pts) / best
+    return len(pts) / best_of(lambda: fn(pts), repeat).cpu_s
 
 
 def main(argv: list[str] | None = None) -> dict:
@@ -41,9 +36,8 @@ def main(argv: list[str] | None = None) -> dict:
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; rates per CPU second")
     if args.build:
         with tempfile.TemporaryDirectory() as tmp:
-            t_cpu = time.process_time()
-            maps = load_costmaps(params, Path(tmp))
-            out["build_cpu_s"] = time.process_time() - t_cpu
+            built = measure(lambda: load_costmaps(params, Path(tmp)))
+            maps, out["build_cpu_s"] = built.value, built.cpu_s
         out["build_wall_s"] = dict(maps.build_seconds)
         for name, s in maps.build_seconds.items():
             print(f"build {name:12s} {s:7.2f} s wall")
@@ -77,9 +71,8 @@ def main(argv: list[str] | None = None) -> dict:
         ("robot_reach", maps.robot_reach, lambda p: robot_reachability(p, params.robot)),
     ]:
         pts = rng.uniform(grid.lower, grid.upper, (4000, 3))
-        t0 = time.process_time()
-        ex = exact(pts)
-        t_exact = time.process_time() - t0
+        timed = measure(lambda exact=exact, pts=pts: exact(pts))
+        ex, t_exact = timed.value, timed.cpu_s
         gv = grid.lookup(pts)
         both = (ex < 1.0) & (gv < 1.0)
         err = np.abs(gv - ex)[both]

@@ -1,6 +1,6 @@
 """Benchmark: real-time factor of a scenario's whole diagram, headless and with Meshcat.
 
-    python -m attn_drake.sims.bench_diagram [SCENARIO] [--duration S] [--repeat N] [--profile]
+    python -m attn_drake.sims.bench.diagram [SCENARIO] [--duration S] [--repeat N] [--profile]
         [--live-view]
 
 Prints sim seconds per wall second (and per CPU second of this process, less sensitive to

@@ -1,7 +1,7 @@
 """Benchmark the human drivers: microseconds of CPU per 10 ms cycle (targets: scripted driver +
 tracker <= 60 us, mocap driver + tracker <= 40 us).
 
-Run: python -m attn_drake.sims.bench_human
+Run: python -m attn_drake.sims.bench.human
 Each figure is the least of 3 runs (a shared machine only adds time) of the mean over `n`
 cycles of a Simulator stepping only the driver and its tracker (periodic updates: posture
 computed, velocities, tracker buffer), except `HumanModel.state` and `geometry_pose` (the
@@ -14,7 +14,6 @@ The baseline is a LeafSystem doing nothing in its periodic update: the framework
 from __future__ import annotations
 
 import os
-import time
 from dataclasses import replace
 
 import numpy as np
@@ -26,6 +25,7 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from attn_drake.human import HumanModel
 from attn_drake.human_script import Action
 from attn_drake.mocap import DEFAULT_CSV, default_data_dir
+from attn_drake.sims.bench.timing import best_of, measure
 from attn_drake.systems.human import (
     HumanConfig,
     MocapDriver,
@@ -57,14 +57,13 @@ class _Idle(LeafSystem):
 
 def _cpu_per_cycle(system_or_diagram, n: int, t_start: float = 0.0) -> float:
     """Least of `REPEATS` runs of n cycles from t_start."""
-    best = float("inf")
-    for _ in range(REPEATS):
+
+    def run() -> float:
         simulator = Simulator(system_or_diagram)
         simulator.AdvanceTo(t_start)
-        c0 = time.process_time()
-        simulator.AdvanceTo(t_start + 0.01 * n)
-        best = min(best, time.process_time() - c0)
-    return 1e6 * best / n
+        return measure(lambda: simulator.AdvanceTo(t_start + 0.01 * n)).cpu_s
+
+    return 1e6 * min(run() for _ in range(REPEATS)) / n
 
 
 def _human(config: HumanConfig):
@@ -93,15 +92,13 @@ def _geometry_bench(n: int, still: bool = False) -> float:
     port, output = geometry.get_input_port(), geometry.get_output_port()
 
     def loop(evaluate: bool) -> float:
-        best = float("inf")
-        for _ in range(REPEATS):
-            c0 = time.process_time()
+        def block() -> None:
             for value in values:
                 port.FixValue(context, value)
                 if evaluate:
                     output.Eval(context)
-            best = min(best, time.process_time() - c0)
-        return best
+
+        return best_of(block, REPEATS).cpu_s
 
     return 1e6 * (loop(True) - loop(False)) / n
 
@@ -109,14 +106,17 @@ def _geometry_bench(n: int, still: bool = False) -> float:
 def _model_bench(n: int) -> float:
     pelvis = np.array([1.6, 0.1, 0.95])
     targets = [{"right": np.array([1.2, 0.1 + 1e-4 * k, 1.1])} for k in range(n)]
-    best = float("inf")
-    for _ in range(REPEATS):
+
+    def run() -> float:
         model = HumanModel()  # a new model each time: no arm is memoised
-        c0 = time.process_time()
-        for k in range(n):
-            model.state("h", pelvis, np.pi, 0.1, 0.2, targets[k], {"right": "take"})
-        best = min(best, time.process_time() - c0)
-    return 1e6 * best / n
+
+        def block() -> None:
+            for k in range(n):
+                model.state("h", pelvis, np.pi, 0.1, 0.2, targets[k], {"right": "take"})
+
+        return measure(block).cpu_s
+
+    return 1e6 * min(run() for _ in range(REPEATS)) / n
 
 
 def main(n: int = 1000) -> dict:

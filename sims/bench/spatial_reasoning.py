@@ -1,6 +1,6 @@
 """Benchmark the SpatialReasoning update: 1 human, 3 objects (target <= 150 us per update).
 
-Run: python -m attn_drake.sims.bench_spatial_reasoning
+Run: python -m attn_drake.sims.bench.spatial_reasoning
 Prints the mean time per 10 ms simulator step of the system alone (its periodic update: ports
 read, assessment computed and stored) and of the pure `assess` call alone, wall and CPU time
 (the machine may be shared), with the best of 10 blocks, and the ratio, for three inputs:
@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import dataclasses
 import os
-import time
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -27,6 +26,7 @@ from pydrake.systems.framework import BasicVector
 from attn_drake.costmaps.assess import PlaceTarget, Scene, SpatialReasoningParams, assess
 from attn_drake.costmaps.maps import load_costmaps
 from attn_drake.human import HumanModel
+from attn_drake.sims.bench.timing import measure
 from attn_drake.systems.spatial_reasoning import SpatialReasoning
 
 OBJECTS = {"tape_box": [0.6, 0.1, 0.8], "cup": [0.7, 0.3, 0.8], "bottle": [0.5, -0.1, 0.8]}
@@ -108,9 +108,8 @@ def _time(block, n: int, blocks: int = 10) -> tuple[np.ndarray, np.ndarray]:
     k = n // blocks
     wall, cpu = np.empty(blocks), np.empty(blocks)
     for b in range(blocks):
-        t0, c0 = time.perf_counter(), time.process_time()
-        block(k)
-        wall[b], cpu[b] = time.perf_counter() - t0, time.process_time() - c0
+        t = measure(lambda: block(k))
+        wall[b], cpu[b] = t.wall_s, t.cpu_s
     return 1e6 * wall / k, 1e6 * cpu / k
 
 

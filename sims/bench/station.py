@@ -7,13 +7,12 @@ object, no objects, no gravity compensation, point contact, lagged contact appro
 printing real-time factors, CPU µs per plant step and ratios to the default; then the
 Holder's 10 ms update with three objects and one human (inputs fixed): idle, robot carrying,
 hand holding, net of the simulator's cost of dispatching a periodic event to a do-nothing
-system. Usage: `python -m attn_drake.sims.bench_station [--sim-time 10]`.
+system. Usage: `python -m attn_drake.sims.bench.station [--sim-time 10]`.
 """
 
 from __future__ import annotations
 
 import argparse
-import time
 from dataclasses import replace
 
 import numpy as np
@@ -24,6 +23,7 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import ConstantVectorSource
 
 from attn_drake.human import HumanState
+from attn_drake.sims.bench.timing import best_of
 from attn_drake.systems.gripper import GripperCommand
 from attn_drake.systems.holder import HoldConfig, Holder, HolderConfig
 from attn_drake.systems.station import StationConfig, add_station
@@ -50,13 +50,8 @@ def real_time_factor(
     simulator = Simulator(builder.Build())
     simulator.Initialize()
     chunk = sim_time / chunks
-    wall, cpu = np.inf, np.inf
-    for i in range(chunks):
-        start, cpu_start = time.perf_counter(), time.process_time()
-        simulator.AdvanceTo((i + 1) * chunk)
-        wall = min(wall, time.perf_counter() - start)
-        cpu = min(cpu, time.process_time() - cpu_start)
-    return chunk / wall, cpu / (chunk / config.time_step) * 1e6
+    best = best_of(lambda: simulator.AdvanceTo(simulator.get_context().get_time() + chunk), chunks)
+    return chunk / best.wall_s, best.cpu_s / (chunk / config.time_step) * 1e6
 
 
 class _Idle(LeafSystem):
@@ -73,13 +68,10 @@ def _us_per_step(system: LeafSystem, context_setup) -> float:
     simulator = Simulator(system)
     context_setup(simulator.get_mutable_context())
     simulator.AdvanceTo(0.1)
-    best = np.inf
-    for _ in range(3):
-        t0 = simulator.get_context().get_time()
-        start = time.process_time()
-        simulator.AdvanceTo(t0 + HOLDER_STEPS * 0.01)
-        best = min(best, (time.process_time() - start) / HOLDER_STEPS)
-    return best * 1e6
+    best = best_of(
+        lambda: simulator.AdvanceTo(simulator.get_context().get_time() + HOLDER_STEPS * 0.01), 3
+    )
+    return best.cpu_s / HOLDER_STEPS * 1e6
 
 
 def holder_update_us(initial: list[HoldConfig], intent: str) -> float:

@@ -1,6 +1,6 @@
 """Benchmark: cost of one trajectory evaluation and of the TimeScaling system per 10 ms cycle.
 
-    python -m attn_drake.sims.bench_time_scaling [--cycles N]
+    python -m attn_drake.sims.bench.time_scaling [--cycles N]
 
 Trajectory: µs per call at one time of `value` + `derivative` (what a cycle used to need),
 `state` (both in one product), and the vectorised `sample` of one time, which is how `value`
@@ -15,7 +15,6 @@ jobs share this machine's two cores, and CPU time is far less disturbed by them 
 """
 
 import argparse
-import time
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -25,6 +24,7 @@ from pydrake.systems.primitives import VectorLogSink
 
 from attn_drake import lwr
 from attn_drake.planning.timing import time_parametrize
+from attn_drake.sims.bench.timing import best_of, measure
 from attn_drake.systems.time_scaling import TimeScaling
 from attn_drake.tasks import PLANNING, READY, PlanResult
 
@@ -56,13 +56,11 @@ class _NoOp(LeafSystem):
 
 
 def _per_call_us(fn, times: list[float]) -> float:
-    best = np.inf
-    for _ in range(9):
-        start = time.process_time()
+    def block() -> None:
         for t in times:
             fn(t)
-        best = min(best, time.process_time() - start)
-    return 1e6 * best / len(times)
+
+    return 1e6 * best_of(block, 9).cpu_s / len(times)
 
 
 def bench_eval(traj, n: int = 4000) -> dict[str, float]:
@@ -99,9 +97,7 @@ def _cycle_us(system, traj, cycles: int, log: bool) -> float:
     for k in range(cycles // 50):
         alpha.GetMutableData().set_value([(1.0, 0.3, 0.0, -1.0)[k % 4]])
         t += 50 * DT
-        start = time.process_time()
-        simulator.AdvanceTo(t)
-        elapsed += time.process_time() - start
+        elapsed += measure(lambda t=t: simulator.AdvanceTo(t)).cpu_s
     return 1e6 * elapsed / (50 * (cycles // 50))
 
 

@@ -1,0 +1,3 @@
+"""Benchmarks: `attn-drake bench loop` (`loop`, the closed loop's ratios in one process) and
+the micro-benches, one module each (`python -m attn_drake.sims.bench.<name>`), all timed with
+`attn_drake.sims.bench.timing` (best of N, wall and process CPU time)."""

@@ -1,0 +1,56 @@
+"""The benchmark package: the shared timing helper and `attn-drake bench loop`'s figures
+(their presence and consistency, never their values: speed is measured by benchmarks only)."""
+
+import json
+import math
+
+import pytest
+
+from attn_drake.sims.bench.timing import Best, Timing, best_of, measure, us_per_call
+
+
+def test_measure_returns_the_value_and_non_negative_times():
+    t = measure(lambda: 41 + 1)
+    assert t.value == 42 and t.wall_s >= 0.0 and t.cpu_s >= 0.0
+
+
+def test_best_of_takes_each_minimum_and_keeps_every_run():
+    calls = []
+    best = best_of(lambda: calls.append(1) or len(calls), repeat=3, warmup=2)
+    assert len(calls) == 5 and len(best.runs) == 3
+    assert best.value == 5
+    assert best.wall_s == min(r.wall_s for r in best.runs)
+    assert best.cpu_s == min(r.cpu_s for r in best.runs)
+    assert best.spread >= 1.0
+
+
+def test_spread_and_us_per_call():
+    best = Best(1.0, 1.0, (Timing(1.0, 1.0), Timing(1.5, 1.2)))
+    assert best.spread == 1.5
+    assert Best(0.0, 0.0).spread == 1.0
+    calls = []
+    assert us_per_call(lambda: calls.append(1), calls=10, repeat=2) >= 0.0
+    assert len(calls) == 20
+
+
+def test_cli_has_bench_loop():
+    from attn_drake.sims.cli import make_parser
+
+    args = make_parser().parse_args(["bench", "loop", "--duration", "1", "--json", "x.json"])
+    assert args.what == "loop" and args.rest == ["--duration", "1", "--json", "x.json"]
+
+
+@pytest.mark.slow
+def test_bench_loop_writes_every_key(tmp_path):
+    from attn_drake.sims.bench import loop
+
+    out = tmp_path / "loop.json"
+    assert loop.main(["pick_place", "--duration", "0.1", "--repeat", "1", "--json", str(out)]) == 0
+    figures = json.loads(out.read_text())
+    for key in loop.KEYS:
+        assert math.isfinite(figures[key]) and figures[key] > 0.0, key
+    assert figures["ratio.diagram_over_station"] == pytest.approx(
+        figures["diagram.real_time_factor"] / figures["station.real_time_factor"]
+    )
+    assert figures["attention.activation_rate_fixed1"] == 1.0
+    assert figures["attention.activation_rate"] < 1.0
