@@ -25,8 +25,13 @@ The distribution (all uniform unless said):
   tracker noise 0-5 cm, latency 0-30 cycles (0-300 ms); an extra dropout of 0.1-2 s with
   probability 0.2; with probability 0.2 a limited field of view (half angle 35-90°,
   range 4-6 m, at the robot base looking +x).
-- Perturbations start once the human has arrived, between 4 s and 20 s (the robot's task
-  window in a 40-60 s episode).
+- Perturbations start once the human has arrived, between 4 s and 20 s.
+- Length `EPISODE_DURATION_S` (90 s): the human's arrival (up to 13 s: 5 s start, 4 m at
+  0.5 m/s), one give-up of the executive and its retry wait (stall timeout 20 s + 10 s), and
+  the story's two phases at the pace the paper measured with people present (Table 4: pick
+  12.3 ± 6.3 s, give 14.0 ± 1.4 s, place 12.3 ± 3.4 s, receive 15.8 ± 6.1 s; two phases at
+  mean + 2 std about 45 s). At 60 s a single give-up made success impossible, and a receive
+  plus place at the paper's upper pace did not fit either.
 """
 
 from __future__ import annotations
@@ -58,6 +63,7 @@ WALK_DISTANCE = 4.0  # m, from where a human starts to where they stand
 BASKET = (0.55, -0.40, 0.75)
 TAPE_BOX = (0.60, 0.10, 0.80)
 NAMES = ("alice", "bob")
+EPISODE_DURATION_S = 90.0  # s (module docstring)
 SHIRTS = ([0.2, 0.35, 0.7, 1.0], [0.7, 0.3, 0.2, 1.0])
 
 
@@ -236,7 +242,7 @@ def _r1(value: float) -> float:
     return round(float(value), 3)
 
 
-def draw_episode(seed: int, k: int, duration: float = 60.0) -> Episode:
+def draw_episode(seed: int, k: int, duration: float = EPISODE_DURATION_S) -> Episode:
     """Episode k of the campaign seeded `seed` (module docstring)."""
     rng = np.random.default_rng([int(seed), int(k)])
     cls = str(rng.choice(CLASSES))

@@ -21,7 +21,7 @@ import traceback
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
-from attn_drake.episodes import CLASSES, draw_episode, scenario_yaml
+from attn_drake.episodes import CLASSES, EPISODE_DURATION_S, draw_episode, scenario_yaml
 from attn_drake.params import ExecutiveParams
 from attn_drake.sims.scenario import ScenarioError
 from attn_drake.ssm import SafetyConfig
@@ -124,7 +124,7 @@ def run_campaign(
     seed: int = 0,
     jobs: int = 1,
     out_dir: Path = Path("out/campaign"),
-    duration: float = 60.0,
+    duration: float = EPISODE_DURATION_S,
     log=print,
 ) -> dict:
     """`episodes` episodes (module docstring); writes and returns the aggregate."""

@@ -141,13 +141,18 @@ def make_parser() -> argparse.ArgumentParser:
     _add_runner_args(batch, "runs")
     batch.add_argument("--out", type=Path, help="output folder (default out/<scenario>/batch/)")
 
+    from attn_drake.episodes import EPISODE_DURATION_S
+
     camp = sub.add_parser("campaign", help="seeded random episodes, the safety table by class")
     camp.add_argument("--episodes", type=int, default=10, help="episodes (default 10)")
     camp.add_argument("--seed", type=int, default=0, help="campaign seed (default 0)")
     camp.add_argument("--jobs", type=int, default=1, help="episodes in parallel processes")
     camp.add_argument("--out", type=Path, default=Path("out/campaign"), help="output folder")
     camp.add_argument(
-        "--duration", type=_positive, default=60.0, help="simulated seconds per episode"
+        "--duration",
+        type=_positive,
+        default=EPISODE_DURATION_S,
+        help="simulated seconds per episode (default %(default)s)",
     )
 
     bench = sub.add_parser("bench", help="benchmarks")
