@@ -1,7 +1,8 @@
 """The kinematic human in the diagram: drivers, the tracker (the paper's Kinect) and geometry.
 
 A scenario picks one driver per human with a YAML tag (`!ScriptedDriver`, `!MocapDriver`,
-`!InteractiveDriver`); `add_human` adds driver, tracker and geometry and returns the ports.
+`!InteractiveDriver`, `!ParticipantDriver`: `systems/participant.py`); `add_human` adds driver,
+tracker and geometry and returns the ports.
 Every driver's abstract state is the ground-truth `HumanState` at the *end* of the current
 10 ms step (the update at t computes the posture at t + 10 ms), so after simulating to T the
 state is the posture at T. Velocities are finite differences over one step of the noise-free
@@ -47,6 +48,7 @@ from attn_drake.mocap import ROLES as MOCAP_ROLES
 from attn_drake.mocap import UNITS as MOCAP_UNITS
 from attn_drake.mocap import UP as MOCAP_UP
 from attn_drake.mocap_joints import MocapError, normalize_map
+from attn_drake.participants import ParticipantDriver
 from attn_drake.sensor_view import SensorView, in_view
 
 PERIOD = 0.01
@@ -269,7 +271,9 @@ class HumanConfig:
     name: str = "human"
     height: float = 1.75
     body_mass: float = 75.0
-    driver: ScriptedDriver | MocapDriver | InteractiveDriver = field(default_factory=ScriptedDriver)
+    driver: ScriptedDriver | MocapDriver | InteractiveDriver | ParticipantDriver = field(
+        default_factory=ScriptedDriver
+    )
     tracking: TrackingConfig = field(default_factory=TrackingConfig)
     holding: str | None = None
     shirt_rgba: list[float] = field(default_factory=lambda: [0.2, 0.35, 0.7, 1.0])
@@ -983,6 +987,10 @@ def add_human(builder, scene_graph, config: HumanConfig, meshcat=None, random_se
         driver = ScriptedHuman(name, model, d, random_seed)
     elif isinstance(d, MocapDriver):
         driver = MocapHuman(name, config.height, d)
+    elif isinstance(d, ParticipantDriver):  # a simulated participant (systems/participant.py)
+        from attn_drake.systems.participant import ParticipantHuman
+
+        driver = ParticipantHuman(name, model, d)
     else:
         driver = InteractiveHuman(name, model, d, meshcat)
     builder.AddNamedSystem(f"{name}_driver", driver)
