@@ -155,6 +155,28 @@ def make_parser() -> argparse.ArgumentParser:
         help="simulated seconds per episode (default %(default)s)",
     )
 
+    exp = sub.add_parser(
+        "experiment", help="the paper's evaluation with simulated participants, the ablation"
+    )
+    exp.add_argument(
+        "which",
+        choices=["paper", "ablation"],
+        help="paper: Tables 2-4 and Figure "
+        "6 beside the paper; ablation: the conditions and the claim's verdict",
+    )
+    exp.add_argument("--participants", type=int, default=5, help="participants (default 5)")
+    exp.add_argument("--trials", type=int, default=4, help="trials per participant (default 4)")
+    exp.add_argument("--seed", type=int, default=0, help="experiment seed (default 0)")
+    exp.add_argument("--conditions", help="ablation: comma-separated (default: all)")
+    exp.add_argument(
+        "--duration",
+        type=_positive,
+        default=200.0,
+        help="simulated seconds per trial at most (default 200)",
+    )
+    _add_runner_args(exp, "trials")
+    exp.add_argument("--out", type=Path, default=Path("out/experiment"), help="output folder")
+
     bench = sub.add_parser("bench", help="benchmarks")
     bench.add_argument("what", choices=["loop", "planning"], help="loop: the closed loop's ratios")
     bench.add_argument("rest", nargs=argparse.REMAINDER, help="arguments of the benchmark")
@@ -257,6 +279,21 @@ def _dispatch(args) -> int:
 
         return bench_planning.main(args.rest)
 
+    if args.command == "experiment":
+        from attn_drake.sims import experiment
+
+        _output_folder("--out", args.out)
+        common = dict(participants=args.participants, per=args.trials, seed=args.seed,
+                      jobs=args.jobs, scheduler=args.scheduler, out_dir=args.out,
+                      duration=args.duration)  # fmt: skip
+        if args.which == "paper":
+            experiment.run_paper(**common)
+            print((args.out / "paper" / "report.md").read_text(), end="")
+        else:
+            names = args.conditions.split(",") if args.conditions else list(experiment.CONDITIONS)
+            experiment.run_ablation(conditions=names, **common)
+            print((args.out / "ablation" / "ablation.md").read_text(), end="")
+        return 0
     if args.command == "campaign":
         from attn_drake.sims.campaign import run_campaign
 
