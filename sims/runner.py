@@ -194,10 +194,12 @@ def run_trials(
     progress: bool = True,
     desc: str = "trials",
     on_result: Callable[[TrialResult], None] | None = None,
+    redo: Callable[[dict], bool] | None = None,
 ) -> list[TrialResult]:
     """Runs the trials not finished yet (module docstring); returns every trial's result in
     the order given. `on_result` is called in the client as each one is known (skipped ones
-    first)."""
+    first). `redo(result)` true makes a finished trial run again (e.g. a campaign episode
+    whose function caught its own error and returned it as a result)."""
     trials = list(trials)
     ids = [t.id for t in trials]
     if len(set(ids)) != len(ids):
@@ -212,7 +214,8 @@ def run_trials(
     todo = []
     for t in trials:
         row = done.get(t.id)
-        if row and row["status"] == OK and row["fingerprint"] == t.fingerprint:
+        finished = row and row["status"] == OK and row["fingerprint"] == t.fingerprint
+        if finished and not (redo is not None and redo(row["result"] or {})):
             results[t.id] = TrialResult(
                 t.id, OK, row["result"], "", float(row["wall_s"]), row["worker"], skipped=True
             )

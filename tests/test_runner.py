@@ -54,6 +54,14 @@ def test_serial_run_records_failures_and_a_rerun_runs_only_them(tmp_path):
     assert ran(log).count("t0") == 2
 
 
+def test_redo_reruns_finished_trials_whose_result_asks_for_it(tmp_path):
+    log = tmp_path / "log.txt"
+    run_trials(trials(2, log), tmp_path / "run", jobs=1, progress=False)
+    again = run_trials(trials(2, log), tmp_path / "run", jobs=1, progress=False,
+                       redo=lambda result: result["seconds"] == 0.0)  # fmt: skip
+    assert ran(log) == ["t0", "t0", "t1", "t1"] and not any(r.skipped for r in again)
+
+
 def test_torn_last_line_is_ignored_and_cut_before_the_next_row(tmp_path):
     log = tmp_path / "log.txt"
     out = tmp_path / "run"
