@@ -2,8 +2,16 @@
 aggregate over a batch of runs.
 
 Activation rate (Table 3) = cycles of the phase in which the behaviour's perceptual schema ran
-÷ all cycles of the phase (DESIGN.md). Velocity attenuation cost(t) = 1 − α(t), averaged over
-the phase; α is the executive's output. Signals are sampled once per 10 ms cycle on `t`.
+÷ all cycles of the phase (DESIGN.md). Velocity attenuation cost(t) = 1 − α(t), α the
+executive's output, averaged over the phase's *motion* cycles: those in which a trajectory is
+running (`time_scaling` progress: duration > 0 and not done). The paper defines the cost as
+"the percentage of velocity subtracted by the attentional system"; the executive's α is also 0
+in IDLE, while it waits for a plan and while the gripper acts, which no attention caused, so
+those cycles are left out and reported as the phase's `wait_share` (waiting cycles ÷ all).
+A stop that AVOID or the visibility clause imposes mid-motion is a running trajectory held at
+α = 0: full attenuation, counted. `mean_cost_all_cycles` keeps the old figure (all cycles).
+Without a `time_scaling` signal every cycle counts as motion. Signals are sampled once per
+10 ms cycle on `t`.
 """
 
 from __future__ import annotations
@@ -12,7 +20,8 @@ import numpy as np
 
 
 def phase_metrics(phases: list[dict], signals: dict) -> list[dict]:
-    """Per phase: duration, dominant and AVOID activation rates, mean velocity attenuation."""
+    """Per phase: duration, dominant and AVOID activation rates, mean velocity attenuation
+    over the motion cycles, the share of waiting cycles, the attenuation over all cycles."""
     t = signals.get("t")
     rows = []
     for phase in phases:
@@ -23,6 +32,8 @@ def phase_metrics(phases: list[dict], signals: dict) -> list[dict]:
             "dominant_activation_rate": float("nan"),
             "avoid_activation_rate": float("nan"),
             "mean_cost": float("nan"),
+            "wait_share": float("nan"),
+            "mean_cost_all_cycles": float("nan"),
         }
         if t is not None and len(t):
             inside = (t >= phase["start_s"]) & (t < phase["end_s"])
@@ -30,8 +41,12 @@ def phase_metrics(phases: list[dict], signals: dict) -> list[dict]:
                 row["dominant_activation_rate"] = _rate(signals, task.lower(), inside)
                 row["avoid_activation_rate"] = _rate(signals, "avoid", inside)
                 if "executive" in signals:
-                    alpha = signals["executive"][inside, 1]
-                    row["mean_cost"] = float(np.mean(1.0 - np.clip(alpha, -1.0, 1.0)))
+                    cost = 1.0 - np.clip(signals["executive"][inside, 1], -1.0, 1.0)
+                    moving = _motion(signals, inside)
+                    row["mean_cost_all_cycles"] = float(np.mean(cost))
+                    row["wait_share"] = float(1.0 - np.mean(moving))
+                    if moving.any():
+                        row["mean_cost"] = float(np.mean(cost[moving]))
         rows.append(row)
     return rows
 
@@ -50,12 +65,23 @@ def aggregate_phases(rows: list[dict]) -> dict[str, dict]:
         out[task] = {
             "phases": len(mine),
             "failure_rate": sum(not r["success"] for r in mine) / len(mine),
-            **{key: _stats([r[key] for r in mine]) for key in FIGURES},
+            **{key: _stats([r.get(key) for r in mine]) for key in FIGURES},
         }
     return out
 
 
-FIGURES = ("duration_s", "dominant_activation_rate", "avoid_activation_rate", "mean_cost")
+FIGURES = (
+    "duration_s", "dominant_activation_rate", "avoid_activation_rate", "mean_cost",
+    "wait_share", "mean_cost_all_cycles",
+)  # fmt: skip
+
+
+def _motion(signals: dict, inside: np.ndarray) -> np.ndarray:
+    """The cycles of `inside` in which a trajectory runs (module docstring)."""
+    if "time_scaling" not in signals:
+        return np.ones(int(inside.sum()), dtype=bool)
+    progress = signals["time_scaling"][inside]
+    return (progress[:, 1] > 0.0) & (progress[:, 3] < 0.5)
 
 
 def _stats(values: list[float]) -> dict:
