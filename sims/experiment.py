@@ -374,6 +374,11 @@ def paper_markdown(exp: dict) -> str:
             m, s = PAPER_TABLE3[t][i]
             cells += [_pm(tasks.get(t, {}).get(key)), f"{m} ± {s}"]
         lines.append(f"| {label} | " + " | ".join(cells) + " |")  # fmt: skip
+    waits = [c for t in TASKS for c in (_pm(tasks.get(t, {}).get("wait_share")), "—")]
+    lines.append("| waits (share of cycles, ours) | " + " | ".join(waits) + " |")
+    lines += ["", "(cost = 1 − α over the cycles a trajectory runs; waits for a plan or the "
+              "gripper, where the executive holds α = 0, are the waits row: "
+              "`attn_drake/metrics.py`.)"]  # fmt: skip
     lines += ["", "## Table 4: time and failures per phase", "",
               "| | " + " | ".join(f"{t} ours | {t} paper" for t in TASKS) + " |",
               "|---" * (1 + 2 * len(TASKS)) + "|"]  # fmt: skip
@@ -512,9 +517,26 @@ def _where(jobs, scheduler) -> str:
 
 def _run(condition, participants, per, seed, jobs, scheduler, out_dir, duration):
     work = trials(condition, participants, per, seed, duration)
-    outcomes = run_trials(work, Path(out_dir) / "trials", jobs=jobs, scheduler=scheduler,
-                          desc=condition)  # fmt: skip
-    return {r.id: r.value for r in outcomes if r.ok}, {r.id: r.error for r in outcomes if not r.ok}
+    folder = Path(out_dir) / "trials"
+    outcomes = run_trials(work, folder, jobs=jobs, scheduler=scheduler, desc=condition)
+    results = {r.id: _refresh(r.value, folder / r.id) for r in outcomes if r.ok}
+    return results, {r.id: r.error for r in outcomes if not r.ok}
+
+
+def _refresh(result: dict, folder: Path) -> dict:
+    """The per-phase metrics recomputed from the trial's signals with the current
+    `metrics.phase_metrics` (a trial's row keeps what its worker computed)."""
+    path = folder / "signals.npz"
+    if not path.is_file():
+        return result
+    with np.load(path) as data:
+        signals = {k: data[k] for k in data.files}
+    phases = result["phases"]
+    metrics = [
+        {**m, "success": p["success"], "reason": p["reason"]}
+        for p, m in zip(phases, phase_metrics(phases, signals))
+    ]
+    return {**result, "metrics": metrics}
 
 
 def _check(participants, per, jobs):
