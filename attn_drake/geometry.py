@@ -36,6 +36,7 @@ __all__ = [
     "robot_capsules",
     "robot_terms",
     "segment_segment_distance",
+    "stacked_robot_terms",
     "terms_distance",
     "terms_matrix",
 ]
@@ -243,6 +244,17 @@ def robot_terms(chain_W: list[tuple[float, float, float]]) -> PairTerms | None:
     """The first-set `PairTerms` of `robot_capsules`, from `lwr_chain_points` (world)."""
     ends = [chain_W[i] for i in (0, 2, 4, 6, 8, 9)]
     return _terms(list(zip(_ROBOT_RADII, ends[:-1], ends[1:])), 0)
+
+
+def stacked_robot_terms(*chains_W: list[tuple[float, float, float]]) -> PairTerms | None:
+    """The first-set `PairTerms` of the `robot_capsules` of several chains at once (5 rows per
+    chain, in order): one `terms_matrix` call then gives each chain's rows, the same numbers
+    as one call per chain. None if any end is not finite."""
+    segs = []
+    for chain_W in chains_W:
+        ends = [chain_W[i] for i in (0, 2, 4, 6, 8, 9)]
+        segs += zip(_ROBOT_RADII, ends[:-1], ends[1:])
+    return _terms(segs, 0)
 
 
 def human_capsules(h: HumanState) -> Capsules:

@@ -3,21 +3,46 @@
 (The behaviours, the executive and the spatial reasoning publish their logged numbers
 themselves, as state output ports.) A probe has no state: its output is a function of its
 inputs.
+
+Speed: every probe of one cycle reads the same arm state and, per human, the same posture. The
+arm's chain points at q and one finite-difference step ahead (q + 1e-4 v) and their capsule
+terms are computed once per arm state (`_arm`), and the arm × body distance matrix of both
+chains once per (human, arm state) (`_pair`, one `terms_matrix` call for both chains: the
+same numbers as two calls), shared by the contact probe, the separation probe and `ArmMotion`;
+the separation probe leaves its whole-body distance in the spatial reasoning's memo
+(`remember_body_distance`). These memos hold pure functions of immutable inputs: every
+output is the number the probe computed on its own before.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import replace
+from typing import NamedTuple
 
+import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from attn_drake import lwr
-from attn_drake.costmaps.assess import arm_terms, body_distance
-from attn_drake.geometry import human_terms, lwr_chain_points, pair_terms, terms_distance
-from attn_drake.human import INTENT_NONE, HumanState
-from attn_drake.safety_metrics import CONTACT_COLUMNS, chain_speeds, contact_row, human_segments
+from attn_drake.costmaps.assess import arm_terms, body_distance, remember_body_distance
+from attn_drake.geometry import (
+    PairTerms,
+    human_terms,
+    lwr_chain_points,
+    pair_terms,
+    stacked_robot_terms,
+    terms_distance,
+    terms_matrix,
+)
+from attn_drake.human import INTENT_NONE, INTENT_OFFER, INTENT_TAKE, HumanState
+from attn_drake.safety_metrics import (
+    _FD_STEP,
+    CONTACT_COLUMNS,
+    HANDS,
+    contact_row,
+    human_segments,
+)
 
 
 class FramePosition(LeafSystem):
@@ -77,10 +102,23 @@ class SeparationProbe(LeafSystem):
 
     def _calc(self, context, output: BasicVector) -> None:
         h = self._human.Eval(context)
+        arm = _arm(self._arm.Eval(context), self._p_WB)
+        chain = arm.chain
+        m = _pair(h, arm)
+        if m is not None:  # every end finite: the same numbers from the shared matrix
+            m0 = m[: len(m) // 2]
+            whole = float(np.minimum.reduce(m0, axis=None))
+            remember_body_distance(chain, h, whole)
+            handover = _handover_columns(h)
+            if not handover:
+                output.SetFromVector([whole, whole])
+                return
+            free = [i for i in range(m0.shape[1]) if i not in handover]
+            output.SetFromVector([float(np.minimum.reduce(m0[:, free], axis=None)), whole])
+            return
         if self._memo[0] is not h:
             self._memo[:] = [h, *_human_sets(h)]
         _, everything, handover, body = self._memo
-        chain = lwr_chain_points(self._arm.Eval(context)[: lwr.NUM_JOINTS], p_WB=self._p_WB)
         # The whole body through the memo the spatial reasoning shares (`body_distance`).
         whole = math.nan if everything is None else body_distance(chain, h, everything)
         if not handover:  # no handover hand: one distance
@@ -115,16 +153,28 @@ class ContactProbe(LeafSystem):
         )
         self._arm = self.DeclareVectorInputPort("arm_state", 2 * lwr.NUM_JOINTS)
         self.DeclareVectorOutputPort("contact_numbers", len(CONTACT_COLUMNS), self._calc)
-        # A one-entry memo of the human's capsule terms (a pure function of the immutable
-        # input): a still human's driver keeps its state object.
-        self._memo = [None, None]
 
     def _calc(self, context, output: BasicVector) -> None:
         x, h = self._arm.Eval(context), self._human.Eval(context)
-        if self._memo[0] is not h:
-            self._memo[:] = [h, pair_terms(*human_segments(h), 1)]
-        n = lwr.NUM_JOINTS
-        output.SetFromVector(contact_row(x[:n], x[n:], h, self._p_WB, self._memo[1]))
+        arm = _arm(x, self._p_WB)
+        m = _pair(h, arm)
+        if m is None:  # a non-finite end: the plain computation, NaN where unknown
+            n = lwr.NUM_JOINTS
+            output.SetFromVector(contact_row(x[:n], x[n:], h, self._p_WB, _human_pair_terms(h)))
+            return
+        # `safety_metrics.contact_row` from the shared matrix of both chains.
+        k = len(m) // 2
+        m0, m1 = m[:k], m[k:]
+        handover = [float(h.intents.get(s) in (INTENT_OFFER, INTENT_TAKE)) for s in HANDS]
+        d0, d1 = np.fmin.reduce(m0, axis=None), np.fmin.reduce(m1, axis=None)
+        output.SetFromVector(
+            [
+                *m0.min(axis=0).tolist(),
+                *handover,
+                float(np.fmin.reduce(m0[4])),
+                (d0 - d1) / _FD_STEP,
+            ]
+        )
 
 
 class ArmMotion(LeafSystem):
@@ -147,8 +197,7 @@ class ArmMotion(LeafSystem):
         self.DeclareVectorOutputPort("arm_motion", 2, self._calc)
 
     def _calc(self, context, output: BasicVector) -> None:
-        x = self._arm.Eval(context)
-        speeds = chain_speeds(x[: lwr.NUM_JOINTS], x[lwr.NUM_JOINTS :], self._p_WB)
+        speeds = _arm(self._arm.Eval(context), self._p_WB).speeds  # = `chain_speeds`
         output.SetFromVector([speeds[-1], speeds.max()])
 
 
@@ -184,6 +233,63 @@ class ObjectProbe(LeafSystem):
             who = held.get(name)
             out += [*poses[i].translation(), 0.0 if not who else 1.0 if who == "robot" else 2.0]
         output.SetFromVector(out)
+
+
+class _Arm(NamedTuple):
+    """One arm state's points: `chain` = `lwr_chain_points(q)` and `ahead` at q + 1e-4 v
+    (world), `terms` = `stacked_robot_terms(chain, ahead)` (None if not finite) and `speeds`
+    = `chain_speeds(q, v)`."""
+
+    key: tuple
+    chain: list
+    ahead: list
+    terms: PairTerms | None
+    speeds: np.ndarray
+
+
+_ARM: list = [None]  # the last `_Arm` (every probe of one cycle reads the same arm state)
+_PAIRS: dict = {}  # human name -> [HumanState, its pair terms, arm key, matrix]
+
+
+def _arm(x, p_WB: tuple) -> _Arm:
+    """The `_Arm` of arm state x (q, v), memoised on the last one."""
+    x = np.asarray(x, dtype=float)
+    key = (x.tobytes(), p_WB)
+    last = _ARM[0]
+    if last is not None and last.key == key:
+        return last
+    n = lwr.NUM_JOINTS
+    q, v = x[:n], x[n:]
+    chain = lwr_chain_points(q, p_WB=p_WB)
+    ahead = lwr_chain_points(q + _FD_STEP * v, p_WB=p_WB)
+    speeds = np.linalg.norm(np.array(ahead) - np.array(chain), axis=1) / _FD_STEP
+    _ARM[0] = arm = _Arm(key, chain, ahead, stacked_robot_terms(chain, ahead), speeds)
+    return arm
+
+
+def _human_pair_terms(h: HumanState) -> PairTerms | None:
+    """`pair_terms(*human_segments(h), 1)`, memoised per human name on the state object."""
+    memo = _PAIRS.get(h.name)
+    if memo is None or memo[0] is not h:
+        _PAIRS[h.name] = memo = [h, pair_terms(*human_segments(h), 1), None, None]
+    return memo[1]
+
+
+def _pair(h: HumanState, arm: _Arm) -> np.ndarray | None:
+    """Signed distances (10, `SEGMENTS`) of the arm's capsules at `chain` (rows 0-4) and at
+    `ahead` (rows 5-9) to the body of `h` (`safety_metrics.distance_matrix` of each chain);
+    None if a capsule end is not finite (then use the plain computation)."""
+    human = _human_pair_terms(h)
+    memo = _PAIRS[h.name]
+    if memo[2] != arm.key:
+        m = None if human is None or arm.terms is None else terms_matrix(arm.terms, human)
+        memo[2:] = [arm.key, m]
+    return memo[3]
+
+
+def _handover_columns(h: HumanState) -> set[int]:
+    """`SEGMENTS` columns of the hands taking part in a handover (intent not "none")."""
+    return {HANDS[s] for s in h.hands if h.intents.get(s, INTENT_NONE) != INTENT_NONE}
 
 
 def _human_sets(h: HumanState) -> tuple:

@@ -30,7 +30,7 @@ Readings and decisions:
 - The tool point comes from the LWR kinematics (`attn_drake.geometry.lwr_chain_points`) of
   the measured joints and the base pose (the model's tool frame is built from the same numbers).
 
-Speed (every 10 ms; sims/bench_spatial_reasoning.py): 3-vectors in plain floats, the arm
+Speed (every 10 ms; sims/bench/spatial_reasoning.py): 3-vectors in plain floats, the arm
 chain once per cycle, c_dist(h, r) in one all-pairs numpy evaluation (`geometry.PairTerms`),
 grid lookups of single points in float math, the place target's reach once per `Scene`. A
 human whose posture equals the last cycle's (a still human's driver sends a new, equal state)
@@ -325,6 +325,12 @@ def body_distance(chain: list, h: HumanState, terms: PairTerms) -> float:
     distance = math.nan if arm is None else terms_distance(arm, terms)
     _DISTANCES[h.name] = (h, chain, distance)
     return distance
+
+
+def remember_body_distance(chain: list, h: HumanState, distance: float) -> None:
+    """Store `body_distance(chain, h, human_terms(h))` computed elsewhere (the separation
+    probe takes it from its own distance matrix: the same number)."""
+    _DISTANCES[h.name] = (h, chain, distance)
 
 
 def assess_human(
