@@ -76,6 +76,11 @@ Decisions (our readings):
   (its holding pose near the body) carrying what it holds, and waits there; no other task
   starts for `give_up_retry_s`, after which the 3.2.2 rules try again. The fallback is
   itself bounded by the stall timeout.
+- Online replanning (issue 13): a motion's plan FAILED with a "replan: " reason (the
+  planner saw a person move into the rest of the path, `attn_drake.planning.replan`) asks
+  for the same sub-step again, a new request planned from the arm's current state; it is
+  not a plan failure, and the stall timer runs on, so replans that never get the arm
+  moving still end in the give-up.
 - Success checks at the end: PICK and RECEIVE hold the object, PLACE finds it `placed`.
 - Outside a task the gripper is closed exactly when the robot holds an object.
 """
@@ -98,6 +103,7 @@ from attn_drake.behaviors import (
 from attn_drake.behaviors import GIVE_B as GIVE_BEHAVIOR
 from attn_drake.immutable import Immutable
 from attn_drake.params import AttentionParams
+from attn_drake.planning.replan import is_replan
 from attn_drake.tasks import (
     FAILED,
     FALLBACK,
@@ -519,6 +525,9 @@ class Executive:
     def _run_motion(self, state, a, plan, progress, t) -> ExecutiveState:
         if plan is None or plan.request_id != state.request.request_id:
             return state
+        if plan.status == FAILED and is_replan(plan.reason):  # a person moved into the path
+            again = self._enter(state, state.step, t)  # the step planned again from here
+            return replace(again, progress_s=state.progress_s, tau=state.tau)  # stall kept
         if plan.status == FAILED:
             failures = state.plan_failures + 1
             if failures >= self.ex.max_plan_failures or state.task == FALLBACK:

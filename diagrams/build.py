@@ -166,6 +166,7 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram
     connect(assessment, executive.GetInputPort("assessment"))
     connect(planner.GetOutputPort("plan"), executive.GetInputPort("plan"))
     connect(scaling.GetOutputPort("progress"), executive.GetInputPort("progress"))
+    connect(scaling.GetOutputPort("progress"), planner.GetInputPort("progress"))
     connect(executive.GetOutputPort("plan_request"), planner.GetInputPort("plan_request"))
     connect(arm_state, planner.GetInputPort("arm_state"))
     connect(held_by, planner.GetInputPort("held_by"))

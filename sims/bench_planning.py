@@ -146,28 +146,27 @@ def sweep_layout(trial: int, seed: int) -> tuple[StationConfig, object, dict]:
     station = StationConfig()
     station.initial_q = list(HOME)
     others = [np.array(o.xyz[:2]) for o in station.objects[1:]]
-    while True:
-        box = np.array([rng.uniform(0.50, 0.70), rng.uniform(-0.05, 0.30), TABLE_TOP_Z + 0.05])
-        if min(np.linalg.norm(box[:2] - p) for p in others) >= 0.12:
-            break
-    station.objects[0].xyz = box.tolist()
     basket = np.array(station.basket_xyz, dtype=float)
-    phase, route = sweep_route(trial, box, basket)
     place = SWEEP_PLACES[trial % 3]
     away, hand = (trial // 3) % 2 == 1, (trial // 6) % 2 == 1
-    model, z = HumanModel(), HumanModel().standing_pelvis_height
-    for _ in range(10_000):  # rejection: torso/head 0.3-0.6 m from the straight route
+    model = HumanModel()
+    z = model.standing_pelvis_height
+    for _ in range(100_000):  # rejection: torso/head 0.3-0.6 m from the straight route
+        box = np.array([rng.uniform(0.50, 0.70), rng.uniform(-0.05, 0.30), TABLE_TOP_Z + 0.05])
+        if min(np.linalg.norm(box[:2] - p) for p in others) < 0.12:
+            continue
+        phase, route = sweep_route(trial, box, basket)
         if place == "pick_left":
             xy, yaw = [rng.uniform(0.20, 0.80), rng.uniform(0.75, 1.00)], -np.pi / 2
         elif place == "place_right":
             xy, yaw = [rng.uniform(0.35, 0.95), rng.uniform(-1.00, -0.75)], np.pi / 2
         else:
-            xy, yaw = [rng.uniform(1.20, 1.45), rng.uniform(-0.35, 0.15)], np.pi
+            xy, yaw = [rng.uniform(1.20, 1.40), rng.uniform(-0.35, 0.15)], np.pi
         yaw += rng.uniform(-0.3, 0.3)
         human = model.state("human", [*xy, z], yaw=yaw)
-        d = route_distance(route, human)
-        if SWEEP_DISTANCE[0] <= d <= SWEEP_DISTANCE[1]:
+        if SWEEP_DISTANCE[0] <= route_distance(route, human) <= SWEEP_DISTANCE[1]:
             break
+    station.objects[0].xyz = box.tolist()
     mid = route[0] + rng.uniform(0.3, 0.7) * (route[1] - route[0])
     head_yaw, head_pitch = model.look_at([*xy, z], yaw, mid)
     if away:  # looking away from the route, to either side
@@ -176,10 +175,12 @@ def sweep_layout(trial: int, seed: int) -> tuple[StationConfig, object, dict]:
     if hand:  # the hand nearer the route on the table, toward the route, clear of the goals
         side = min(("left", "right"), key=lambda k: np.linalg.norm(human.shoulders[k] - mid))
         toward = (mid[:2] - xy) / np.linalg.norm(mid[:2] - xy)
-        for _ in range(10_000):
+        for _ in range(100_000):  # the forearm's line (pelvis to hand) clear of box, basket
             p = np.asarray(xy) + rng.uniform(0.35, 0.50) * toward + rng.uniform(-0.1, 0.1, 2)
             p = np.clip(p, [0.32, -0.58], [1.08, 0.58])
-            if min(np.linalg.norm(p - box[:2]), np.linalg.norm(p - basket[:2])) >= 0.25:
+            if _segment_distance(box[:2], xy, p) >= 0.20 and (
+                _segment_distance(basket[:2], xy, p) >= 0.30
+            ):
                 break
         targets = {side: np.array([*p, TABLE_TOP_Z + 0.05])}
     human = model.state(
@@ -188,6 +189,13 @@ def sweep_layout(trial: int, seed: int) -> tuple[StationConfig, object, dict]:
     kind = {"place": place, "phase": phase, "away": away, "hand": hand}
     kind["route_distance"] = route_distance(route, human)
     return station, human, kind
+
+
+def _segment_distance(p, a, b) -> float:
+    """Distance from point p to the segment a-b (2-D or 3-D)."""
+    p, a, b = (np.asarray(v, dtype=float) for v in (p, a, b))
+    u = np.clip(np.dot(p - a, b - a) / max(np.dot(b - a, b - a), 1e-12), 0.0, 1.0)
+    return float(np.linalg.norm(p - (a + u * (b - a))))
 
 
 def beside(trial: int) -> bool:

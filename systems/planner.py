@@ -71,6 +71,17 @@ Decisions:
   (`PlanningScene.allow_contacts`).
 - Latency `instant`: the result is published at the next 10 ms cycle; `measured`: only once
   the wall time the planning took has elapsed in simulated time (PLANNING until then).
+- Online replanning around people (`replan`, with the `progress` input connected): every
+  `replan_period_s` the LeafSystem samples the rest of the published READY trajectory (from
+  TimeScaling's tau, every `check_dt`) against the people as they are now, with the same
+  exemptions as a plan from here (`exempt_hands`). When a sample comes within the human
+  clearance while the arm's current configuration is still clear (a person moved into the
+  path; a person already at the arm is AVOID's), it publishes that request FAILED with
+  reason "replan: path blocked by <name>" (`attn_drake.planning.replan`); the executive
+  asks for the sub-step again and the new request is planned from the arm's current state
+  on the current costmaps, with the scenario's latency model. Decision: off by default
+  (scenarios turn it on with `planner: {replan: true}`) until the closed-loop suites have
+  run with it.
 """
 
 from __future__ import annotations
@@ -90,6 +101,7 @@ from attn_drake.holding import ROBOT
 from attn_drake.human import HumanState
 from attn_drake.immutable import Immutable
 from attn_drake.planning.cost import ConfigCost
+from attn_drake.planning.replan import REPLAN, remaining_times
 from attn_drake.planning.smoothing import CRITERIA, mechanical_work, path_cost, smooth
 from attn_drake.planning.timing import TimingError, time_parametrize
 from attn_drake.planning.trajectory import JointTrajectory
@@ -146,6 +158,8 @@ class PlannerConfig:
     handover_zone: float = 0.15  # a hand this close to the tool at the start is exempt, m
     hand_out_of_reach: str = "fail"  # GIVE to a hand out of reach: "fail" or "transfer_point"
     attempts: int = 3  # new searches (other seeds) when the timed polyline still collides
+    replan: bool = False  # online replanning around people (module docstring)
+    replan_period_s: float = 0.05  # how often the rest of the running trajectory is checked
     trrt: TRRTConfig = field(default_factory=TRRTConfig)
     collision: CollisionConfig = field(default_factory=CollisionConfig)
     grasp: GraspConfig = field(default_factory=GraspConfig)
@@ -174,7 +188,8 @@ class PlannerConfig:
             raise ValueError(
                 f"PlannerConfig.direct_excess_work must be >= 0, got {self.direct_excess_work}"
             )
-        for name in ("time_limit_s", "distance_range", "step", "check_dt", "interaction_distance"):
+        names = ("time_limit_s", "distance_range", "step", "check_dt", "interaction_distance")
+        for name in (*names, "replan_period_s"):
             value = getattr(self, name)
             if not value > 0.0:
                 raise ValueError(f"PlannerConfig.{name} must be > 0, got {value}")
@@ -347,7 +362,7 @@ class HumanAwarePlanner:
             if choice is None:
                 raise PlanFailure("no IK for goal")
             self.grasps[goal.object] = choice.X_tool_object
-            q_goal, tail = choice.q_pregrasp, choice.q_grasp[None]
+            q_goal, tail = choice.q_pregrasp, choice.q_approach
             info = (("grasp", choice.name),)
         elif goal.kind == GOAL_PLACE:
             xyz, top = self._place_target(goal.target)
@@ -380,7 +395,7 @@ class HumanAwarePlanner:
             self.grasps[obj] = choice.X_tool_object
             offset = float(np.linalg.norm(choice.X_tool_object.translation()))
             info = (("grasp", choice.name), ("grasp_offset_m", offset))
-            return choice.q_pregrasp, choice.q_grasp[None], info
+            return choice.q_pregrasp, choice.q_approach, info
         if scene.held is not None:
             found = self.goals.at_hand(hand, q_now)
             if found is not None:
@@ -695,6 +710,7 @@ class Planner(LeafSystem):
         - arm_state
         - human_<name> (one per human)
         - held_by
+        - progress
         - body_poses (only with station_plant)
         output_ports:
         - plan
@@ -703,9 +719,11 @@ class Planner(LeafSystem):
     abstract `HumanState`; `held_by`: abstract dict object -> holder ("robot" or a human's
     name); `body_poses`: the station plant's body poses, from which the planning scene takes
     the graspable objects' poses at each request (without it they stay where the
-    `StationConfig` puts them). `plan`: abstract `PlanResult` (request_id −1 before any
-    request). Planning runs inside the 10 ms update that first sees the request; see the
-    module docstring for the latency model. The grasp chosen for each object (its
+    `StationConfig` puts them); `progress` (4, optional): TimeScaling's tau, duration,
+    alpha_s, done, for online replanning (`PlannerConfig.replan`, module docstring).
+    `plan`: abstract `PlanResult` (request_id −1 before any request). Planning runs inside
+    the 10 ms update that first sees the request; see the module docstring for the latency
+    model. The grasp chosen for each object (its
     X_tool_object, used when that object is carried later) lives in the abstract state; the
     planning scene is a cache rebuilt from the inputs at each request.
     """
@@ -741,6 +759,8 @@ class Planner(LeafSystem):
             for name in human_names
         }
         self.held_port = self.DeclareAbstractInputPort("held_by", AbstractValue.Make({}))
+        self.progress_port = self.DeclareVectorInputPort("progress", BasicVector(4))
+        self._period = period
         initial = PlanResult(-1, FAILED, "no request yet")
         self.state_index = self.DeclareAbstractState(
             AbstractValue.Make(_State(None, None, 0.0, initial, ()))
@@ -777,9 +797,49 @@ class Planner(LeafSystem):
             pending = PlanResult(request.request_id, PLANNING)
             grasps = tuple(self.core.grasps.items())
             s = _State(request.request_id, result, t + delay, pending, grasps)
+        elif request is not None and self._replan_due(context, s, t):
+            blocker = self._blocker(context, request, s.published)
+            if blocker is not None:
+                reason = f"{REPLAN}path blocked by {blocker}"
+                failed = PlanResult(request.request_id, FAILED, reason)
+                s = _State(s.last_id, None, s.ready_at, failed, s.grasps)
         if s.pending is not None and t >= s.ready_at - 1e-9:
             s = _State(s.last_id, None, s.ready_at, s.pending, s.grasps)
         state.get_mutable_abstract_state(self.state_index).set_value(s)
+
+    def _replan_due(self, context, s: _State, t: float) -> bool:
+        """Whether to check the running trajectory now (module docstring)."""
+        c = self.core.config
+        if not (c.replan and self.progress_port.HasValue(context)):
+            return False
+        if s.pending is not None or s.published is None or s.published.status != READY:
+            return False
+        k = max(1, int(round(c.replan_period_s / self._period)))
+        return int(round(t / self._period)) % k == 0
+
+    def _blocker(self, context, request, plan: PlanResult) -> str | None:
+        """The first person the rest of `plan`'s trajectory comes within the human clearance
+        of, while the arm's configuration now is clear of everyone; else None."""
+        tau, duration, _, done = self.progress_port.Eval(context)
+        traj = plan.trajectory
+        if traj is None or done >= 0.5:
+            return None
+        ts = remaining_times(tau, duration, traj.duration, self.core.config.check_dt)
+        if len(ts) == 0:
+            return None
+        q = self.arm_port.Eval(context)[: lwr.NUM_JOINTS]
+        humans = {n: p.Eval(context) for n, p in self.human_ports.items()}
+        tracked = [h for h in humans.values() if h.tracked]
+        if not tracked:
+            return None
+        scene, exempt = self.core.scene, self.core.exempt_hands(request, q, humans)
+        qs = np.vstack([q, traj.sample(ts)])
+        for h in tracked:
+            scene.set_humans([h], exempt)
+            free = scene.human_free(qs)
+            if free[0] and not np.all(free[1:]):
+                return h.name
+        return None
 
     def _output(self, context, output) -> None:
         output.set_value(context.get_abstract_state(self.state_index).get_value().published)

@@ -18,13 +18,16 @@ from attn_drake.tasks import (
     GOAL_GRASP,
     GOAL_HANDOVER,
     GOAL_OFFSET,
+    GOAL_PLACE,
     GOAL_RETREAT,
     PICK,
+    PLACE,
     PLANNING,
     READY,
     RECEIVE,
     Goal,
     PlanRequest,
+    PlanResult,
 )
 
 MODEL = HumanModel()
@@ -452,18 +455,17 @@ def test_a_start_touching_the_handover_hand_may_only_move_away(planner):
 
 
 def test_a_collision_thinner_than_the_edge_checks_is_found_and_planned_round():
-    # sims/bench_planning.py's sweep trial 5: after the pick, the straight edge from the grasp
-    # to the place above the basket is free at the search's 0.03 rad checks, but its
-    # configurations about 0.68-0.71 of the way (0.02 of 0.73 rad) collide. Before the fine
-    # checks every attempt returned that edge and failed the timed check ("timed trajectory
-    # in collision" on a feasible problem). Now the edge is found blocked at 0.0075 rad and
-    # the place plans round it, collision-free on 5 ms samples.
-    from attn_drake.sims.bench_planning import sweep_layout
-    from attn_drake.tasks import GOAL_PLACE, PLACE
-
-    station, human, _ = sweep_layout(5, 0)
+    # Seen in a sims/bench_planning.py sweep trial (nobody near the arm): after the pick of
+    # the tape box at (0.577, 0.118) from HOME, the straight edge from the grasp to the place
+    # above the basket is free at the search's 0.03 rad checks, but its configurations about
+    # 0.68-0.71 of the way (0.02 of 0.73 rad) collide. Before the fine checks every attempt
+    # returned that edge and failed the timed check ("timed trajectory in collision" on a
+    # feasible problem). Now the edge is found blocked at 0.0075 rad and the place plans
+    # round it, collision-free on 5 ms samples.
+    station = StationConfig()
+    station.objects[0].xyz = [0.5769664756175776, 0.11750286559552019, 0.8]
     p = HumanAwarePlanner(station, PlannerConfig(algorithm="rrtconnect"))
-    humans = {"human": human}
+    humans = {}
     pick = p.plan(PlanRequest(1, PICK, "approach", Goal(GOAL_GRASP, "tape_box")), Q_HOME, humans)
     assert pick.status == READY, pick.reason
     request = PlanRequest(2, PLACE, "place", Goal(GOAL_PLACE, target="basket"), "tape_box")
@@ -478,3 +480,97 @@ def test_a_collision_thinner_than_the_edge_checks_is_found_and_planned_round():
     assert 0.66 < bad.min() and bad.max() < 0.72
     _check_trajectory(p, place.trajectory)
     assert p.scene.edge_step_override is None  # reset after the request
+
+
+# --- online replanning around people (PlannerConfig.replan, attn_drake/planning/replan.py) ---
+
+
+def test_remaining_times_map_a_stretched_run_onto_the_plan():
+    from attn_drake.planning.replan import remaining_times
+
+    # A 2 s plan run stretched to 4 s: tau 3 s of the run is 1.5 s of the plan.
+    np.testing.assert_allclose(remaining_times(3.0, 4.0, 2.0, 0.2), [1.5, 1.7, 1.9, 2.0])
+    assert len(remaining_times(0.0, 0.0, 2.0, 0.2)) == 0
+
+
+def _replanning(replan=True):
+    """The Planner with the sweep QA -> QB published READY (nobody near at plan time)."""
+    system = Planner(["alice"], config=PlannerConfig(replan=replan))
+    context = system.CreateDefaultContext()
+    request = PlanRequest(1, PICK, "x", Goal(GOAL_CONFIG, q=tuple(QB)))
+    system.GetInputPort("plan_request").FixValue(context, request)
+    system.GetInputPort("arm_state").FixValue(context, np.concatenate([QA, np.zeros(7)]))
+    system.GetInputPort("human_alice").FixValue(context, _human(x=2.5))
+    system.GetInputPort("held_by").FixValue(context, {})
+    simulator = Simulator(system, context)
+    simulator.AdvanceTo(0.005)
+    plan = system.GetOutputPort("plan").Eval(context)
+    assert plan.status == READY, plan.reason
+    return system, context, simulator, plan
+
+
+def test_a_hand_moved_into_the_rest_of_the_path_asks_for_a_replan():
+    # The sweep swings the tool from (0.60, 0.51) to (0.60, -0.51) at 0.95 m, through
+    # (0.79, 0, 0.95) half-way; at tau = 0 the arm is at QA. alice standing across the table
+    # at x = 1.2 with her hands down keeps 0.23 m from the whole trajectory: nothing happens.
+    # Her hand held at the tool's half-way point (clearance -0.08 m there, 0.41 m from the arm
+    # now) is in the rest of the path: at the next check (every 0.05 s) the plan turns FAILED
+    # "replan: path blocked by alice". With replan off the same hand changes nothing.
+    system, context, simulator, plan = _replanning()
+    traj = plan.trajectory
+    mid = system.core.scene.X_W_tool(traj.sample(np.array([traj.duration / 2]))[0]).translation()
+    # the tool half-way is at (0.79, 0.00, 0.95), 0.54 m from where it is now (QA)
+    start = system.core.scene.X_W_tool(QA).translation()
+    assert np.linalg.norm(mid - start) > 0.5
+    progress = system.GetInputPort("progress")
+    progress.FixValue(context, [0.0, traj.duration, 1.0, 0.0])
+    system.GetInputPort("human_alice").FixValue(context, _human(x=1.2))
+    simulator.AdvanceTo(0.105)
+    assert system.GetOutputPort("plan").Eval(context).status == READY
+    system.GetInputPort("human_alice").FixValue(context, _human(hand=mid, x=1.2))
+    simulator.AdvanceTo(0.205)
+    result = system.GetOutputPort("plan").Eval(context)
+    assert (result.request_id, result.status) == (1, FAILED)
+    assert result.reason == "replan: path blocked by alice"
+
+    system, context, simulator, plan = _replanning(replan=False)
+    system.GetInputPort("progress").FixValue(context, [0.0, plan.trajectory.duration, 1.0, 0.0])
+    system.GetInputPort("human_alice").FixValue(context, _human(hand=mid, x=1.2))
+    simulator.AdvanceTo(0.205)
+    assert system.GetOutputPort("plan").Eval(context).status == READY
+
+
+def test_the_executive_plans_the_step_again_on_a_replan():
+    from attn_drake.assessment import Assessment, ObjectAssessment
+    from attn_drake.behaviors import BehaviorStatus, Target
+    from attn_drake.executive import Executive, ExecutiveState
+    from attn_drake.params import AttentionParams
+
+    ex = Executive(AttentionParams(), tuple(Q0))
+    target = Target(object="tape_box", place="basket")
+    place = {"place": BehaviorStatus("place", released=True, level=8, alpha=0.8, target=target)}
+    a = Assessment(
+        objects=(ObjectAssessment("tape_box", d_go=0.3, c_reach_ro=0.2, held_by="robot"),),
+        holding="tape_box",
+    )
+    state, t = ExecutiveState(), 0.0
+    for _ in range(3):
+        t += 0.01
+        state, out = ex.step(state, place, a, None, (0.0, 0.0, 0.0, 0.0), t)
+    assert (state.task, state.step, state.request.request_id) == (PLACE, "approach", 1)
+
+    class Traj:
+        duration = 2.0
+
+    running = (0.5, 2.0, 1.0, 0.0)
+    state, out = ex.step(state, place, a, PlanResult(1, READY, trajectory=Traj()), running, t)
+    state, out = ex.step(state, place, a, PlanResult(1, READY, trajectory=Traj()), running, t)
+    replan = PlanResult(1, FAILED, "replan: path blocked by fay")
+    state, out = ex.step(state, place, a, replan, running, t + 0.01)
+    # the same step asked again (request 2, same goal), no plan failure counted, the arm held
+    assert (state.task, state.step, state.request.request_id) == (PLACE, "approach", 2)
+    assert out.plan_request.goal == Goal(GOAL_PLACE, object="tape_box", target="basket")
+    assert state.plan_failures == 0 and out.alpha == 0.0 and not state.phases
+    # any other failure ends the task
+    state, out = ex.step(state, place, a, PlanResult(2, FAILED, "no IK for goal"), running, t)
+    assert state.phases[-1].reason == "planning failed: no IK for goal"
