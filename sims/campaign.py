@@ -5,7 +5,7 @@
 Episode k is `attn_drake.episodes.draw_episode(S, k, D)`; its scenario goes to
 DIR/episode_<k>/scenario.yaml (rerun one with `attn-drake simulate FILE`), the drawn
 parameters to episode.json, and it runs headless through `simulate` into the same folder.
-`--jobs` runs episodes in parallel processes (as `sims/batch.py`). An episode that raises is
+`--jobs` runs episodes on the Dask runner (`sims/runner.py`). An episode that raises is
 recorded with its error (error.txt) and counted, never lost; a rerun skips episodes whose
 summary.json exists and whose scenario is the same (and retries failed ones). "given up:
 blocked" counts episodes in which the executive gave a task up because a person held the arm
@@ -18,11 +18,11 @@ from __future__ import annotations
 
 import json
 import traceback
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 from attn_drake.episodes import CLASSES, EPISODE_DURATION_S, draw_episode, scenario_yaml
 from attn_drake.params import ExecutiveParams
+from attn_drake.sims.runner import Trial, run_trials
 from attn_drake.sims.scenario import ScenarioError
 from attn_drake.ssm import SafetyConfig
 
@@ -126,6 +126,7 @@ def run_campaign(
     out_dir: Path = Path("out/campaign"),
     duration: float = EPISODE_DURATION_S,
     log=print,
+    scheduler: str | None = None,
 ) -> dict:
     """`episodes` episodes (module docstring); writes and returns the aggregate."""
     if episodes < 1 or jobs < 1 or not duration > 0.0:
@@ -142,28 +143,20 @@ def run_campaign(
         what = row["error"] or f"success {row['success']}"
         log(f"attn-drake: campaign episode {k} ({row['class']}): {what}", flush=True)
 
-    if jobs == 1:
-        for k in range(episodes):
-            finished(k, run_episode(seed, k, duration, out_dir))
-    else:
-        with ProcessPoolExecutor(max_workers=jobs) as pool:
-            futures = {
-                pool.submit(run_episode, seed, k, duration, out_dir): k for k in range(episodes)
-            }
-            for future in as_completed(futures):
-                k = futures[future]
-                try:
-                    row = future.result()
-                except Exception as error:  # noqa: BLE001  (a worker that died)
-                    e = draw_episode(seed, k, duration)
-                    row = {
-                        "episode": k,
-                        "seed": seed,
-                        "class": e.cls,
-                        "blocks_task": e.blocks_task,
-                        "error": f"{type(error).__name__}: {error}",
-                    }
-                finished(k, row)
+    def done(result) -> None:  # the Dask runner's result of one episode
+        k = int(result.id.removeprefix("episode_"))
+        if result.ok:
+            return finished(k, result.value)
+        e = draw_episode(seed, k, duration)  # a worker that died
+        finished(k, {"episode": k, "seed": seed, "class": e.cls, "blocks_task": e.blocks_task,
+                     "error": result.error})  # fmt: skip
+
+    work = [
+        Trial(f"episode_{k}", run_episode, (seed, k, duration, str(out_dir)), staged=False)
+        for k in range(episodes)
+    ]  # run_episode keeps its own folder and resume; a failed episode runs again (redo)
+    run_trials(work, out_dir, jobs=jobs, scheduler=scheduler, progress=False, on_result=done,
+               redo=lambda row: bool(row.get("error")))  # fmt: skip
     ordered = [rows[k] for k in range(episodes)]
     campaign = {
         "seed": seed,
