@@ -147,6 +147,7 @@ def make_parser() -> argparse.ArgumentParser:
     camp.add_argument("--episodes", type=int, default=10, help="episodes (default 10)")
     camp.add_argument("--seed", type=int, default=0, help="campaign seed (default 0)")
     camp.add_argument("--jobs", type=int, default=1, help="episodes in parallel processes")
+    camp.add_argument("--scheduler", metavar="ADDR", help="run on an existing Dask cluster")
     camp.add_argument("--out", type=Path, default=Path("out/campaign"), help="output folder")
     camp.add_argument(
         "--duration",
@@ -298,7 +299,9 @@ def _dispatch(args) -> int:
         from attn_drake.sims.campaign import run_campaign
 
         _output_folder("--out", args.out)
-        run_campaign(args.episodes, args.seed, args.jobs, args.out, args.duration)
+        run_campaign(
+            args.episodes, args.seed, args.jobs, args.out, args.duration, scheduler=args.scheduler
+        )
         print((args.out / "campaign.md").read_text(), end="")
         return 0
 
