@@ -1,17 +1,19 @@
 """Grasp planner and goal configurations (paper Section 2.3.1, Figure 7).
 
-A grasp list per box-like object is built in the object frame without preference for one
-side: top grasps (tool z down) at `top_yaws_deg` and side grasps (tool z horizontal, into the
-object) from `side_angles_deg`, each at the tool heights `height_offsets` above the centre.
-A grasp is kept when the object fits between the open fingers along the closing axis (tool y).
-Each grasp is checked with Drake `InverseKinematics` on the planning plant (tool position and
-orientation) for the grasp and for a pre-grasp `pregrasp_distance` back along the approach,
-then for collisions (workcell, clutter, other objects, the target itself, humans) at both and
-along the straight approach between them. The cheapest feasible grasp wins, cost =
-`preference` (top or side) + `joint_weight` · |q_pre − q_now|. The search is lazy: the
-pre-grasp IK of every grasp ranks them (side grasps from behind the object, more than
-`max_side_angle_deg` from the base-to-object direction, are skipped), then, cheapest first,
-grasps are checked for collision until one passes, so clutter that blocks a grasp makes the
+A grasp list per box-like object is built in the object frame without preference for one side: top
+grasps (tool z down) at `top_yaws_deg` and side grasps (tool z horizontal, into the object) from
+`side_angles_deg`, each at the tool heights `height_offsets` above the centre. A grasp is kept when
+the object fits between the open fingers along the closing axis (tool y). Each grasp is checked with
+Drake `InverseKinematics` on the planning plant (tool position and orientation) for the grasp and
+for a pre-grasp `pregrasp_distance` back along the approach, then for collisions (workcell, clutter,
+other objects, the target itself, humans) at both and along the approach between them: the straight
+joint-space edge, or, when that edge is not free, the tool's straight line (`approach_steps` IK
+points along it, each edge checked; a joint-space edge bows off the tool's line, near the edge of
+the reach by 1.9 cm in 9.6 cm, enough to drive a finger pad into a 6 cm bottle held in a hand). The
+cheapest feasible grasp wins, cost = `preference` (top or side) + `joint_weight` · |q_pre − q_now|.
+The search is lazy: the pre-grasp IK of every grasp ranks them (side grasps from behind the object,
+more than `max_side_angle_deg` from the base-to-object direction, are skipped), then, cheapest
+first, grasps are checked for collision until one passes, so clutter that blocks a grasp makes the
 next one win (Fig. 7).
 
 Also: place configurations above a target (the held object upright over it, several yaws),
@@ -65,6 +67,7 @@ class GraspConfig:
     )
     height_offsets: list[float] = field(default_factory=lambda: [0.0, 0.03])  # metres
     pregrasp_distance: float = 0.10  # metres back along the approach
+    approach_steps: int = 4  # IK points (the grasp included) on a straightened approach
     max_width: float = 0.08  # widest object section between the open fingers, metres
     top_preference: float = 0.0
     side_preference: float = 0.3
@@ -90,8 +93,9 @@ class GraspConfig:
             value = getattr(self, name)
             if not value > 0.0:
                 raise ValueError(f"GraspConfig.{name} must be > 0, got {value}")
-        if self.ik_seeds < 1:
-            raise ValueError(f"GraspConfig.ik_seeds must be >= 1, got {self.ik_seeds}")
+        for name in ("ik_seeds", "approach_steps"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"GraspConfig.{name} must be >= 1, got {getattr(self, name)}")
         if not self.hand_offsets or min(self.hand_offsets) < 0.0:
             raise ValueError(f"GraspConfig.hand_offsets must be >= 0, got {self.hand_offsets}")
         if self.joint_weight < 0.0:
@@ -110,6 +114,7 @@ class GraspChoice:
     name: str
     q_pregrasp: np.ndarray
     q_grasp: np.ndarray
+    q_approach: np.ndarray  # (k, 7) from after the pre-grasp to q_grasp (the path's tail)
     X_tool_object: RigidTransform
     cost: float
 
@@ -247,9 +252,30 @@ class GoalSolver:
             if not scene.is_free(q_pre):
                 continue
             q_grasp = self.ik(X_WT, q_pre)
-            if q_grasp is not None and scene.edge_free(q_pre, q_grasp):
-                return GraspChoice(grasp.name, q_pre, q_grasp, grasp.X_O_tool.inverse(), cost)
+            tail = None if q_grasp is None else self._approach(q_pre, q_grasp, X_WT)
+            if tail is not None:
+                X_tool_object = grasp.X_O_tool.inverse()
+                return GraspChoice(grasp.name, q_pre, q_grasp, tail, X_tool_object, cost)
         return None
+
+    def _approach(self, q_pre, q_grasp, X_WT: RigidTransform) -> np.ndarray | None:
+        """The approach tail from `q_pre` to `q_grasp` (module docstring): the grasp alone
+        when the joint-space edge is free, else IK points on the tool's straight line; None
+        when neither is free."""
+        scene, n = self.scene, self.config.approach_steps
+        if scene.edge_free(q_pre, q_grasp):
+            return q_grasp[None]
+        start, end = scene.X_W_tool(q_pre).translation(), X_WT.translation()
+        points, q = [], q_pre
+        for f in np.arange(1, n) / n:
+            nxt = self.ik(RigidTransform(X_WT.rotation(), start + f * (end - start)), q)
+            if nxt is None or not scene.edge_free(q, nxt):
+                return None
+            points.append(nxt)
+            q = nxt
+        if not scene.edge_free(q, q_grasp):
+            return None
+        return np.array([*points, q_grasp])
 
     def place(self, target_xyz: np.ndarray, target_top_z: float, q_now: np.ndarray):
         """Arm q holding the held object upright above `target_xyz`, nearest `q_now`."""

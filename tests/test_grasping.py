@@ -104,6 +104,36 @@ def test_grasp_of_a_bottle_in_a_hand_keeps_the_fingers_off_the_hand():
     assert plain is not None and abs(plain.X_tool_object.translation()[2]) in (0.0, 0.03)
 
 
+def test_a_bowed_approach_is_straightened_along_the_tool_line():
+    """A 1.52 m person offers a bottle (0.06 m wide, the fingers open 2 x 0.045 m) at the
+    edge of the arm's reach, 0.93 m out and 1.0 m up (campaign seed 7, episode 10). The
+    chosen grasp's joint-space edge from the pre-grasp bows 1.9 cm off the tool's 9.6 cm line
+    and a finger pad enters the bottle by 2 mm (so do the other reachable grasps'): with the
+    tool's line in `approach_steps` IK points the grasp is found, each point on that line and
+    every edge free; with one step (the joint edge only) no grasp is."""
+    model = HumanModel(height=1.523)
+    hand = np.array([0.934, -0.2203, 1.0052])
+    h = model.state("alice", [1.315, -0.342, model.standing_pelvis_height], yaw=np.pi,
+                    hand_targets={"right": hand})  # fmt: skip
+    scene = PlanningScene(StationConfig(objects=[ObjectConfig("bottle", "bottle.sdf")]))
+    scene.set_object_pose("bottle", RigidTransform(h.hands["right"]))
+    scene.set_humans([h], exempt=[("alice", "right")])
+    choice = GoalSolver(scene).choose_grasp("bottle", Q0, hand=h.hands["right"])
+    assert choice is not None
+    tail = choice.q_approach
+    assert len(tail) == GraspConfig().approach_steps == 4
+    np.testing.assert_array_equal(tail[-1], choice.q_grasp)
+    assert not scene.edge_free(choice.q_pregrasp, choice.q_grasp)  # the bowed edge
+    start = scene.X_W_tool(choice.q_pregrasp).translation()
+    end = scene.X_W_tool(choice.q_grasp).translation()
+    for k, q in enumerate(tail, start=1):  # quarters of the 10 cm line, to the IK tolerance
+        np.testing.assert_allclose(scene.X_W_tool(q).translation(), start + k / 4 * (end - start),
+                                   atol=0.003)  # fmt: skip
+    assert all(scene.edge_free(a, b) for a, b in zip([choice.q_pregrasp, *tail[:-1]], tail))
+    joint_only = GoalSolver(scene, GraspConfig(approach_steps=1))
+    assert joint_only.choose_grasp("bottle", Q0, hand=h.hands["right"]) is None
+
+
 def test_blocked_lift_is_drawn_back_toward_the_base():
     """A hand held out above the grasped box blocks the straight 15 cm lift (human clearance
     0.10 m): the solver falls back to a lift drawn back 5 cm toward the base, and the hand's
