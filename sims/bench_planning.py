@@ -48,6 +48,7 @@ import numpy as np
 
 from attn_drake import lwr
 from attn_drake.costmaps.exact import distance_cost
+from attn_drake.geometry import human_capsules
 from attn_drake.human import HumanModel
 from attn_drake.planning.optimize import optimise_path
 from attn_drake.planning.smoothing import CRITERIA, path_cost
@@ -151,7 +152,7 @@ def sweep_layout(trial: int, seed: int) -> tuple[StationConfig, object, dict]:
     away, hand = (trial // 3) % 2 == 1, (trial // 6) % 2 == 1
     model = HumanModel()
     z = model.standing_pelvis_height
-    for _ in range(100_000):  # rejection: torso/head 0.3-0.6 m from the straight route
+    for _ in range(20_000):  # rejection: torso/head 0.3-0.6 m from the straight route
         box = np.array([rng.uniform(0.50, 0.70), rng.uniform(-0.05, 0.30), TABLE_TOP_Z + 0.05])
         if min(np.linalg.norm(box[:2] - p) for p in others) < 0.12:
             continue
@@ -175,14 +176,19 @@ def sweep_layout(trial: int, seed: int) -> tuple[StationConfig, object, dict]:
     if hand:  # the hand nearer the route on the table, toward the route, clear of the goals
         side = min(("left", "right"), key=lambda k: np.linalg.norm(human.shoulders[k] - mid))
         toward = (mid[:2] - xy) / np.linalg.norm(mid[:2] - xy)
-        for _ in range(100_000):  # the forearm's line (pelvis to hand) clear of box, basket
-            p = np.asarray(xy) + rng.uniform(0.35, 0.50) * toward + rng.uniform(-0.1, 0.1, 2)
+        goals = (box + [0.0, 0.0, 0.10], basket + [0.0, 0.0, 0.20])  # the tool there
+        facing = np.array([np.cos(yaw), np.sin(yaw)])
+        for k in range(6000):  # the whole arm 0.25 m clear of the tool at either goal
+            if k < 2000:  # toward the route
+                p = np.asarray(xy) + rng.uniform(0.35, 0.50) * toward + rng.uniform(-0.1, 0.1, 2)
+            else:  # else anywhere on the table in front of the person (next to the basket)
+                ang = np.arctan2(facing[1], facing[0]) + rng.uniform(-1.2, 1.2)
+                p = np.asarray(xy) + rng.uniform(0.30, 0.50) * np.array([np.cos(ang), np.sin(ang)])
             p = np.clip(p, [0.32, -0.58], [1.08, 0.58])
-            if _segment_distance(box[:2], xy, p) >= 0.20 and (
-                _segment_distance(basket[:2], xy, p) >= 0.30
-            ):
+            targets = {side: np.array([*p, TABLE_TOP_Z + 0.05])}
+            reaching = model.state("human", [*xy, z], yaw=yaw, hand_targets=targets)
+            if min(_body_distance(g, reaching) for g in goals) >= 0.25:
                 break
-        targets = {side: np.array([*p, TABLE_TOP_Z + 0.05])}
     human = model.state(
         "human", [*xy, z], yaw=yaw, head_yaw=head_yaw, head_pitch=head_pitch, hand_targets=targets
     )
@@ -191,11 +197,13 @@ def sweep_layout(trial: int, seed: int) -> tuple[StationConfig, object, dict]:
     return station, human, kind
 
 
-def _segment_distance(p, a, b) -> float:
-    """Distance from point p to the segment a-b (2-D or 3-D)."""
-    p, a, b = (np.asarray(v, dtype=float) for v in (p, a, b))
-    u = np.clip(np.dot(p - a, b - a) / max(np.dot(b - a, b - a), 1e-12), 0.0, 1.0)
-    return float(np.linalg.norm(p - (a + u * (b - a))))
+def _body_distance(point, human) -> float:
+    """Distance from a point to the surface of the human's body capsules."""
+    caps = human_capsules(human)
+    ab = caps.b - caps.a
+    u = np.clip(np.sum((point - caps.a) * ab, axis=1) / np.maximum(np.sum(ab * ab, axis=1), 1e-12),
+                0.0, 1.0)  # fmt: skip
+    return float(np.min(np.linalg.norm(point - (caps.a + u[:, None] * ab), axis=1) - caps.r))
 
 
 def beside(trial: int) -> bool:
