@@ -23,7 +23,7 @@ from pydrake.systems.framework import LeafSystem
 from attn_drake.assessment import Assessment
 from attn_drake.behaviors import BehaviorStatus
 from attn_drake.behaviors import step as behavior_step
-from attn_drake.clock import Clock
+from attn_drake.clock import Clock, rho
 from attn_drake.executive import Executive as ExecutiveCore
 from attn_drake.executive import ExecutiveState, handover_of
 from attn_drake.params import AttentionParams
@@ -100,7 +100,11 @@ class AttentionalBehavior(LeafSystem):
 
     def _update(self, context, state) -> None:
         status = context.get_abstract_state(self._status).get_value()
-        a = _input_or(self._assessment, context, NOTHING_KNOWN)
+        c = status.clock
+        # Not due (Algorithm 1's rho = 0): `behaviors.step` only ticks the clock and reads no
+        # assessment, so none is fetched (an activation-free cycle costs next to nothing).
+        due = rho(c.t + 1, c.t_last, c.period)
+        a = _input_or(self._assessment, context, NOTHING_KNOWN) if due else NOTHING_KNOWN
         new = behavior_step(self._behavior, self._clock, status, a)
         state.get_mutable_abstract_state(self._status).set_value(new)
         if (new.period, new.activated, new.released, new.alpha) != (

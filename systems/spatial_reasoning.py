@@ -41,6 +41,7 @@ from attn_drake.assessment import Assessment, HumanAssessment
 from attn_drake.costmaps.assess import PlaceTarget, Scene, SpatialReasoningParams, assess
 from attn_drake.costmaps.maps import Costmaps
 from attn_drake.human import HumanState
+from attn_drake.systems.attention import _input_or
 
 HUMAN_FIELDS = ("c_dist_rp", "c_dist_hr", "c_visib_hr", "hand_tool_m", "hand_speed")
 
@@ -122,9 +123,10 @@ class SpatialReasoning(LeafSystem):
     def _update(self, context, state) -> None:
         poses = self._body_poses.Eval(context)
         objects = {n: poses[i].translation() for n, i in self._objects}
-        grip = self._grip.Eval(context)[0] if self._grip.HasValue(context) else None
-        held = self._held_by.Eval(context) if self._held_by.HasValue(context) else {}
-        handover = self._handover.Eval(context) if self._handover.HasValue(context) else None
+        grip = _input_or(self._grip, context, None)
+        grip = None if grip is None else grip[0]
+        held = _input_or(self._held_by, context, {})
+        handover = _input_or(self._handover, context, None)
         previous = context.get_abstract_state(self._state).get_value()
         value = assess(
             self._scene,

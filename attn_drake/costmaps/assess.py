@@ -42,7 +42,7 @@ tests/test_spatial_reasoning.py checks all of it against an independent referenc
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import MISSING, dataclass, field, fields, replace
 from typing import NamedTuple
 
 import numpy as np
@@ -408,7 +408,7 @@ def _entry(scene, h, body: _Body, chain, holding, exempt, was) -> HumanAssessmen
                 ) / d_rt
         offering = offers(*out, body.facing, looking, speed, side in was, offer)
         hands.append(
-            HandAssessment(
+            _hand(
                 name=side,
                 position=p,
                 c_dist_rt=d_rt,
@@ -425,7 +425,7 @@ def _entry(scene, h, body: _Body, chain, holding, exempt, was) -> HumanAssessmen
         arm = arm_terms(chain)
         if terms is not None and arm is not None:
             exempt_distance = max(0.0, terms_distance(arm, terms))
-    return HumanAssessment(
+    return _human(
         name=h.name,
         tracked=True,
         c_dist_rp=body.c_dist_rp,
@@ -445,14 +445,46 @@ def _fail_safe(
     if fresh.tracked:
         seen = (t, fresh.c_dist_rp, fresh.c_dist_hr)
         if previous is None:  # seen from the start: trusted
-            return replace(fresh, good_cycles=p.reacquire_cycles, seen=seen)
+            return _with(fresh, good_cycles=p.reacquire_cycles, seen=seen)
         good = min(previous.good_cycles + 1, p.reacquire_cycles)
         if good >= p.reacquire_cycles:
-            return replace(fresh, good_cycles=good, seen=seen)
+            return _with(fresh, good_cycles=good, seen=seen)
         return _lost(fresh.name, seen, t, good, p)
     if previous is None or previous.seen is None or previous.seen[1] > p.forget_distance:
         return HumanAssessment(name=fresh.name, tracked=False)
     return _lost(fresh.name, previous.seen, t, 0, p)
+
+
+def _maker(cls):
+    """A constructor of the frozen dataclass `cls` from keyword arguments that fills the
+    instance's fields directly (the same value as `cls(**values)`, without the frozen
+    `__init__`'s per-field `object.__setattr__`: several per cycle). Every field has a plain
+    default but `name` (always given); no `__post_init__`."""
+    defaults = {f.name: f.default for f in fields(cls)}
+    assert not hasattr(cls, "__post_init__")
+    assert all(f.default_factory is MISSING for f in fields(cls))
+
+    def make(**values):
+        new = object.__new__(cls)
+        d = new.__dict__
+        d.update(defaults)
+        d.update(values)
+        return new
+
+    return make
+
+
+_hand, _human = _maker(HandAssessment), _maker(HumanAssessment)
+_object, _assessment = _maker(ObjectAssessment), _maker(Assessment)
+
+
+def _with(value: HumanAssessment, **changes) -> HumanAssessment:
+    """`dataclasses.replace(value, **changes)` without re-running the frozen dataclass's
+    `__init__` (every cycle, per human; the class has no `__post_init__`)."""
+    new = object.__new__(HumanAssessment)
+    new.__dict__.update(value.__dict__)
+    new.__dict__.update(changes)
+    return new
 
 
 def _lost(name: str, seen: tuple, t: float, good: int, p: SpatialReasoningParams):
@@ -511,7 +543,7 @@ def assess(
             else:
                 vel = (0.0, 0.0, 0.0)
         objs.append(
-            ObjectAssessment(
+            _object(
                 name=name,
                 position=p,
                 velocity=vel,
@@ -524,7 +556,7 @@ def assess(
     holding = next((n for n in objects if held_by.get(n) == ROBOT), None)
     holders = {v: k for k, v in held_by.items() if v is not None}
     last = {h.name: h for h in previous.humans} if previous is not None else {}
-    return Assessment(
+    return _assessment(
         time=float(time),
         humans=tuple(
             _fail_safe(
