@@ -25,7 +25,9 @@ class HumanState(Immutable):
     `gaze` is a unit vector from `eye`. `feet` is the floor point under the pelvis (the p2 of
     the paper's eq. 1, `head` its p1). Per-side dicts are keyed by `SIDES`. Who holds
     which object is the Holder's business, not the driver's. `tracked` False means the sensor
-    lost the human: every other field is then meaningless and must not be used.
+    lost the human: every other field is then meaningless and must not be used, except
+    `exited`: the track left through the far edge of the sensor's range (last seen within
+    `attn_drake.sensor_view.EXIT_MARGIN` of it), so the human is as unknown as one never seen.
     """
 
     name: str
@@ -44,6 +46,7 @@ class HumanState(Immutable):
     hand_velocities: dict = field(default_factory=dict)
     intents: dict = field(default_factory=dict)  # side -> INTENT_*
     height: float = 1.75
+    exited: bool = False  # untracked: left through the far edge of the sensor's range
 
 
 # Winter's anthropometric fractions: segment lengths of the height H, masses of the body mass.

@@ -60,6 +60,18 @@ class SensorView:
         )
 
 
+EXIT_MARGIN = 0.3  # m: a track lost this near the far edge of the range left through it
+
+
+def at_range_edge(point, view: SensorView, margin: float = EXIT_MARGIN) -> bool:
+    """Whether `point` lies within `margin` of the sensor's range or beyond it (False for an
+    unlimited range): a track lost there walked out of the range, it did not drop out."""
+    if view.max_range is None:
+        return False
+    d2 = sum((float(point[i]) - float(view.xyz[i])) ** 2 for i in range(3))
+    return d2 >= (view.max_range - margin) ** 2
+
+
 def in_view(point, view: SensorView) -> bool:
     """Whether `point` (x, y, z world) lies in the sensor's field of view and range."""
     dx, dy, dz = (float(point[i]) - float(view.xyz[i]) for i in range(3))

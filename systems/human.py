@@ -49,7 +49,7 @@ from attn_drake.mocap import UNITS as MOCAP_UNITS
 from attn_drake.mocap import UP as MOCAP_UP
 from attn_drake.mocap_joints import MocapError, normalize_map
 from attn_drake.participants import ParticipantDriver
-from attn_drake.sensor_view import SensorView, in_view
+from attn_drake.sensor_view import SensorView, at_range_edge, in_view
 
 PERIOD = 0.01
 
@@ -720,7 +720,9 @@ class Tracker(LeafSystem):
     and perceives its oldest, so the output lags the truth by latency_cycles + 1 cycles (one
     being every 10 ms system's own lag). Dropout (probability per cycle, inside a scripted
     interval, or out of the sensor's view: pelvis and head outside it) outputs the state
-    with `tracked=False`.
+    with `tracked=False`; a track lost with its last perception at the far edge of the
+    sensor's range (`attn_drake.sensor_view.at_range_edge`) is marked `exited` until seen
+    again: the person walked out of the range, as unknown as one never seen.
 
     .. pydrake_system::
 
@@ -769,7 +771,18 @@ class Tracker(LeafSystem):
         buffer = buffer[1:] + (truth,)
         t = context.get_time()
         perceived = self.perceive(buffer[0], t, round(t / PERIOD))
+        if not perceived.tracked and self._exited(context):
+            perceived = dataclasses.replace(perceived, exited=True)
         state.get_mutable_abstract_state(self._index).set_value(_TrackerState(buffer, perceived))
+
+    def _exited(self, context) -> bool:
+        """A lost track left through the far edge of the range: it was lost there (last
+        perception tracked, pelvis or head within `EXIT_MARGIN` of the range) or had already."""
+        last = context.get_abstract_state(self._index).get_value().perceived
+        if last.exited:
+            return True
+        view = self._config.sensor
+        return last.tracked and (at_range_edge(last.pelvis, view) or at_range_edge(last.head, view))
 
     def perceive(self, truth: HumanState, t: float, cycle: int) -> HumanState:
         """The sensed version of `truth` at cycle `cycle` (time t)."""

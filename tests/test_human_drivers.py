@@ -259,6 +259,27 @@ def test_tracker_loses_a_human_out_of_range():
     assert [s.tracked for s in out] == [True] * 4 + [False] * 2
 
 
+def test_tracker_marks_a_track_lost_at_the_far_edge_of_its_range_exited():
+    # Sensor at (0.5, 0, 1), range 3 m, exit margin 0.3 m. Pelvis (x, 0, 1), head 0.6 m up:
+    # x = 3.2 -> 2.70 m (head 2.77 m): tracked, at the edge; x = 3.6 -> 3.10 m: lost, exited,
+    # and so at x = 4.0; back at x = 3.2: tracked, not exited; x = 1.5 (1 m) in a dropout
+    # interval: lost, not exited (a dropout near the sensor, not a walk out of its range).
+    view = SensorView(xyz=[0.5, 0.0, 1.0], max_range=3.0)
+    tracker = Tracker(TrackingConfig(sensor=view, dropout_intervals=[0.045, 0.055]),
+                      HumanState("h", pelvis=np.array([1.0, 0.0, 1.0])))  # fmt: skip
+    context = tracker.CreateDefaultContext()
+    sim = Simulator(tracker, context)
+    got = []
+    for k, x in enumerate((3.2, 3.6, 4.0, 3.2, 2.0, 1.5)):
+        truth = HumanState("h", pelvis=np.array([x, 0.0, 1.0]), head=np.array([x, 0.0, 1.6]))
+        tracker.get_input_port().FixValue(context, AbstractValue.Make(truth))
+        sim.AdvanceTo(0.01 * k + 0.005)
+        s = tracker.get_output_port().Eval(context)
+        got.append((s.tracked, s.exited))
+    assert got == [(True, False), (False, True), (False, True), (True, False), (True, False),
+                   (False, False)]  # fmt: skip
+
+
 def test_tracker_noise_is_seeded():
     cfg = TrackingConfig(noise_std=0.02)
     a, b, c = (_step_tracker(cfg, 200, seed) for seed in (1, 1, 2))

@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from attn_drake.sensor_view import SensorView, in_view
+from attn_drake.sensor_view import SensorView, at_range_edge, in_view
 
 # A Kinect-like view on the robot at 1.1 m, facing +x: ±60° across, ±45° up/down, 5 m.
 KINECT = SensorView(
@@ -13,6 +13,15 @@ KINECT = SensorView(
     vertical_half_angle_deg=45.0,
     max_range=5.0,
 )
+
+
+def test_range_edge_within_the_exit_margin():
+    # Sensor at (0, 0, 1.1), range 5 m, margin 0.3 m: 4.75 m out is at the edge (>= 4.7),
+    # 4.6 m is not, 5.5 m (beyond the range) is; an unlimited range has no edge.
+    view = SensorView(max_range=5.0)
+    assert at_range_edge([4.75, 0.0, 1.1], view) and at_range_edge([5.5, 0.0, 1.1], view)
+    assert not at_range_edge([4.6, 0.0, 1.1], view)
+    assert not at_range_edge([40.0, 0.0, 1.1], SensorView())
 
 
 def test_default_view_sees_everything():

@@ -338,7 +338,7 @@ def _reference(scene, t, q, humans, objects, held_by, grip, previous):
                 if good >= N
                 else lost(seen, good)
             )
-        if prev is None or prev.seen is None or prev.seen[1] > 5.0:
+        if prev is None or prev.seen is None or prev.seen[1] > 5.0 or h.exited:
             return fresh
         return lost(prev.seen, 0)
 
@@ -482,6 +482,13 @@ def test_nan_human_counts_as_lost_and_far_lost_human_is_forgotten(maps):
     a = assess(scene, 0.01, q, [far], objects, {}, None, None)
     a = assess(scene, 0.02, q, [_human(tracked=False)], objects, {}, None, a)
     assert a.human("alice").c_dist_rp is None  # last seen beyond 5 m: forgotten
+    # lost at 1.5 m with the track marked exited (it left through the far edge of the
+    # sensor's range): forgotten too; a plain loss there stays at 1.5 - 2 * 0.01 m
+    a = assess(scene, 0.01, q, [_human()], objects, {}, None, None)
+    exited = dataclasses.replace(_human(tracked=False), exited=True)
+    assert assess(scene, 0.02, q, [exited], objects, {}, None, a).human("alice").c_dist_rp is None
+    kept = assess(scene, 0.02, q, [_human(tracked=False)], objects, {}, None, a).human("alice")
+    assert kept.c_dist_rp == pytest.approx(1.5 - 0.02)
 
 
 def test_handover_exempt_distance_leaves_out_only_that_hand(maps):

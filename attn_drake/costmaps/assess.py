@@ -22,7 +22,10 @@ Readings and decisions:
   hands, visibility unknown), at the last seen pelvis and body distances shrunk by
   `lost_speed` x the time since last seen; after a loss the human counts as tracked again
   only after `reacquire_cycles` consecutive good cycles. A human last seen beyond
-  `forget_distance` (pelvis) is forgotten; one never seen is not in the poster's distances.
+  `forget_distance` (pelvis), or whose track left through the far edge of the sensor's range
+  (`HumanState.exited`: they walked away, out of its range), is forgotten, as one never seen
+  is not in the poster's distances; one who leaves the view near the robot (through its side,
+  e.g. walking round behind the arm) stays lost at shrinking distances.
 - Velocities of objects: finite differences against the previous assessment (zero at first).
 - Unknown values are None: an untracked human gives a HumanAssessment with tracked=False and
   no hands; a non-finite or out-of-workspace pelvis does the same; a non-finite or
@@ -438,7 +441,11 @@ def _entry(scene, h, body: _Body, chain, holding, exempt, was) -> HumanAssessmen
 
 
 def _fail_safe(
-    fresh: HumanAssessment, previous: HumanAssessment | None, t: float, p: SpatialReasoningParams
+    fresh: HumanAssessment,
+    previous: HumanAssessment | None,
+    t: float,
+    p: SpatialReasoningParams,
+    exited: bool = False,
 ) -> HumanAssessment:
     """The poster's entry of a human from this cycle's perception `fresh` and the last
     cycle's entry (module docstring: a lost human stays, at distances shrunk since seen)."""
@@ -450,7 +457,8 @@ def _fail_safe(
         if good >= p.reacquire_cycles:
             return _with(fresh, good_cycles=good, seen=seen)
         return _lost(fresh.name, seen, t, good, p)
-    if previous is None or previous.seen is None or previous.seen[1] > p.forget_distance:
+    far = previous is None or previous.seen is None or previous.seen[1] > p.forget_distance
+    if far or exited:
         return HumanAssessment(name=fresh.name, tracked=False)
     return _lost(fresh.name, previous.seen, t, 0, p)
 
@@ -564,6 +572,7 @@ def assess(
                 last.get(h.name),
                 float(time),
                 scene.params,
+                exited=not h.tracked and h.exited,
             )
             for h in humans
         ),
