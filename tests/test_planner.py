@@ -574,3 +574,43 @@ def test_the_executive_plans_the_step_again_on_a_replan():
     # any other failure ends the task
     state, out = ex.step(state, place, a, PlanResult(2, FAILED, "no IK for goal"), running, t)
     assert state.phases[-1].reason == "planning failed: no IK for goal"
+
+
+def test_trrt_keeps_the_torso_further_and_costs_less_than_rrtconnect_in_a_sweep_layout():
+    # sims/bench_planning.py's human-in-the-sweep trial 6: the person stands at the table's
+    # left side 0.50 m (eq. 1) from the straight HOME-to-box route, looking at it, the right
+    # hand held out over the table's left edge into that route (it stops at (0.39, 0.47,
+    # 0.94)): the straight edge is blocked and both planners search. Measured over request
+    # seeds 1-4, iteration-bound (30 s limits never hit), default eq.-(19) weights:
+    #   eq.-19 integral  T-RRT 4.582 3.356 3.567 3.963 (mean 3.867)
+    #                    RRTConnect 4.982 3.812 3.714 3.765 (mean 4.068): ratio 0.951;
+    #   torso distance (smallest eq.-1 c_dist of elbow, wrist and tool to the head-feet axis
+    #   along the trajectory) T-RRT mean 0.307 m, RRTConnect 0.244 m: ratio 1.26;
+    #   minimum clearance to the body (any part) 0.102-0.106 m for T-RRT, 0.100-0.109 m for
+    #   RRTConnect: both pass the held-out hand at the 0.10 m human clearance, because the
+    #   distance costmap measures to the torso axis and does not see the hand. So the test
+    #   asserts cost ≤ 0.97 × and torso distance ≥ 1.15 ×, not more minimum clearance.
+    from attn_drake.costmaps.exact import distance_cost
+    from attn_drake.sims.bench_planning import sweep_layout
+
+    station, human, kind = sweep_layout(6, 0)
+    assert (kind["place"], kind["away"], kind["hand"]) == ("pick_left", False, True)
+    assert kind["route_distance"] == pytest.approx(0.504, abs=1e-3)
+    humans = {"human": human}
+    cost, torso, clearance = {}, {}, {}
+    for algorithm in ("trrt", "rrtconnect"):
+        config = PlannerConfig(algorithm=algorithm, time_limit_s=30.0, smoothing_time_s=30.0)
+        p = HumanAwarePlanner(station, config)
+        runs = []
+        for i in range(1, 5):
+            request = PlanRequest(i, PICK, "approach", Goal(GOAL_GRASP, "tape_box"))
+            r = p.plan(request, Q_HOME, humans)
+            assert r.status == READY and dict(r.info)["search_time_s"] > 0.0, r.reason
+            qs = r.trajectory.sample(np.linspace(0.0, r.trajectory.duration, 300))
+            poi = p.points_of_interest(qs).reshape(-1, 3)
+            d = float(np.min(distance_cost(poi, human.head, human.feet)))
+            runs.append((r.cost, d, dict(r.info)["min_human_clearance"]))
+        cost[algorithm], torso[algorithm], clearance[algorithm] = np.mean(runs, axis=0)
+    assert cost["trrt"] <= 0.97 * cost["rrtconnect"]
+    assert torso["trrt"] >= 1.15 * torso["rrtconnect"]
+    assert clearance["trrt"] >= 0.10 and clearance["rrtconnect"] >= 0.10
