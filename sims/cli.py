@@ -176,6 +176,11 @@ def make_parser() -> argparse.ArgumentParser:
         help="simulated seconds per trial at most (default 200)",
     )
     _add_runner_args(exp, "trials")
+    exp.add_argument(
+        "--tables-only",
+        action="store_true",
+        help="run nothing: the tables of the trials finished so far",
+    )
     exp.add_argument("--out", type=Path, default=Path("out/experiment"), help="output folder")
 
     bench = sub.add_parser("bench", help="benchmarks")
@@ -286,7 +291,7 @@ def _dispatch(args) -> int:
         _output_folder("--out", args.out)
         common = dict(participants=args.participants, per=args.trials, seed=args.seed,
                       jobs=args.jobs, scheduler=args.scheduler, out_dir=args.out,
-                      duration=args.duration)  # fmt: skip
+                      duration=args.duration, run=not args.tables_only)  # fmt: skip
         if args.which == "paper":
             experiment.run_paper(**common)
             print((args.out / "paper" / "report.md").read_text(), end="")

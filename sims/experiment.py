@@ -515,10 +515,10 @@ def _where(jobs, scheduler) -> str:
     return f"local Dask cluster, {jobs or os.cpu_count()} workers"
 
 
-def _run(condition, participants, per, seed, jobs, scheduler, out_dir, duration):
+def _run(condition, participants, per, seed, jobs, scheduler, out_dir, duration, run=True):
     work = trials(condition, participants, per, seed, duration)
     folder = Path(out_dir) / "trials"
-    outcomes = run_trials(work, folder, jobs=jobs, scheduler=scheduler, desc=condition)
+    outcomes = run_trials(work, folder, jobs=jobs, scheduler=scheduler, desc=condition, run=run)
     results = {r.id: _refresh(r.value, folder / r.id) for r in outcomes if r.ok}
     return results, {r.id: r.error for r in outcomes if not r.ok}
 
@@ -550,12 +550,14 @@ def _check(participants, per, jobs):
 
 
 def run_paper(participants=5, per=4, seed=0, jobs=None, scheduler=None,
-              out_dir=Path("out/experiment"), duration=STORY_DURATION_S) -> dict:  # fmt: skip
-    """`experiment paper` (module docstring); writes OUT/paper/ and returns the figures."""
+              out_dir=Path("out/experiment"), duration=STORY_DURATION_S,
+              run=True) -> dict:  # fmt: skip
+    """`experiment paper` (module docstring); writes OUT/paper/ and returns the figures
+    (with `run` False, of the trials finished so far: the others are listed as errors)."""
     _check(participants, per, jobs)
     start = time.perf_counter()
     results, errors = _run("attentional", participants, per, seed, jobs, scheduler, out_dir,
-                           duration)  # fmt: skip
+                           duration, run)  # fmt: skip
     out = Path(out_dir) / "paper"
     out.mkdir(parents=True, exist_ok=True)
     runs = list(results.values())
@@ -691,7 +693,7 @@ def ablation_markdown(abl: dict) -> str:
 
 def run_ablation(participants=5, per=4, seed=0, jobs=None, scheduler=None,
                  out_dir=Path("out/experiment"), conditions=tuple(CONDITIONS),
-                 duration=STORY_DURATION_S) -> dict:  # fmt: skip
+                 duration=STORY_DURATION_S, run=True) -> dict:  # fmt: skip
     """`experiment ablation` (module docstring); writes OUT/ablation/, returns the figures."""
     _check(participants, per, jobs)
     unknown = sorted(set(conditions) - set(CONDITIONS))
@@ -703,7 +705,7 @@ def run_ablation(participants=5, per=4, seed=0, jobs=None, scheduler=None,
     results, errors = {}, {}
     for c in conditions:
         results[c], errors[c] = _run(c, participants, per, seed, jobs, scheduler, out_dir,
-                                     duration)  # fmt: skip
+                                     duration, run)  # fmt: skip
     out = Path(out_dir) / "ablation"
     out.mkdir(parents=True, exist_ok=True)
     strip = {c: {k.split("_p", 1)[1]: v for k, v in r.items()} for c, r in results.items()}

@@ -59,7 +59,7 @@ RESULTS_FILE = "results.csv"
 RESULT_COLUMNS = (
     "id", "fingerprint", "status", "error", "wall_s", "worker", "finished_utc", "result",
 )  # fmt: skip
-OK, ERROR = "ok", "error"
+OK, ERROR, MISSING = "ok", "error", "missing"
 
 
 @dataclass(frozen=True)
@@ -195,11 +195,14 @@ def run_trials(
     desc: str = "trials",
     on_result: Callable[[TrialResult], None] | None = None,
     redo: Callable[[dict], bool] | None = None,
+    run: bool = True,
 ) -> list[TrialResult]:
     """Runs the trials not finished yet (module docstring); returns every trial's result in
     the order given. `on_result` is called in the client as each one is known (skipped ones
     first). `redo(result)` true makes a finished trial run again (e.g. a campaign episode
-    whose function caught its own error and returned it as a result)."""
+    whose function caught its own error and returned it as a result). With `run` False
+    nothing runs: the trials not finished come back with status `missing` (tables from what a
+    killed or unfinished run has so far)."""
     trials = list(trials)
     ids = [t.id for t in trials]
     if len(set(ids)) != len(ids):
@@ -221,6 +224,10 @@ def run_trials(
             )
         else:
             todo.append(t)
+    if not run:
+        for t in todo:
+            results[t.id] = TrialResult(t.id, MISSING, None, "not run yet")
+        todo = []
     bar = _bar(len(trials), progress, desc)
     if bar is not None:
         bar.update(len(trials) - len(todo))

@@ -62,6 +62,13 @@ def test_redo_reruns_finished_trials_whose_result_asks_for_it(tmp_path):
     assert ran(log) == ["t0", "t0", "t1", "t1"] and not any(r.skipped for r in again)
 
 
+def test_run_false_reports_the_unfinished_trials_as_missing(tmp_path):
+    log = tmp_path / "log.txt"
+    run_trials(trials(1, log), tmp_path / "run", jobs=1, progress=False)
+    out = run_trials(trials(3, log), tmp_path / "run", jobs=1, progress=False, run=False)
+    assert [r.status for r in out] == ["ok", "missing", "missing"] and ran(log) == ["t0"]
+
+
 def test_torn_last_line_is_ignored_and_cut_before_the_next_row(tmp_path):
     log = tmp_path / "log.txt"
     out = tmp_path / "run"
