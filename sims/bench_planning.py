@@ -34,6 +34,25 @@ Measured (53 trials, seed 0, docs/planning_benchmark.md): T-RRT / RRTConnect eq.
 1.008 (beside 1.006, blocked 1.018); free-edge cost share 0.685; local optimum 0.958 (blocked
 0.944): the eq.-19 cost is nearly a constant floor times the path length here.
 
+The human-in-the-sweep family (issue 13, `--family sweep|paper|both`, default both; its
+figures under `sweep.*`): pick from HOME, then place into the basket, nobody else, no
+obstacles. Trial k puts the person (`sweep_layout`) at the table's left side next to the
+pick route (k % 3 = 0: x 0.2-0.8, y 0.75-1.0, facing -y), at its right side next to the
+basket (1: x 0.35-0.95, y -1.0 to -0.75, facing +y) or across it between the box and the
+basket (2: x 1.2-1.4, y -0.35-0.15, facing -x), yaw ±0.3 rad, box and person redrawn until
+the torso/head (eq.-1 c_dist, head a 0.3 m sphere) lies 0.3-0.6 m from that phase's
+straight tool route (HOME's tool to 0.1 m above the box; from there to 0.2 m above the
+basket). Looking at the route's middle, or (k // 3 odd) away from it by 1.2-1.6 rad of
+head yaw; (k // 6 odd) the hand nearer the route held out over the table toward it,
+0.35-0.5 m from the pelvis, with the whole arm 0.25 m clear of the tool at both goals.
+Each phase also reports `outside_view_share` (the share of the trajectory's duration with
+the tool more than `VIEW_HALF_ANGLE` = 60° from the gaze) and `time_near_s` (the time the
+arm is within `NEAR` = 0.5 m of the body), and both families run the cost-optimising peer
+`optimizer` (`attn_drake.systems.path_optimizer`) from RRTConnect's path of each phase:
+its planning time is RRTConnect's plus the optimisation and the timing;
+`ratio.cost_trrt_over_optimizer` and `ratio.plan_time_trrt_over_optimizer` compare it.
+Statistics carry a 95th percentile (`p95`).
+
     python -m attn_drake.sims.bench_planning --trials 53 --optimum --json out/bench.json
 """
 
