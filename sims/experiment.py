@@ -330,16 +330,20 @@ def paper_markdown(exp: dict) -> str:
     """report.md of `paper`: Tables 2-4 and Figure 6 beside the paper, the differences."""
     n, runs = exp["participants"] * exp["trials"], exp["results"]
     ok = sum(r["success"] for r in runs if r)
+    missing = sum(e == "not run yet" for e in exp["errors"].values())
+    failed = {k: e for k, e in exp["errors"].items() if e != "not run yet"}
     lines = [
         f"# The paper's evaluation (3.2.2) with {exp['participants']} simulated participants "
         f"× {exp['trials']} trials (seed {exp['seed']})",
         "",
         f"- trials: {n}; the story (PICK, PLACE, PICK, GIVE, RECEIVE, PLACE) completed in "
-        f"{ok}; errors: {len(exp['errors'])}; robot-fault contacts: "
+        f"{ok}; trials that raised: {len(failed)}; not run yet: {missing} (the tables are "
+        f"over the {len(runs)} finished); robot-fault contacts: "
         f"{sum(r['contacts_robot_fault'] or 0 for r in runs if r)}",
-        f"- wall time of the run: {exp['wall_time_s']:.0f} s ({exp['where']})",
+        f"- wall time of this invocation: {exp['wall_time_s']:.0f} s ({exp['where']})",
         "- the participants' traits: `participants.json`; every trial's folder: "
         "`../trials/attentional_p<p>_t<k>/` (replay.html, report.md, scenario.yaml)",
+        *[f"- {k} raised: {e}" for k, e in failed.items()],
         "",
         "## Table 2: planning and execution (the PICK before the GIVE, and the GIVE)",
         "",
