@@ -242,11 +242,16 @@ def _first_error(scenario: Scenario) -> FieldError | None:
 
 
 def _resolve_paths(scenario: Scenario, folder: Path) -> None:
-    """Relative file paths of a scenario file name files beside it."""
+    """Relative file paths of a scenario file name files beside it: a mocap driver's `csv`,
+    `bvh` and a `.yaml` `joint_map` (the named maps auto | kth | cmu | asf are not paths)."""
     for human in scenario.humans:
-        csv = getattr(human.driver, "csv", "")
-        if csv and not Path(csv).is_absolute():
-            human.driver.csv = str(folder / csv)
+        driver = human.driver
+        for name in ("csv", "bvh", "joint_map"):
+            value = getattr(driver, name, "")
+            if name == "joint_map" and not str(value).endswith((".yaml", ".yml")):
+                continue
+            if value and not Path(value).is_absolute():
+                setattr(driver, name, str(folder / value))
 
 
 def _warn(message: str) -> None:

@@ -3,6 +3,7 @@ axis, clip control (start, end, hold, loop with the root carried forward, root p
 roles, and the errors a user sees. Every expected number is worked by hand in the comments."""
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,6 +14,8 @@ from pydrake.systems.framework import DiagramBuilder
 from attn_drake.mocap import MocapReplay, read_recording
 from attn_drake.mocap_joints import MocapError
 from attn_drake.sims.cli import main
+from attn_drake.sims.config_io import ScenarioError
+from attn_drake.sims.scenario import load_scenario
 from attn_drake.systems.human import HumanConfig, MocapDriver, add_human
 
 # A tiny skeleton, y up, in cm, facing +z at rest (left arm along +x). Channels ZXY.
@@ -345,3 +348,22 @@ def test_every_driver_field_loads_from_a_scenario(tmp_path, tiny_bvh):
     assert (d.end_s, d.hold_at_s, d.hold_for_s, d.loop) == (0.15, 0.1, 2.0, True)
     # 0.05 s into the recording, the pelvis floor point is placed at (1.8, 0.5).
     np.testing.assert_allclose(d.replay().state("walker", 0.0).pelvis[:2], [1.8, 0.5])
+
+
+def test_relative_bvh_and_yaml_map_resolve_against_the_scenario_folder(tmp_path, monkeypatch):
+    folder = tmp_path / "study"
+    (folder / "motion").mkdir(parents=True)
+    (folder / "motion" / "walk.bvh").write_text(TINY_BVH)
+    text = (
+        "duration: 0.5\nhumans:\n- name: walker\n  driver: !MocapDriver {bvh: motion/walk.bvh, "
+        "joint_map: cmu, placement: root, xyz: [2.0, 0.0, 0.0]}\n"
+    )
+    (folder / "s.yaml").write_text(text)
+    monkeypatch.chdir(tmp_path)  # elsewhere: the path is not relative to the current folder
+    _, scenario = load_scenario("study/s.yaml")
+    driver = scenario.humans[0].driver
+    assert Path(driver.bvh) == folder / "motion" / "walk.bvh"
+    assert driver.joint_map == "cmu"  # a named map is not a path
+    (folder / "s.yaml").write_text(text.replace("joint_map: cmu", "joint_map: maps/m.yaml"))
+    with pytest.raises(ScenarioError, match="m.yaml"):  # read beside the file: missing there
+        load_scenario("study/s.yaml")
