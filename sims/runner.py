@@ -20,7 +20,8 @@ What is written, and when (so that a killed run loses at most the trials that we
    its own folder) is called without one.
 2. Then the client, the only writer, appends the trial's row to `out_dir/results.csv` in one
    `write` of a whole line, flushed and fsynced: the row is the commit record. A folder
-   without a row (a kill between 1 and 2) is run again.
+   without a row (a kill between 1 and 2) is run again; a killed run's stages of the trials
+   about to run are removed first (so one runner at a time per `out_dir`).
 
 Results table: CSV, not Parquet. A row is appended per finished trial, which CSV does in one
 write while a Parquet file is immutable (an append rewrites it or adds a part file per row);
@@ -245,6 +246,9 @@ def run_trials(
         if on_result:
             on_result(result)
 
+    for t in todo:  # stages of a killed run of these trials (one runner per folder)
+        for stale in out.glob(f".partial-{t.id}-*"):
+            shutil.rmtree(stale, ignore_errors=True)
     try:
         if todo and scheduler is None and jobs == 1:
             for t in todo:

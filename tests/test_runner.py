@@ -127,6 +127,7 @@ def test_killed_run_resumes_with_only_the_missing_trials(tmp_path):
     assert sorted(rerun) == sorted(set(f"t{k}" for k in range(8)) - finished)
     assert [r.skipped for r in results] == [f"t{k}" in finished for k in range(8)]
     assert all((out / f"t{k}" / "done.txt").is_file() for k in range(8))
+    assert not list(out.glob(".partial-*"))  # the killed run's stages removed
 
 
 def test_bad_arguments():
