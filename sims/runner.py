@@ -271,7 +271,7 @@ def _run_on_dask(todo: list[Trial], out: Path, jobs, scheduler, finished) -> Non
             n_workers=min(workers, len(todo)),
             threads_per_worker=1,  # Drake simulations hold the GIL: one trial per process
             processes=True,
-            dashboard_address=None,
+            dashboard_address=":0",  # a free port: several runs may share a machine
             memory_limit=0,
             silence_logs=40,  # ERROR: the workers' own messages would break the bar
         )
