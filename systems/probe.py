@@ -43,6 +43,7 @@ from attn_drake.safety_metrics import (
     contact_row,
     human_segments,
 )
+from attn_drake.systems.attention import _input_or
 
 
 class FramePosition(LeafSystem):
@@ -227,7 +228,7 @@ class ObjectProbe(LeafSystem):
 
     def _calc(self, context, output: BasicVector) -> None:
         poses = self._poses.Eval(context)
-        held = self._held.Eval(context) if self._held.HasValue(context) else {}
+        held = _input_or(self._held, context, {})  # one Eval (HasValue would be a second)
         out = []
         for name, i in zip(self._names, self._index):
             who = held.get(name)
