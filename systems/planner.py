@@ -79,9 +79,13 @@ Decisions:
   path; a person already at the arm is AVOID's), it publishes that request FAILED with
   reason "replan: path blocked by <name>" (`attn_drake.planning.replan`); the executive
   asks for the sub-step again and the new request is planned from the arm's current state
-  on the current costmaps, with the scenario's latency model. Decision: off by default
-  (scenarios turn it on with `planner: {replan: true}`) until the closed-loop suites have
-  run with it.
+  on the current costmaps, with the scenario's latency model. Only a person whose pelvis
+  and hands are nearly still (≤ `replan_still_speed`, the offer model's still speed) is
+  replanned around: in the closed loop a hand reaching into the path (0.8 s) triggered
+  three replans in 0.1 s, each blocked again by the moving hand, the third failing; the
+  arm runs on meanwhile under AVOID, which slows and stops it near a body. Decision: off
+  by default (scenarios turn it on with `planner: {replan: true}`) until the closed-loop
+  suites have run with it.
 """
 
 from __future__ import annotations
@@ -160,6 +164,7 @@ class PlannerConfig:
     attempts: int = 3  # new searches (other seeds) when the timed polyline still collides
     replan: bool = False  # online replanning around people (module docstring)
     replan_period_s: float = 0.05  # how often the rest of the running trajectory is checked
+    replan_still_speed: float = 0.15  # m/s: a person moving faster is not replanned around yet
     trrt: TRRTConfig = field(default_factory=TRRTConfig)
     collision: CollisionConfig = field(default_factory=CollisionConfig)
     grasp: GraspConfig = field(default_factory=GraspConfig)
@@ -189,7 +194,7 @@ class PlannerConfig:
                 f"PlannerConfig.direct_excess_work must be >= 0, got {self.direct_excess_work}"
             )
         names = ("time_limit_s", "distance_range", "step", "check_dt", "interaction_distance")
-        for name in (*names, "replan_period_s"):
+        for name in (*names, "replan_period_s", "replan_still_speed"):
             value = getattr(self, name)
             if not value > 0.0:
                 raise ValueError(f"PlannerConfig.{name} must be > 0, got {value}")
@@ -224,11 +229,14 @@ class HumanAwarePlanner:
         station: StationConfig | None = None,
         config: PlannerConfig | None = None,
         costmaps=None,
+        handover_envelope: float | None = None,
     ):
-        """`costmaps`: an `attn_drake.costmaps.maps.Costmaps` to share (default: loaded)."""
+        """`costmaps`: an `attn_drake.costmaps.maps.Costmaps` to share (default: loaded);
+        `handover_envelope`: the exempt part of a handover hand's forearm
+        (`PlanningScene`)."""
         self.config = config or PlannerConfig()
         self.config.validate()
-        self.scene = PlanningScene(station, self.config.collision)
+        self.scene = PlanningScene(station, self.config.collision, handover_envelope)
         self.goals = GoalSolver(self.scene, self.config.grasp)
         self.lower, self.upper = -lwr.POSITION_LIMITS, lwr.POSITION_LIMITS
         self.grasps: dict[str, RigidTransform] = {}  # object -> X_tool_object of its grasp
@@ -680,6 +688,12 @@ class HumanAwarePlanner:
                 return
 
 
+def _moving(h: HumanState, still_speed: float) -> bool:
+    """Whether the pelvis or a hand of `h` moves faster than `still_speed` (m/s)."""
+    speeds = [np.linalg.norm(h.velocity), *(np.linalg.norm(v) for v in h.hand_velocities.values())]
+    return bool(np.max(np.nan_to_num(speeds, nan=np.inf)) > still_speed)
+
+
 def concatenate(pieces: list[JointTrajectory]) -> JointTrajectory:
     """Trajectories played one after the other (each starts where the previous ends)."""
     breaks, coeffs, t = [0.0], [], 0.0
@@ -736,9 +750,10 @@ class Planner(LeafSystem):
         planner: HumanAwarePlanner | None = None,
         period: float = 0.01,
         station_plant=None,
+        handover_envelope: float | None = None,
     ):
         super().__init__()
-        self.core = planner or HumanAwarePlanner(station, config)
+        self.core = planner or HumanAwarePlanner(station, config, None, handover_envelope)
         self.body_poses_port = None
         if station_plant is not None:
             self.body_poses_port = self.DeclareAbstractInputPort(
@@ -835,6 +850,8 @@ class Planner(LeafSystem):
         scene, exempt = self.core.scene, self.core.exempt_hands(request, q, humans)
         qs = np.vstack([q, traj.sample(ts)])
         for h in tracked:
+            if _moving(h, self.core.config.replan_still_speed):
+                continue  # wait until the person has moved in (AVOID guards meanwhile)
             scene.set_humans([h], exempt)
             free = scene.human_free(qs)
             if free[0] and not np.all(free[1:]):
