@@ -33,6 +33,8 @@ avoid:
   contact_distance: 0.05  # ours, m: ... except below this, always
   handover_radius: 0.5  # ours, m
   grab_speed: 0.5       # ours, m/s: the exempt hand moving at the tool faster stops the arm
+  yield_speed: 0.15     # ours, m/s: ... and faster than this within yield_radius of it
+  yield_radius: 0.15    # ours, m
 pick:
   d_max: 0.7
   d_release: 3.0

@@ -38,14 +38,21 @@ Readings of the paper (decisions):
   there and stops the arm before its protective separation is crossed. Without the closing
   test a hand held out near the table froze every task (16 cm from the arm at home in
   `pick_give`). A stop for an unseen robot or a near pelvis ends as soon as its cause does.
-- The narrow handover exemption (DESIGN.md, safety model): the only body part AVOID's
-  distance stop does not see is the target hand of the handover task now executing
-  (`Assessment.handover`), and only in its final approach (that hand within
-  `avoid.handover_radius` of the tool): sigma[2] is then `c_dist_hr_exempt` (the body without
-  that hand's sphere). The forearm, the other hand, head and torso keep the full stop, and
-  that hand moving toward the tool faster than `avoid.grab_speed` stops the arm (sigma[4]).
-  Any other held-out hand is an obstacle like the rest of the body. (The tool's speed toward
-  the exempt hand is capped by the separation monitor, `attn_drake.ssm`.)
+- The narrow handover exemption (DESIGN.md, safety model): the only body part AVOID's distance
+  stop does not see is the target hand of the handover task now executing (`Assessment.handover`),
+  and only in its final approach (that hand within `avoid.handover_radius` of the tool): sigma[2]
+  is then `c_dist_hr_exempt` (the body without that hand's sphere and the last of its forearm).
+  The forearm, the other hand, head and torso keep the contact stop (`avoid.contact_distance`),
+  but not the closing stop: in the final approach the arm closes on the person by design, the
+  separation monitor caps every arm point at the hand-over speed, and with tracker noise the
+  closing test (a difference of noisy distances) stopped the arm on every other activation, a
+  crawl of 50 s to take a bottle at 1.3 cm noise (campaign seed 11, episode 5). That hand moving
+  toward the tool faster than `avoid.grab_speed` stops the arm (sigma[3], sigma[4] flags the final
+  approach), and within `avoid.yield_radius` (0.15 m) of it faster than `avoid.yield_speed` (0.15
+  m/s): the arm holds still while the hand comes to it, as a person's final reach for the object
+  takes the handover over (with a good tracker the arm is then at rest when they touch). Any other
+  held-out hand is an obstacle like the rest of the body. (The tool's speed toward the exempt hand
+  is capped by the separation monitor, `attn_drake.ssm`.)
 - Fail-safe perception: AVOID senses every human in the poster with a known pelvis distance,
   the lost ones included (their distances shrink since last seen and their visibility is
   unknown, i.e. "not visible": a lost human within 3 m stops the arm). The other behaviours
@@ -210,34 +217,45 @@ class Track(_Behavior):
         return p.beta * sigma[0] + p.gamma * _velocity(sigma, last, elapsed_s) + p.delta
 
 
+def in_final_approach(a: Assessment, h: HumanAssessment, p) -> bool:
+    """Whether `h` is the target of the executing handover with that hand within
+    `p.handover_radius` of the tool (the narrow exemption applies). `p`: `AvoidParams`."""
+    if not h.tracked or a.handover is None or a.handover[0] != h.name:
+        return False
+    hand = h.hand(a.handover[1])
+    if hand is None or hand.c_dist_rt is None or h.c_dist_hr_exempt is None:
+        return False
+    return hand.c_dist_rt <= p.handover_radius
+
+
 def avoid_distance(a: Assessment, h: HumanAssessment, p) -> tuple[float | None, bool]:
     """(sigma[2], grabbing) of human `h` for AVOID (and the separation monitor): the body
     distance, without the target hand of the executing handover in its final approach (that
     hand within `p.handover_radius` of the tool), and whether that hand moves at the tool
-    faster than `p.grab_speed` (module docstring). `p`: `AvoidParams`."""
-    if not h.tracked or a.handover is None or a.handover[0] != h.name:
+    faster than `p.grab_speed` (`p.yield_speed` within `p.yield_radius`: module docstring).
+    `p`: `AvoidParams`."""
+    if not in_final_approach(a, h, p):
         return h.c_dist_hr, False
     hand = h.hand(a.handover[1])
-    if hand is None or hand.c_dist_rt is None or h.c_dist_hr_exempt is None:
-        return h.c_dist_hr, False
-    if hand.c_dist_rt > p.handover_radius:
-        return h.c_dist_hr, False
     approach = hand.approach_speed
-    return h.c_dist_hr_exempt, approach is not None and approach > p.grab_speed
+    limit = p.yield_speed if hand.c_dist_rt <= p.yield_radius else p.grab_speed
+    return h.c_dist_hr_exempt, approach is not None and approach > limit
 
 
 class Avoid(_Behavior):
     """Eqs. (12), (13): the most dangerous human within 3 m slows or stops the arm.
 
     sigma = (c_dist_rp, c_dist_hr (exempt hand left out in a handover's final approach),
-    c_visib_hr, 1.0 if the exempt hand moves at the tool faster than `grab_speed` else 0.0).
+    c_visib_hr, 1.0 if the exempt hand moves at the tool faster than `grab_speed` (or
+    `yield_speed` near it) else 0.0, 1.0 in a handover's final approach else 0.0).
     """
 
     name = AVOID
 
     def _sigma(self, a: Assessment, h: HumanAssessment) -> tuple:
         d_hr, grab = avoid_distance(a, h, self.params.avoid)
-        return (h.c_dist_rp, d_hr, h.c_visib_hr, 1.0 if grab else 0.0)
+        final = in_final_approach(a, h, self.params.avoid)
+        return (h.c_dist_rp, d_hr, h.c_visib_hr, 1.0 if grab else 0.0, 1.0 if final else 0.0)
 
     def sense(self, a):
         near = [h for h in _present(a) if h.c_dist_rp <= self.params.interaction[1]]
@@ -278,7 +296,10 @@ class Avoid(_Behavior):
         visible = sigma[2] is not None and sigma[2] < self.params.k_visibility
         d_hr = sigma[1] or 0.0
         limit = p.resume_distance if stopped else p.stop_distance
-        closing = d_hr < limit and self._closing(sigma, last, elapsed_s)
+        # in a handover's final approach the arm closes on the person by design: the
+        # contact stop, the grab/yield stop and the monitor's hand-over caps apply instead
+        final = len(sigma) > 4 and sigma[4] == 1.0
+        closing = d_hr < limit and not final and self._closing(sigma, last, elapsed_s)
         contact = d_hr < p.contact_distance
         if sigma[0] < p.pelvis_stop_distance or not visible or closing or contact or sigma[3]:
             return 0.0

@@ -51,6 +51,8 @@ class AvoidParams:
     contact_distance: float = 0.05  # ours, m: below this body distance always stop
     handover_radius: float = 0.5  # ours: the exempt hand counts as in final approach within this
     grab_speed: float = 0.5  # ours: the exempt hand moving at the tool faster than this stops it
+    yield_speed: float = 0.15  # ours, m/s: ... and faster than this within yield_radius:
+    yield_radius: float = 0.15  # ours, m: the arm holds still while the hand comes to it
 
 
 @dataclass
@@ -146,6 +148,8 @@ class AttentionParams:
             "avoid.closing_speed": self.avoid.closing_speed,
             "avoid.contact_distance": self.avoid.contact_distance,
             "avoid.grab_speed": self.avoid.grab_speed,
+            "avoid.yield_speed": self.avoid.yield_speed,
+            "avoid.yield_radius": self.avoid.yield_radius,
             "pick.d_release": self.pick.d_release,
             "place.d_release": self.place.d_release,
             "executive.k_new_old": self.executive.k_new_old,

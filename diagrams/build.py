@@ -110,7 +110,14 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram
     )
     planner = builder.AddNamedSystem(
         "planner",
-        Planner(names, scenario.station, scenario.planner, period=dt, station_plant=plant),
+        Planner(
+            names,
+            scenario.station,
+            scenario.planner,
+            period=dt,
+            station_plant=plant,
+            handover_envelope=scenario.spatial.handover_envelope,
+        ),
     )
     scaling = builder.AddNamedSystem(
         "time_scaling",

@@ -17,15 +17,18 @@ Decisions:
   `attn_drake.lwr.fk`, the gripper, and a sphere bounding the held object) are checked against
   each tracked human's capsules with a clearance `human_clearance`. Pure numpy, vectorised
   over configurations; no SceneGraph round trip for a geometry that moves every cycle.
-- A handover hand (`set_humans(..., exempt=[(human, side)])`: its hand sphere and forearm) is
-  exempt from `human_clearance`: the held object may enter it (that is the handover), and
-  the arm only must not touch it: the links up to the flange (0.07 m capsules, the last
-  one's cap ending at the flange plane), the palm and the two finger pads (capsules
-  bounding the boxes of models/gripper.sdf, fingers at `finger_opening`) keep
-  `hand_clearance` from it. The held object is not checked against it. A start that is
-  already nearer an exempt hand (the fingers at the hand that just gave the object, as
-  tracked with noise) lowers that bound to the start's own value for the request
-  (`relax_hand_clearance`): the arm may leave, never come nearer.
+- A handover hand (`set_humans(..., exempt=[(human, side)])`: its hand sphere and forearm, or,
+  with `handover_envelope` (the diagram's planner: the spatial reasoning's value), only the
+  forearm's last `handover_envelope` metres, AVOID's envelope, and the rest of that forearm at
+  `hand_clearance` + `forearm_clearance`, so that no planned grasp puts the gripper where
+  AVOID's contact stop holds it) is exempt from `human_clearance`: the held object may enter it
+  (that is the handover), and the arm only must not touch it: the links up to the flange (0.07 m
+  capsules, the last one's cap ending at the flange plane), the palm and the two finger pads
+  (capsules bounding the boxes of models/gripper.sdf, fingers at `finger_opening`) keep
+  `hand_clearance` from it. The held object is not checked against it. A start that is already
+  nearer an exempt hand (the fingers at the hand that just gave the object, as tracked with
+  noise) lowers that bound to the start's own value for the request (`relax_hand_clearance`):
+  the arm may leave, never come nearer.
 - A start in contact with an object a human holds (the hand brought it onto the gripper):
   `allow_contacts` filters the robot-body/object-body pairs in contact at the start for the
   rest of the request (the hand moves that object; the robot moves away from it or grasps
@@ -53,6 +56,7 @@ from pydrake.multibody.plant import CoulombFriction, MultibodyPlant
 from pydrake.planning import RobotDiagramBuilder, SceneGraphCollisionChecker
 
 from attn_drake import lwr
+from attn_drake.costmaps.assess import without_hand
 from attn_drake.geometry import (
     GRIPPER_RADIUS,
     ROBOT_LINK_RADIUS,
@@ -99,13 +103,16 @@ class CollisionConfig:
 
     human_clearance: float = 0.10
     hand_clearance: float = 0.0  # arm and fingers to an exempt (handover) hand, metres
+    # ... and more to the rest of its forearm beyond AVOID's envelope: AVOID's contact stop
+    # (attention.avoid.contact_distance 0.05 m) plus 2 cm of tracker noise
+    forearm_clearance: float = 0.07
     edge_step: float = 0.03
     fine_edge_step: float = 0.0075  # rad, the final path's edges and retries (planner)
     env_padding: float = 0.0
     finger_opening: float = 0.045  # each finger, metres (max 0.05)
 
     def validate(self) -> None:
-        for name in ("human_clearance", "hand_clearance", "env_padding"):
+        for name in ("human_clearance", "hand_clearance", "forearm_clearance", "env_padding"):
             if getattr(self, name) < 0.0:
                 raise ValueError(f"CollisionConfig.{name} must be >= 0, got {getattr(self, name)}")
         for name in ("edge_step", "fine_edge_step"):
@@ -126,9 +133,18 @@ def _weld(plant, parser, model: str, X_WM: RigidTransform, frame: str):
 class PlanningScene:
     """The workcell for planning: `is_free(q)`, `edge_free(q1, q2)`, human clearance."""
 
-    def __init__(self, station: StationConfig | None = None, config: CollisionConfig | None = None):
+    def __init__(
+        self,
+        station: StationConfig | None = None,
+        config: CollisionConfig | None = None,
+        handover_envelope: float | None = None,
+    ):
+        """`handover_envelope`: of an exempt hand's forearm only the last this many metres
+        are exempt (the spatial reasoning's `handover_envelope`, what AVOID leaves out); None:
+        the whole forearm (module docstring)."""
         self.station = station or StationConfig()
         self.config = config or CollisionConfig()
+        self.handover_envelope = handover_envelope
         self.station.validate()
         self.config.validate()
         s = self.station
@@ -177,6 +193,7 @@ class PlanningScene:
         self.humans: list[Capsules] = []
         self.all_humans: list[Capsules] = []
         self.exempt = Capsules(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0))
+        self.exempt_extra = np.zeros(0)  # per exempt part, clearance over hand_clearance
         self.hand_floor = self.config.hand_clearance  # the bound in force (see the docstring)
         self.held: str | None = None
         self.X_tool_held = RigidTransform()
@@ -249,26 +266,59 @@ class PlanningScene:
         shoulder = self.X_WB.translation() + lwr.JOINT_ORIGINS[1]
         reach = lwr.REACH + lwr.FLANGE_TO_TOOL + 0.3 + self.config.human_clearance
         self.hand_floor = self.config.hand_clearance
-        self.all_humans, parts = [], []
+        self.all_humans, parts, extras = [], [], []
         for h in humans:
             if not h.tracked:
                 continue
-            caps = human_capsules(h)
-            mask = np.zeros(len(caps.r), dtype=bool)
-            for side in (s for name, s in exempt if name == h.name):
-                mask |= _hand_parts(caps, h, side)
-            self.all_humans.append(Capsules(caps.a[~mask], caps.b[~mask], caps.r[~mask]))
-            parts.append(Capsules(caps.a[mask], caps.b[mask], caps.r[mask]))
+            sides = [s for name, s in exempt if name == h.name]
+            kept, part, extra = self._split(h, sides)
+            self.all_humans.append(kept)
+            parts.append(part)
+            extras.append(extra)
         self.exempt = Capsules(
             np.concatenate([np.zeros((0, 3))] + [c.a for c in parts]),
             np.concatenate([np.zeros((0, 3))] + [c.b for c in parts]),
             np.concatenate([np.zeros(0)] + [c.r for c in parts]),
         )
+        self.exempt_extra = np.concatenate([np.zeros(0), *extras])
         self.humans = []
         for caps in self.all_humans:
             d = segment_segment_distance(shoulder, shoulder, caps.a, caps.b) - caps.r
             if len(d) and np.min(d) < reach:
                 self.humans.append(caps)
+
+    def _split(self, h: HumanState, sides: list[str]) -> tuple[Capsules, Capsules, np.ndarray]:
+        """`h`'s capsules kept at `human_clearance`; its exempt hands' parts; the extra
+        clearance of each part over `hand_clearance`. Without `handover_envelope` the parts
+        are each side's hand sphere and forearm (extra 0); with it, the hand sphere and the
+        forearm's last `handover_envelope` metres (`without_hand`, AVOID's envelope; extra 0)
+        and the rest of that forearm (extra `forearm_clearance`)."""
+        caps = human_capsules(h)
+        mask = np.zeros(len(caps.r), dtype=bool)
+        for side in sides:
+            mask |= _hand_parts(caps, h, side)
+        kept = Capsules(caps.a[~mask], caps.b[~mask], caps.r[~mask])
+        part = Capsules(caps.a[mask], caps.b[mask], caps.r[mask])
+        extra = np.zeros(len(part.r))
+        if self.handover_envelope is None or not sides:
+            return kept, part, extra
+        rest = h
+        for side in sides:
+            rest = without_hand(rest, side, self.handover_envelope)
+        a, b, r, extra = [*part.a], [*part.b], [*part.r], [*extra]
+        for k in range(len(part.r)):
+            for side in sides:  # a forearm, elbow -> wrist: split at the envelope's cut
+                wrist, elbow = h.wrists.get(side), h.elbows.get(side)
+                start, end = part.a[k], part.b[k]
+                if wrist is None or not np.any(start != end) or not np.allclose(end, wrist):
+                    continue
+                cut = np.asarray(rest.wrists[side], dtype=float)
+                a[k] = cut
+                a.append(np.asarray(elbow, dtype=float))
+                b.append(cut)
+                r.append(part.r[k])
+                extra.append(self.config.forearm_clearance)
+        return kept, Capsules(np.array(a), np.array(b), np.array(r)), np.array(extra)
 
     def hand_clearance(self, qs: np.ndarray, fk=None) -> np.ndarray:
         """Smallest surface distance (N,) between the arm's links, palm and finger pads and
@@ -294,7 +344,7 @@ class PlanningScene:
         b = np.concatenate([chain[:, 1:], g[:, :, 1]], axis=1)
         r = np.array([ROBOT_LINK_RADIUS] * (chain.shape[1] - 1) + [PALM[2]] + [FINGER_PAD[3]] * 2)
         d = segment_segment_distance(a[:, :, None], b[:, :, None], h.a[None, None], h.b[None, None])
-        d = d - r[None, :, None] - h.r[None, None, :]
+        d = d - r[None, :, None] - h.r[None, None, :] - self.exempt_extra[None, None, :]
         return d.reshape(len(qs), -1).min(axis=1)
 
     def hold(

@@ -125,7 +125,7 @@ def test_avoid_offered_hand_is_an_obstacle_outside_a_handover():
     # body 0.15 m with the right hand held out (offering), no handover running: stop
     out = HandAssessment("right", c_dist_rt=0.3, offering=True)
     s = first("avoid", Assessment(humans=(human(1.0, 0.15, hands=(out,)),)))
-    assert s.sigma == (1.0, 0.15, 0.2, 0.0) and s.alpha == 0.0
+    assert s.sigma == (1.0, 0.15, 0.2, 0.0, 0.0) and s.alpha == 0.0
 
 
 def handover_human(d_rt=0.3, exempt=0.35, approach=0.0, name="bob"):
@@ -138,19 +138,33 @@ def test_avoid_exempts_only_the_handover_hand_in_final_approach():
     # that hand, 0.35: f = 2.01 + 1.08 * 0.35 + 1.67 = 4.058 -> 4, alpha 0.4
     a = Assessment(humans=(handover_human(),), handover=("bob", "right"))
     s = first("avoid", a)
-    assert s.sigma == (1.0, 0.35, 0.2, 0.0) and s.alpha == pytest.approx(0.4)
+    assert s.sigma == (1.0, 0.35, 0.2, 0.0, 1.0) and s.alpha == pytest.approx(0.4)
     # the hand 0.6 m from the tool (not the final approach): the whole body, 0.15: stop
     s = first("avoid", replace(a, humans=(handover_human(d_rt=0.6),)))
     assert s.sigma[1] == 0.15 and s.alpha == 0.0
     # the handover is with the left hand: the right one is an obstacle
     s = first("avoid", replace(a, handover=("bob", "left")))
     assert s.alpha == 0.0
-    # the forearm (in the exempt distance) within 0.2 m: stop
+    # the forearm (in the exempt distance) within 0.2 m on a first sighting, so "closing":
+    # no stop in the final approach (the arm closes on the person by design); within the
+    # contact distance 0.05 m: stop. Outside a handover the same 0.12 m is a stop.
     s = first("avoid", replace(a, humans=(handover_human(exempt=0.12),)))
+    assert s.sigma[4] == 1.0 and s.alpha == pytest.approx(0.3)  # 2.01 + 0.13 + 1.67 -> 3
+    s = first("avoid", replace(a, humans=(handover_human(exempt=0.04),)))
     assert s.alpha == 0.0
+    s = first("avoid", replace(a, humans=(human(1.0, 0.12),), handover=None))
+    assert s.sigma[4] == 0.0 and s.alpha == 0.0
     # the exempt hand moving at the tool at 0.8 m/s (> grab_speed 0.5): stop
     s = first("avoid", replace(a, humans=(handover_human(approach=0.8),)))
     assert s.sigma[3] == 1.0 and s.alpha == 0.0
+    # at 0.2 m/s: no stop 0.3 m from the tool; within yield_radius 0.15 m (at 0.1 m, > the
+    # yield speed 0.15 m/s) the arm holds still while the hand comes to it
+    s = first("avoid", replace(a, humans=(handover_human(approach=0.2),)))
+    assert s.sigma[3] == 0.0 and s.alpha == pytest.approx(0.4)
+    s = first("avoid", replace(a, humans=(handover_human(d_rt=0.1, approach=0.2),)))
+    assert s.sigma[3] == 1.0 and s.alpha == 0.0
+    s = first("avoid", replace(a, humans=(handover_human(d_rt=0.1, approach=0.1),)))
+    assert s.sigma[3] == 0.0
     assert not make_behavior("avoid", P).blind_only(s.sigma)
 
 

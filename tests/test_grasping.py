@@ -134,6 +134,30 @@ def test_a_bowed_approach_is_straightened_along_the_tool_line():
     assert joint_only.choose_grasp("bottle", Q0, hand=h.hands["right"]) is None
 
 
+def test_handover_envelope_exempts_only_the_last_of_the_forearm():
+    """With `handover_envelope` 0.10 m an exempt hand's parts are its sphere and the last
+    0.10 m of its forearm (AVOID's envelope) at `hand_clearance`, and the forearm's elbow-side
+    rest at `hand_clearance` + `forearm_clearance` (0.07 m: AVOID's contact stop 0.05 m plus
+    2 cm); without it the whole forearm is exempt at `hand_clearance`."""
+    model = HumanModel()
+    h = model.state("bob", [1.3, 0.05, model.standing_pelvis_height], yaw=np.pi,
+                    hand_targets={"right": np.array([0.8, 0.1, 1.15])})  # fmt: skip
+    e, w = h.elbows["right"], h.wrists["right"]
+    length = float(np.linalg.norm(w - e))
+    cut = e + (w - e) * (length - 0.10) / length
+    whole = PlanningScene(StationConfig())
+    whole.set_humans([h], exempt=[("bob", "right")])
+    scene = PlanningScene(StationConfig(), handover_envelope=0.10)
+    scene.set_humans([h], exempt=[("bob", "right")])
+    assert len(whole.exempt.r) == 2 and list(whole.exempt_extra) == [0.0, 0.0]
+    part = scene.exempt
+    assert len(part.r) == 3 and len(scene.all_humans[0].r) == len(whole.all_humans[0].r)
+    pieces = {(tuple(np.round(a, 9)), tuple(np.round(b, 9))): x
+              for a, b, x in zip(part.a, part.b, scene.exempt_extra)}  # fmt: skip
+    assert pieces[(tuple(np.round(cut, 9)), tuple(np.round(w, 9)))] == 0.0  # the envelope
+    assert pieces[(tuple(np.round(e, 9)), tuple(np.round(cut, 9)))] == pytest.approx(0.07)
+
+
 def test_blocked_lift_is_drawn_back_toward_the_base():
     """A hand held out above the grasped box blocks the straight 15 cm lift (human clearance
     0.10 m): the solver falls back to a lift drawn back 5 cm toward the base, and the hand's
