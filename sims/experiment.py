@@ -22,7 +22,7 @@ with the plots, `experiment.json` with every figure.
 
 `ablation` runs the same participants and seeds under each of `CONDITIONS` and writes
 `OUT/ablation/`: per condition, activations per behaviour (per cycle), the attentional part's
-CPU µs per cycle, story time, failures, contacts, minimum separation, SSM violations; and the
+µs per cycle (wall time inside its update callbacks), story time, failures, contacts, minimum separation, SSM violations; and the
 paper's claim tested: activations of `attentional` over `fixed_1` (every behaviour every
 cycle) with bootstrap 95 % CIs, failures and robot-fault contacts not worse.
 
