@@ -67,12 +67,15 @@ def simulate(
     realtime: float | None = None,
     progress: bool | None = None,
     keep_open: bool = False,
+    replay: bool = True,
 ) -> dict:
     """Simulate `scenario` for its duration and write everything into `out_dir`.
 
-    Always records the Meshcat scene (for `replay.html`), even without a live view; with
+    Records the Meshcat scene (for `replay.html`), even without a live view; with
     `live_meshcat` it prints the address and the live view moves while it runs. With
-    `keep_open` it keeps serving the replay afterwards until Ctrl-C.
+    `keep_open` it keeps serving the replay afterwards until Ctrl-C. `replay=False` (the
+    campaign's thousands of episodes, each rerun from its scenario.yaml) builds the diagram
+    without Meshcat and writes no replay.html: the same signals, summary and report, faster.
 
     Outputs are whole: they are written into a hidden `.partial-*` folder inside `out_dir`,
     then replace every `RUN_FILES` entry of an earlier run at once. Ctrl-C (in the main
@@ -82,13 +85,15 @@ def simulate(
     traceback) beside whatever it could write (replay, signals) and no summary.json, and
     raises `RunFailed`; summary.json is always written last.
     """
+    if not replay and (live_meshcat or keep_open):
+        raise ValueError("simulate: a live view or keep_open needs the replay's Meshcat")
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     state = {"stage": "building the diagram", "sim_time": 0.0}
     with _ctrl_c_stops() as stop:
         stage = Path(tempfile.mkdtemp(prefix=".partial-", dir=out_dir))
         try:
-            meshcat = Meshcat()
+            meshcat = Meshcat() if replay else None
             if live_meshcat:
                 print(f"attn-drake: Meshcat is live at {meshcat.web_url()}", flush=True)
             summary = _run(
@@ -124,13 +129,14 @@ def _run(scenario, name, out_dir, meshcat, live_meshcat, realtime, progress, sto
     diagram = build_diagram(scenario, meshcat=meshcat)
     state["stage"] = "drawing the diagram"
     _write_graph(diagram, out_dir / "diagram.svg")
-    visualizer = diagram.GetSubsystemByName("visualizer")
+    visualizer = diagram.GetSubsystemByName("visualizer") if meshcat is not None else None
 
     state["stage"] = "initialising the simulator"
     simulator = Simulator(diagram)
     simulator.set_target_realtime_rate(realtime or 0.0)
     simulator.Initialize()
-    start_recording(visualizer, live_meshcat)
+    if visualizer is not None:
+        start_recording(visualizer, live_meshcat)
     context = simulator.get_context()
 
     if progress is None:
@@ -157,12 +163,13 @@ def _run(scenario, name, out_dir, meshcat, live_meshcat, realtime, progress, sto
     sim_time = context.get_time()
     state["sim_time"] = sim_time
 
-    state["stage"] = "writing the replay"
-    visualizer.StopRecording()
-    hud = diagram.GetSubsystemByName("hud")  # draws only while watched: the last text
-    hud.draw(hud.GetMyContextFromRoot(context))
-    visualizer.PublishRecording()
-    (out_dir / "replay.html").write_text(meshcat.StaticHtml())
+    if visualizer is not None:
+        state["stage"] = "writing the replay"
+        visualizer.StopRecording()
+        hud = diagram.GetSubsystemByName("hud")  # draws only while watched: the last text
+        hud.draw(hud.GetMyContextFromRoot(context))
+        visualizer.PublishRecording()
+        (out_dir / "replay.html").write_text(meshcat.StaticHtml())
 
     state["stage"] = "writing the signals"
     signals = collect_signals(diagram, context)
