@@ -27,10 +27,11 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from attn_drake import lwr
 from attn_drake.costmaps.assess import arm_terms, body_distance, remember_body_distance
 from attn_drake.geometry import (
+    HUMAN_RADIUS_FRACTIONS,
     PairTerms,
+    _terms,
     human_terms,
     lwr_chain_points,
-    pair_terms,
     stacked_robot_terms,
     terms_distance,
     terms_matrix,
@@ -40,8 +41,8 @@ from attn_drake.safety_metrics import (
     _FD_STEP,
     CONTACT_COLUMNS,
     HANDS,
+    SEGMENTS,
     contact_row,
-    human_segments,
 )
 from attn_drake.systems.attention import _input_or
 
@@ -272,8 +273,54 @@ def _human_pair_terms(h: HumanState) -> PairTerms | None:
     """`pair_terms(*human_segments(h), 1)`, memoised per human name on the state object."""
     memo = _PAIRS.get(h.name)
     if memo is None or memo[0] is not h:
-        _PAIRS[h.name] = memo = [h, pair_terms(*human_segments(h), 1), None, None]
+        _PAIRS[h.name] = memo = [h, segment_terms(h), None, None]
     return memo[1]
+
+
+def segment_terms(h: HumanState) -> PairTerms | None:
+    """`pair_terms(*human_segments(h), 1)` (the `SEGMENTS` of `safety_metrics`, in order) in
+    plain floats: the same float operations, without the arrays in between (several times
+    faster); None if an end is missing or not finite."""
+    H = h.height
+    c, s = math.cos(h.yaw), math.sin(h.yaw)
+    px, py, pz = _floats(h.pelvis)
+    hx, hy = -0.05 * H * s, 0.05 * H * c
+    foot_z = _floats(h.feet)[2] + 0.04 * H
+    shoulders, elbows, wrists, hands = h.shoulders, h.elbows, h.wrists, h.hands
+    sl, sr = _point(shoulders, "left"), _point(shoulders, "right")
+    neck = [0.5 * (u + v) for u, v in zip(sl, sr)]
+    head = _floats(h.head)
+    el, er = _point(elbows, "left"), _point(elbows, "right")
+    wl, wr = _point(wrists, "left"), _point(wrists, "right")
+    hl, hr = _point(hands, "left"), _point(hands, "right")
+    ends = (
+        ([px, py, pz], neck),
+        ([px + hx, py + hy, pz], [px + hx, py + hy, foot_z]),
+        ([px - hx, py - hy, pz], [px - hx, py - hy, foot_z]),
+        (sl, el),
+        (sr, er),
+        (el, wl),
+        (er, wr),
+        (head, list(head)),  # a sphere as a zero-length segment, as `pair_terms` sees it
+        (hl, list(hl)),
+        (hr, list(hr)),
+    )
+    return _terms([(f * H, a, b) for f, (a, b) in zip(_SEGMENT_FRACTIONS, ends)], 1)
+
+
+_SEGMENT_FRACTIONS = [HUMAN_RADIUS_FRACTIONS[n.split("_", 1)[-1]] for n in SEGMENTS]
+_NAN3 = [math.nan] * 3
+
+
+def _floats(p) -> list[float]:
+    if isinstance(p, np.ndarray) and p.dtype == np.float64:
+        return p.tolist()
+    return [float(v) for v in p]
+
+
+def _point(points: dict, side: str) -> list[float]:
+    p = points.get(side)
+    return _NAN3 if p is None else _floats(p)
 
 
 def _pair(h: HumanState, arm: _Arm) -> np.ndarray | None:

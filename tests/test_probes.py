@@ -45,6 +45,25 @@ def test_stacked_terms_give_each_chains_matrix_exactly():
         assert np.array_equal(m[5:], terms_matrix(robot_terms(c1), human))
 
 
+def test_segment_terms_are_pair_terms_of_human_segments():
+    from attn_drake.systems.probe import segment_terms
+
+    cases = [h for h, _ in _cases(100, 3)]
+    h = cases[0]
+    cases += [
+        replace(h, hands={"right": h.hands["right"]}),  # a hand missing: None
+        replace(h, pelvis=[1, 0, 1], height=2),  # integers
+        replace(h, head=np.array([np.nan, 0.0, 1.6])),
+    ]
+    for h in cases:
+        expected, got = pair_terms(*human_segments(h), 1), segment_terms(h)
+        if expected is None:
+            assert got is None
+            continue
+        for e, g in zip(expected, got):
+            assert e.shape == g.shape and np.array_equal(e, g)
+
+
 def _eval(system, h, x):
     context = system.CreateDefaultContext()
     if system.HasInputPort("human_state"):
