@@ -614,3 +614,62 @@ def test_trrt_keeps_the_torso_further_and_costs_less_than_rrtconnect_in_a_sweep_
     assert cost["trrt"] <= 0.97 * cost["rrtconnect"]
     assert torso["trrt"] >= 1.15 * torso["rrtconnect"]
     assert clearance["trrt"] >= 0.10 and clearance["rrtconnect"] >= 0.10
+
+
+STEP_IN = """
+description: "fay reaches over the table into the arm's path while it carries the box"
+duration: 70.0
+planner: {replan: true, time_limit_s: 10.0}
+station:
+  objects:
+  - {name: tape_box, model: tape_box.sdf, xyz: [0.60, 0.10, 0.80]}
+humans:
+- name: fay
+  driver: !ScriptedDriver
+    start: [1.20, -0.25, 3.1416]
+    actions:
+    - {kind: look, toward: tool, duration: 0.5}
+    - {kind: reach, at: 17.8, side: right, toward: point, target: [0.68, -0.22, 0.90],
+       duration: 0.8}
+criteria:
+  in_basket: [tape_box]
+  phases: [PICK, PLACE]
+"""
+
+
+@pytest.mark.slow
+def test_a_person_reaching_into_the_path_mid_place_the_arm_replans_and_places(tmp_path):
+    """PICK ends at 17.3 s and PLACE's first approach (2.7 s long at full speed, run slower
+    under AVOID) carries the box from above its spot (0.60, 0.10) toward the basket (0.55,
+    -0.40), the tool at 0.98-1.0 m. fay, across the table, reaches from 17.8 s and holds her
+    hand still from 18.6 s where it stops short, at about (0.74, -0.20, 0.97): 0.17 m from the
+    arm then, but the rest of the approach passes 0.01 m from it. The planner sees the rest
+    blocked, the executive plans the approach again from where the arm is: a second approach
+    trajectory starts while the first is still running, goes round the hand (never within
+    0.1 m of her, no contact) and PLACE completes, the box in the basket. Measured with
+    replanning off: the arm, held by AVOID at 0.05 m from her hand, gives PLACE up ("given
+    up: blocked by fay") after the 20 s stall."""
+    from attn_drake.sims.run import simulate
+    from attn_drake.sims.scenario import load_scenario
+
+    path = tmp_path / "step_in.yaml"
+    path.write_text(STEP_IN)
+    scenario = load_scenario(str(path))[1]
+    summary = simulate(scenario, "step_in", tmp_path / "out", live_meshcat=False, progress=False)
+    with np.load(tmp_path / "out" / "signals.npz") as data:
+        t, progress = data["t"], data["time_scaling"]
+    phases = summary["phases"]
+    assert [(p["task"], p["success"]) for p in phases] == [("PICK", True), ("PLACE", True)]
+    assert summary["success"] and summary["contacts"] == 0
+    assert summary["min_separation_m"] >= 0.1 - 0.005
+    place = phases[1]
+    during = (t >= place["start_s"]) & (t <= place["end_s"])
+    starts = np.flatnonzero(np.abs(np.diff(progress[:, 1])) > 1e-9) + 1
+    starts = [i for i in starts if during[i]]
+    # approach, the replanned approach, the retreat (three trajectories, not two), and the
+    # first approach was cut short: tau below its duration when the second started
+    assert len(starts) == 3
+    first, second = starts[0], starts[1]
+    assert progress[second - 1, 0] < progress[first, 1] - 0.5
+    # the reach (17.8-18.6 s) slows below the 0.15 m/s still speed in its last cycles
+    assert 18.4 <= t[second] <= 19.5
