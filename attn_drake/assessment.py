@@ -49,6 +49,7 @@ class HandAssessment(Immutable):
     speed: float | None = None  # m/s, world frame
     holding: str | None = None  # name of the object this hand holds
     offering: bool = False  # offered to the robot (`attn_drake.offer`), empty or holding
+    spent: bool = False  # its object changed hands while offering; not withdrawn since
     approach_speed: float | None = None  # m/s toward the tool (positive: approaching)
 
 

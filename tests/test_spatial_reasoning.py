@@ -471,6 +471,32 @@ def test_lost_human_stays_at_shrinking_distances_until_reacquired(maps):
     assert entries[0.61].tracked and entries[0.61].good_cycles == 10
 
 
+def test_a_hand_that_just_handed_over_is_spent_until_withdrawn(maps):
+    """Alice offers the tape box (right hand 1.1 m out, still, facing and looking); the robot
+    takes it: her empty hand, still held out, is spent, not an offer to take it back; once
+    withdrawn (at her side) it is no longer spent, and held out again it offers (empty)."""
+    scene, q = _scene(maps), np.zeros(7)
+    objects = {n: np.array(p) for n, p in OBJECTS.items()}
+    still = {"left": np.zeros(3), "right": np.zeros(3)}
+    out = _human(hand_velocities=still)
+    side = _human(hand_velocities=still, hands={**out.hands, "right": np.array([1.45, 0.3, 0.9])},
+                  wrists={**out.wrists, "right": np.array([1.47, 0.28, 0.95])})  # fmt: skip
+    steps = [
+        (out, {"tape_box": "alice/right"}),  # offers the box it holds
+        (out, {"tape_box": "robot"}),  # the robot took it: spent, no offer
+        (out, {"tape_box": "robot"}),  # still held out: still spent
+        (side, {"tape_box": "robot"}),  # withdrawn: no longer spent
+        (out, {"tape_box": "robot"}),  # held out again, empty: an offer (to take)
+    ]
+    a, seen = None, []
+    for k, (h, held) in enumerate(steps, start=1):
+        a = assess(scene, 0.01 * k, q, [h], objects, held, None, a)
+        hand = a.human("alice").hand("right")
+        seen.append((hand.holding, hand.offering, hand.spent))
+    assert seen == [("tape_box", True, False), (None, False, True), (None, False, True),
+                    (None, False, False), (None, True, False)]  # fmt: skip
+
+
 def test_nan_human_counts_as_lost_and_far_lost_human_is_forgotten(maps):
     scene, q, objects = _scene(maps), np.zeros(7), {}
     a = assess(scene, 0.01, q, [_human()], objects, {}, None, None)

@@ -10,7 +10,11 @@ Readings and decisions:
   comfortable the hand is where it is), looked up in the human reachability grid of that arm.
 - offering: `attn_drake.offer` (held out, facing and, to start, still and looking at the arm;
   geometry only, intents are not perceivable), with the previous cycle's value for the
-  hysteresis of a started offer.
+  hysteresis of a started offer. A hand whose object changed hands while it offered (it gave
+  the robot the object or took it) is `spent`: it does not offer again until withdrawn
+  (held out no more than `reach - release_margin`); without that, the empty hand still held
+  out after a RECEIVE was an offer to take the object back (GIVE), the hand holding what a
+  GIVE just brought an offer to give it back (RECEIVE).
 - The handover exemption's input (DESIGN.md, safety model): for the target human of the
   handover task now executing (`handover` = (human, hand), the executive's, one cycle late),
   `c_dist_hr_exempt` is the body distance without that hand's envelope (`without_hand`: the
@@ -383,10 +387,11 @@ def without_hand(h: HumanState, side: str, envelope: float) -> HumanState:
     return replace(h, hands=hands, wrists=wrists)
 
 
-def _offering_sides(previous: HumanAssessment | None) -> tuple[str, ...]:
+def _offering_sides(previous: HumanAssessment | None) -> tuple[tuple, ...]:
+    """(side, offering, spent, holding) of each hand of the last cycle's entry."""
     if previous is None or not previous.tracked:
         return ()
-    return tuple(hand.name for hand in previous.hands if hand.offering)
+    return tuple((hand.name, hand.offering, hand.spent, hand.holding) for hand in previous.hands)
 
 
 def _entry(scene, h, body: _Body, chain, holding, exempt, was) -> HumanAssessment:
@@ -394,6 +399,7 @@ def _entry(scene, h, body: _Body, chain, holding, exempt, was) -> HumanAssessmen
     offer = scene.params.offer
     c_dist_hr = max(0.0, body_distance(chain, h, body.terms))
     looking = body.gaze is not None and looks(body.gaze[0], body.gaze[1], chain[1:], offer.look_deg)
+    last = {side: rest for side, *rest in was}
     hands = []
     for hand, held, side in zip(body.hands, holding, SIDES):
         if len(hand) == 2:
@@ -409,7 +415,14 @@ def _entry(scene, h, body: _Body, chain, holding, exempt, was) -> HumanAssessmen
                 approach = (
                     vx * (tool[0] - p[0]) + vy * (tool[1] - p[1]) + vz * (tool[2] - p[2])
                 ) / d_rt
-        offering = offers(*out, body.facing, looking, speed, side in was, offer)
+        # a hand whose object just changed hands while offering (it gave or took it) is
+        # spent: it offers again only once withdrawn (module docstring)
+        was_offering, was_spent, held_before = last.get(side, (False, False, held))
+        handed = was_offering and held_before != held
+        spent = (was_spent or handed) and out[0] > offer.reach - offer.release_margin
+        offering = not spent and offers(
+            *out, body.facing, looking, speed, was_offering and not handed, offer
+        )
         hands.append(
             _hand(
                 name=side,
@@ -419,6 +432,7 @@ def _entry(scene, h, body: _Body, chain, holding, exempt, was) -> HumanAssessmen
                 speed=speed,
                 holding=held,
                 offering=offering,
+                spent=spent,
                 approach_speed=approach,
             )
         )
