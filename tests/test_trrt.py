@@ -162,3 +162,22 @@ def test_config_loads_from_yaml():
 
     cfg = yaml_load_typed(schema=TRRTConfig, data="step: 0.3\nmax_cost: 2.0\nbidirectional: false")
     assert (cfg.step, cfg.max_cost, cfg.bidirectional, cfg.goal_bias) == (0.3, 2.0, False, 0.1)
+
+
+def test_the_time_limit_is_cpu_time_not_wall_time(monkeypatch):
+    # A machine so loaded that 10 s of wall time pass between two reads of the clock: with a
+    # wall-time limit of 2 s the search would stop after its first iteration ("time limit");
+    # on CPU time (which advances only while this process runs) it finds the way round.
+    import attn_drake.planning.trrt as trrt
+
+    wall = iter(range(0, 10**9, 10))
+    monkeypatch.setattr(trrt.time, "perf_counter", lambda: float(next(wall)))
+    lo, hi = np.array([-1.0, -1.0]), np.array([1.0, 1.0])
+
+    def free(q):  # a wall x in [-0.1, 0.1] with a gap at y > 0.6
+        return not (abs(q[0]) < 0.1 and q[1] < 0.6)
+
+    config = TRRTConfig(time_limit_s=2.0, seed=1, step=0.1, edge_resolution=0.02)
+    out = plan_trrt(np.array([-0.5, 0.0]), np.array([0.5, 0.0]), lo, hi, free, None, config)
+    assert out.success, out.reason
+    assert out.time_s >= 10.0  # many 10 s wall-clock "ticks" passed

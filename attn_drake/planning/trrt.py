@@ -21,6 +21,12 @@ tree's temperature) and the trees are joined when it gets there.
 With `cost=None` there is no transition test and no expansion control: bidirectional mode is
 RRT-Connect, unidirectional mode is RRT with goal bias. Randomness comes only from `seed`, so a
 run that stops on `max_iterations` is reproducible (one stopped by `time_limit_s` may not be).
+
+Decision: `time_limit_s` is the process's CPU time (`time.process_time`), not wall time. On
+the 2-core machine loaded by other jobs (load average 6-10) a 2 s wall limit gave T-RRT a
+fraction of its iterations and 2 of 53 feasible gives failed "no path within time limit"
+(sims/bench_planning.py); a CPU budget is the same search on a quiet or a loaded machine
+(the wall time it takes grows with the load). `PlanOutcome.time_s` stays wall time.
 """
 
 import time
@@ -39,7 +45,7 @@ OK = "ok"
 @dataclass
 class TRRTConfig:
     max_iterations: int = 20000
-    time_limit_s: float = 2.0
+    time_limit_s: float = 2.0  # CPU seconds of this process (module docstring)
     step: float = 0.2  # rad, extension step
     goal_bias: float = 0.1
     init_temperature: float = 0.1  # relative to the cost range K (see module docstring)
@@ -255,7 +261,7 @@ def plan_trrt(
     `config.edge_resolution`). Never raises for an infeasible query: the outcome says why.
     """
     config.validate()
-    t0 = time.perf_counter()
+    t0, cpu0 = time.perf_counter(), time.process_time()
     start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
     lower, upper = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
 
@@ -288,7 +294,7 @@ def plan_trrt(
         return done([start], [goal], 0)
     a, b = 0, 1
     for it in range(1, config.max_iterations + 1):
-        if time.perf_counter() - t0 > config.time_limit_s:
+        if time.process_time() - cpu0 > config.time_limit_s:
             return fail("time limit", it - 1, s)
         ta, tb = s.trees[a], s.trees[b]
         toward_other = rng.random() < config.goal_bias
