@@ -22,9 +22,10 @@ with the plots, `experiment.json` with every figure.
 
 `ablation` runs the same participants and seeds under each of `CONDITIONS` and writes
 `OUT/ablation/`: per condition, activations per behaviour (per cycle), the attentional part's
-µs per cycle (wall time inside its update callbacks), story time, failures, contacts, minimum separation, SSM violations; and the
-paper's claim tested: activations of `attentional` over `fixed_1` (every behaviour every
-cycle) with bootstrap 95 % CIs, failures and robot-fault contacts not worse.
+µs per cycle (wall time inside its update callbacks), story time, failures, contacts,
+minimum separation, SSM violations; and the paper's claim tested: activations of
+`attentional` over `fixed_1` (every behaviour every cycle) with bootstrap 95 % CIs, failures
+and robot-fault contacts not worse.
 
 Measurement (in the worker, `_instruments`): the time each behaviour's and the executive's
 update takes (`time.perf_counter_ns` around `AttentionalBehavior._update` and
@@ -675,7 +676,7 @@ def ablation_markdown(abl: dict) -> str:
         + " | ".join(BEHAVIORS)
         + " | attention µs / cycle | story time (s) | failed phases "
         "| robot-fault contacts | min separation (m) | SSM violations |",
-        "|---" * (11 + len(BEHAVIORS)) + "|",
+        "|---" * (10 + len(BEHAVIORS)) + "|",
     ]
     for name, row in abl["conditions"].items():
         acts = " | ".join(_pm(row["activations"][b]) for b in BEHAVIORS)
