@@ -5,7 +5,7 @@
 Episode k is `attn_drake.episodes.draw_episode(S, k, D)`; its scenario goes to
 DIR/episode_<k>/scenario.yaml (rerun one with `attn-drake simulate FILE`), the drawn
 parameters to episode.json, and it runs headless through `simulate` into the same folder,
-without Meshcat (no replay.html; rerun the scenario to watch it).
+without Meshcat and plots (no replay.html, no PNGs; rerun the scenario to watch it).
 `--jobs` runs episodes on the Dask runner (`sims/runner.py`). An episode that raises is
 recorded with its error (error.txt) and counted, never lost; a rerun skips episodes whose
 summary.json exists and whose scenario is the same (and retries failed ones). "given up:
@@ -96,7 +96,7 @@ def run_episode(seed: int, k: int, duration: float, out_dir: Path) -> dict:
 
             _, scenario = load_scenario(str(path))
             name = f"campaign seed {seed} episode {k} ({episode.cls})"
-            simulate(scenario, name, folder, live_meshcat=False, progress=False, replay=False)
+            simulate(scenario, name, folder, live_meshcat=False, progress=False, media=False)
         except Exception as error:  # noqa: BLE001  (any failure is a result, kept)
             (folder / "error.txt").write_text(traceback.format_exc())
             return {**meta, "error": f"{type(error).__name__}: {error}", "path": str(path)}

@@ -45,15 +45,13 @@ PAPER_TABLE3 = {
 }
 
 
-def write_report(out_dir: Path, summary: dict, signals: dict) -> Path:
-    """Write `report.md` and its PNG plots into `out_dir`; return the report's path."""
+def write_report(out_dir: Path, summary: dict, signals: dict, plots: bool = True) -> Path:
+    """Write `report.md` and (with `plots`) its PNG plots into `out_dir`; return the
+    report's path."""
     out_dir = Path(out_dir)
     phases = summary.get("phases", [])
-    plots = [
-        _plot_attention(out_dir, signals, phases),
-        _plot_motion(out_dir, signals, phases),
-        _plot_give(out_dir, signals, phases),
-    ]
+    drawn = [_plot_attention, _plot_motion, _plot_give] if plots else []
+    plots = [draw(out_dir, signals, phases) for draw in drawn]
     lines = [
         f"# {summary['scenario']}",
         "",

@@ -67,15 +67,16 @@ def simulate(
     realtime: float | None = None,
     progress: bool | None = None,
     keep_open: bool = False,
-    replay: bool = True,
+    media: bool = True,
 ) -> dict:
     """Simulate `scenario` for its duration and write everything into `out_dir`.
 
     Records the Meshcat scene (for `replay.html`), even without a live view; with
     `live_meshcat` it prints the address and the live view moves while it runs. With
-    `keep_open` it keeps serving the replay afterwards until Ctrl-C. `replay=False` (the
+    `keep_open` it keeps serving the replay afterwards until Ctrl-C. `media=False` (the
     campaign's thousands of episodes, each rerun from its scenario.yaml) builds the diagram
-    without Meshcat and writes no replay.html: the same signals, summary and report, faster.
+    without Meshcat and writes neither replay.html nor the report's plots: the same signals,
+    summary and report.md, faster (the plots alone took 4-10 s a run).
 
     Outputs are whole: they are written into a hidden `.partial-*` folder inside `out_dir`,
     then replace every `RUN_FILES` entry of an earlier run at once. Ctrl-C (in the main
@@ -85,15 +86,15 @@ def simulate(
     traceback) beside whatever it could write (replay, signals) and no summary.json, and
     raises `RunFailed`; summary.json is always written last.
     """
-    if not replay and (live_meshcat or keep_open):
-        raise ValueError("simulate: a live view or keep_open needs the replay's Meshcat")
+    if not media and (live_meshcat or keep_open):
+        raise ValueError("simulate: a live view or keep_open needs the media (Meshcat)")
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     state = {"stage": "building the diagram", "sim_time": 0.0}
     with _ctrl_c_stops() as stop:
         stage = Path(tempfile.mkdtemp(prefix=".partial-", dir=out_dir))
         try:
-            meshcat = Meshcat() if replay else None
+            meshcat = Meshcat() if media else None
             if live_meshcat:
                 print(f"attn-drake: Meshcat is live at {meshcat.web_url()}", flush=True)
             summary = _run(
@@ -190,7 +191,7 @@ def _run(scenario, name, out_dir, meshcat, live_meshcat, realtime, progress, sto
     state["stage"] = "writing the report"
     with warnings.catch_warnings():  # e.g. matplotlib on a run interrupted at t = 0
         warnings.simplefilter("ignore")
-        write_report(out_dir, summary, signals)
+        write_report(out_dir, summary, signals, plots=meshcat is not None)
     (out_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     return summary
 

@@ -92,7 +92,8 @@ def test_campaign_of_two_short_episodes_end_to_end(tmp_path):
         }  # fmt: skip
         assert (folder / "scenario.yaml").is_file() and (folder / "report.md").is_file()
         assert "## Safety" in (folder / "report.md").read_text()
-        assert not (folder / "replay.html").exists()  # no Meshcat: rerun the YAML to watch
+        assert not (folder / "replay.html").exists()  # no media: rerun the YAML to watch
+        assert not (folder / "attention.png").exists()
     text = (tmp_path / "campaign.md").read_text()
     assert "| **total** | 2 |" in text
     for cls in {r["class"] for r in campaign["runs"]}:

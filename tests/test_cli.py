@@ -29,23 +29,25 @@ def test_simulate_writes_every_output(tmp_path):
 
 
 def test_simulate_without_the_replay_logs_the_same_signals(tmp_path):
-    """`simulate(..., replay=False)` (the campaign) builds no Meshcat: no replay.html, the same
-    signals.npz to the bit; a live view without the replay is refused."""
+    """`simulate(..., media=False)` (the campaign) builds no Meshcat and draws no plots: no
+    replay.html, no PNG, the same signals.npz to the bit; a live view without them is
+    refused."""
     from attn_drake.sims.run import simulate
     from attn_drake.sims.scenario import load_scenario
 
     runs = {}
-    for replay in (True, False):
+    for media in (True, False):
         _, scenario = load_scenario("too_close", ["duration=1.5"])
-        out = tmp_path / str(replay)
-        simulate(scenario, "too_close", out, live_meshcat=False, progress=False, replay=replay)
-        assert (out / "replay.html").is_file() is replay and (out / "summary.json").is_file()
-        runs[replay] = np.load(out / "signals.npz")
+        out = tmp_path / str(media)
+        simulate(scenario, "too_close", out, live_meshcat=False, progress=False, media=media)
+        assert (out / "replay.html").is_file() is media and (out / "motion.png").is_file() is media
+        assert (out / "summary.json").is_file() and (out / "report.md").is_file()
+        runs[media] = np.load(out / "signals.npz")
     assert sorted(runs[True].files) == sorted(runs[False].files)
     for key in runs[True].files:
         np.testing.assert_array_equal(runs[True][key], runs[False][key], err_msg=key)
-    with pytest.raises(ValueError, match="needs the replay"):
-        simulate(scenario, "too_close", tmp_path / "live", live_meshcat=True, replay=False)
+    with pytest.raises(ValueError, match="needs the media"):
+        simulate(scenario, "too_close", tmp_path / "live", live_meshcat=True, media=False)
 
 
 def test_scenarios_lists_every_file_with_a_description(capsys):
