@@ -45,6 +45,12 @@ Decisions:
   final path (smoothed, with its approach tail) are checked at `fine_edge_step` (0.0075 rad,
   a few ms) before timing; a path that fails that or the timed check is searched again with
   another seed and every edge of the retry at `fine_edge_step`, up to `attempts` times.
+- Fallback: a T-RRT search that runs out of its budget (`time_limit_s`, CPU time) is run
+  again without the costmap (T-RRT with no cost is RRT-Connect), for the same budget, and
+  its path is smoothed by the eq.-(19) cost like any other (info `search_fallback`). Under
+  a CPU limit T-RRT still failed 1 of 20 gives of sims/bench_planning.py that RRTConnect
+  solved (the transition test refuses the climbs out of a narrow passage); a plan whose
+  search ignored the cost is better than none.
 - Each request is seeded with (`seed`, request_id): runs are reproducible unless a time
   limit (`time_limit_s` of the search, `smoothing_time_s` cap) cuts a loop short.
 - Handovers at the hand: GIVE (the request holds the object) presents the object's centre a
@@ -133,6 +139,7 @@ ALGORITHMS = ("trrt", "rrtconnect")
 LATENCIES = ("instant", "measured")
 OUT_OF_REACH = ("fail", "transfer_point")
 IN_COLLISION = "timed trajectory in collision"
+SEARCH_FALLBACK = "collision-only fallback"  # PlanOutcome.reason of a T-RRT search that ran out
 BASKET = PlaceTarget()  # inner half sizes and rim height of models/basket.sdf
 BASKET_SPOTS = ((0.0, 0.0), (-0.07, -0.05), (0.07, -0.05), (-0.07, 0.05), (0.07, 0.05))
 BASKET_SPOT_SPACING = 0.08  # metres between a spot and an object already in the basket
@@ -488,10 +495,21 @@ class HumanAwarePlanner:
         trrt = TRRTConfig(
             **{**vars(c.trrt), "time_limit_s": c.time_limit_s, "seed": seed, "step": c.step}
         )
-        return plan_trrt(
+        outcome = plan_trrt(
             problem.start, problem.goal, self.lower, self.upper, scene.is_free,
             problem.cost, trrt, scene.edge_free,
         )  # fmt: skip
+        if outcome.success or problem.cost is None or "limit" not in outcome.reason:
+            return outcome
+        # out of budget on the costmap: the same search without it (RRT-Connect), smoothed by
+        # the cost afterwards (module docstring, "Fallback")
+        plain = plan_trrt(
+            problem.start, problem.goal, self.lower, self.upper, scene.is_free, None, trrt,
+            scene.edge_free,
+        )  # fmt: skip
+        plain.time_s += outcome.time_s
+        plain.reason = SEARCH_FALLBACK if plain.success else plain.reason
+        return plain
 
     def _criterion(self, path: np.ndarray, cost: ConfigCost) -> float:
         if self.config.smoothing_criterion == "work":
@@ -616,6 +634,7 @@ class HumanAwarePlanner:
                 ("path", path),
                 ("tail_points", 0 if problem.tail is None else len(problem.tail)),
                 ("search_time_s", outcome.time_s),
+                ("search_fallback", outcome.reason == SEARCH_FALLBACK),
                 ("human_aware", problem.cost is not None),
                 (
                     "min_human_clearance",

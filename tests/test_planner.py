@@ -673,3 +673,27 @@ def test_a_person_reaching_into_the_path_mid_place_the_arm_replans_and_places(tm
     assert progress[second - 1, 0] < progress[first, 1] - 0.5
     # the reach (17.8-18.6 s) slows below the 0.15 m/s still speed in its last cycles
     assert 18.4 <= t[second] <= 19.5
+
+
+def test_a_trrt_search_out_of_budget_falls_back_to_a_collision_only_search():
+    # The hand in the sweep blocks the straight edge. With a budget of 40 iterations T-RRT on
+    # the costmap does not get round it (seed 1, the planner's seed for request 1: measured
+    # "iteration limit"), RRT-Connect (T-RRT without a cost) does in 19: the planner returns
+    # that path, smoothed by the cost and checked, instead of "no path".
+    from attn_drake.planning.trrt import TRRTConfig, plan_trrt
+
+    humans = {"alice": _human(hand=[0.75, 0.0, 1.0], x=1.2)}
+    config = PlannerConfig(trrt=TRRTConfig(max_iterations=40), time_limit_s=30.0)
+    p = HumanAwarePlanner(config=config)
+    request = PlanRequest(1, PICK, "x", Goal(GOAL_CONFIG, q=tuple(QB)))
+    r = p.plan(request, QA, humans)
+    assert r.status == READY, r.reason
+    assert dict(r.info)["search_fallback"]
+    _check_trajectory(p, r.trajectory)
+    problem = p.resolve(request, QA, humans)
+    budget = TRRTConfig(max_iterations=40, seed=1, time_limit_s=30.0)
+    alone = plan_trrt(
+        problem.start, problem.goal, p.lower, p.upper, p.scene.is_free, problem.cost, budget,
+        p.scene.edge_free,
+    )  # fmt: skip
+    assert not alone.success and alone.reason == "iteration limit"
