@@ -24,7 +24,7 @@ from attn_drake.behaviors import make_behavior
 from attn_drake.clock import AttentionalClock, FixedPeriod
 from attn_drake.costmaps.assess import PlaceTarget
 from attn_drake.costmaps.maps import load_costmaps
-from attn_drake.sims.scenario import Scenario
+from attn_drake.diagrams.scenario import Scenario
 from attn_drake.systems.attention import AttentionalBehavior, Executive
 from attn_drake.systems.gripper import GripperCommand
 from attn_drake.systems.holder import HoldConfig, Holder

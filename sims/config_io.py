@@ -24,6 +24,8 @@ from typing import TypeVar
 import yaml
 from pydrake.common.yaml import yaml_load_typed
 
+from attn_drake.diagrams.scenario import FieldError
+
 T = TypeVar("T")
 
 
@@ -34,14 +36,6 @@ class ScenarioError(Exception):
 class RunFailed(Exception):
     """A run that failed after it started (a bug or a crash, not a user mistake); the message
     names the `error.txt` that holds the traceback."""
-
-
-class FieldError(ValueError):
-    """A bad value at a dotted field path (`station.objects.1.xyz`)."""
-
-    def __init__(self, path: str, message: str):
-        super().__init__(f"{path}: {message}" if path else message)
-        self.path, self.message = path, message
 
 
 @dataclasses.dataclass

@@ -22,9 +22,9 @@ import numpy as np
 from attn_drake import safety_metrics as sm
 from attn_drake.costmaps.assess import PlaceTarget
 from attn_drake.diagrams.build import LOG_PREFIX
+from attn_drake.diagrams.scenario import Scenario
 from attn_drake.executive import phase_log
 from attn_drake.metrics import separation
-from attn_drake.sims.scenario import Scenario
 from attn_drake.systems.attention import TASK_INDEX
 from attn_drake.systems.station import TABLE_TOP_Z
 from attn_drake.tasks import GIVE, RECEIVE

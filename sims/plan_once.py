@@ -30,8 +30,8 @@ from pydrake.systems.analysis import Simulator
 
 from attn_drake.assessment import Assessment
 from attn_drake.diagrams.build import build_diagram
+from attn_drake.diagrams.scenario import Scenario
 from attn_drake.sims.config_io import ScenarioError
-from attn_drake.sims.scenario import Scenario
 from attn_drake.systems.views import tool_trace
 from attn_drake.tasks import (
     GIVE,

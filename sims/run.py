@@ -19,11 +19,11 @@ from pydrake.geometry import Meshcat
 from pydrake.systems.analysis import Simulator
 
 from attn_drake.diagrams.build import build_diagram
+from attn_drake.diagrams.scenario import Scenario
 from attn_drake.sims.config_io import RunFailed
 from attn_drake.sims.diagram_view import diagram_dot, render
 from attn_drake.sims.outcome import collect_signals, criteria_met, evaluate
 from attn_drake.sims.report import write_report
-from attn_drake.sims.scenario import Scenario
 
 CHUNK_S = 0.1  # simulated seconds between progress updates
 

@@ -23,8 +23,8 @@ import numpy as np
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import DiagramBuilder
 
+from attn_drake.diagrams.scenario import FieldError
 from attn_drake.geometry import HUMAN_RADIUS_FRACTIONS
-from attn_drake.sims.config_io import FieldError
 from attn_drake.systems.human import InteractiveDriver, MocapDriver, ScriptedDriver
 from attn_drake.systems.station import add_station
 

@@ -20,7 +20,7 @@ from pydrake.systems.analysis import Simulator
 
 from attn_drake.costmaps.maps import load_costmaps
 from attn_drake.diagrams.build import build_diagram
-from attn_drake.sims.scenario import Scenario
+from attn_drake.diagrams.scenario import Scenario
 from attn_drake.systems.views import CostmapView
 
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"

@@ -4,8 +4,9 @@ import json
 
 import pytest
 
+from attn_drake.diagrams.scenario import Criteria
 from attn_drake.sims.run import simulate
-from attn_drake.sims.scenario import Criteria, list_scenarios, load_scenario
+from attn_drake.sims.scenario import list_scenarios, load_scenario
 
 CLOSED_LOOP = [
     name for name, _ in list_scenarios() if load_scenario(name)[1].criteria != Criteria()

@@ -88,7 +88,8 @@ def test_line_of_the_field_and_duplicate_keys(tmp_path):
 
 
 def test_finite_and_validate_tree_name_the_path():
-    from attn_drake.sims.config_io import FieldError, check_finite, validate_tree
+    from attn_drake.diagrams.scenario import FieldError
+    from attn_drake.sims.config_io import check_finite, validate_tree
 
     @dataclass
     class Checked:

@@ -554,7 +554,7 @@ def test_reach_at_a_named_object_and_look_at_the_elbow():
 def test_build_diagram_wires_object_and_elbow_positions():
     from attn_drake import lwr
     from attn_drake.diagrams.build import build_diagram
-    from attn_drake.sims.scenario import Scenario
+    from attn_drake.diagrams.scenario import Scenario
 
     text = """
 station:

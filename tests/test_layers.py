@@ -1,5 +1,7 @@
-"""The pure core stays pure: no module in the attn_drake/ folder imports pydrake."""
+"""The layers of DESIGN.md: the pure core imports no pydrake, and no folder imports a layer
+above it (attn_drake/ <- systems/ <- diagrams/ <- sims/)."""
 
+import ast
 import subprocess
 import sys
 from pathlib import Path
@@ -47,3 +49,55 @@ def test_no_top_level_systems_package_installed():
         [sys.executable, "-c", code], capture_output=True, text=True, cwd="/", check=True
     )
     assert result.stdout.strip() == "[]"
+
+
+# DESIGN.md's import table: the project layers each folder may not import (its own and lower
+# ones are fine; attn_drake/ also no pydrake, checked above by importing every module).
+FORBIDDEN = {
+    "attn_drake": ("attn_drake.systems", "attn_drake.diagrams", "attn_drake.sims", "pydrake"),
+    "systems": ("attn_drake.diagrams", "attn_drake.sims"),
+    "diagrams": ("attn_drake.sims",),
+}
+
+
+def _imports(path: Path) -> list[tuple[int, str]]:
+    """(line, module) of every import in `path`, also inside functions and TYPE_CHECKING."""
+    found = []
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        if isinstance(node, ast.Import):
+            found += [(node.lineno, alias.name) for alias in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            found.append((node.lineno, node.module))
+    return found
+
+
+def back_imports(root: Path = ROOT) -> list[str]:
+    """`file:line: module` for every import of a layer its folder may not use."""
+    bad = []
+    for folder, forbidden in FORBIDDEN.items():
+        for path in sorted((root / folder).rglob("*.py")):
+            for line, module in _imports(path):
+                if any(module == f or module.startswith(f + ".") for f in forbidden):
+                    bad.append(f"{path.relative_to(root)}:{line}: {module}")
+    return bad
+
+
+def test_no_folder_imports_a_layer_above_it():
+    assert back_imports() == []
+
+
+def test_a_back_import_is_caught(tmp_path):
+    """A temporary copy of the layout with one inserted back-import per rule: each is found
+    (and only those), also one inside a function."""
+    for folder in ("attn_drake", "systems", "diagrams"):
+        (tmp_path / folder).mkdir()
+    (tmp_path / "attn_drake" / "core.py").write_text("import numpy\nfrom attn_drake import lwr\n")
+    (tmp_path / "attn_drake" / "bad.py").write_text("def f():\n    import pydrake.all\n")
+    (tmp_path / "systems" / "bad.py").write_text("from attn_drake.diagrams.build import x\n")
+    (tmp_path / "diagrams" / "ok.py").write_text("from attn_drake.systems.station import y\n")
+    (tmp_path / "diagrams" / "bad.py").write_text("from attn_drake.sims.scenario import Scenario\n")
+    assert back_imports(tmp_path) == [
+        "attn_drake/bad.py:2: pydrake.all",
+        "systems/bad.py:1: attn_drake.diagrams.build",
+        "diagrams/bad.py:1: attn_drake.sims.scenario",
+    ]

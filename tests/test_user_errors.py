@@ -16,11 +16,12 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from attn_drake.diagrams.scenario import Scenario
 from attn_drake.mocap import DEFAULT_CSV, default_data_dir
 from attn_drake.sims.cli import main
 from attn_drake.sims.config_io import RunFailed, ScenarioError
 from attn_drake.sims.run import simulate
-from attn_drake.sims.scenario import SCENARIO_DIR, Scenario, list_scenarios, load_scenario
+from attn_drake.sims.scenario import SCENARIO_DIR, list_scenarios, load_scenario
 
 BASE = """\
 description: a test scenario
