@@ -1,8 +1,7 @@
 """Parameters of the attentional system and the executive (paper Table 1 and Section 3.1.1).
 
-Pure dataclasses (no pydrake): `pydrake.common.yaml.yaml_load_typed(schema=AttentionParams)`
-loads them (see `attn_drake.systems.attention.load_attention_params`), `from_dict` builds them
-from a plain dict. The shipped defaults are in `attention_params.yaml` next to this module.
+Pure dataclasses (no pydrake): a scenario's `attention:` (`attn_drake.diagrams.scenario`)
+loads them; the defaults here are the paper's values and ours.
 
 Values not given by the paper (our choices, documented here):
 - gamma of GIVE/RECEIVE (1/max hand speed: 0.5, i.e. 2 m/s, ISO 13855's arm speed) and their
@@ -22,7 +21,6 @@ Values not given by the paper (our choices, documented here):
   and handover sub-steps, and the pause after a failed task (1 s).
 """
 
-import dataclasses
 from dataclasses import dataclass, field
 
 
@@ -193,21 +191,3 @@ class AttentionParams:
 def _check(ok: bool, name: str, value, why: str):
     if not ok:
         raise ValueError(f"AttentionParams.{name} = {value!r} {why}")
-
-
-def from_dict(data: dict) -> AttentionParams:
-    """Build (and validate) AttentionParams from a nested dict; unknown keys are an error."""
-    return _build(AttentionParams, data, "").validate()
-
-
-def _build(cls, data: dict, prefix: str):
-    fields = {f.name: f for f in dataclasses.fields(cls)}
-    kwargs = {}
-    for key, value in data.items():
-        if key not in fields:
-            raise ValueError(f"AttentionParams.{prefix}{key}: unknown field")
-        default = getattr(cls(), key)
-        if dataclasses.is_dataclass(default):
-            value = _build(type(default), value, f"{prefix}{key}.")
-        kwargs[key] = value
-    return cls(**kwargs)

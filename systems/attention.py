@@ -14,10 +14,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from importlib import resources
 
 from pydrake.common.value import AbstractValue
-from pydrake.common.yaml import yaml_load_typed
 from pydrake.systems.framework import LeafSystem
 
 from attn_drake.assessment import Assessment
@@ -29,7 +27,6 @@ from attn_drake.executive import ExecutiveState, handover_of
 from attn_drake.params import AttentionParams
 from attn_drake.tasks import IDLE, TASKS
 
-DEFAULT_PARAMS = "attention_params.yaml"
 STATUS_FIELDS = ("period", "activated", "released", "alpha")
 TASK_FIELDS = ("task", "alpha", "grip")
 TASK_INDEX = {IDLE: 0, **{task: i + 1 for i, task in enumerate(TASKS)}}
@@ -45,13 +42,6 @@ def status_numbers(s: BehaviorStatus) -> list[float]:
 def task_numbers(s: ExecutiveState) -> list[float]:
     """`TASK_FIELDS` of an executive state: task index (`TASK_INDEX`), alpha, grip."""
     return [float(TASK_INDEX[s.task]), float(s.alpha), float(s.grip)]
-
-
-def load_attention_params(filename: str | None = None) -> AttentionParams:
-    """Load and validate AttentionParams (default: the shipped attention_params.yaml)."""
-    if filename is None:
-        filename = str(resources.files("attn_drake").joinpath(DEFAULT_PARAMS))
-    return yaml_load_typed(schema=AttentionParams, filename=filename).validate()
 
 
 def _input_or(port, context, default):

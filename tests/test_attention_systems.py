@@ -14,8 +14,14 @@ from attn_drake.assessment import Assessment, ObjectAssessment
 from attn_drake.behaviors import BEHAVIORS, BehaviorStatus, Target, make_behavior
 from attn_drake.clock import AttentionalClock, FixedPeriod
 from attn_drake.executive import ExecutiveState
-from attn_drake.params import AttentionParams, from_dict
-from attn_drake.systems.attention import AttentionalBehavior, Executive, load_attention_params
+from attn_drake.params import (
+    AttentionParams,
+    AvoidParams,
+    ExecutiveParams,
+    HandoverParams,
+    SearchParams,
+)
+from attn_drake.systems.attention import AttentionalBehavior, Executive
 from attn_drake.tasks import GOAL_GRASP, IDLE, PICK, READY, PlanResult
 
 P = AttentionParams()
@@ -23,9 +29,8 @@ HOME = (0.0,) * 7
 SCENE = Assessment(objects=(ObjectAssessment("tape_box", d_go=0.35, c_reach_ro=0.2),))
 
 
-def test_shipped_yaml_is_table_1():
-    p = load_attention_params()
-    assert p == AttentionParams()
+def test_defaults_are_table_1():
+    p = AttentionParams().validate()
     assert (p.track.beta, p.track.gamma, p.track.delta) == (4.5, 0.33, -11.5)
     assert (p.avoid.beta, p.avoid.gamma, p.avoid.delta, p.avoid.lam) == (2.01, 1.08, 0.33, 1.67)
     assert (p.give.beta, p.receive.beta, p.pick.d_max, p.place.d_max) == (0.8, 0.75, 0.7, 0.7)
@@ -34,28 +39,21 @@ def test_shipped_yaml_is_table_1():
 
 
 @pytest.mark.parametrize(
-    "data, message",
+    "changes, message",
     [
         ({"p_min": 11}, "p_min = 11 exceeds p_max = 10"),
-        ({"avoid": {"beta": -1.0}}, "avoid.beta = -1.0 must be >= 0"),
+        ({"avoid": AvoidParams(beta=-1.0)}, "avoid.beta = -1.0 must be >= 0"),
         ({"k_visibility": 1.5}, "k_visibility = 1.5 must lie in [0, 1]"),
-        ({"receive": {"beta": 2.0}}, "receive.beta = 2.0"),
-        ({"executive": {"repeat_cycles": 0}}, "executive.repeat_cycles = 0"),
-        ({"avoid": {"stop_distance": -0.1}}, "avoid.stop_distance = -0.1 must be >= 0"),
-        ({"avoid": {"resume_distance": 0.2}}, "avoid.resume_distance = 0.2 must exceed"),
-        ({"search": {"period": 12}}, "search.period = 12"),
-        ({"nonsense": 1}, "nonsense: unknown field"),
+        ({"receive": HandoverParams(beta=2.0)}, "receive.beta = 2.0"),
+        ({"executive": ExecutiveParams(repeat_cycles=0)}, "executive.repeat_cycles = 0"),
+        ({"avoid": AvoidParams(stop_distance=-0.1)}, "avoid.stop_distance = -0.1 must be >= 0"),
+        ({"avoid": AvoidParams(resume_distance=0.2)}, "avoid.resume_distance = 0.2 must exceed"),
+        ({"search": SearchParams(period=12)}, "search.period = 12"),
     ],
 )
-def test_validate_names_the_field(data, message):
+def test_validate_names_the_field(changes, message):
     with pytest.raises(ValueError, match=message.replace("[", r"\[").replace("]", r"\]")):
-        from_dict(data)
-
-
-def test_from_dict_nested():
-    p = from_dict({"executive": {"k_new_old": 2}, "give": {"gamma": 0.25}})
-    assert p.executive.k_new_old == 2 and p.give.gamma == 0.25 and p.give.beta == 0.8
-    assert dataclasses.is_dataclass(p.executive)
+        dataclasses.replace(AttentionParams(), **changes).validate()
 
 
 def _simulate(system, context, t):
