@@ -101,6 +101,7 @@ from attn_drake.behaviors import (
     Target,
 )
 from attn_drake.behaviors import GIVE_B as GIVE_BEHAVIOR
+from attn_drake.holding import ROBOT
 from attn_drake.immutable import Immutable
 from attn_drake.params import AttentionParams
 from attn_drake.planning.replan import is_replan
@@ -480,7 +481,7 @@ class Executive:
         if state.step == "open":
             done, timeout, reason = waited >= self.ex.open_time_s, None, ""
         elif state.step == "close":
-            done, timeout, reason = held_by == "robot", self.ex.grasp_timeout_s, "grasp failed"
+            done, timeout, reason = held_by == ROBOT, self.ex.grasp_timeout_s, "grasp failed"
         elif state.step == "wait_take":
             done = held_by is not None and held_by.startswith(f"{state.target.human}/")
             timeout, reason = self.ex.handover_timeout_s, "human did not take the object"

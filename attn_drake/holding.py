@@ -47,7 +47,7 @@ class HoldConfig:
     """An object held from the start: `holder` is "robot" or "<human>/<side>"."""
 
     object: str = "tape_box"
-    holder: str = "robot"
+    holder: str = ROBOT
 
 
 @dataclass

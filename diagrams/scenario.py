@@ -12,6 +12,7 @@ from pathlib import Path
 
 from attn_drake.behaviors import BEHAVIORS
 from attn_drake.costmaps.assess import SpatialReasoningParams
+from attn_drake.holding import ROBOT
 from attn_drake.human import SIDES
 from attn_drake.params import AttentionParams
 from attn_drake.ssm import SafetyConfig
@@ -169,7 +170,7 @@ class Scenario:
                     f"{hold.object!r} is already held ({held[hold.object]})",
                 )
             held[hold.object] = f"holder.initial.{k}"
-            if hold.holder != "robot":
+            if hold.holder != ROBOT:
                 hand(f"holder.initial.{k}.holder", hold.holder)
         for key in ("in_basket", "in_gripper"):
             for k, name in enumerate(getattr(self.criteria, key)):

@@ -24,6 +24,7 @@ from attn_drake.costmaps.assess import PlaceTarget
 from attn_drake.diagrams.build import LOG_PREFIX
 from attn_drake.diagrams.scenario import Scenario
 from attn_drake.executive import phase_log
+from attn_drake.holding import ROBOT
 from attn_drake.metrics import separation
 from attn_drake.systems.attention import TASK_INDEX
 from attn_drake.systems.station import TABLE_TOP_Z
@@ -90,7 +91,7 @@ def check_criteria(diagram, context, scenario: Scenario) -> dict[str, bool]:
             results[f"{name} in basket"] = bool(in_basket(positions[name], scenario))
     holders = held_by(diagram, context) if (c.in_gripper or c.in_hand) else {}
     for name in c.in_gripper:
-        results[f"{name} in gripper"] = holders.get(name) == "robot"
+        results[f"{name} in gripper"] = holders.get(name) == ROBOT
     for name, hand in c.in_hand.items():
         results[f"{name} in {hand}"] = holders.get(name) == hand
     if c.phases:

@@ -31,6 +31,7 @@ from pydrake.systems.analysis import Simulator
 from attn_drake.assessment import Assessment
 from attn_drake.diagrams.build import build_diagram
 from attn_drake.diagrams.scenario import Scenario
+from attn_drake.holding import ROBOT
 from attn_drake.sims.config_io import ScenarioError
 from attn_drake.systems.views import tool_trace
 from attn_drake.tasks import (
@@ -48,7 +49,6 @@ from attn_drake.tasks import (
 
 FRAME_S = 1.0 / 30.0
 STEP_S = 0.1  # simulated seconds between checks for a request (without --at)
-ROBOT = "robot"
 
 
 class NoRequest(Exception):

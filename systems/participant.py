@@ -27,6 +27,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 
 from attn_drake import participants as pm
+from attn_drake.holding import ROBOT
 from attn_drake.human import INTENT_NONE, HumanModel
 from attn_drake.human_script import Timeline
 from attn_drake.immutable import Immutable
@@ -89,7 +90,7 @@ class ParticipantHuman(_HumanDriver):
     def _next(self, context, clean, extra: _ParticipantState):
         t = context.get_time() + PERIOD
         held = self._held.Eval(context) or {}
-        robot = tuple(sorted(o for o, who in held.items() if who == "robot"))
+        robot = tuple(sorted(o for o, who in held.items() if who == ROBOT))
         mine = tuple(
             sorted(o for o, who in held.items() if (who or "").startswith(f"{self._name}/"))
         )

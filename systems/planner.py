@@ -815,7 +815,7 @@ class Planner(LeafSystem):
             q = self.arm_port.Eval(context)[: lwr.NUM_JOINTS]
             humans = {n: p.Eval(context) for n, p in self.human_ports.items()}
             held_by = self.held_port.Eval(context) or {}
-            held = next((o for o, who in held_by.items() if who == "robot"), None)
+            held = next((o for o, who in held_by.items() if who == ROBOT), None)
             self.core.grasps = dict(s.grasps)
             if self.body_poses_port is not None:
                 poses = self.body_poses_port.Eval(context)

@@ -36,6 +36,7 @@ from attn_drake.geometry import (
     terms_distance,
     terms_matrix,
 )
+from attn_drake.holding import ROBOT
 from attn_drake.human import INTENT_NONE, INTENT_OFFER, INTENT_TAKE, HumanState
 from attn_drake.safety_metrics import (
     _FD_STEP,
@@ -233,7 +234,7 @@ class ObjectProbe(LeafSystem):
         out = []
         for name, i in zip(self._names, self._index):
             who = held.get(name)
-            out += [*poses[i].translation(), 0.0 if not who else 1.0 if who == "robot" else 2.0]
+            out += [*poses[i].translation(), 0.0 if not who else 1.0 if who == ROBOT else 2.0]
         output.SetFromVector(out)
 
 

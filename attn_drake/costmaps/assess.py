@@ -69,10 +69,9 @@ from attn_drake.geometry import (
     robot_terms,
     terms_distance,
 )
+from attn_drake.holding import ROBOT
 from attn_drake.human import SIDES, HumanState
 from attn_drake.offer import OfferParams, faces, hold_out, looks, offers
-
-ROBOT = "robot"
 
 
 @dataclass

@@ -22,6 +22,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import ConstantVectorSource
 
+from attn_drake.holding import ROBOT
 from attn_drake.human import HumanState
 from attn_drake.sims.bench.timing import best_of
 from attn_drake.systems.gripper import GripperCommand
@@ -88,7 +89,7 @@ def holder_update_us(initial: list[HoldConfig], intent: str) -> float:
         station.scene_graph.model_inspector(),
     )
     plant_context = plant.CreateDefaultContext()
-    robot = any(h.holder == "robot" for h in initial)
+    robot = any(h.holder == ROBOT for h in initial)
     hands = {"left": np.array([1.8, 0.2, 1.0]), "right": np.array([1.8, -0.2, 1.0])}
     if not robot and initial:  # the hand holds the object where it lies
         hands["left"] = station.X_WO(plant_context, initial[0].object).translation()
