@@ -18,6 +18,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from attn_drake.signals import column
+
 
 def phase_metrics(phases: list[dict], signals: dict) -> list[dict]:
     """Per phase: duration, dominant and AVOID activation rates, mean velocity attenuation
@@ -41,7 +43,8 @@ def phase_metrics(phases: list[dict], signals: dict) -> list[dict]:
                 row["dominant_activation_rate"] = _rate(signals, task.lower(), inside)
                 row["avoid_activation_rate"] = _rate(signals, "avoid", inside)
                 if "executive" in signals:
-                    cost = 1.0 - np.clip(signals["executive"][inside, 1], -1.0, 1.0)
+                    alpha = column(signals, "executive", "alpha")[inside]
+                    cost = 1.0 - np.clip(alpha, -1.0, 1.0)
                     moving = _motion(signals, inside)
                     row["mean_cost_all_cycles"] = float(np.mean(cost))
                     row["wait_share"] = float(1.0 - np.mean(moving))
@@ -80,8 +83,8 @@ def _motion(signals: dict, inside: np.ndarray) -> np.ndarray:
     """The cycles of `inside` in which a trajectory runs (module docstring)."""
     if "time_scaling" not in signals:
         return np.ones(int(inside.sum()), dtype=bool)
-    progress = signals["time_scaling"][inside]
-    return (progress[:, 1] > 0.0) & (progress[:, 3] < 0.5)
+    duration = column(signals, "time_scaling", "duration")[inside]
+    return (duration > 0.0) & (column(signals, "time_scaling", "done")[inside] < 0.5)
 
 
 def _stats(values: list[float]) -> dict:
@@ -97,7 +100,7 @@ def _rate(signals: dict, behavior: str, inside: np.ndarray) -> float:
     key = f"behavior.{behavior}"
     if key not in signals:
         return float("nan")
-    return float(np.mean(signals[key][inside, 1] > 0.5))
+    return float(np.mean(column(signals, key, "activated")[inside] > 0.5))
 
 
 def separation(distances: np.ndarray) -> tuple[int, float]:

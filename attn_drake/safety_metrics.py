@@ -13,7 +13,7 @@ postures. Definitions (DESIGN.md, "Safety model"):
   A contact is the robot's fault when the arm was moving at its start or moved while in it.
 - Handover contact: a hand whose intent is "offer"/"take" while the executive runs GIVE or
   RECEIVE is meant to meet the gripper; its contacts are counted apart, never as collisions.
-- SSM violation: a cycle with separation < S_p − 1 mm (`log.ssm`, `SSM_COLUMNS`) in which
+- SSM violation: a cycle with separation < S_p − 1 mm (`log.ssm`, `attn_drake.signals.SSM`) in which
   the arm still approaches the person more than `STOP_GRACE_S` after the monitor's limit
   fell to 0 (`ssm_violations`)
   while the arm moves toward the nearest human (approach speed > `MOVING_SPEED`).
@@ -42,6 +42,7 @@ from attn_drake.geometry import (
     terms_matrix,
 )
 from attn_drake.human import INTENT_OFFER, INTENT_TAKE, HumanState
+from attn_drake.signals import SSM
 from attn_drake.tasks import FALLBACK, TASKS
 
 SEGMENTS = HUMAN_CAPSULES + HUMAN_SPHERES  # the order of systems/human.py's shapes
@@ -51,10 +52,6 @@ PART_SEGMENTS = {p: [i for i, s in enumerate(SEGMENTS) if s.split("_", 1)[-1] ==
 # The per-human probe row (`contact_row`): segment distances, handover hands, gripper distance,
 # the arm's approach speed toward the human.
 CONTACT_COLUMNS = (*SEGMENTS, "handover_left", "handover_right", "gripper_distance", "approach")
-# The separation monitor's logged row (`log.ssm`), one per cycle: S_p (m) and the separation
-# it measured (m, of the deciding human) are read; further columns (systems/ssm.py: its alpha
-# limit, the arm's speed at alpha 1) are not.
-SSM_COLUMNS = ("S_p", "separation")
 MOVING_SPEED = 0.01  # m/s: an arm point faster than this is moving
 # m: a monitor that clamps alpha holds the separation at S_p (equal to rounding): a violation
 # is a separation below S_p by more than this.
@@ -238,10 +235,11 @@ def ssm_violations(
     `approach` (T,) m/s."""
     ssm, approach = np.asarray(ssm, dtype=float), np.asarray(approach, dtype=float)
     t = np.asarray(t, dtype=float)
-    below = ssm[:, 1] < ssm[:, 0] - SSM_TOLERANCE
+    s_p, separation, limits = (ssm[:, SSM.index(f)] for f in ("s_p", "separation", "limit"))
+    below = separation < s_p - SSM_TOLERANCE
     stopped_since = np.full(len(t), np.inf)
     since = None
-    for i, limit in enumerate(ssm[:, 2] if ssm.shape[1] > 2 else np.zeros(len(t))):
+    for i, limit in enumerate(limits):
         since = (t[i] if since is None else since) if limit <= 0.0 else None
         stopped_since[i] = t[i] - since if since is not None else -np.inf
     late = stopped_since > grace_s + 1e-9
@@ -257,9 +255,10 @@ def held_inside_rest_sp_s(t, ssm) -> float:
     safe, `attn_drake.ssm.max_alpha`): then the person, given their tracker's latency and
     noise, stands where no arm motion toward them is safe, whatever the robot does."""
     ssm = np.asarray(ssm, dtype=float)
-    if ssm.ndim != 2 or ssm.shape[1] < 3 or len(ssm) == 0:
+    if ssm.ndim != 2 or len(ssm) == 0:
         return 0.0
-    held = (ssm[:, 2] <= 0.0) & (ssm[:, 1] < ssm[:, 0] - SSM_TOLERANCE)
+    s_p, separation, limit = (ssm[:, SSM.index(f)] for f in ("s_p", "separation", "limit"))
+    held = (limit <= 0.0) & (separation < s_p - SSM_TOLERANCE)
     return round(float(np.count_nonzero(held)) * _period(np.asarray(t, dtype=float)), 4)
 
 

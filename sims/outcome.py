@@ -26,7 +26,7 @@ from attn_drake.diagrams.scenario import Scenario
 from attn_drake.executive import phase_log
 from attn_drake.holding import ROBOT
 from attn_drake.metrics import separation
-from attn_drake.systems.attention import TASK_INDEX
+from attn_drake.signals import TASK_INDEX, column
 from attn_drake.systems.station import TABLE_TOP_Z
 from attn_drake.tasks import GIVE, RECEIVE
 
@@ -110,9 +110,12 @@ def safety(scenario: Scenario, signals: dict, phase_list: list[dict]) -> dict:
     """The safety figures of a run (module docstring) from its signals and phases."""
     t = signals.get("t", np.zeros(0))
     n = len(t)
-    motion = signals.get("arm_motion", np.zeros((n, 2)))
-    tool_speed, arm_speed = motion[:, 0], motion[:, 1]
-    task = signals["executive"][:, 0] if "executive" in signals else None
+    if "arm_motion" in signals:
+        tool_speed = column(signals, "arm_motion", "tool_speed")
+        arm_speed = column(signals, "arm_motion", "arm_speed")
+    else:
+        tool_speed = arm_speed = np.zeros(n)
+    task = column(signals, "executive", "task") if "executive" in signals else None
     handover = None if task is None else np.isin(task, [TASK_INDEX[GIVE], TASK_INDEX[RECEIVE]])
     events, handover_events, parts = [], [], {p: [] for p in sm.PARTS}
     gripper, body, approach = [], [], []
@@ -193,22 +196,26 @@ def evaluate(diagram, context, scenario: Scenario, signals: dict) -> dict:
     """The summary's outcome part: success, criteria, phases, min separation, safety figures."""
     results = check_criteria(diagram, context, scenario)
     min_sep, min_hand = float("nan"), float("nan")
-    for key, data in signals.items():
-        if key.startswith("separation."):  # ground truth; handover hands excluded (column 0)
-            min_sep = np.fmin(min_sep, separation(data[:, 0])[1])
-            min_hand = np.fmin(min_hand, separation(data[:, 1])[1])
+    for key in (k for k in signals if k.startswith("separation.")):  # ground truth
+        without_hands = column(signals, key, "without_handover_hands")
+        min_sep = np.fmin(min_sep, separation(without_hands)[1])
+        min_hand = np.fmin(min_hand, separation(column(signals, key, "whole_body"))[1])
     phase_list = phases(diagram, context)
     figures = safety(scenario, signals, phase_list)
     c = scenario.criteria
     for name in c.released:
         key = f"behavior.{name}"
-        results[f"{name} released"] = bool(key in signals and np.any(signals[key][:, 2] > 0.5))
+        released = key in signals and np.any(column(signals, key, "released") > 0.5)
+        results[f"{name} released"] = bool(released)
     if c.backed_off:
-        alpha = signals.get("executive", np.zeros((1, 2)))[:, 1]
+        alpha = column(signals, "executive", "alpha") if "executive" in signals else np.zeros(1)
         results["backed off (alpha < 0)"] = bool(np.any(alpha < 0.0))
     if c.avoid_stopped:
-        avoid = signals.get("behavior.avoid", np.zeros((1, 4)))
-        results["AVOID stopped the arm"] = bool(np.any((avoid[:, 2] > 0.5) & (avoid[:, 3] <= 0.0)))
+        key = "behavior.avoid"
+        stopped = key in signals and np.any(
+            (column(signals, key, "released") > 0.5) & (column(signals, key, "alpha") <= 0.0)
+        )
+        results["AVOID stopped the arm"] = bool(stopped)
     results["robot-human contacts"] = figures["contacts_robot_fault"] <= c.max_contacts
     if c.min_separation_m is not None:
         results["minimum separation"] = bool(min_sep >= c.min_separation_m)

@@ -6,8 +6,8 @@ Signals are the arrays `simulate` saves in `signals.npz`, sampled every 10 ms on
 c_visib_hr, hand distance to the tool, hand speed); the ground-truth probes'
 `separation.<name>` (body without handover hands, whole body), `contact.<name>`
 (`attn_drake.safety_metrics.CONTACT_COLUMNS`), `arm_motion` (tool speed, fastest arm point's
-speed) and `objects` (x, y, z, holder per object); `ssm` (`SSM_COLUMNS`) once the separation
-monitor logs it.
+speed) and `objects` (x, y, z, holder per object); `ssm` once the separation monitor logs it.
+Every column is read by its name (`attn_drake.signals`).
 
 Plots (phase bands from the summary's phases, legends right of the axes): `attention.png`
 (activations and released activations per second per behaviour in 1 s bins, clock periods in
@@ -26,6 +26,7 @@ import matplotlib.pyplot as plt  # noqa: E402  (the backend must be chosen first
 import numpy as np  # noqa: E402
 
 from attn_drake.metrics import phase_metrics  # noqa: E402
+from attn_drake.signals import column
 
 # Paper Table 4 (Time row, seconds, mean and std; Failures row) and Table 3 (dominant/avoid
 # activation rates, velocity attenuation cost = 1 - alpha), per task.
@@ -232,7 +233,10 @@ def _plot_attention(out_dir: Path, signals: dict, phases: list[dict] = ()) -> Pa
     fig, axes = plt.subplots(len(names), 1, figsize=(11, 1.25 * len(names) + 1.2), sharex=True)
     axes = np.atleast_1d(axes)
     for ax, name in zip(axes, names):
-        period, activated, released, _ = signals[f"behavior.{name}"].T
+        key = f"behavior.{name}"
+        period, activated, released = (
+            column(signals, key, field) for field in ("period", "activated", "released")
+        )
         edges, rate = activation_rate(t, activated)
         _, rate_released = activation_rate(t, (activated > 0.5) & (released > 0.5))
         ax.stairs(rate, edges, fill=True, color="tab:gray", alpha=0.6, label="activations")
@@ -263,7 +267,8 @@ def alpha_note(signals: dict) -> str | None:
     they differ: α_s is the time scaling's own state, not a copy of α."""
     if "executive" not in signals or "time_scaling" not in signals:
         return None
-    alpha, alpha_s = signals["executive"][0, 1], signals["time_scaling"][0, 2]
+    alpha = column(signals, "executive", "alpha")[0]
+    alpha_s = column(signals, "time_scaling", "alpha_s")[0]
     if np.isclose(alpha, alpha_s):
         return None
     return f"at t = 0 the log has α = {alpha:.2f} and α_s = {alpha_s:.2f} (initial states)"
@@ -278,30 +283,36 @@ def _plot_motion(out_dir: Path, signals: dict, phases: list[dict] = ()) -> Path 
     t = signals["t"]
     humans = [k for k in signals if k.startswith("human.")]
     ssm = signals.get("ssm")
-    has_ssm = ssm is not None and bool(np.isfinite(ssm[:, :2]).any())
+    has_ssm = ssm is not None and bool(
+        np.isfinite(column(signals, "ssm", "s_p")).any()
+        or np.isfinite(column(signals, "ssm", "separation")).any()
+    )
     rows = 2 + 2 * bool(humans) + has_ssm
     fig, axes = plt.subplots(rows, 1, figsize=(11, 1.9 * rows + 0.8), sharex=True)
     if "executive" in signals:
-        axes[0].step(t, signals["executive"][:, 1], where="post", lw=1, label="α (executive)")
-    axes[0].plot(t, signals["time_scaling"][:, 2], lw=1.2, label="α_s (time scaling)")
+        alpha = column(signals, "executive", "alpha")
+        axes[0].step(t, alpha, where="post", lw=1, label="α (executive)")
+    alpha_s = column(signals, "time_scaling", "alpha_s")
+    axes[0].plot(t, alpha_s, lw=1.2, label="α_s (time scaling)")
     axes[0].set_ylabel("α (1 = planned speed)")
     axes[0].set_ylim(-1.1, 1.1)
     note = alpha_note(signals)
     if note:
         axes[0].text(0.005, 0.04, note, transform=axes[0].transAxes, fontsize=7, color="0.3")
-    axes[1].plot(t, signals["time_scaling"][:, 0], label="τ (path time)")
-    axes[1].plot(t, signals["time_scaling"][:, 1], "--", label="trajectory duration")
+    axes[1].plot(t, column(signals, "time_scaling", "tau"), label="τ (path time)")
+    duration = column(signals, "time_scaling", "duration")
+    axes[1].plot(t, duration, "--", label="trajectory duration")
     axes[1].set_ylabel("τ (s)")
     if humans:
         for key in humans:
             who = key.split(".", 1)[1]
-            axes[2].plot(t, signals[key][:, 3], lw=1, label=who)
-            axes[3].plot(t, signals[key][:, 4], lw=1, label=who)
+            axes[2].plot(t, column(signals, key, "hand_tool_m"), lw=1, label=who)
+            axes[3].plot(t, column(signals, key, "hand_speed"), lw=1, label=who)
         axes[2].set_ylabel("hand–tool (m)")
         axes[3].set_ylabel("hand speed (m/s)")
     if has_ssm:
-        axes[-1].plot(t, ssm[:, 1], lw=1, label="separation")
-        axes[-1].plot(t, ssm[:, 0], "--", lw=1, label="S_p (protective)")
+        axes[-1].plot(t, column(signals, "ssm", "separation"), lw=1, label="separation")
+        axes[-1].plot(t, column(signals, "ssm", "s_p"), "--", lw=1, label="S_p (protective)")
         axes[-1].set_ylabel("distance (m)")
     for ax in axes:
         if ax.get_legend_handles_labels()[0]:
@@ -335,12 +346,15 @@ def give_window(phases: list[dict], signals: dict, lead_s: float = 2.0) -> dict 
     }
     for name in ("give", "avoid"):
         if f"behavior.{name}" in signals:
-            period, activated, released, _ = signals[f"behavior.{name}"][inside].T
+            key = f"behavior.{name}"
+            period, activated, released = (
+                column(signals, key, field)[inside] for field in ("period", "activated", "released")
+            )
             out[name] = {"period": period, "activated": activated > 0.5, "released": released > 0.5}
     human = f"human.{phase.get('human')}"
     if human in signals:
-        out["hand_tool_m"] = signals[human][inside, 3]
-        out["hand_speed_mps"] = signals[human][inside, 4]
+        out["hand_tool_m"] = column(signals, human, "hand_tool_m")[inside]
+        out["hand_speed_mps"] = column(signals, human, "hand_speed")[inside]
     return out
 
 

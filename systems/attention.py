@@ -25,22 +25,19 @@ from attn_drake.clock import Clock, rho
 from attn_drake.executive import Executive as ExecutiveCore
 from attn_drake.executive import ExecutiveState, handover_of
 from attn_drake.params import AttentionParams
-from attn_drake.tasks import IDLE, TASKS
+from attn_drake.signals import TASK_INDEX
 
-STATUS_FIELDS = ("period", "activated", "released", "alpha")
-TASK_FIELDS = ("task", "alpha", "grip")
-TASK_INDEX = {IDLE: 0, **{task: i + 1 for i, task in enumerate(TASKS)}}
 NOTHING_KNOWN = Assessment()  # what an unconnected assessment reads as (immutable: shared)
 
 
 def status_numbers(s: BehaviorStatus) -> list[float]:
-    """`STATUS_FIELDS` of a status as floats (an unknown alpha is NaN)."""
+    """`attn_drake.signals.STATUS` of a status as floats (an unknown alpha is NaN)."""
     alpha = math.nan if s.alpha is None else float(s.alpha)
     return [float(s.period), float(s.activated), float(s.released), alpha]
 
 
 def task_numbers(s: ExecutiveState) -> list[float]:
-    """`TASK_FIELDS` of an executive state: task index (`TASK_INDEX`), alpha, grip."""
+    """`attn_drake.signals.TASK` of an executive state: task index (`TASK_INDEX`), alpha, grip."""
     return [float(TASK_INDEX[s.task]), float(s.alpha), float(s.grip)]
 
 
@@ -71,8 +68,8 @@ class AttentionalBehavior(LeafSystem):
         - status_numbers
 
     ``status`` is the `BehaviorStatus` held in state (abstract), ``status_numbers`` (4) its
-    `STATUS_FIELDS` (`status_numbers`); an unconnected ``assessment`` reads as an empty one
-    (nothing known).
+    `attn_drake.signals.STATUS` (`status_numbers`); an unconnected ``assessment`` reads as an
+    empty one (nothing known).
     """
 
     def __init__(self, behavior, clock: Clock, time_step: float = 0.01):
@@ -129,7 +126,7 @@ class Executive(LeafSystem):
     or None (abstract, the same request until a new one replaces it), ``handover`` the
     (human, hand) of the executing handover or None (abstract, `handover_of`, for the spatial
     reasoning's exemption input), ``alpha`` (1) the speed
-    modulation, ``grip`` (1: 1 close, 0 open), ``task_numbers`` (3) the `TASK_FIELDS`
+    modulation, ``grip`` (1: 1 close, 0 open), ``task_numbers`` (3) the `attn_drake.signals.TASK`
     (`task_numbers`). ``plan`` (abstract `PlanResult`) and ``progress`` (4: tau, duration,
     alpha_s, done) may be unconnected in tests.
     """

@@ -7,7 +7,7 @@ holds what, the perceived humans and, when connected, the gripper command, and s
 `Assessment` in its abstract state; the output is that state (a state output port), so it
 depends on no input. ``handover`` (abstract, optional): (human, hand) of the executing
 handover task, the executive's `handover` output (one cycle late), for AVOID's exemption.
-``human_numbers_<name>`` (5, for the loggers) holds `HUMAN_FIELDS` of that human's entry
+``human_numbers_<name>`` (5, for the loggers) holds `attn_drake.signals.HUMAN` of that human's entry
 (`human_numbers`), a discrete state group written by the same update: a state output port, so
 logging it runs no Python.
 
@@ -41,16 +41,16 @@ from attn_drake.assessment import Assessment, HumanAssessment
 from attn_drake.costmaps.assess import PlaceTarget, Scene, SpatialReasoningParams, assess
 from attn_drake.costmaps.maps import Costmaps
 from attn_drake.human import HumanState
+from attn_drake.signals import HUMAN
 from attn_drake.systems.attention import _input_or
-
-HUMAN_FIELDS = ("c_dist_rp", "c_dist_hr", "c_visib_hr", "hand_tool_m", "hand_speed")
 
 
 def human_numbers(h: HumanAssessment | None) -> list[float]:
-    """`HUMAN_FIELDS` of one human's entry: distances, visibility, and the distance to the tool
-    and the speed of the hand nearest the tool; NaN where unknown (all NaN: untracked)."""
+    """`attn_drake.signals.HUMAN` of one human's entry: distances, visibility, and the
+    distance to the tool and the speed of the hand nearest the tool; NaN where unknown (all
+    NaN: untracked)."""
     if h is None or not h.tracked:
-        return [math.nan] * len(HUMAN_FIELDS)
+        return [math.nan] * len(HUMAN)
     hands = [x for x in h.hands if x.c_dist_rt is not None]
     hand = min(hands, key=lambda x: x.c_dist_rt) if hands else None
     values = (

@@ -21,8 +21,9 @@ loop and no cycle of delay is added.
     - alpha_limit
     - ssm_numbers
 
-``ssm_numbers`` (4, logged as ``log.ssm``): S_p, separation (of the deciding human), the limit,
-and v₁ (the largest arm-point speed at α = 1), NaN where no human is in the poster.
+``ssm_numbers`` (`attn_drake.signals.SSM`, logged as ``log.ssm``): S_p, separation (of the
+deciding human), the limit, and v₁ (the largest arm-point speed at α = 1), NaN where no
+human is in the poster.
 """
 
 from __future__ import annotations
@@ -38,9 +39,8 @@ from attn_drake import lwr
 from attn_drake.assessment import Assessment
 from attn_drake.behaviors import Avoid
 from attn_drake.params import AttentionParams
+from attn_drake.signals import SSM
 from attn_drake.ssm import SafetyConfig, monitor, point_speeds, stop_rate
-
-SSM_FIELDS = ("s_p", "separation", "limit", "v1")
 
 
 class SeparationMonitor(LeafSystem):
@@ -77,7 +77,7 @@ class SeparationMonitor(LeafSystem):
         self._avoid_status = self.DeclareAbstractInputPort(
             "avoid_status", AbstractValue.Make(object())
         )
-        numbers = self.DeclareVectorOutputPort("ssm_numbers", 4, self._calc_numbers)
+        numbers = self.DeclareVectorOutputPort("ssm_numbers", len(SSM), self._calc_numbers)
         self.DeclareVectorOutputPort(
             "alpha_limit",
             1,
