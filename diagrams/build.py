@@ -13,7 +13,7 @@ Every component is added with `AddNamedSystem` so runners and tests find it by n
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import dataclass, field, replace
 
 from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams
 from pydrake.math import RigidTransform
@@ -50,106 +50,156 @@ VISUALIZER_PERIOD_S = 1.0 / 32.0
 CAMERA = ([0.9, -2.2, 1.7], [0.6, 0.0, 1.05])
 
 
+@dataclass
+class _Loop:
+    """The closed loop's systems and shared ports, as the steps of `build_diagram` add them."""
+
+    builder: DiagramBuilder
+    scenario: Scenario
+    station: object  # `attn_drake.systems.station.Station`
+    humans: list
+    tool: object = None  # FramePosition of the tool
+    holder: object = None
+    gripper: object = None
+    costmaps: object = None
+    spatial: object = None
+    behaviors: dict = field(default_factory=dict)
+    executive: object = None
+    planner: object = None
+    scaling: object = None
+
+    @property
+    def names(self) -> list[str]:
+        return [h.config.name for h in self.humans]
+
+
 def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram:
-    """The scenario's Diagram; with `meshcat`, also the visualizer and the HUD."""
+    """The scenario's Diagram; with `meshcat`, also the visualizer and the HUD. The steps
+    follow the paper's Figure 5: the workcell and the humans, physical holding, the
+    attentional system (spatial reasoning, behaviours, executive), motion (planner, time
+    scaling, separation monitor), then the loggers, probes and views."""
     builder = DiagramBuilder()
-    dt = scenario.time_step
-    station = add_station(builder, scenario.station)
+    loop = _Loop(builder, scenario, add_station(builder, scenario.station), [])
+    _add_humans(loop, meshcat)
+    _add_holding(loop)
+    _add_attention(loop)
+    _add_motion(loop)
+    _connect_humans(loop)
+    _connect_loop(loop)
+    station, dt = loop.station, scenario.time_step
+    arm_state, held_by = station.arm_state_output(), loop.holder.GetOutputPort("held_by")
+    if scenario.safety.ssm:
+        assessment = loop.spatial.GetOutputPort("assessment")
+        _add_monitor(builder, scenario, assessment, arm_state, loop.scaling, loop.behaviors)
+    _add_loggers(
+        builder, dt, arm_state, loop.behaviors, loop.executive, loop.scaling, loop.spatial,
+        loop.names,
+    )  # fmt: skip
+    _add_probes(builder, dt, scenario.station.base_xyz, station, arm_state, held_by, loop.humans)
+    if meshcat is not None:
+        _add_views(loop, meshcat)
+    diagram = builder.Build()
+    diagram.set_name("attn_drake")
+    return diagram
+
+
+def _add_humans(loop: _Loop, meshcat: Meshcat | None) -> None:
+    """Each human's driver, tracker and geometry (seeded `random_seed + 10 i`), no collisions
+    between humans and the plant, the tool's position for the drivers, and the objects the
+    humans hold at the start placed in their right hands."""
+    builder, scenario, station = loop.builder, loop.scenario, loop.station
     plant, scene_graph = station.plant, station.scene_graph
-    humans = [
+    loop.humans = [
         add_human(builder, scene_graph, config, meshcat, scenario.random_seed + 10 * i)
         for i, config in enumerate(scenario.humans)
     ]
-    exclude_human_collisions(scene_graph, humans)
-    names = [h.config.name for h in humans]
-    tool = builder.AddNamedSystem("tool_position", FramePosition(plant, station.tool_frame))
-    builder.Connect(plant.get_body_poses_output_port(), tool.get_input_port())
-
-    for human in humans:
+    exclude_human_collisions(scene_graph, loop.humans)
+    loop.tool = builder.AddNamedSystem("tool_position", FramePosition(plant, station.tool_frame))
+    builder.Connect(plant.get_body_poses_output_port(), loop.tool.get_input_port())
+    for human in loop.humans:
         if human.config.holding:
             _place_in_right_hand(plant, station.object_bodies[human.config.holding], human)
+
+
+def _add_holding(loop: _Loop) -> None:
+    """The Holder (grasps and handovers as forces on the plant) and the gripper command."""
+    scenario, station = loop.scenario, loop.station
     initial_holds = [HoldConfig(h.holding, f"{h.name}/right") for h in scenario.humans if h.holding]
     holder_config = replace(scenario.holder, initial=[*scenario.holder.initial, *initial_holds])
-    holder = builder.AddNamedSystem(
-        "holder",
-        Holder(
-            plant,
-            station.object_bodies,
-            station.tool_frame,
-            names,
-            holder_config,
-            inspector=scene_graph.model_inspector(),
-        ),
+    holder = Holder(
+        station.plant,
+        station.object_bodies,
+        station.tool_frame,
+        loop.names,
+        holder_config,
+        inspector=station.scene_graph.model_inspector(),
     )
-    gripper = builder.AddNamedSystem(
-        "gripper", GripperCommand(scenario.gripper, scenario.station.initial_gripper_width)
+    loop.holder = loop.builder.AddNamedSystem("holder", holder)
+    gripper = GripperCommand(scenario.gripper, scenario.station.initial_gripper_width)
+    loop.gripper = loop.builder.AddNamedSystem("gripper", gripper)
+
+
+def _add_attention(loop: _Loop) -> None:
+    """The spatial reasoning (the costmaps' poster), the seven behaviours with their clocks
+    (`behaviors.fixed_period`: the ablation) and the executive."""
+    builder, scenario, station = loop.builder, loop.scenario, loop.station
+    dt = scenario.time_step
+    loop.costmaps = load_costmaps()
+    spatial = SpatialReasoning(
+        station.plant,
+        loop.names,
+        list(station.object_bodies),
+        PlaceTarget(center=list(scenario.station.basket_xyz)),
+        RigidTransform(scenario.station.base_xyz),
+        loop.costmaps,
+        scenario.spatial,
     )
-    costmaps = load_costmaps()
-    spatial = builder.AddNamedSystem(
-        "spatial_reasoning",
-        SpatialReasoning(
-            plant,
-            names,
-            list(station.object_bodies),
-            PlaceTarget(center=list(scenario.station.basket_xyz)),
-            RigidTransform(scenario.station.base_xyz),
-            costmaps,
-            scenario.spatial,
-        ),
-    )
+    loop.spatial = builder.AddNamedSystem("spatial_reasoning", spatial)
     params = scenario.attention
-    behaviors = {}
     for name in scenario.behaviors.enabled:
         period = scenario.behaviors.period_of(name)
         clock = AttentionalClock() if period is None else FixedPeriod(period)
-        behaviors[name] = builder.AddNamedSystem(
+        loop.behaviors[name] = builder.AddNamedSystem(
             f"behavior_{name}", AttentionalBehavior(make_behavior(name, params), clock, dt)
         )
-    executive = builder.AddNamedSystem(
-        "executive", Executive(params, list(behaviors), scenario.station.initial_q, dt)
-    )
-    planner = builder.AddNamedSystem(
-        "planner",
-        Planner(
-            names,
-            scenario.station,
-            scenario.planner,
-            period=dt,
-            station_plant=plant,
-            handover_envelope=scenario.spatial.handover_envelope,
-        ),
-    )
-    scaling = builder.AddNamedSystem(
-        "time_scaling",
-        TimeScaling(
-            config=scenario.time_scaling,
-            initial_q=scenario.station.initial_q,
-            dt=dt,
-            stop_accel=scenario.safety.stop_accel if scenario.safety.ssm else None,
-        ),
-    )
+    executive = Executive(params, list(loop.behaviors), scenario.station.initial_q, dt)
+    loop.executive = builder.AddNamedSystem("executive", executive)
 
-    connect = builder.Connect
-    body_poses = plant.get_body_poses_output_port()
-    arm_state = station.arm_state_output()
-    grip = executive.GetOutputPort("grip")
-    held_by = holder.GetOutputPort("held_by")
-    connect(body_poses, holder.GetInputPort("body_poses"))
-    connect(
-        plant.get_body_spatial_velocities_output_port(),
-        holder.GetInputPort("body_spatial_velocities"),
+
+def _add_motion(loop: _Loop) -> None:
+    """The human-aware planner and the time-scaling controller."""
+    builder, scenario = loop.builder, loop.scenario
+    planner = Planner(
+        loop.names,
+        scenario.station,
+        scenario.planner,
+        period=scenario.time_step,
+        station_plant=loop.station.plant,
+        handover_envelope=scenario.spatial.handover_envelope,
     )
-    connect(grip, holder.GetInputPort("grip"))
-    connect(holder.GetOutputPort("spatial_forces"), plant.get_applied_spatial_force_input_port())
-    connect(grip, gripper.GetInputPort("grip"))
-    connect(gripper.GetOutputPort("desired_state"), station.gripper_desired_state_input())
-    for human in humans:
+    loop.planner = builder.AddNamedSystem("planner", planner)
+    scaling = TimeScaling(
+        config=scenario.time_scaling,
+        initial_q=scenario.station.initial_q,
+        dt=scenario.time_step,
+        stop_accel=scenario.safety.stop_accel if scenario.safety.ssm else None,
+    )
+    loop.scaling = builder.AddNamedSystem("time_scaling", scaling)
+
+
+def _connect_humans(loop: _Loop) -> None:
+    """Each human's ground truth to the Holder, its perception to the spatial reasoning and
+    the planner, and the live points its script aims at (tool, elbow, objects, holdings)."""
+    builder, station = loop.builder, loop.station
+    plant, connect = station.plant, builder.Connect
+    held_by = loop.holder.GetOutputPort("held_by")
+    for human in loop.humans:
         name = human.config.name
-        connect(human.human_state, holder.GetInputPort(f"human_{name}"))
-        connect(human.perceived_human, spatial.GetInputPort(f"human_{name}"))
-        connect(human.perceived_human, planner.GetInputPort(f"human_{name}"))
+        connect(human.human_state, loop.holder.GetInputPort(f"human_{name}"))
+        connect(human.perceived_human, loop.spatial.GetInputPort(f"human_{name}"))
+        connect(human.perceived_human, loop.planner.GetInputPort(f"human_{name}"))
         if human.tool_position is not None:
-            connect(tool.get_output_port(), human.tool_position)
+            connect(loop.tool.get_output_port(), human.tool_position)
         if human.elbow_position is not None:
             elbow = plant.GetFrameByName("lwr_link_4", station.arm)  # its origin: joint 4
             connect(_position(builder, plant, "elbow_position", elbow), human.elbow_position)
@@ -161,13 +211,34 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram
             connect(_position(builder, plant, f"object_position.{obj}", frame), port)
         if human.held_by is not None:
             connect(held_by, human.held_by)
+
+
+def _connect_loop(loop: _Loop) -> None:
+    """The cycle: plant -> Holder and gripper, the poster -> behaviours -> executive ->
+    planner -> time scaling -> arm, with the feedback ports (progress, plan, handover)."""
+    station, connect = loop.station, loop.builder.Connect
+    plant, holder, spatial = station.plant, loop.holder, loop.spatial
+    executive, planner, scaling = loop.executive, loop.planner, loop.scaling
+    body_poses = plant.get_body_poses_output_port()
+    arm_state = station.arm_state_output()
+    grip = executive.GetOutputPort("grip")
+    held_by = holder.GetOutputPort("held_by")
+    connect(body_poses, holder.GetInputPort("body_poses"))
+    connect(
+        plant.get_body_spatial_velocities_output_port(),
+        holder.GetInputPort("body_spatial_velocities"),
+    )
+    connect(grip, holder.GetInputPort("grip"))
+    connect(holder.GetOutputPort("spatial_forces"), plant.get_applied_spatial_force_input_port())
+    connect(grip, loop.gripper.GetInputPort("grip"))
+    connect(loop.gripper.GetOutputPort("desired_state"), station.gripper_desired_state_input())
     connect(arm_state, spatial.GetInputPort("arm_state"))
     connect(body_poses, spatial.GetInputPort("body_poses"))
     connect(held_by, spatial.GetInputPort("held_by"))
     connect(grip, spatial.GetInputPort("grip"))
     connect(executive.GetOutputPort("handover"), spatial.GetInputPort("handover"))
     assessment = spatial.GetOutputPort("assessment")
-    for name, behavior in behaviors.items():
+    for name, behavior in loop.behaviors.items():
         connect(assessment, behavior.GetInputPort("assessment"))
         connect(behavior.GetOutputPort("status"), executive.GetInputPort(f"status_{name}"))
     connect(assessment, executive.GetInputPort("assessment"))
@@ -182,53 +253,52 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram
     connect(executive.GetOutputPort("alpha"), scaling.GetInputPort("alpha"))
     connect(arm_state, scaling.GetInputPort("arm_state"))
     connect(scaling.GetOutputPort("desired_state"), station.arm_desired_state_input())
-    if scenario.safety.ssm:
-        _add_monitor(builder, scenario, assessment, arm_state, scaling, behaviors)
 
-    _add_loggers(builder, dt, arm_state, behaviors, executive, scaling, spatial, names)
-    _add_probes(builder, dt, scenario.station.base_xyz, station, arm_state, held_by, humans)
-    if meshcat is not None:
-        meshcat.SetCameraPose(camera_in_world=CAMERA[0], target_in_world=CAMERA[1])
-        X_WB = RigidTransform(scenario.station.base_xyz).GetAsMatrix4()
-        plan_view = builder.AddNamedSystem("plan_view", PlanView(meshcat, X_WB, dt))
-        connect(planner.GetOutputPort("plan"), plan_view.get_input_port())
-        costmap_view = builder.AddNamedSystem(
-            "costmap_view", CostmapView(meshcat, costmaps, names, X_WB)
-        )
-        for human in humans:
-            connect(human.perceived_human, costmap_view.GetInputPort(f"human_{human.config.name}"))
-        player = next((h for h in humans if h.driver.HasOutputPort("player")), None)
-        hud = builder.AddNamedSystem(
-            "hud",
-            Hud(
-                meshcat,
-                list(behaviors),
-                only_when_watched=True,
-                dt=dt,
-                player=player and player.config.name,
-                keys=player and player.driver.key_help,
-            ),
-        )
-        connect(executive.GetOutputPort("task"), hud.GetInputPort("task"))
-        connect(executive.GetOutputPort("alpha"), hud.GetInputPort("alpha"))
-        connect(assessment, hud.GetInputPort("assessment"))
-        connect(scaling.GetOutputPort("progress"), hud.GetInputPort("progress"))
-        if builder.HasSubsystemNamed("separation_monitor"):
-            monitor = builder.GetSubsystemByName("separation_monitor")
-            connect(monitor.GetOutputPort("ssm_numbers"), hud.GetInputPort("ssm_numbers"))
-        if player is not None:
-            connect(player.driver.GetOutputPort("player"), hud.GetInputPort("player"))
-        for name, behavior in behaviors.items():
-            connect(behavior.GetOutputPort("status"), hud.GetInputPort(f"status_{name}"))
-        MeshcatVisualizer.AddToBuilder(
-            builder,
-            scene_graph.get_query_output_port(),
+
+def _add_views(loop: _Loop, meshcat: Meshcat) -> None:
+    """The browser: camera, the plan's trace, the costmap clouds, the HUD (its text only
+    while a browser watches) and the Meshcat visualizer."""
+    builder, scenario, connect = loop.builder, loop.scenario, loop.builder.Connect
+    dt, humans, behaviors = scenario.time_step, loop.humans, loop.behaviors
+    meshcat.SetCameraPose(camera_in_world=CAMERA[0], target_in_world=CAMERA[1])
+    X_WB = RigidTransform(scenario.station.base_xyz).GetAsMatrix4()
+    plan_view = builder.AddNamedSystem("plan_view", PlanView(meshcat, X_WB, dt))
+    connect(loop.planner.GetOutputPort("plan"), plan_view.get_input_port())
+    costmap_view = builder.AddNamedSystem(
+        "costmap_view", CostmapView(meshcat, loop.costmaps, loop.names, X_WB)
+    )
+    for human in humans:
+        connect(human.perceived_human, costmap_view.GetInputPort(f"human_{human.config.name}"))
+    player = next((h for h in humans if h.driver.HasOutputPort("player")), None)
+    hud = builder.AddNamedSystem(
+        "hud",
+        Hud(
             meshcat,
-            MeshcatVisualizerParams(publish_period=VISUALIZER_PERIOD_S),
-        ).set_name("visualizer")
-    diagram = builder.Build()
-    diagram.set_name("attn_drake")
-    return diagram
+            list(behaviors),
+            only_when_watched=True,
+            dt=dt,
+            player=player and player.config.name,
+            keys=player and player.driver.key_help,
+        ),
+    )
+    executive = loop.executive
+    connect(executive.GetOutputPort("task"), hud.GetInputPort("task"))
+    connect(executive.GetOutputPort("alpha"), hud.GetInputPort("alpha"))
+    connect(loop.spatial.GetOutputPort("assessment"), hud.GetInputPort("assessment"))
+    connect(loop.scaling.GetOutputPort("progress"), hud.GetInputPort("progress"))
+    if builder.HasSubsystemNamed("separation_monitor"):
+        monitor = builder.GetSubsystemByName("separation_monitor")
+        connect(monitor.GetOutputPort("ssm_numbers"), hud.GetInputPort("ssm_numbers"))
+    if player is not None:
+        connect(player.driver.GetOutputPort("player"), hud.GetInputPort("player"))
+    for name, behavior in behaviors.items():
+        connect(behavior.GetOutputPort("status"), hud.GetInputPort(f"status_{name}"))
+    MeshcatVisualizer.AddToBuilder(
+        builder,
+        loop.station.scene_graph.get_query_output_port(),
+        meshcat,
+        MeshcatVisualizerParams(publish_period=VISUALIZER_PERIOD_S),
+    ).set_name("visualizer")
 
 
 def _position(builder, plant, name: str, frame):
