@@ -188,6 +188,21 @@ def contact_events(t, distance, arm_speed, moving=MOVING_SPEED) -> list[dict]:
     return events
 
 
+def _through_contact(flags: np.ndarray, hand_distance: np.ndarray) -> np.ndarray:
+    """The handover flags (T, 2) held on for the rest of a hand's contact that began while
+    flagged: the hand that held the object in the gripper stays in contact for a moment after
+    the script's intent turns to "none" (the arm retreating from it); that is the end of the
+    handover contact, not a new collision."""
+    flags = flags.copy()
+    touching = np.nan_to_num(hand_distance, nan=1.0) <= 0.0
+    for j in range(flags.shape[1]):
+        for i0, i1 in intervals(touching[:, j]):
+            started = np.flatnonzero(flags[i0:i1, j])
+            if len(started):
+                flags[i0 + started[0] : i1, j] = True
+    return flags
+
+
 def human_contacts(t, rows, arm_speed, handover_task=None) -> dict:
     """Contacts of one human from its probe rows (T, `CONTACT_COLUMNS`): `events` (of the body
     without the handover hands, each with the `parts` it touched), `parts` (per part of `PARTS`:
@@ -199,6 +214,7 @@ def human_contacts(t, rows, arm_speed, handover_task=None) -> dict:
     if handover_task is not None:
         flags &= np.asarray(handover_task, dtype=bool)[:, None]
     hands = list(HANDS.values())
+    flags = _through_contact(flags, dist[:, hands])
     handover = np.where(flags, dist[:, hands], np.nan)
     dist[:, hands] = np.where(flags, np.nan, dist[:, hands])
     body = np.fmin.reduce(dist, axis=1)

@@ -124,6 +124,27 @@ def test_handover_hand_contacts_are_counted_apart_only_during_a_handover():
     assert not outside["events"][0]["arm_moving_at_start"]
 
 
+def test_a_handover_contact_stays_one_when_the_intent_ends_before_the_hand_leaves():
+    """The right hand (intent take) is in the gripper from cycle 2 to 7 while the arm retreats
+    (0.03 m/s); the script's intent turns to "none" at cycle 5: one handover contact, no
+    collision. A new touch of that hand at cycle 8, unflagged, is a collision again."""
+    t = np.arange(10) * 0.01
+    rows = np.full((10, len(sm.CONTACT_COLUMNS)), 0.5)
+    rows[:, sm.CONTACT_COLUMNS.index("handover_left")] = 0.0
+    rows[:5, sm.CONTACT_COLUMNS.index("handover_right")] = 1.0
+    rows[5:, sm.CONTACT_COLUMNS.index("handover_right")] = 0.0
+    rows[2:8, sm.SEGMENTS.index("right_hand")] = -0.01
+    speed = np.full(10, 0.03)
+    found = sm.human_contacts(t, rows, speed, handover_task=np.ones(10, bool))
+    assert len(found["handover"]) == 1 and found["events"] == []
+    assert found["handover"][0]["duration_s"] == pytest.approx(0.06)
+    rows[8, sm.SEGMENTS.index("right_hand")] = -0.01
+    rows[7, sm.SEGMENTS.index("right_hand")] = 0.02  # the hand left at 7, back at 8
+    again = sm.human_contacts(t, rows, speed, handover_task=np.ones(10, bool))
+    assert len(again["handover"]) == 1 and len(again["events"]) == 1
+    assert again["events"][0]["start_s"] == pytest.approx(0.08)
+
+
 def test_ssm_violations_only_while_the_arm_approaches_after_its_stop_time():
     t = np.arange(9) * 0.1
     # [S_p, separation, limit, v1]: clear; 10 cm inside with the limit 0 from 0.1 s: the
