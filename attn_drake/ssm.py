@@ -42,7 +42,7 @@ import numpy as np
 
 from attn_drake import lwr
 from attn_drake.assessment import Assessment
-from attn_drake.behaviors import avoid_distance
+from attn_drake.behaviors import avoid_distance, in_final_approach
 from attn_drake.geometry import lwr_chain_points
 from attn_drake.params import AvoidParams
 
@@ -141,7 +141,7 @@ def monitor(
             continue
         d, _ = avoid_distance(a, h, avoid)
         d = 0.0 if d is None else d
-        if _in_handover(a, h, d):  # hand-over mode: speed caps instead of S_p (docstring)
+        if in_final_approach(a, h, avoid):  # hand-over mode: speed caps instead of S_p (docstring)
             cap = config.handover_speed / v1 if v1 > config.handover_speed else 1.0
             alpha = min(cap, _hand_cap(a, h, tool_velocity, config))
             if best.human is None or alpha < best.limit:
@@ -157,17 +157,6 @@ def monitor(
             s_p = protective_separation(v_h, t_r, t_s, v_r, 0.5 * v_r * t_s, 0.0, margin, 0.0)
             best = Separation(alpha, s_p, d, h.name)
     return best
-
-
-def _in_handover(a: Assessment, h, d: float) -> bool:
-    """AVOID's handover exemption applies to `h` now (its distance is the exempt one)."""
-    return (
-        h.tracked
-        and a.handover is not None
-        and a.handover[0] == h.name
-        and h.c_dist_hr_exempt is not None
-        and d == h.c_dist_hr_exempt
-    )
 
 
 def _hand_cap(a: Assessment, h, tool_velocity, config: SafetyConfig) -> float:

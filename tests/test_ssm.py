@@ -154,3 +154,12 @@ def test_handover_mode_caps_speed_instead_of_s_p_for_the_target_person_only():
     a = Assessment(humans=(bob, alice), handover=("bob", "right"), tool_position=(0, 0, 1))
     s = monitor(a, 0.5, np.zeros(3), 10.0, SafetyConfig(), P.avoid, reaction, {})
     assert s.limit == 0.0 and s.human == "alice"
+    # bob's hand 0.6 m from the tool (beyond handover_radius 0.5: not the final approach)
+    # while his exempt distance equals his whole-body one (the hand is not his nearest part):
+    # no hand-over mode, S_p holds: 0.1 m is inside it, a stop
+    far = HandAssessment("right", position=(0.6, 0.0, 1.0), c_dist_rt=0.6, approach_speed=0.0)
+    bob = HumanAssessment(name="bob", tracked=True, c_dist_rp=1.0, c_dist_hr=0.1,
+                          c_dist_hr_exempt=0.1, c_visib_hr=0.1, hands=(far,))  # fmt: skip
+    a = Assessment(humans=(bob,), handover=("bob", "right"), tool_position=(0.0, 0.0, 1.0))
+    s = monitor(a, 0.5, np.zeros(3), 10.0, SafetyConfig(), P.avoid, reaction, {})
+    assert s.limit == 0.0 and s.s_p > 0.1
