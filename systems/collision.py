@@ -1,8 +1,8 @@
 """Collision checking for the planner: a planning copy of the workcell plus the humans.
 
-`PlanningScene(station_config)` builds, with a `RobotDiagramBuilder`, the same models at the
-same poses as `add_station` (pedestal, LWR, gripper welded to the flange, table, basket,
-graspable objects as free bodies, obstacle boxes) and wraps Drake's
+`PlanningScene(station_config)` builds, with a `RobotDiagramBuilder`, the station's workcell
+from the same function (`station.add_workcell`: pedestal, LWR, gripper welded to the flange,
+table, basket, graspable objects as free bodies, obstacle boxes) and wraps Drake's
 `SceneGraphCollisionChecker` over it (robot = arm + gripper). Planning is over the 7 arm
 joints; the fingers and the objects' free-body poses are fixed in `base_q` (full plant q).
 
@@ -51,8 +51,8 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.geometry import Box, Capsule, Cylinder, Sphere
-from pydrake.math import RigidTransform, RotationMatrix
-from pydrake.multibody.plant import CoulombFriction, MultibodyPlant
+from pydrake.math import RigidTransform
+from pydrake.multibody.plant import MultibodyPlant
 from pydrake.planning import RobotDiagramBuilder, SceneGraphCollisionChecker
 
 from attn_drake import lwr
@@ -65,7 +65,7 @@ from attn_drake.geometry import (
     segment_segment_distance,
 )
 from attn_drake.human import HumanState
-from attn_drake.systems.station import StationConfig, make_parser
+from attn_drake.systems.station import StationConfig, add_arm, add_workcell, make_parser
 
 PARKED = RigidTransform([0.0, 0.0, -10.0])  # where a held object's free body waits
 HELD_MARGIN = 0.005  # a held object's shapes shrink by this (metres) on every side
@@ -124,12 +124,6 @@ class CollisionConfig:
             )
 
 
-def _weld(plant, parser, model: str, X_WM: RigidTransform, frame: str):
-    (instance,) = parser.AddModels(url=f"package://attn_drake/{model}")
-    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(frame, instance), X_WM)
-    return instance
-
-
 class PlanningScene:
     """The workcell for planning: `is_free(q)`, `edge_free(q1, q2)`, human clearance."""
 
@@ -147,32 +141,11 @@ class PlanningScene:
         self.handover_envelope = handover_envelope
         self.station.validate()
         self.config.validate()
-        s = self.station
         rdb = RobotDiagramBuilder(time_step=0.0)
         plant = rdb.plant()
-        parser = make_parser(plant)
-        self.X_WB = RigidTransform(s.base_xyz)
-        _weld(plant, parser, "pedestal.sdf", RigidTransform([*s.base_xyz[:2], 0.0]), "pedestal")
-        self.arm = _weld(plant, parser, "lwr4.sdf", self.X_WB, "lwr_link_0")
-        (self.gripper,) = parser.AddModels(url="package://attn_drake/gripper.sdf")
-        plant.WeldFrames(
-            plant.GetFrameByName("lwr_flange", self.arm),
-            plant.GetFrameByName("gripper_palm", self.gripper),
-        )
-        _weld(plant, parser, "table.sdf", RigidTransform(s.table_xyz), "table")
-        X_WBasket = RigidTransform(RotationMatrix.MakeZRotation(s.basket_yaw), s.basket_xyz)
-        _weld(plant, parser, "basket.sdf", X_WBasket, "basket")
-        self.objects = {}
-        for obj in s.objects:
-            (instance,) = parser.AddModels(url=f"package://attn_drake/{obj.model}")
-            plant.RenameModelInstance(instance, obj.name)
-            (index,) = plant.GetBodyIndices(instance)
-            self.objects[obj.name] = plant.get_body(index)
-            plant.SetDefaultFloatingBaseBodyPose(self.objects[obj.name], obj.pose())
-        for ob in s.obstacles:
-            X = RigidTransform(RotationMatrix.MakeZRotation(ob.yaw), ob.xyz)
-            shape, friction = Box(*ob.size), CoulombFriction(0.8, 0.8)
-            plant.RegisterCollisionGeometry(plant.world_body(), X, shape, ob.name, friction)
+        workcell = add_workcell(plant, self.station)
+        self.X_WB, self.arm, self.gripper = workcell.X_WB, workcell.arm, workcell.gripper
+        self.objects = workcell.object_bodies
         plant.Finalize()
         plant.SetDefaultPositions(self.gripper, [self.config.finger_opening] * 2)
         self.plant = plant
@@ -206,12 +179,7 @@ class PlanningScene:
     def _build_ik_plant(self) -> None:
         """Arm + gripper alone (no free bodies, whose quaternions would slow IK down)."""
         plant = MultibodyPlant(0.0)
-        parser = make_parser(plant)
-        arm = _weld(plant, parser, "lwr4.sdf", self.X_WB, "lwr_link_0")
-        (gripper,) = parser.AddModels(url="package://attn_drake/gripper.sdf")
-        plant.WeldFrames(
-            plant.GetFrameByName("lwr_flange", arm), plant.GetFrameByName("gripper_palm", gripper)
-        )
+        arm, gripper = add_arm(plant, make_parser(plant), self.X_WB)
         plant.Finalize()
         plant.SetDefaultPositions(gripper, [self.config.finger_opening] * 2)
         self.ik_plant = plant

@@ -216,26 +216,37 @@ def _weld(plant: MultibodyPlant, parser: Parser, model: str, X_WM: RigidTransfor
     return instance
 
 
-def add_station(builder: DiagramBuilder, config: StationConfig | None = None) -> Station:
-    """Add the workcell to `builder` (finalizes the plant) and return its handles."""
-    config = config or StationConfig()
-    config.validate()
-    plant, scene_graph = AddMultibodyPlant(
-        MultibodyPlantConfig(
-            time_step=config.time_step,
-            contact_model=config.contact_model,
-            discrete_contact_approximation=config.discrete_contact_approximation,
-        ),
-        builder,
-    )
-    parser = make_parser(plant)
-    X_WB = RigidTransform(config.base_xyz)
-    _weld(plant, parser, "pedestal.sdf", RigidTransform([*config.base_xyz[:2], 0.0]), "pedestal")
+@dataclass
+class Workcell:
+    """What `add_workcell` added: the arm's base pose, model instances and object bodies."""
+
+    X_WB: RigidTransform
+    arm: ModelInstanceIndex
+    gripper: ModelInstanceIndex
+    object_bodies: dict[str, Body]
+
+
+def add_arm(
+    plant: MultibodyPlant, parser: Parser, X_WB: RigidTransform
+) -> tuple[ModelInstanceIndex, ModelInstanceIndex]:
+    """The LWR with its base at X_WB and the gripper welded to its flange: (arm, gripper)."""
     arm = _weld(plant, parser, "lwr4.sdf", X_WB, "lwr_link_0")
     (gripper,) = parser.AddModels(url="package://attn_drake/gripper.sdf")
     plant.WeldFrames(
         plant.GetFrameByName("lwr_flange", arm), plant.GetFrameByName("gripper_palm", gripper)
     )
+    return arm, gripper
+
+
+def add_workcell(plant: MultibodyPlant, config: StationConfig) -> Workcell:
+    """The workcell of `config` into `plant` (not finalized): pedestal, arm + gripper, table,
+    basket, graspable objects as free bodies at their poses, obstacle boxes. The one
+    description of the workcell: the station (`add_station`) and the planner's collision
+    scene (`collision.PlanningScene`) both build from it, in this order of models and bodies."""
+    parser = make_parser(plant)
+    X_WB = RigidTransform(config.base_xyz)
+    _weld(plant, parser, "pedestal.sdf", RigidTransform([*config.base_xyz[:2], 0.0]), "pedestal")
+    arm, gripper = add_arm(plant, parser, X_WB)
     _weld(plant, parser, "table.sdf", RigidTransform(config.table_xyz), "table")
     X_WBasket = RigidTransform(RotationMatrix.MakeZRotation(config.basket_yaw), config.basket_xyz)
     _weld(plant, parser, "basket.sdf", X_WBasket, "basket")
@@ -249,6 +260,23 @@ def add_station(builder: DiagramBuilder, config: StationConfig | None = None) ->
         object_bodies[obj.name] = body
     for obstacle in config.obstacles:
         _add_obstacle(plant, obstacle)
+    return Workcell(X_WB, arm, gripper, object_bodies)
+
+
+def add_station(builder: DiagramBuilder, config: StationConfig | None = None) -> Station:
+    """Add the workcell to `builder` (finalizes the plant) and return its handles."""
+    config = config or StationConfig()
+    config.validate()
+    plant, scene_graph = AddMultibodyPlant(
+        MultibodyPlantConfig(
+            time_step=config.time_step,
+            contact_model=config.contact_model,
+            discrete_contact_approximation=config.discrete_contact_approximation,
+        ),
+        builder,
+    )
+    workcell = add_workcell(plant, config)
+    arm, gripper = workcell.arm, workcell.gripper
     plant.Finalize()
 
     for instance, kp, kd in (
@@ -279,7 +307,7 @@ def add_station(builder: DiagramBuilder, config: StationConfig | None = None) ->
         scene_graph=scene_graph,
         arm=arm,
         gripper=gripper,
-        object_bodies=object_bodies,
+        object_bodies=workcell.object_bodies,
         tool_frame=plant.GetFrameByName("tool", gripper),
         config=config,
     )

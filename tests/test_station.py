@@ -2,10 +2,12 @@
 
 import numpy as np
 import pytest
+from pydrake.multibody.tree import BodyIndex
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
+from attn_drake.systems.collision import PlanningScene
 from attn_drake.systems.gripper import GripperCommand, GripperConfig, step_opening
 from attn_drake.systems.station import ObjectConfig, ObstacleConfig, StationConfig, add_station
 
@@ -74,6 +76,55 @@ def test_object_yaw_and_obstacle_on_the_plant():
     inspector = station.scene_graph.model_inspector()
     world = station.plant.GetCollisionGeometriesForBody(station.plant.world_body())
     assert [inspector.GetName(g) for g in world] == ["wall"]
+
+
+def _workcell(plant, scene_graph_inspector, context) -> list[tuple]:
+    """Every body as (model instance, body, world pose, collision shapes with their poses)."""
+    out = []
+    for i in range(plant.num_bodies()):
+        body = plant.get_body(BodyIndex(i))
+        shapes = [
+            (
+                type(scene_graph_inspector.GetShape(g)).__name__,
+                scene_graph_inspector.GetName(g).split("::")[-1],
+                scene_graph_inspector.GetPoseInFrame(g).GetAsMatrix4().round(12).tolist(),
+            )
+            for g in plant.GetCollisionGeometriesForBody(body)
+        ]
+        pose = body.EvalPoseInWorld(context).GetAsMatrix4().round(12).tolist()
+        out.append((plant.GetModelInstanceName(body.model_instance()), body.name(), pose, shapes))
+    return out
+
+
+def test_planning_scene_is_the_station_workcell():
+    """The planner's collision scene and the station build one workcell: the same bodies in
+    the same order at the same poses with the same collision shapes (arm at one q, fingers at
+    one opening), also for a moved base and basket, a turned object and an obstacle."""
+    config = StationConfig(
+        base_xyz=[0.05, -0.02, 0.75],
+        basket_xyz=[0.5, -0.45, 0.75],
+        basket_yaw=0.3,
+        objects=[ObjectConfig("box2", "tape_box.sdf", [0.6, 0.0, 0.8], 0.5)],
+        obstacles=[ObstacleConfig("wall", [0.02, 0.4, 0.3], [0.9, 0.0, 0.9], 0.2)],
+        initial_gripper_width=0.09,
+    )
+    station = add_station(DiagramBuilder(), config)
+    scene = PlanningScene(config)
+    assert scene.config.finger_opening == config.initial_gripper_width / 2
+    station_context = station.plant.CreateDefaultContext()
+    scene_context = scene.plant.CreateDefaultContext()
+    scene.plant.SetPositions(scene_context, scene.arm, config.initial_q)
+    station_bodies = _workcell(
+        station.plant, station.scene_graph.model_inspector(), station_context
+    )
+    scene_bodies = _workcell(
+        scene.plant, scene.diagram.scene_graph().model_inspector(), scene_context
+    )
+    assert len(station_bodies) == 16  # world, pedestal, 8 arm links, palm + 2 fingers, table,
+    # basket, box2
+    assert scene_bodies == station_bodies
+    assert ("WorldModelInstance", "world") == station_bodies[0][:2]
+    assert [s[1] for s in station_bodies[0][3]] == ["wall"]
 
 
 @pytest.mark.parametrize(
