@@ -10,16 +10,23 @@ has no rotations. Height: the head top's 95th-percentile height above the floor 
 head joint's divided by `HEAD_JOINT_FRACTION`.
 
 `MocapReplay` plays a track placed in the workcell (`placement` "recording": the recording frame
-rotated by `yaw` about z, then moved by `xyz`; "root": the pelvis's floor point at the clip's
-first frame put at `xyz`, its facing turned to `yaw`), clipped to [`start_s`, `end_s`] of
-recording time at `time_scale`, optionally pausing at `hold_at_s` for `hold_for_s` (None:
-forever), then looping with the root motion carried forward (each pass starts where the last
-ended, turned by the clip's change of facing: the pelvis does not jump) or holding the last
-frame. Mapping to `HumanState`: pelvis, head and eye (no eye offset) ← head joint, gaze,
-yaw ← facing, shoulders, elbows, wrists, hands (the wrists if absent); velocities are the
+rotated by `yaw` about z, then moved by `xyz`; "root": the pelvis's floor point at the clip's first
+frame put at `xyz`, its facing turned to `yaw`), clipped to [`start_s`, `end_s`] of recording time
+at `time_scale`, optionally pausing at `hold_at_s` for `hold_for_s` (None: forever; with
+`hold_until` "handover" the driver ends the pause earlier, when the handover completes, so a clip at
+real speed still waits for the robot), then looping with the root motion carried forward (each pass
+starts where the last ended, turned by the clip's change of facing: the pelvis does not jump) or
+holding the last frame. Mapping to `HumanState`: pelvis, head and eye (no eye offset) ← head joint,
+gaze, yaw ← facing, shoulders, elbows, wrists, hands (the wrists if absent); velocities are the
 central differences of the recording, zero while held. Intent: a right hand held out by the
-project's one offer model (`attn_drake.offer.held_out`) gets the role's intent ("offer" for a
-giver, "take" for a taker, never for a passer-by), else "none".
+project's one offer model (`attn_drake.offer.held_out`) gets the role's intent ("offer" for a giver,
+"take" for a taker, never for a passer-by), else "none".
+
+Segments (`MocapReplay.segments`): the clip cut by the right hand, with the offer model's
+thresholds, into approach (the hand at rest), reach (from the last still frame before the hand
+is held out), hold (from the first frame held out and still, i.e. that could start an offer, to
+the last still frame of that held-out stretch), withdraw (to the first still frame after the
+stretch) and leave (to the end). The hold's first frame is where a reactive replay waits.
 """
 
 from __future__ import annotations
@@ -42,6 +49,8 @@ __all__ = ["JOINT_MAPS", "MocapError", "MocapReplay", "MocapTrack", "rotate"]
 
 DEFAULT_CSV = "kth_handover/kth_handover_sample_merged.csv"
 ROLES = ("giver", "taker", "passerby")
+SEGMENTS = ("approach", "reach", "hold", "withdraw", "leave")
+HOLD_UNTIL = ("", "handover")  # what a replay's hold can wait for besides its hold_for_s
 PLACEMENTS = ("recording", "root")
 UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001, "in": 0.0254, "cmu": 0.0254 / 0.45}
 _RX90 = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
@@ -243,6 +252,7 @@ class MocapReplay:
         hold_for_s: float | None = None,
         placement: str = "recording",
         role: str = "passerby",
+        hold_until: str = "",
     ):
         if not time_scale > 0.0:
             raise MocapError("time_scale", f"mocap time_scale: must be > 0, got {time_scale}")
@@ -272,6 +282,8 @@ class MocapReplay:
             raise MocapError("placement", f"mocap placement: {placement!r} not in {PLACEMENTS}")
         if role not in ROLES:
             raise MocapError("role", f"mocap role: {role!r} is not one of {ROLES}")
+        if hold_until not in HOLD_UNTIL:
+            raise MocapError("hold_until", f"mocap hold_until: {hold_until!r} not in {HOLD_UNTIL}")
         self.track, self.time_scale, self.loop = track, time_scale, loop
         self.start_s, self.end_s = start_s, end
         self.hold_at_s = hold_at_s
@@ -310,6 +322,61 @@ class MocapReplay:
         ca = a[_ROW["pelvis"]] * np.array([1.0, 1.0, 0.0])
         cb = b[_ROW["pelvis"]] * np.array([1.0, 1.0, 0.0])
         self._passes = [(np.eye(3), np.zeros(3)), (R, cb - R @ ca)]
+        self.segments = self._segments()
+        self.hold_until = hold_until
+        if hold_until and hold_at_s is None:
+            if self.segments["hold"] is None:
+                raise MocapError(
+                    "hold_until",
+                    f"mocap hold_until: the right hand of {track.source} is never held out and "
+                    f"still in [{start_s}, {end:.3f}] s (the offer model): set hold_at_s",
+                )
+            self.hold_at_s = self.segments["hold"][0]
+
+    @property
+    def hold_start(self) -> float:
+        """Simulation time at which the hold begins (inf: no hold)."""
+        if self.hold_at_s is None:
+            return math.inf
+        return (self.hold_at_s - self.start_s) / self.time_scale
+
+    def _segments(self) -> dict:
+        """{segment: (t0, t1) recording time, or None if empty} of the clip (module docstring)."""
+        times = self.times
+        clip = (times >= self.start_s) & (times <= self.end_s)
+        idx = np.flatnonzero(clip)
+        hand, shoulder = self.points["right_hand"][idx], self.points["right_shoulder"][idx]
+        pelvis_z, head_z = self.points["pelvis"][idx, 2], self.points["head"][idx, 2]
+        out = np.array(
+            [
+                held_out(h, s, pz, hz, y, self.offer)
+                for h, s, pz, hz, y in zip(hand, shoulder, pelvis_z, head_z, self.yaw[idx])
+            ]
+        )
+        speed = np.linalg.norm(np.gradient(self.points["right_hand"], times, axis=0), axis=1)
+        still = speed[idx] <= self.offer.still_speed
+        t = times[idx]
+        a, b = self.start_s, self.end_s
+        first = np.flatnonzero(out & still)
+        if not len(first):
+            return {"approach": (a, b), **dict.fromkeys(SEGMENTS[1:])}
+        h = int(first[0])
+        run_end = h
+        while run_end + 1 < len(t) and out[run_end + 1]:
+            run_end += 1
+        run_start = h
+        while run_start > 0 and out[run_start - 1]:
+            run_start -= 1
+        before = np.flatnonzero(still[:run_start])
+        r = int(before[-1]) if len(before) else 0
+        w = h + int(np.flatnonzero(still[h : run_end + 1])[-1])
+        after = np.flatnonzero(still[run_end + 1 :])
+        lv = run_end + 1 + int(after[0]) if len(after) else len(t) - 1
+        cuts = [a, t[r], t[h], t[w], t[lv], b]
+        return {
+            name: (float(cuts[k]), float(cuts[k + 1])) if cuts[k + 1] > cuts[k] else None
+            for k, name in enumerate(SEGMENTS)
+        }
 
     def _interp(self, table: np.ndarray, tr: float) -> np.ndarray:
         times = (self.track.times - self.track.times[0]).tolist()
@@ -317,15 +384,17 @@ class MocapReplay:
         w = min(max((tr - times[i]) / (times[i + 1] - times[i]), 0.0), 1.0)
         return table[i] + w * (table[i + 1] - table[i])
 
-    def clip_time(self, t: float) -> tuple[float, int, bool]:
-        """(recording time, loop pass, held) shown at simulation time t."""
+    def clip_time(self, t: float, hold_for: float | None = None) -> tuple[float, int, bool]:
+        """(recording time, loop pass, held) shown at simulation time t; `hold_for` (s) replaces
+        `hold_for_s` (the driver's: the hold ended by the handover)."""
         s, a, b = self.time_scale, self.start_s, self.end_s
+        hold_for = self.hold_for_s if hold_for is None else hold_for
         if self.hold_at_s is not None:
-            t_hold = (self.hold_at_s - a) / s
+            t_hold = self.hold_start
             if t >= t_hold:
-                if t < t_hold + self.hold_for_s:
+                if t < t_hold + hold_for:
                     return self.hold_at_s, 0, True
-                t -= self.hold_for_s
+                t -= hold_for
         u = max(t, 0.0) * s
         if self.loop:
             k = math.floor(u / (b - a))
@@ -352,9 +421,12 @@ class MocapReplay:
         a = self._table[i]
         return a + w * (self._table[i + 1] - a)
 
-    def state(self, name: str, t: float, height: float | None = None) -> HumanState:
-        """The replayed human at simulation time t (`height`: the track's measured one)."""
-        tr, k, held = self.clip_time(t)
+    def state(
+        self, name: str, t: float, height: float | None = None, hold_for: float | None = None
+    ) -> HumanState:
+        """The replayed human at simulation time t (`height`: the track's measured one;
+        `hold_for`: as in `clip_time`)."""
+        tr, k, held = self.clip_time(t, hold_for)
         row = self._row(tr)
         if k:
             R, d = self._pass(k)

@@ -100,8 +100,11 @@ class MocapDriver:
     first) or of the pelvis's floor point and facing at the clip's start (`placement: root`).
     Clip: recording time [`start_s`, `end_s`] (None: the end) at `time_scale` recorded
     seconds per simulated second; pause at `hold_at_s` for `hold_for_s` (None: for ever);
-    then `loop` (root motion carried forward), else hold the last frame. `height`: 0 = measured
-    from the recording (the human's `height` is not used)."""
+    `hold_until: handover`: the pause (by default at the clip's hold segment, where the right
+    hand is first held out and still) ends as soon as an object changes hands between this
+    human and anyone, `hold_for_s` being the patience; then `loop` (root motion carried
+    forward), else hold the last frame. `height`: 0 = measured from the recording (the human's
+    `height` is not used)."""
 
     csv: str = ""
     bvh: str = ""
@@ -118,6 +121,7 @@ class MocapDriver:
     end_s: float | None = None
     hold_at_s: float | None = None
     hold_for_s: float | None = None
+    hold_until: str = ""
     time_scale: float = 1.0
     loop: bool = False
     height: float = 0.0
@@ -184,6 +188,7 @@ class MocapDriver:
                 hold_for_s=self.hold_for_s,
                 placement=self.placement,
                 role=self.role,
+                hold_until=self.hold_until,
             )
         except MocapError as error:
             raise ValueError(f"MocapDriver.{error.field}: {error}") from None
@@ -498,12 +503,26 @@ class ScriptedHuman(_HumanDriver):
         return new_clean, noisy, _Posture(None, t, False, events, holds)
 
 
+@dataclass(frozen=True)
+class _MocapHold(Immutable):
+    """A reactive replay's extra state: what the human held when its hold began, and the
+    simulation time the handover ended the hold (None: not yet)."""
+
+    holds: tuple
+    released: float | None = None
+
+
 class MocapHuman(_HumanDriver):
-    """Replays recorded motion (`MocapDriver`).
+    """Replays recorded motion (`MocapDriver`). With `hold_until: handover` it reads the
+    Holder's `held_by`, as a scripted `stand until: handover` does: an object that changed
+    hands between this human and anyone since the hold began ends the hold, and the clip
+    plays on from the held frame (a change after the patience ran out changes nothing).
 
     .. pydrake_system::
 
         name: MocapHuman
+        input_ports:
+        - held_by (only with hold_until)
         output_ports:
         - human_state
     """
@@ -515,10 +534,32 @@ class MocapHuman(_HumanDriver):
         self._height = config.height or self._replay.track.height
         initial = self._replay.state(name, 0.0, self._height)
         super().__init__(initial)
+        self._held = None
+        if config.hold_until:
+            self._held = self.DeclareAbstractInputPort("held_by", AbstractValue.Make({}))
+
+    def _hold(self, context, t: float, extra: _MocapHold | None) -> _MocapHold | None:
+        """The hold state after this cycle (the class docstring)."""
+        start = self._replay.hold_start
+        if self._held is None or t < start or t >= start + self._replay.hold_for_s:
+            return extra
+        if extra is not None and extra.released is not None:
+            return extra
+        held_by = self._held.Eval(context) or {}
+        prefix = f"{self._name}/"
+        now = tuple(sorted(o for o, who in held_by.items() if (who or "").startswith(prefix)))
+        if extra is None:
+            return _MocapHold(now)
+        return extra if now == extra.holds else _MocapHold(extra.holds, t)
 
     def _next(self, context, clean, extra):
-        new = self._replay.state(self._name, context.get_time() + PERIOD, self._height)
-        return new, new, None
+        t = context.get_time() + PERIOD
+        extra = self._hold(context, t, extra)
+        hold_for = None
+        if extra is not None and extra.released is not None:
+            hold_for = extra.released - self._replay.hold_start
+        new = self._replay.state(self._name, t, self._height, hold_for)
+        return new, new, extra
 
 
 @dataclass(frozen=True)

@@ -447,6 +447,7 @@ def _entry(scene, h, body: _Body, chain, holding, exempt, was) -> HumanAssessmen
         c_dist_rp=body.c_dist_rp,
         c_dist_hr=c_dist_hr,
         c_dist_hr_exempt=exempt_distance,
+        body_terms=body.terms,
         c_visib_hr=_visibility(tool, body.gaze),
         space=space_of(body.c_dist_rp),
         hands=tuple(hands),

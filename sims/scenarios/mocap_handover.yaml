@@ -6,17 +6,17 @@ station:
 humans:
 - name: taker
   # The recorded taker already faces -x: placed unrotated with the hip at (1.28, 0.04), across
-  # the table. Replayed from recording time 2.25 s at 1/40 speed: the right hand is held out
-  # from sim 9 s to 65 s (intent "take" 6-72 s, "offering" to the robot's eyes 9-65 s), still
-  # at (0.79-0.81, 0.02-0.06, 1.09-1.11) from 20 s to 50 s, in front of the robot's shoulder
-  # and within its reach, while the robot picks the box (13-21 s) and brings it.
+  # the table. Replayed whole at real speed: the right hand reaches out from recording 2.0 s
+  # and is first held out and still (the offer model) at 2.83 s, at (0.79, 0.02, 1.11), in
+  # front of the robot's shoulder and within its reach. There the replay holds until the
+  # taker has the box (or 60 s pass), then plays on: the hand withdraws with it.
   driver: !MocapDriver
     person: taker  # the CSV's column prefix
     role: taker  # a held-out right hand takes
     xyz: [0.6, 0.16, 0.0]
     yaw: 0.0
-    start_s: 2.25
-    time_scale: 0.025
+    hold_until: handover  # hold at the clip's hold segment until the handover completes
+    hold_for_s: 60.0  # the patience
 criteria:
   in_hand: {tape_box: taker/right}
   phases: [PICK, GIVE]
