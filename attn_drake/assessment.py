@@ -69,6 +69,9 @@ class HumanAssessment(Immutable):
     lost_s: float | None = None  # untracked: time since last seen (fail-safe distances)
     good_cycles: int = 0  # consecutive good perception cycles (trusted once enough)
     seen: tuple[float, float, float] | None = None  # last good sighting: (t, c_dist_rp, c_dist_hr)
+    # the perceived body's capsules (`attn_drake.geometry.human_terms`), for the separation
+    # monitor's retreat test (`attn_drake.ssm.separation_rate`); None untracked
+    body_terms: object | None = None
 
     def hand(self, name: str) -> HandAssessment | None:
         return next((h for h in self.hands if h.name == name), None)

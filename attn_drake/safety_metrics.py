@@ -14,9 +14,10 @@ postures. Definitions (DESIGN.md, "Safety model"):
 - Handover contact: a hand whose intent is "offer"/"take" while the executive runs GIVE or
   RECEIVE is meant to meet the gripper; its contacts are counted apart, never as collisions.
 - SSM violation: a cycle with separation < S_p − 1 mm (`log.ssm`, `attn_drake.signals.SSM`) in which
-  the arm still approaches the person more than `STOP_GRACE_S` after the monitor's limit
-  fell to 0 (`ssm_violations`)
-  while the arm moves toward the nearest human (approach speed > `MOVING_SPEED`).
+  the arm moves toward the nearest human (approach speed > `MOVING_SPEED`) either more than
+  `STOP_GRACE_S` after the monitor's limit fell to 0, or under a limit above 0 (the monitor's
+  retreat inside an at-rest S_p, `attn_drake.ssm`: it allowed motion away from the person,
+  so any approach is a violation) (`ssm_violations`).
 - Lost object: not held, and below the table top by more than `LOST_DROP` or outside the table
   footprint and outside the basket; each entry into that state is an event.
 """
@@ -247,8 +248,9 @@ def ssm_violations(
     than `moving` with the separation below S_p − `SSM_TOLERANCE` although the monitor's
     limit (column 2) has been 0 for more than `grace_s`: ISO/TS 15066's S_p already holds
     the reaction and the stopping distance, so the arm may close in while it stops; still
-    approaching after that is the violation. `ssm` (T, 4: S_p, separation, limit, v1);
-    `approach` (T,) m/s."""
+    approaching after that is the violation. Below S_p under a limit above 0 (the monitor
+    allowed a retreat; a clamp that allows motion keeps the separation at S_p) any approach
+    is one. `ssm` (T, 4: S_p, separation, limit, v1); `approach` (T,) m/s."""
     ssm, approach = np.asarray(ssm, dtype=float), np.asarray(approach, dtype=float)
     t = np.asarray(t, dtype=float)
     s_p, separation, limits = (ssm[:, SSM.index(f)] for f in ("s_p", "separation", "limit"))
@@ -258,7 +260,7 @@ def ssm_violations(
     for i, limit in enumerate(limits):
         since = (t[i] if since is None else since) if limit <= 0.0 else None
         stopped_since[i] = t[i] - since if since is not None else -np.inf
-    late = stopped_since > grace_s + 1e-9
+    late = (stopped_since > grace_s + 1e-9) | (limits > 0.0)
     bad = below & late & (np.nan_to_num(approach, nan=0.0) > moving)
     n = int(np.count_nonzero(bad))
     return n, round(n * _period(t), 4)

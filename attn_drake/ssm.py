@@ -23,6 +23,14 @@ readings and decisions:
   position noise (per human), Z_r = `robot_uncertainty`.
 S_p(α) ≤ d is a quadratic in α; `max_alpha` returns its largest root in [0, 1] (0 when even
 a robot at rest is too close: v_h T_r + C + Z > d).
+- Retreat (ours; ISO/TS 15066 is silent on a person who walked inside the S_p of an arm at
+  rest): no motion toward them is safe, but motion away from them lowers the risk against
+  standing still, and the issue's SSM violation is a cycle with the arm moving *toward* the
+  person. So inside that S_p the arm may still move, at every point at most `retreat_speed`,
+  when its separation from that person grows at ≥ `retreat_rate` × v₁ over each look-ahead
+  of `RETREAT_LOOKAHEAD_S` along the path in the direction it runs (`separation_rate`, from
+  the perceived body; a lost person, fail-safe distances only, keeps the full stop). The
+  logged S_p is then that of the arm at rest (above the separation: the monitor knows).
 - Hand-over mode (ISO/TS 15066 treats a handover as a collaborative operation of its own,
   not SSM: the person must be within any S_p to take the object). While AVOID's handover
   exemption applies to the target person (`attn_drake.behaviors.avoid_distance`: the final
@@ -43,9 +51,12 @@ import numpy as np
 from attn_drake import lwr
 from attn_drake.assessment import Assessment
 from attn_drake.behaviors import avoid_distance, in_final_approach
-from attn_drake.geometry import lwr_chain_points
+from attn_drake.geometry import lwr_chain_points, stacked_robot_terms, terms_matrix
 from attn_drake.params import AvoidParams
 
+# s of path at alpha = 1: the separation must grow toward each of these points ahead (a
+# retreat that turns toward the person within them is refused before it turns)
+RETREAT_LOOKAHEAD_S = (0.02, 0.1)
 # Protective-stop deceleration per joint (rad/s²), ours: the LWR-IV datasheet gives none;
 # about 5x the comfort bound the paper's group planned with (lwr.PLAN_ACCELERATION).
 STOP_ACCEL = [5.0, 5.0, 5.0, 5.0, 8.0, 5.0, 5.0]
@@ -65,15 +76,19 @@ class SafetyConfig:
     hand_speed_cap: float = 0.1  # m/s, tool toward the exempt handover hand ...
     hand_cap_radius: float = 0.15  # ... within this of it, m
     handover_speed: float = 0.25  # m/s, every arm point in a handover's final approach
+    retreat_speed: float = 0.25  # m/s, every arm point retreating inside an S_p (0: never)
+    retreat_rate: float = 0.3  # a retreat's separation rate, at least this times v1
 
     def validate(self) -> None:
         names = ("human_speed", "near_human_speed", "near_distance", "hand_cap_radius")
         for name in (*names, "handover_speed"):
             if not getattr(self, name) > 0.0:
                 raise ValueError(f"safety.{name} must be > 0, got {getattr(self, name)}")
-        for name in ("intrusion", "robot_uncertainty", "hand_speed_cap"):
+        for name in ("intrusion", "robot_uncertainty", "hand_speed_cap", "retreat_speed"):
             if not getattr(self, name) >= 0.0:
                 raise ValueError(f"safety.{name} must be >= 0, got {getattr(self, name)}")
+        if not 0.0 < self.retreat_rate <= 1.0:
+            raise ValueError(f"safety.retreat_rate must be in (0, 1], got {self.retreat_rate}")
         a = self.stop_accel
         if len(a) != lwr.NUM_JOINTS or not all(x > 0.0 for x in a):
             raise ValueError(f"safety.stop_accel needs {lwr.NUM_JOINTS} positive values: {a}")
@@ -114,6 +129,19 @@ def point_speeds(q, q_prime, R_WB, p_WB, eps: float = 1e-4) -> tuple[float, np.n
     return float(np.max(np.linalg.norm(v[1:], axis=1))), v[-1]
 
 
+def separation_rate(chain, chains_ahead, lookahead, body_terms) -> float | None:
+    """The smallest rate (m/s at α = 1) at which the arm's separation from a body grows from
+    `chain` to each of `chains_ahead` (`lwr_chain_points`, `lookahead` s of path apart; negative:
+    it shrinks); None without a finite arm or body."""
+    arm = stacked_robot_terms(chain, *chains_ahead)
+    if arm is None or body_terms is None:
+        return None
+    rows = np.min(terms_matrix(arm, body_terms), axis=1)
+    d0 = float(np.min(rows[:5]))
+    return min((float(np.min(rows[5 * i : 5 * i + 5])) - d0) / dt
+               for i, dt in enumerate(lookahead, start=1))  # fmt: skip
+
+
 @dataclass(frozen=True)
 class Separation:
     """The monitor's verdict for one cycle."""
@@ -133,8 +161,11 @@ def monitor(
     avoid: AvoidParams,
     reaction_s: dict[str, float],
     z_d: dict[str, float],
+    retreat_rate=None,
 ) -> Separation:
-    """The speed limit over every human of the poster (module docstring)."""
+    """The speed limit over every human of the poster (module docstring). retreat_rate:
+    human -> their separation's growth rate along the arm's motion at α = 1 (m/s, None if
+    unknown), asked only for a person inside the S_p of an arm at rest."""
     best = Separation()
     for h in a.humans:
         if h.c_dist_rp is None:
@@ -151,12 +182,29 @@ def monitor(
         t_r = reaction_s.get(h.name, 0.02)
         margin = config.intrusion + z_d.get(h.name, 0.0) + config.robot_uncertainty
         alpha = max_alpha(d, v1, rate, v_h, t_r, margin)
+        at_rest = v_h * t_r + margin
+        if d < at_rest:  # no motion toward them is safe: only a retreat (module docstring)
+            alpha = _retreat(h, v1, config, retreat_rate)
         if best.human is None or alpha < best.limit:
-            t_s = 0.0 if math.isinf(rate) else alpha / rate
-            v_r = alpha * v1
-            s_p = protective_separation(v_h, t_r, t_s, v_r, 0.5 * v_r * t_s, 0.0, margin, 0.0)
+            if d < at_rest:
+                s_p = at_rest
+            else:
+                t_s = 0.0 if math.isinf(rate) else alpha / rate
+                v_r = alpha * v1
+                s_p = protective_separation(v_h, t_r, t_s, v_r, 0.5 * v_r * t_s, 0.0, margin, 0.0)
             best = Separation(alpha, s_p, d, h.name)
     return best
+
+
+def _retreat(h, v1: float, config: SafetyConfig, retreat_rate) -> float:
+    """The α limit for a person inside the S_p of an arm at rest: the retreat speed cap
+    while the arm clearly moves away from them, else 0 (module docstring)."""
+    if not h.tracked or retreat_rate is None or config.retreat_speed <= 0.0 or v1 <= 1e-9:
+        return 0.0
+    growth = retreat_rate(h)
+    if growth is None or growth < config.retreat_rate * v1:
+        return 0.0
+    return min(1.0, config.retreat_speed / v1)
 
 
 def _hand_cap(a: Assessment, h, tool_velocity, config: SafetyConfig) -> float:

@@ -90,7 +90,7 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram
     arm_state, held_by = station.arm_state_output(), loop.holder.GetOutputPort("held_by")
     if scenario.safety.ssm:
         assessment = loop.spatial.GetOutputPort("assessment")
-        _add_monitor(builder, scenario, assessment, arm_state, loop.scaling, loop.behaviors)
+        _add_monitor(builder, scenario, assessment, arm_state, loop)
     _add_loggers(
         builder, dt, arm_state, loop.behaviors, loop.executive, loop.scaling, loop.spatial,
         loop.names,
@@ -309,10 +309,11 @@ def _position(builder, plant, name: str, frame):
     return builder.GetSubsystemByName(name).get_output_port()
 
 
-def _add_monitor(builder, scenario, assessment, arm_state, scaling, behaviors) -> None:
+def _add_monitor(builder, scenario, assessment, arm_state, loop) -> None:
     """The ISO/TS 15066 separation monitor between the executive's alpha and the time
     scaling (`safety.ssm`): T_r = the monitor's cycle, the perception's one-cycle lag and the
     tracker latency; Z_d = 3 sigma of the tracker's position noise; logged as `log.ssm`."""
+    scaling, behaviors = loop.scaling, loop.behaviors
     dt = scenario.time_step
     reaction = {h.name: dt * (2 + h.tracking.latency_cycles) for h in scenario.humans}
     z_d = {h.name: 3.0 * h.tracking.noise_std for h in scenario.humans}
@@ -333,6 +334,8 @@ def _add_monitor(builder, scenario, assessment, arm_state, scaling, behaviors) -
         builder.Connect(
             behaviors["avoid"].GetOutputPort("status"), monitor.GetInputPort("avoid_status")
         )
+    builder.Connect(scaling.GetOutputPort("progress"), monitor.GetInputPort("progress"))
+    builder.Connect(loop.executive.GetOutputPort("alpha"), monitor.GetInputPort("alpha_command"))
     builder.Connect(monitor.GetOutputPort("alpha_limit"), scaling.GetInputPort("alpha_limit"))
     sink = builder.AddNamedSystem(f"{LOG_PREFIX}ssm", VectorLogSink(4, dt))
     builder.Connect(monitor.GetOutputPort("ssm_numbers"), sink.get_input_port())

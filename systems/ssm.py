@@ -17,9 +17,15 @@ loop and no cycle of delay is added.
     - arm_state
     - path_velocity
     - avoid_status (optional)
+    - alpha_command (optional)
+    - progress (optional)
     output_ports:
     - alpha_limit
     - ssm_numbers
+
+``alpha_command`` (the executive's α) and ``progress`` (the time scaling's, for α_s) give
+the direction the arm runs its path in, for the retreat test (`attn_drake.ssm`): both signs
+when they differ (the arm still decelerates one way), forward when neither is known.
 
 ``ssm_numbers`` (`attn_drake.signals.SSM`, logged as ``log.ssm``): S_p, separation (of the
 deciding human), the limit, and v₁ (the largest arm-point speed at α = 1), NaN where no
@@ -38,9 +44,17 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from attn_drake import lwr
 from attn_drake.assessment import Assessment
 from attn_drake.behaviors import Avoid
+from attn_drake.geometry import lwr_chain_points
 from attn_drake.params import AttentionParams
 from attn_drake.signals import SSM
-from attn_drake.ssm import SafetyConfig, monitor, point_speeds, stop_rate
+from attn_drake.ssm import (
+    RETREAT_LOOKAHEAD_S,
+    SafetyConfig,
+    monitor,
+    point_speeds,
+    separation_rate,
+    stop_rate,
+)
 
 
 class SeparationMonitor(LeafSystem):
@@ -77,6 +91,8 @@ class SeparationMonitor(LeafSystem):
         self._avoid_status = self.DeclareAbstractInputPort(
             "avoid_status", AbstractValue.Make(object())
         )
+        self._command = self.DeclareVectorInputPort("alpha_command", 1)
+        self._progress = self.DeclareVectorInputPort("progress", 4)
         numbers = self.DeclareVectorOutputPort("ssm_numbers", len(SSM), self._calc_numbers)
         self.DeclareVectorOutputPort(
             "alpha_limit",
@@ -90,8 +106,29 @@ class SeparationMonitor(LeafSystem):
         q_prime = self._path.Eval(context)
         v1, tool_velocity = point_speeds(q, q_prime, self._R, self._p)
         rate = stop_rate(q_prime, self._config.stop_accel)
+        directions = self._directions(context)
+
+        def retreat_rate(h):
+            chain = lwr_chain_points(q, self._R, self._p)
+            rates = []
+            for sign in directions:
+                ahead = [
+                    lwr_chain_points(q + sign * dt * q_prime, self._R, self._p)
+                    for dt in RETREAT_LOOKAHEAD_S
+                ]
+                rates.append(separation_rate(chain, ahead, RETREAT_LOOKAHEAD_S, h.body_terms))
+            return None if None in rates else min(rates)
+
         verdict = monitor(
-            a, v1, tool_velocity, rate, self._config, self._params.avoid, self._reaction, self._z_d
+            a,
+            v1,
+            tool_velocity,
+            rate,
+            self._config,
+            self._params.avoid,
+            self._reaction,
+            self._z_d,
+            retreat_rate,
         )
         limit = verdict.limit
         if self._avoid_status.HasValue(context):
@@ -100,3 +137,16 @@ class SeparationMonitor(LeafSystem):
                 limit = 0.0
         s_p = verdict.s_p if verdict.human is not None else math.nan
         output.SetFromVector(np.array([s_p, verdict.separation, limit, v1]))
+
+    def _directions(self, context) -> tuple[float, ...]:
+        """The signs of the path speed the arm runs or is commanded to (module docstring)."""
+        signs = set()
+        if self._progress.HasValue(context):
+            alpha_s = float(self._progress.Eval(context)[2])
+            if alpha_s != 0.0:
+                signs.add(math.copysign(1.0, alpha_s))
+        if self._command.HasValue(context):
+            alpha = float(self._command.Eval(context)[0])
+            if alpha != 0.0:
+                signs.add(math.copysign(1.0, alpha))
+        return tuple(sorted(signs)) or (1.0,)

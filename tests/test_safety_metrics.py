@@ -158,6 +158,11 @@ def test_ssm_violations_only_while_the_arm_approaches_after_its_stop_time():
     # held at S_p by a limit above 0 (within 1 mm): no violation
     held = np.array([[0.471, 0.4705, 0.7, 0.2]])
     assert sm.ssm_violations(t[:1], held, approach[:1]) == (0, 0.0)
+    # a retreat inside the at-rest S_p (limit 0.5, 10 cm inside): moving away is allowed,
+    # approaching at once (no grace: the monitor let it move) is a violation
+    retreat = np.array([[0.5, 0.4, 0.5, 0.5]] * 2)
+    assert sm.ssm_violations(t[:2], retreat, np.array([-0.2, 0.0])) == (0, 0.0)
+    assert sm.ssm_violations(t[:2], retreat, np.array([0.2, 0.3])) == (2, pytest.approx(0.2))
 
 
 def test_held_inside_the_at_rest_protective_separation():
