@@ -1,13 +1,14 @@
-"""Recorded human motion: import (BVH, joint-position CSV, the KTH handover CSV) and replay.
+"""Recorded human motion: import (BVH, C3D markers, joint-position CSV, the KTH handover CSV)
+and replay.
 
 A recording becomes a `MocapTrack`: times and our points (`mocap_joints.POINTS`: pelvis, head,
 shoulders, elbows, wrists; hands, head top if the map names them) in metres, z up, with a unit
 facing (horizontal) and gaze per frame and the person's height measured from it. Readers:
-`mocap_csv.read_csv`, `mocap_bvh.read_bvh`; `build_track` converts units (`UNITS`, or "auto":
-the one that makes the person 1.0-2.3 m tall) and up axis (`UP`, a proper rotation taking it to
-+z), and derives the facing from the shoulder line and the gaze from the facing where the file
-has no rotations. Height: the head top's 95th-percentile height above the floor (z = 0), or the
-head joint's divided by `HEAD_JOINT_FRACTION`.
+`mocap_csv.read_csv`, `mocap_bvh.read_bvh`, `mocap_c3d.read_c3d`; `build_track` converts units
+(`UNITS`, or "auto": the one that makes the person 1.0-2.3 m tall) and up axis (`UP`, a proper
+rotation taking it to +z), and derives the facing from the shoulder line and the gaze from the
+facing where the file has no rotations. Height: the head top's 95th-percentile height above the
+floor (z = 0), or the head joint's divided by `HEAD_JOINT_FRACTION`.
 
 `MocapReplay` plays a track placed in the workcell (`placement` "recording": the recording frame
 rotated by `yaw` about z, then moved by `xyz`; "root": the pelvis's floor point at the clip's first
@@ -120,6 +121,8 @@ def build_track(raw: dict, source: str, units: str = "auto", up: str = "z") -> M
         tall = float(np.percentile(points["head_top"][:, 2], 95))
     else:
         tall = float(np.percentile(points["head"][:, 2], 95)) / HEAD_JOINT_FRACTION
+    if units == "auto" and raw.get("units", "auto") != "auto":
+        units = raw["units"]  # the file's own (C3D POINT:UNITS)
     if units == "auto":
         fits = [(abs(tall * s - 1.7), u) for u, s in UNITS.items()]
         fits = [f for f in fits if HEIGHT_RANGE[0] <= tall * UNITS[f[1]] <= HEIGHT_RANGE[1]]
@@ -175,8 +178,8 @@ def read_recording(
     fps: float = 0.0,
     key=None,
 ) -> MocapTrack:
-    """The track of a recording (`kind` "csv" or "bvh"; `up` "" = the format's: z for CSV, y for
-    BVH), cached by `key` (with the file's size and time) for repeated validation."""
+    """The track of a recording (`kind` "csv", "bvh" or "c3d"; `up` "" = the format's: z for CSV
+    and C3D, y for BVH), cached by `key` (with the file's size and time) for repeated validation."""
     path = Path(path)
     up = up or ("y" if kind == "bvh" else "z")
     try:
@@ -194,10 +197,14 @@ def read_recording(
         from attn_drake.mocap_bvh import read_bvh
 
         raw = read_bvh(path, joint_map, fps, up)
+    elif kind == "c3d":
+        from attn_drake.mocap_c3d import read_c3d
+
+        raw = read_c3d(path, joint_map, fps, person)
     elif kind == "csv":
         raw = read_csv(path, person, joint_map, fps)
     else:
-        raise ValueError(f"mocap kind: {kind!r} is not csv or bvh")
+        raise ValueError(f"mocap kind: {kind!r} is not csv, bvh or c3d")
     track = build_track(raw, str(path), units, up)
     if cache_key is not None:
         _CACHE[cache_key] = track

@@ -80,10 +80,10 @@ def _first_error(scenario: Scenario) -> FieldError | None:
 
 def _resolve_paths(scenario: Scenario, folder: Path) -> None:
     """Relative file paths of a scenario file name files beside it: a mocap driver's `csv`,
-    `bvh` and a `.yaml` `joint_map` (the named maps auto | kth | cmu | asf are not paths)."""
+    `bvh`, `c3d` and a `.yaml` `joint_map` (the named maps auto | kth | cmu | ... are not paths)."""
     for human in scenario.humans:
         driver = human.driver
-        for name in ("csv", "bvh", "joint_map"):
+        for name in ("csv", "bvh", "c3d", "joint_map"):
             value = getattr(driver, name, "")
             if name == "joint_map" and not str(value).endswith((".yaml", ".yml")):
                 continue

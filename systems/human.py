@@ -90,12 +90,14 @@ class ScriptedDriver:
 
 @dataclass
 class MocapDriver:
-    """Replays a recording (docs/mocap.md). File: `csv` (a joint-position CSV; the KTH handover
-    CSV is one) or `bvh` (neither: the shipped KTH sample); `person`: the CSV column prefix of
-    a file of several people ("" for none or the only one); `role`: giver | taker | passerby
-    (the intent of a held-out right hand: offer, take, none); `joint_map`: auto | kth | cmu |
-    asf | a .yaml map; `units`: auto | m | cm | mm | in | cmu; `up`: the file's up axis ("" = z
-    for CSV, y for BVH); `fps` > 0 overrides the file's frame time or time column.
+    """Replays a recording (docs/mocap.md).
+
+    File: `csv` (a joint-position CSV; the KTH handover CSV is one), `bvh` or `c3d` (markers; none:
+    the shipped KTH sample); `person`: the CSV column prefix or C3D subject of a file of several
+    people ("" for none or the only one); `role`: giver | taker | passerby (the intent of a held-out
+    right hand: offer, take, none); `joint_map`: auto | kth | cmu | asf | plugingait (C3D markers) |
+    a .yaml map; `units`: auto | m | cm | mm | in | cmu; `up`: the file's up axis ("" = z for CSV
+    and C3D, y for BVH); `fps` > 0 overrides the file's frame time or time column.
     Placement: `xyz`, `yaw` of the recording frame (`placement: recording`, rotation about z
     first) or of the pelvis's floor point and facing at the clip's start (`placement: root`).
     Clip: recording time [`start_s`, `end_s`] (None: the end) at `time_scale` recorded
@@ -108,6 +110,7 @@ class MocapDriver:
 
     csv: str = ""
     bvh: str = ""
+    c3d: str = ""
     person: str = ""
     role: str = "passerby"
     joint_map: str = "auto"
@@ -130,8 +133,8 @@ class MocapDriver:
         """Field ranges, then the recording itself (read once, cached): a bad file or clip is a
         ValueError `MocapDriver.<field>: <file>: ...`."""
         _check_pose("MocapDriver.xyz", self.xyz)
-        if self.csv and self.bvh:
-            raise ValueError("MocapDriver.bvh: give one recording, csv: or bvh:, not both")
+        if sum(map(bool, (self.csv, self.bvh, self.c3d))) > 1:
+            raise ValueError("MocapDriver.bvh: give one recording, csv:, bvh: or c3d:")
         if self.role not in MOCAP_ROLES:
             raise ValueError(f"MocapDriver.role: {self.role!r} is not one of {MOCAP_ROLES}")
         if self.placement not in MOCAP_PLACEMENTS:
@@ -154,7 +157,7 @@ class MocapDriver:
         self.replay()
 
     def path(self) -> str:
-        return self.bvh or self.csv or str(default_data_dir() / DEFAULT_CSV)
+        return self.bvh or self.c3d or self.csv or str(default_data_dir() / DEFAULT_CSV)
 
     def track(self) -> MocapTrack:
         """The recording (cached); a bad one is a ValueError `MocapDriver.<field>: ...`."""
@@ -163,7 +166,7 @@ class MocapDriver:
             if joint_map.endswith((".yaml", ".yml")):
                 key = _map_key(joint_map)
                 joint_map = normalize_map(yaml_load(filename=self.joint_map), self.joint_map)
-            kind = "bvh" if self.bvh else "csv"
+            kind = "bvh" if self.bvh else "c3d" if self.c3d else "csv"
             return read_recording(
                 self.path(), kind, self.person, joint_map, self.units, self.up, self.fps, key
             )
