@@ -22,7 +22,7 @@ from pydrake.systems.primitives import VectorLogSink
 
 from attn_drake.behaviors import make_behavior
 from attn_drake.clock import AttentionalClock, FixedPeriod
-from attn_drake.costmaps.assess import PlaceTarget
+from attn_drake.costmaps.assess import DistanceMemo, PlaceTarget
 from attn_drake.costmaps.maps import load_costmaps
 from attn_drake.diagrams.scenario import Scenario
 from attn_drake.systems.attention import AttentionalBehavior, Executive
@@ -36,6 +36,7 @@ from attn_drake.systems.probe import (
     ContactProbe,
     FramePosition,
     ObjectProbe,
+    ProbeMemo,
     SeparationProbe,
 )
 from attn_drake.systems.spatial_reasoning import SpatialReasoning
@@ -67,6 +68,8 @@ class _Loop:
     executive: object = None
     planner: object = None
     scaling: object = None
+    # the arm x body distances of a cycle, shared by the spatial reasoning and the probes
+    distances: DistanceMemo = field(default_factory=DistanceMemo)
 
     @property
     def names(self) -> list[str]:
@@ -95,7 +98,7 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram
         builder, dt, arm_state, loop.behaviors, loop.executive, loop.scaling, loop.spatial,
         loop.names,
     )  # fmt: skip
-    _add_probes(builder, dt, scenario.station.base_xyz, station, arm_state, held_by, loop.humans)
+    _add_probes(builder, dt, station, arm_state, held_by, loop.humans, loop.distances)
     if meshcat is not None:
         _add_views(loop, meshcat)
     diagram = builder.Build()
@@ -153,6 +156,7 @@ def _add_attention(loop: _Loop) -> None:
         RigidTransform(scenario.station.base_xyz),
         loop.costmaps,
         scenario.spatial,
+        loop.distances,
     )
     loop.spatial = builder.AddNamedSystem("spatial_reasoning", spatial)
     params = scenario.attention
@@ -347,10 +351,12 @@ def _place_in_right_hand(plant, body, human) -> None:
     plant.SetDefaultFloatingBaseBodyPose(body, RigidTransform(initial.hands["right"]))
 
 
-def _add_probes(builder, dt, base_xyz, station, arm_state, held_by, humans) -> None:
+def _add_probes(builder, dt, station, arm_state, held_by, humans, distances) -> None:
     """Ground-truth probes for the safety figures and their loggers: `log.separation.<human>`
     (SeparationProbe), `log.contact.<human>` (ContactProbe), `log.arm_motion` (ArmMotion) and
-    `log.objects` (ObjectProbe, if there are objects)."""
+    `log.objects` (ObjectProbe, if there are objects); the first three share one `ProbeMemo`
+    over the spatial reasoning's `distances`."""
+    base_xyz, memo = station.config.base_xyz, ProbeMemo(distances)
 
     def log(name: str, port) -> None:
         sink = builder.AddNamedSystem(LOG_PREFIX + name, VectorLogSink(port.size(), dt))
@@ -359,14 +365,14 @@ def _add_probes(builder, dt, base_xyz, station, arm_state, held_by, humans) -> N
     for human in humans:
         name = human.config.name
         for kind, probe in (
-            ("separation", SeparationProbe(name, base_xyz)),
-            ("contact", ContactProbe(name, base_xyz)),
+            ("separation", SeparationProbe(name, base_xyz, memo)),
+            ("contact", ContactProbe(name, base_xyz, memo)),
         ):
             builder.AddNamedSystem(f"probe.{kind}.{name}", probe)
             builder.Connect(human.human_state, probe.GetInputPort("human_state"))
             builder.Connect(arm_state, probe.GetInputPort("arm_state"))
             log(f"{kind}.{name}", probe.get_output_port())
-    motion = builder.AddNamedSystem("probe.arm_motion", ArmMotion(base_xyz))
+    motion = builder.AddNamedSystem("probe.arm_motion", ArmMotion(base_xyz, memo))
     builder.Connect(arm_state, motion.get_input_port())
     log("arm_motion", motion.get_output_port())
     if station.object_bodies:

@@ -4,14 +4,14 @@
 themselves, as state output ports.) A probe has no state: its output is a function of its
 inputs.
 
-Speed: every probe of one cycle reads the same arm state and, per human, the same posture. The
-arm's chain points at q and one finite-difference step ahead (q + 1e-4 v) and their capsule
-terms are computed once per arm state (`_arm`), and the arm × body distance matrix of both
-chains once per (human, arm state) (`_pair`, one `terms_matrix` call for both chains: the
-same numbers as two calls), shared by the contact probe, the separation probe and `ArmMotion`;
-the separation probe leaves its whole-body distance in the spatial reasoning's memo
-(`remember_body_distance`). These memos hold pure functions of immutable inputs: every
-output is the number the probe computed on its own before.
+Speed: every probe of one cycle reads the same arm state and, per human, the same posture.
+The probes of one diagram share one `ProbeMemo` (`build_diagram` makes it): the arm's chain
+points at q and one finite-difference step ahead (q + 1e-4 v) and their capsule terms, once
+per arm state, and the arm x body distance matrix of both chains once per (human, arm state)
+(one `terms_matrix` call for both chains: the same numbers as two calls), read by the contact
+probe, the separation probe and `ArmMotion`; the separation probe leaves its whole-body
+distance in the spatial reasoning's `DistanceMemo`. These memos hold pure functions of
+immutable inputs: every output is the number the probe computed on its own before.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from attn_drake import lwr
-from attn_drake.costmaps.assess import arm_terms, body_distance, remember_body_distance
+from attn_drake.costmaps.assess import DistanceMemo
 from attn_drake.geometry import (
     HUMAN_RADIUS_FRACTIONS,
     PairTerms,
@@ -91,12 +91,10 @@ class SeparationProbe(LeafSystem):
         - separation
     """
 
-    def __init__(self, name: str, base_xyz):
+    def __init__(self, name: str, base_xyz, memo: ProbeMemo | None = None):
         super().__init__()
         self._p_WB = tuple(float(v) for v in base_xyz)
-        # A one-entry memo of `_human_sets` (a pure function of the immutable input): a still
-        # human's driver keeps its state object, so its capsules are built once.
-        self._memo = [None, None, False, None]
+        self._memo = memo or ProbeMemo()
         self._human = self.DeclareAbstractInputPort(
             "human_state", AbstractValue.Make(HumanState(name))
         )
@@ -104,14 +102,14 @@ class SeparationProbe(LeafSystem):
         self.DeclareVectorOutputPort("separation", 2, self._calc)
 
     def _calc(self, context, output: BasicVector) -> None:
-        h = self._human.Eval(context)
-        arm = _arm(self._arm.Eval(context), self._p_WB)
+        h, memo = self._human.Eval(context), self._memo
+        arm = memo.arm(self._arm.Eval(context), self._p_WB)
         chain = arm.chain
-        m = _pair(h, arm)
+        m = memo.pair(h, arm)
         if m is not None:  # every end finite: the same numbers from the shared matrix
             m0 = m[: len(m) // 2]
             whole = float(np.minimum.reduce(m0, axis=None))
-            remember_body_distance(chain, h, whole)
+            memo.distances.remember(chain, h, whole)
             handover = _handover_columns(h)
             if not handover:
                 output.SetFromVector([whole, whole])
@@ -119,15 +117,15 @@ class SeparationProbe(LeafSystem):
             free = [i for i in range(m0.shape[1]) if i not in handover]
             output.SetFromVector([float(np.minimum.reduce(m0[:, free], axis=None)), whole])
             return
-        if self._memo[0] is not h:
-            self._memo[:] = [h, *_human_sets(h)]
-        _, everything, handover, body = self._memo
+        everything, handover, body = memo.human_sets(h)
         # The whole body through the memo the spatial reasoning shares (`body_distance`).
-        whole = math.nan if everything is None else body_distance(chain, h, everything)
+        whole = (
+            math.nan if everything is None else memo.distances.body_distance(chain, h, everything)
+        )
         if not handover:  # no handover hand: one distance
             output.SetFromVector([whole, whole])
             return
-        output.SetFromVector([_distance(arm_terms(chain), body), whole])
+        output.SetFromVector([_distance(memo.distances.arm_terms(chain), body), whole])
 
 
 class ContactProbe(LeafSystem):
@@ -148,9 +146,10 @@ class ContactProbe(LeafSystem):
         - contact_numbers
     """
 
-    def __init__(self, name: str, base_xyz):
+    def __init__(self, name: str, base_xyz, memo: ProbeMemo | None = None):
         super().__init__()
         self._p_WB = tuple(float(v) for v in base_xyz)
+        self._memo = memo or ProbeMemo()
         self._human = self.DeclareAbstractInputPort(
             "human_state", AbstractValue.Make(HumanState(name))
         )
@@ -158,12 +157,13 @@ class ContactProbe(LeafSystem):
         self.DeclareVectorOutputPort("contact_numbers", len(CONTACT_COLUMNS), self._calc)
 
     def _calc(self, context, output: BasicVector) -> None:
-        x, h = self._arm.Eval(context), self._human.Eval(context)
-        arm = _arm(x, self._p_WB)
-        m = _pair(h, arm)
+        x, h, memo = self._arm.Eval(context), self._human.Eval(context), self._memo
+        arm = memo.arm(x, self._p_WB)
+        m = memo.pair(h, arm)
         if m is None:  # a non-finite end: the plain computation, NaN where unknown
             n = lwr.NUM_JOINTS
-            output.SetFromVector(contact_row(x[:n], x[n:], h, self._p_WB, _human_pair_terms(h)))
+            terms = memo.human_pair_terms(h)
+            output.SetFromVector(contact_row(x[:n], x[n:], h, self._p_WB, terms))
             return
         # `safety_metrics.contact_row` from the shared matrix of both chains.
         k = len(m) // 2
@@ -193,14 +193,15 @@ class ArmMotion(LeafSystem):
         - arm_motion
     """
 
-    def __init__(self, base_xyz):
+    def __init__(self, base_xyz, memo: ProbeMemo | None = None):
         super().__init__()
         self._p_WB = tuple(float(v) for v in base_xyz)
+        self._memo = memo or ProbeMemo()
         self._arm = self.DeclareVectorInputPort("arm_state", 2 * lwr.NUM_JOINTS)
         self.DeclareVectorOutputPort("arm_motion", 2, self._calc)
 
     def _calc(self, context, output: BasicVector) -> None:
-        speeds = _arm(self._arm.Eval(context), self._p_WB).speeds  # = `chain_speeds`
+        speeds = self._memo.arm(self._arm.Eval(context), self._p_WB).speeds  # = `chain_speeds`
         output.SetFromVector([speeds[-1], speeds.max()])
 
 
@@ -250,32 +251,56 @@ class _Arm(NamedTuple):
     speeds: np.ndarray
 
 
-_ARM: list = [None]  # the last `_Arm` (every probe of one cycle reads the same arm state)
-_PAIRS: dict = {}  # human name -> [HumanState, its pair terms, arm key, matrix]
+class ProbeMemo:
+    """What the probes of one diagram share (module docstring): the last arm state's `_Arm`;
+    per human name, the last state object's pair terms and capsule sets and its distance
+    matrix to the last arm state; `distances`, the spatial reasoning's memo."""
 
+    def __init__(self, distances: DistanceMemo | None = None):
+        self.distances = distances or DistanceMemo()
+        self._arm: _Arm | None = None
+        self._pairs: dict = {}  # human name -> [HumanState, its pair terms, arm key, matrix]
+        self._sets: dict = {}  # human name -> (HumanState, `_human_sets` of it)
 
-def _arm(x, p_WB: tuple) -> _Arm:
-    """The `_Arm` of arm state x (q, v), memoised on the last one."""
-    x = np.asarray(x, dtype=float)
-    key = (x.tobytes(), p_WB)
-    last = _ARM[0]
-    if last is not None and last.key == key:
-        return last
-    n = lwr.NUM_JOINTS
-    q, v = x[:n], x[n:]
-    chain = lwr_chain_points(q, p_WB=p_WB)
-    ahead = lwr_chain_points(q + _FD_STEP * v, p_WB=p_WB)
-    speeds = np.linalg.norm(np.array(ahead) - np.array(chain), axis=1) / _FD_STEP
-    _ARM[0] = arm = _Arm(key, chain, ahead, stacked_robot_terms(chain, ahead), speeds)
-    return arm
+    def arm(self, x, p_WB: tuple) -> _Arm:
+        """The `_Arm` of arm state x (q, v)."""
+        x = np.asarray(x, dtype=float)
+        key = (x.tobytes(), p_WB)
+        last = self._arm
+        if last is not None and last.key == key:
+            return last
+        n = lwr.NUM_JOINTS
+        q, v = x[:n], x[n:]
+        chain = lwr_chain_points(q, p_WB=p_WB)
+        ahead = lwr_chain_points(q + _FD_STEP * v, p_WB=p_WB)
+        speeds = np.linalg.norm(np.array(ahead) - np.array(chain), axis=1) / _FD_STEP
+        self._arm = arm = _Arm(key, chain, ahead, stacked_robot_terms(chain, ahead), speeds)
+        return arm
 
+    def human_pair_terms(self, h: HumanState) -> PairTerms | None:
+        """`pair_terms(*human_segments(h), 1)` (`segment_terms`)."""
+        memo = self._pairs.get(h.name)
+        if memo is None or memo[0] is not h:
+            self._pairs[h.name] = memo = [h, segment_terms(h), None, None]
+        return memo[1]
 
-def _human_pair_terms(h: HumanState) -> PairTerms | None:
-    """`pair_terms(*human_segments(h), 1)`, memoised per human name on the state object."""
-    memo = _PAIRS.get(h.name)
-    if memo is None or memo[0] is not h:
-        _PAIRS[h.name] = memo = [h, segment_terms(h), None, None]
-    return memo[1]
+    def pair(self, h: HumanState, arm: _Arm) -> np.ndarray | None:
+        """Signed distances (10, `SEGMENTS`) of the arm's capsules at `chain` (rows 0-4) and
+        at `ahead` (rows 5-9) to the body of `h` (`safety_metrics.distance_matrix` of each
+        chain); None if a capsule end is not finite (then use the plain computation)."""
+        human = self.human_pair_terms(h)
+        memo = self._pairs[h.name]
+        if memo[2] != arm.key:
+            m = None if human is None or arm.terms is None else terms_matrix(arm.terms, human)
+            memo[2:] = [arm.key, m]
+        return memo[3]
+
+    def human_sets(self, h: HumanState) -> tuple:
+        """`_human_sets(h)` (a still human's driver keeps its state object: built once)."""
+        memo = self._sets.get(h.name)
+        if memo is None or memo[0] is not h:
+            self._sets[h.name] = memo = (h, _human_sets(h))
+        return memo[1]
 
 
 def segment_terms(h: HumanState) -> PairTerms | None:
@@ -322,18 +347,6 @@ def _floats(p) -> list[float]:
 def _point(points: dict, side: str) -> list[float]:
     p = points.get(side)
     return _NAN3 if p is None else _floats(p)
-
-
-def _pair(h: HumanState, arm: _Arm) -> np.ndarray | None:
-    """Signed distances (10, `SEGMENTS`) of the arm's capsules at `chain` (rows 0-4) and at
-    `ahead` (rows 5-9) to the body of `h` (`safety_metrics.distance_matrix` of each chain);
-    None if a capsule end is not finite (then use the plain computation)."""
-    human = _human_pair_terms(h)
-    memo = _PAIRS[h.name]
-    if memo[2] != arm.key:
-        m = None if human is None or arm.terms is None else terms_matrix(arm.terms, human)
-        memo[2:] = [arm.key, m]
-    return memo[3]
 
 
 def _handover_columns(h: HumanState) -> set[int]:

@@ -38,7 +38,13 @@ from pydrake.systems.framework import LeafSystem
 
 from attn_drake import lwr
 from attn_drake.assessment import Assessment, HumanAssessment
-from attn_drake.costmaps.assess import PlaceTarget, Scene, SpatialReasoningParams, assess
+from attn_drake.costmaps.assess import (
+    DistanceMemo,
+    PlaceTarget,
+    Scene,
+    SpatialReasoningParams,
+    assess,
+)
 from attn_drake.costmaps.maps import Costmaps
 from attn_drake.human import HumanState
 from attn_drake.signals import HUMAN
@@ -83,6 +89,8 @@ class SpatialReasoning(LeafSystem):
         robot_base_pose: X_WB of the LWR base.
         costmaps: the grids (`attn_drake.costmaps.maps.load_costmaps`).
         params: `SpatialReasoningParams`.
+        distances: the diagram's arm x body distance memo, shared with its separation probes
+            (default: its own).
     """
 
     def __init__(
@@ -94,13 +102,21 @@ class SpatialReasoning(LeafSystem):
         robot_base_pose: RigidTransform,
         costmaps: Costmaps,
         params: SpatialReasoningParams | None = None,
+        distances: DistanceMemo | None = None,
     ):
         super().__init__()
         params = params or SpatialReasoningParams()
         params.validate()
         place_target.validate()
         X = robot_base_pose.GetAsMatrix4()
-        self._scene = Scene(costmaps, X[:3, :3].copy(), X[:3, 3].copy(), place_target, params)
+        self._scene = Scene(
+            costmaps,
+            X[:3, :3].copy(),
+            X[:3, 3].copy(),
+            place_target,
+            params,
+            distances or DistanceMemo(),
+        )
         self._objects = [(n, int(_object_body_index(plant, n))) for n in object_names]
         self._arm_state = self.DeclareVectorInputPort("arm_state", 2 * lwr.NUM_JOINTS)
         self._body_poses = self.DeclareAbstractInputPort(

@@ -74,12 +74,13 @@ def _eval(system, h, x):
 
 @pytest.mark.parametrize("seed", [0, 1])
 def test_probes_equal_the_plain_functions(seed):
-    from attn_drake.systems.probe import ArmMotion, ContactProbe, SeparationProbe
+    from attn_drake.systems.probe import ArmMotion, ContactProbe, ProbeMemo, SeparationProbe
 
+    memo = ProbeMemo()  # shared, as in a diagram
     contact, separation, motion = (
-        ContactProbe("h", BASE),
-        SeparationProbe("h", BASE),
-        ArmMotion(BASE),
+        ContactProbe("h", BASE, memo),
+        SeparationProbe("h", BASE, memo),
+        ArmMotion(BASE, memo),
     )
     for h, x in _cases(100, seed):
         q, v = x[:7], x[7:]
@@ -92,3 +93,6 @@ def test_probes_equal_the_plain_functions(seed):
         free = {s: p for s, p in h.hands.items() if h.intents.get(s, "none") == "none"}
         body = terms_distance(robot_terms(chain), human_terms(replace(h, hands=free)))
         assert np.array_equal(_eval(separation, h, x), [body, whole])
+        if human_terms(h) is not None:  # it left the whole-body distance in the shared memo
+            answer = memo.distances.body_distance(chain, h, None)
+            assert np.array_equal(answer, whole, equal_nan=True)

@@ -55,10 +55,10 @@ def test_separation_probe_excludes_only_handover_hands():
         assert (body > 0.05) == excluded  # the forearm stays > 5 cm away
 
 
-def test_body_distance_memo_is_the_distance_of_its_inputs():
-    """`body_distance` gives the capsule distance of (arm, human) whether or not the memo
-    (shared by the separation probe and the spatial reasoning) answers; a new arm or a new
-    state object recomputes."""
+def test_body_distance_memo_is_the_distance_of_its_inputs(monkeypatch):
+    """`DistanceMemo.body_distance` gives the capsule distance of (arm, human) whether or not
+    the memo (shared by one diagram's separation probes and spatial reasoning) answers; a new
+    arm or a new state object recomputes; another diagram's memo shares nothing."""
     from attn_drake.costmaps import assess
     from attn_drake.geometry import human_terms, lwr_chain_points, robot_terms, terms_distance
     from attn_drake.human import HumanModel
@@ -66,15 +66,19 @@ def test_body_distance_memo_is_the_distance_of_its_inputs():
     model = HumanModel(1.75)
     h = model.state("memo", [1.2, 0.0, model.standing_pelvis_height], np.pi)
     terms = human_terms(h)
-    computed = []
+    calls = []
+    monkeypatch.setattr(
+        assess, "terms_distance", lambda *args: calls.append(1) or terms_distance(*args)
+    )
+    memo, computed = assess.DistanceMemo(), []
 
-    def distance(q, human):
+    def distance(q, human, memo=memo):
         chain = lwr_chain_points(q, p_WB=(0.0, 0.0, 0.75))
-        before = assess._DISTANCES.get("memo")
-        d = assess.body_distance(chain, human, terms)
-        computed.append(assess._DISTANCES["memo"] is not before)
+        before = len(calls)
+        d = memo.body_distance(chain, human, terms)
+        computed.append(len(calls) > before)
         assert d == terms_distance(robot_terms(chain), terms)
-        assert assess.arm_terms(chain) is assess.arm_terms(list(chain))  # one build per chain
+        assert memo.arm_terms(chain) is memo.arm_terms(list(chain))  # one build per chain
         return d
 
     q0, q1 = np.zeros(7), np.array([0.0, 0.8, 0.0, -0.6, 0.0, 0.4, 0.0])
@@ -85,7 +89,9 @@ def test_body_distance_memo_is_the_distance_of_its_inputs():
     assert d0 == pytest.approx(1.2 - 0.07 - 0.075 * 1.75)
     distance(q1, h)
     distance(q1, model.state("memo", [1.2, 0.0, model.standing_pelvis_height], np.pi))
-    assert computed == [True, False, True, True]  # a new arm, then an equal but new state
+    distance(q0, h, assess.DistanceMemo())
+    # a new arm, then an equal but new state, then another memo
+    assert computed == [True, False, True, True, True]
 
 
 class _Clouds:

@@ -142,13 +142,54 @@ class SpatialReasoningParams:
             raise ValueError(f"SpatialReasoningParams.workspace_z must be [lo, hi]: {z}")
 
 
+class DistanceMemo:
+    """The arm x body distances of one diagram's cycle, each computed once.
+
+    `arm_terms` is memoised on the last chain (all readers of one cycle's arm state ask for
+    the same chain), `body_distance` per human name on (state object, chain): the separation
+    probe (ground truth, at the publish of t) and the spatial reasoning (perceived, at the
+    update of t) see the same arm, and for a still human the same state object (an ideal
+    tracker passes it through), so the second asks for a distance already computed. One per
+    diagram (`build_diagram` gives it to both); it holds pure functions of its inputs, so no
+    value depends on who asks first.
+    """
+
+    def __init__(self) -> None:
+        self._chain: list | None = None
+        self._arm: PairTerms | None = None
+        self._distances: dict = {}  # human name -> (HumanState, chain, distance)
+
+    def arm_terms(self, chain: list) -> PairTerms | None:
+        """`robot_terms(chain)`."""
+        if self._chain != chain:
+            self._chain, self._arm = chain, robot_terms(chain)
+        return self._arm
+
+    def body_distance(self, chain: list, h: HumanState, terms: PairTerms) -> float:
+        """The capsule distance between the robot at `chain` (`lwr_chain_points` in the
+        world) and the body of `h` (`terms` = `human_terms(h)`); NaN for a non-finite arm."""
+        memo = self._distances.get(h.name)
+        if memo is not None and memo[0] is h and memo[1] == chain:
+            return memo[2]
+        arm = self.arm_terms(chain)
+        distance = math.nan if arm is None else terms_distance(arm, terms)
+        self._distances[h.name] = (h, chain, distance)
+        return distance
+
+    def remember(self, chain: list, h: HumanState, distance: float) -> None:
+        """Store `body_distance(chain, h, human_terms(h))` computed elsewhere (the separation
+        probe takes it from its own distance matrix: the same number)."""
+        self._distances[h.name] = (h, chain, distance)
+
+
 @dataclass(frozen=True)
 class Scene:
     """Everything `assess` needs that does not change: maps, frames, names, parameters.
 
     It also keeps, per human name, the last human-only part of the assessment and the last
     `HumanAssessment` with the inputs they were computed from (`_same_posture`, robot chain,
-    holders): a memo of pure functions, so results never depend on call order.
+    holders): a memo of pure functions, so results never depend on call order. `distances`:
+    the arm x body distances, shared with the diagram's separation probes.
     """
 
     costmaps: Costmaps
@@ -156,6 +197,7 @@ class Scene:
     p_WB: np.ndarray
     target: PlaceTarget
     params: SpatialReasoningParams
+    distances: DistanceMemo = field(default_factory=DistanceMemo, compare=False)
 
     @property
     def workspace(self) -> tuple[float, float, float, float, float]:
@@ -303,42 +345,6 @@ def _plain(p):
     return p.tolist() if isinstance(p, np.ndarray) else p
 
 
-_DISTANCES: dict = {}  # human name -> (HumanState, chain, distance): `body_distance`'s memo
-_ROBOT: list = [None, None]  # the last chain and its `robot_terms`: `arm_terms`'s memo
-
-
-def arm_terms(chain: list) -> PairTerms | None:
-    """`robot_terms(chain)`, memoised on the last chain (all readers of one cycle's arm
-    state ask for the same chain)."""
-    if _ROBOT[0] != chain:
-        _ROBOT[:] = [chain, robot_terms(chain)]
-    return _ROBOT[1]
-
-
-def body_distance(chain: list, h: HumanState, terms: PairTerms) -> float:
-    """The capsule distance between the robot at `chain` (`lwr_chain_points` in the world)
-    and the body of `h` (`terms` = `human_terms(h)`); NaN for a non-finite arm.
-
-    A memo of this pure function of (chain, h), one entry per human name: the separation
-    probe (ground truth, at the publish of t) and the spatial reasoning (perceived, at the
-    update of t) see the same arm, and for a still human the same state object (an ideal
-    tracker passes it through), so the second asks for a distance already computed.
-    """
-    memo = _DISTANCES.get(h.name)
-    if memo is not None and memo[0] is h and memo[1] == chain:
-        return memo[2]
-    arm = arm_terms(chain)
-    distance = math.nan if arm is None else terms_distance(arm, terms)
-    _DISTANCES[h.name] = (h, chain, distance)
-    return distance
-
-
-def remember_body_distance(chain: list, h: HumanState, distance: float) -> None:
-    """Store `body_distance(chain, h, human_terms(h))` computed elsewhere (the separation
-    probe takes it from its own distance matrix: the same number)."""
-    _DISTANCES[h.name] = (h, chain, distance)
-
-
 def assess_human(
     scene: Scene,
     h: HumanState,
@@ -396,7 +402,7 @@ def _offering_sides(previous: HumanAssessment | None) -> tuple[tuple, ...]:
 def _entry(scene, h, body: _Body, chain, holding, exempt, was) -> HumanAssessment:
     tool = chain[-1]
     offer = scene.params.offer
-    c_dist_hr = max(0.0, body_distance(chain, h, body.terms))
+    c_dist_hr = max(0.0, scene.distances.body_distance(chain, h, body.terms))
     looking = body.gaze is not None and looks(body.gaze[0], body.gaze[1], chain[1:], offer.look_deg)
     last = {side: rest for side, *rest in was}
     hands = []
@@ -438,7 +444,7 @@ def _entry(scene, h, body: _Body, chain, holding, exempt, was) -> HumanAssessmen
     exempt_distance = None
     if exempt is not None:
         terms = human_terms(without_hand(h, exempt, scene.params.handover_envelope))
-        arm = arm_terms(chain)
+        arm = scene.distances.arm_terms(chain)
         if terms is not None and arm is not None:
             exempt_distance = max(0.0, terms_distance(arm, terms))
     return _human(
