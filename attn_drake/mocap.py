@@ -44,7 +44,7 @@ import attn_drake.models
 from attn_drake.human import INTENT_NONE, INTENT_OFFER, INTENT_TAKE, HumanState
 from attn_drake.mocap_csv import read_csv, rotate
 from attn_drake.mocap_joints import JOINT_MAPS, POINTS, MocapError
-from attn_drake.offer import OfferParams, held_out
+from attn_drake.offer import OfferParams, faces, held_out, hold_out, looks, offers
 
 __all__ = ["JOINT_MAPS", "MocapError", "MocapReplay", "MocapTrack", "rotate"]
 
@@ -469,3 +469,20 @@ class MocapReplay:
             intents={"left": INTENT_NONE, "right": self._role if out else INTENT_NONE},
             height=self.track.height if height is None else height,
         )
+
+
+def offer_frames(states: list[HumanState], arm_points, params: OfferParams | None = None) -> list:
+    """Whether the offer model (`attn_drake.offer.offers`, with its Schmitt trigger) fires for
+    the right hand in each of `states` (consecutive, noise-free), seen by a robot whose arm
+    is at `arm_points` (the first: its base): what the spatial reasoning would perceive of a
+    perfectly tracked replay, for previewing a recording."""
+    params = OfferParams() if params is None else params
+    fired, was = [], False
+    for h in states:
+        out = hold_out(h.hands["right"], h.shoulders["right"], h.pelvis[2], h.head[2], h.yaw)
+        facing = faces(h.pelvis, h.yaw, arm_points[0], params.face_deg)
+        looking = looks(h.eye, h.gaze, arm_points[1:], params.look_deg)
+        speed = float(np.linalg.norm(h.hand_velocities["right"]))
+        was = offers(*out, facing, looking, speed, was, params)
+        fired.append(was)
+    return fired

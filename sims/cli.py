@@ -1,4 +1,4 @@
-"""The `attn-drake` command line: simulate, diagram, scenarios, costmaps, plan, bench."""
+"""The `attn-drake` command line: simulate, diagram, scenarios, costmaps, plan, bench, mocap."""
 
 from __future__ import annotations
 
@@ -67,6 +67,21 @@ def _add_runner_args(parser: argparse.ArgumentParser, what: str) -> None:
         help="run on an existing Dask cluster, e.g. tcp://host:8786 (workers need attn-drake "
         "and the output folder)",
     )
+
+
+# `mocap preview` options: (flag, MocapDriver field, type, help); the driver's defaults apply.
+MOCAP_OPTIONS = (
+    ("--map", "joint_map", str, "joint map: auto, kth, cmu, asf, plugingait or a .yaml map"),
+    ("--person", "person", str, "CSV column prefix or C3D subject of a file of several people"),
+    ("--role", "role", str, "giver, taker or passerby (default passerby)"),
+    ("--units", "units", str, "m, cm, mm, in, cmu (default auto)"),
+    ("--up", "up", str, "the file's up axis (default z for CSV and C3D, y for BVH)"),
+    ("--fps", "fps", float, "frames per second, overriding the file's"),
+    ("--start", "start_s", float, "clip start (recording s)"),
+    ("--end", "end_s", float, "clip end (recording s)"),
+    ("--placement", "placement", str, "recording or root (docs/mocap.md)"),
+    ("--yaw", "yaw", float, "placement yaw (rad)"),
+)
 
 
 def make_parser() -> argparse.ArgumentParser:
@@ -183,6 +198,19 @@ def make_parser() -> argparse.ArgumentParser:
     )
     exp.add_argument("--out", type=Path, default=Path("out/experiment"), help="output folder")
 
+    mocap = sub.add_parser("mocap", help="look at a motion-capture recording (docs/mocap.md)")
+    mocap_sub = mocap.add_subparsers(dest="mocap_command", required=True)
+    prev = mocap_sub.add_parser(
+        "preview",
+        help="the skeleton over time (Meshcat HTML replay) and its trajectory beside the table "
+        "(PNG), with the frames where the offer model fires",
+    )
+    prev.add_argument("file", type=Path, help="a .bvh, .c3d or joint-position .csv recording")
+    for flag, field_name, kind, text in MOCAP_OPTIONS:
+        prev.add_argument(flag, dest=field_name, type=kind, help=text)
+    prev.add_argument("--xyz", type=float, nargs=3, metavar=("X", "Y", "Z"), help="placement")
+    prev.add_argument("--out", type=Path, help="output folder (default out/mocap/<file stem>/)")
+
     bench = sub.add_parser("bench", help="benchmarks")
     bench.add_argument("what", choices=["loop", "planning"], help="loop: the closed loop's ratios")
     bench.add_argument("rest", nargs=argparse.REMAINDER, help="arguments of the benchmark")
@@ -260,6 +288,35 @@ def _output_file(option: str, out: Path) -> Path:
     return out
 
 
+def _mocap_preview(args) -> int:
+    """`mocap preview`: the driver of the options validated (a mistake names the option, exit
+    2), then `attn_drake.sims.mocap_preview.preview`."""
+    import dataclasses
+
+    from attn_drake.sims.config_io import ScenarioError
+    from attn_drake.systems.human import MocapDriver
+
+    kind = {".bvh": "bvh", ".c3d": "c3d"}.get(args.file.suffix.lower(), "csv")
+    fields = {f: getattr(args, f) for _, f, _, _ in MOCAP_OPTIONS if getattr(args, f) is not None}
+    if args.xyz is not None:
+        fields["xyz"] = list(args.xyz)
+    driver = dataclasses.replace(MocapDriver(), **{kind: str(args.file)}, **fields)
+    options = {f: flag for flag, f, _, _ in MOCAP_OPTIONS} | {kind: "FILE", "xyz": "--xyz"}
+    try:
+        driver.validate()
+    except ValueError as error:
+        field_name, _, message = str(error).removeprefix("MocapDriver.").partition(": ")
+        option = options.get(field_name, field_name)
+        raise ScenarioError(f"mocap preview {option}: {message}") from None
+    from attn_drake.sims.mocap_preview import preview
+
+    out = _output_folder("--out", args.out or Path("out") / "mocap" / args.file.stem)
+    result = preview(driver, out)
+    spans = ", ".join(f"{a:.2f}-{b:.2f} s" for a, b in result["offer_spans"]) or "never"
+    print(f"{result['html']}\n{result['png']}\noffer model fires (right hand): {spans}")
+    return 0
+
+
 def _dispatch(args) -> int:
     from attn_drake.sims.scenario import list_scenarios, load_scenario
 
@@ -309,6 +366,9 @@ def _dispatch(args) -> int:
         )
         print((args.out / "campaign.md").read_text(), end="")
         return 0
+
+    if args.command == "mocap":
+        return _mocap_preview(args)
 
     name, scenario = load_scenario(args.scenario, args.overrides)
     if args.command == "batch":

@@ -1,13 +1,19 @@
 """Reactive playback: a clip cut into segments by the offer model, and a hold that lasts until
-the handover completes or the patience runs out. Expected numbers are worked in the comments."""
+the handover completes or the patience runs out; `attn-drake mocap preview` of such a clip (the
+frames where the offer model fires). Expected numbers are worked in the comments."""
+
+import re
 
 import numpy as np
 import pytest
+from pydrake.geometry import Meshcat
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
 from attn_drake.mocap import MocapReplay, read_recording
+from attn_drake.sims.cli import main
+from attn_drake.sims.mocap_preview import preview
 from attn_drake.systems.human import HumanConfig, MocapDriver, add_human
 
 JOINTS = ("Hips", "Head", "LeftArm", "LeftForeArm", "LeftHand")
@@ -120,3 +126,37 @@ def test_the_patience_runs_out(reach_csv):
     human.held_by.FixValue(context, {"box": "h/right"})
     sim.AdvanceTo(3.8)
     assert human.human_state.Eval(context).hands["right"][0] == pytest.approx(0.26)
+
+
+def test_preview_marks_the_offer_frames(reach_csv, tmp_path):
+    # Placed 1.4 m in front of the robot, facing it (yaw pi); the gaze is the facing, within
+    # 60 deg of the arm. Frames at 30 Hz; the hand's speed interpolates the recording's: at
+    # 47/30 s, between 1.5 s (0.4 m/s) and 1.6 s (0), 0.4 / 3 = 0.13 <= 0.15 m/s with the hand
+    # out (0.5 m): the offer starts (46/30 s: 0.27 m/s). It lasts while more than 0.30 - 0.10 m
+    # out: x = 0.5 - 0.8 (t - 2.5) > 0.2 until 2.875 s, the last frame 86/30 s.
+    driver = MocapDriver(csv=str(reach_csv), units="m", xyz=[1.4, 0.0, 0.0], yaw=np.pi)
+    meshcat = Meshcat()
+    result = preview(driver, tmp_path, meshcat)
+    assert result["offer_spans"] == [pytest.approx((47 / 30, 86 / 30))]
+    assert result["png"].stat().st_size > 10_000
+    # The replay holds the skeleton's animation: far more than an empty scene's page.
+    assert result["html"].stat().st_size > len(Meshcat().StaticHtml()) + 100_000
+    for path in ("skeleton/right_hand", "skeleton/offer", "skeleton/pelvis-head", "table"):
+        assert meshcat.HasPath(f"/mocap_preview/{path}"), path
+
+
+@pytest.mark.parametrize(
+    "args, words",
+    [
+        (["missing.csv"], "FILE: .*missing.csv: no such file"),
+        (["wrong.csv"], "FILE: .*columns missing"),
+        (["reach.csv", "--units", "m", "--start", "5"], r"--start: .*\[0, 4\.000\) s"),
+    ],
+)
+def test_preview_mistakes_exit_2(reach_csv, capsys, args, words):
+    (reach_csv.parent / "wrong.csv").write_text("t,a_x,a_y,a_z\n0,1,2,3\n1,1,2,3\n")
+    path, *rest = args
+    assert main(["mocap", "preview", str(reach_csv.parent / path), *rest]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("attn-drake: error: mocap preview ")
+    assert re.search(words, err), err
