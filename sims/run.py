@@ -23,6 +23,7 @@ from attn_drake.diagrams.scenario import Scenario
 from attn_drake.sims.config_io import RunFailed
 from attn_drake.sims.diagram_view import diagram_dot, render
 from attn_drake.sims.outcome import collect_signals, criteria_met, evaluate
+from attn_drake.sims.replay import write_replay
 from attn_drake.sims.report import write_report
 
 CHUNK_S = 0.1  # simulated seconds between progress updates
@@ -136,8 +137,10 @@ def _run(scenario, name, out_dir, meshcat, live_meshcat, realtime, progress, sto
     simulator = Simulator(diagram)
     simulator.set_target_realtime_rate(realtime or 0.0)
     simulator.Initialize()
+    hud_states = None
     if visualizer is not None:
         start_recording(visualizer, live_meshcat)
+        hud_states = diagram.GetSubsystemByName("hud").start_recording()
     context = simulator.get_context()
 
     if progress is None:
@@ -170,7 +173,7 @@ def _run(scenario, name, out_dir, meshcat, live_meshcat, realtime, progress, sto
         hud = diagram.GetSubsystemByName("hud")  # draws only while watched: the last text
         hud.draw(hud.GetMyContextFromRoot(context))
         visualizer.PublishRecording()
-        (out_dir / "replay.html").write_text(meshcat.StaticHtml())
+        write_replay(meshcat, hud_states, out_dir / "replay.html")
 
     state["stage"] = "writing the signals"
     signals = collect_signals(diagram, context)

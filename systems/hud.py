@@ -8,9 +8,15 @@ bottom of the view 10 cm in front of the lens, so it stays in view (and in front
 whatever the camera does. White text on near-black, emissive (`map_Ke`), so the scene's
 lights do not grey it; about 22 px high in a 720 px high view (75° field of view).
 
-Drawing costs a few milliseconds, so the periodic update redraws only when the text changed;
-the last drawn text is the system's state. With `only_when_watched`, it also draws only while
-a browser is connected (`sims/run.py` calls `draw` for the last text of a headless run).
+Drawing costs a few milliseconds, so the periodic update redraws only when the text changed.
+The browser loads a texture after the frame that showed its new quad and renders again only
+on its next message (a black quad until then), so a new text goes into a hidden second quad
+(`text0` / `text1`) that the next update shows, the texture loaded by then, and every other
+update `refresh`es the view (also for a page that connected after the last draw). With
+`only_when_watched`, it draws only while a browser is connected (`sims/run.py` calls `draw`
+for the last text of a headless run). `start_recording` keeps every change of the lines with
+its time, for the replay's HUD (`sims/replay.py`); like Meshcat's own recording, it lives
+outside the context.
 """
 
 from __future__ import annotations
@@ -18,6 +24,7 @@ from __future__ import annotations
 import io
 import math
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
@@ -30,6 +37,7 @@ from pydrake.systems.framework import LeafSystem
 from attn_drake.assessment import Assessment, HumanAssessment
 from attn_drake.behaviors import BehaviorStatus
 from attn_drake.executive import ExecutiveState
+from attn_drake.immutable import Immutable
 
 HUD_PATH = "/Cameras/default/rotated/<object>/hud"  # a child of the camera: on screen
 _MTL = "newmtl hud\nKa 0 0 0\nKd 0 0 0\nKe 1 1 1\nmap_Ke hud.png\nmap_Kd hud.png\n"
@@ -40,6 +48,19 @@ _DISTANCE = 0.1  # m in front of the camera (its near plane is at 0.01 m)
 _FOV_DEG = 75.0  # Meshcat's default perspective camera
 _SCREEN_PX = 720  # a typical view height: text size is given for it
 _TEXT_PX = 22  # on-screen glyph height in such a view
+
+
+Columns = tuple[list[str], list[str], list[str]]  # the HUD's (left, right, bottom) lines
+
+
+@dataclass(frozen=True)
+class _Shown(Immutable):
+    """Hud's state: the text drawn last, the quad that shows (0 or 1, see `buffer`) and
+    whether the other quad holds a newer text to show at the next update."""
+
+    text: str = ""
+    front: int = 0
+    swap: bool = False
 
 
 def _quad_obj(width: float, height: float) -> str:
@@ -74,7 +95,7 @@ def hud_columns(
     dt: float = 0.01,
     player: str | None = None,
     keys: str | None = None,
-) -> tuple[list[str], list[str], list[str]]:
+) -> Columns:
     """The HUD's (left, right, bottom) lines: task, step, target, α and α_s, what the robot
     holds, S_p and separation (`ssm` = the monitor's numbers, None: no monitor); released
     behaviours with their periods in cycles and ms (`dt` = one cycle, s); the player's own
@@ -172,7 +193,7 @@ class Hud(LeafSystem):
         self._only_when_watched = only_when_watched
         self._dt, self._player, self._keys = dt, player, keys
         self._rows = _TOP_ROWS + (player is not None) + bool(keys)
-        X_CH, width, height = camera_placement(self._rows)
+        self._X_CH, width, height = camera_placement(self._rows)
         self._obj = MemoryFile(_quad_obj(width, height), ".obj", "hud.obj")
         self._font = _font(_FONT_PX)  # loading costs ~10 ms: once
         self._task = self.DeclareAbstractInputPort("task", AbstractValue.Make(ExecutiveState()))
@@ -187,11 +208,23 @@ class Hud(LeafSystem):
         self._progress = self.DeclareVectorInputPort("progress", 4)
         self._ssm = self.DeclareVectorInputPort("ssm_numbers", 4)
         self._player_port = self.DeclareAbstractInputPort("player", AbstractValue.Make(""))
-        self._text = self.DeclareAbstractState(AbstractValue.Make(""))
+        self._shown = self.DeclareAbstractState(AbstractValue.Make(_Shown()))
+        self._recording: list[tuple[float, Columns]] | None = None
         self.DeclarePeriodicUnrestrictedUpdateEvent(period_s, 0.0, self._update)
-        meshcat.SetTransform(path, X_CH)
+        meshcat.SetTransform(path, self._X_CH)
+        meshcat.SetProperty(self.buffer(1), "visible", False)
 
-    def columns(self, context) -> tuple[list[str], list[str], list[str]]:
+    def buffer(self, index: int) -> str:
+        """The path of quad `index` (0 or 1): one shows, the other takes the next text."""
+        return f"{self._path}/text{index}"
+
+    def start_recording(self) -> list[tuple[float, Columns]]:
+        """From now on, append (time, lines) to the returned list whenever the lines change
+        (whether or not a browser watches); a new call starts a new list."""
+        self._recording = []
+        return self._recording
+
+    def columns(self, context) -> Columns:
         """The (left, right, bottom) lines of the inputs now."""
         statuses = {n: p.Eval(context) for n, p in self._statuses.items() if p.HasValue(context)}
         alpha = self._alpha.Eval(context)[0] if self._alpha.HasValue(context) else 0.0
@@ -219,18 +252,41 @@ class Hud(LeafSystem):
         return "\n".join(line for column in self.columns(context) for line in column)
 
     def draw(self, context) -> None:
-        """Draw the text of the inputs now (e.g. the last frame of a headless recording)."""
-        self._draw(self.columns(context))
+        """Draw the text of the inputs now and show it (the last frame of a headless run)."""
+        back = 1 - context.get_abstract_state(self._shown).get_value().front
+        self._draw(self.columns(context), back)
+        self._show(back)
 
     def _update(self, context, state) -> None:
-        if self._only_when_watched and not self._meshcat.GetNumActiveConnections():
+        watched = not self._only_when_watched or self._meshcat.GetNumActiveConnections() > 0
+        if not watched and self._recording is None:
             return
         columns = self.columns(context)
-        text = "\n".join(line for column in columns for line in column)
-        if text == context.get_abstract_state(self._text).get_value():
+        recording = self._recording
+        if recording is not None and (not recording or recording[-1][1] != columns):
+            recording.append((context.get_time(), columns))
+        if not watched:
             return
-        self._draw(columns)
-        state.get_mutable_abstract_state(self._text).set_value(text)
+        shown = context.get_abstract_state(self._shown).get_value()
+        front = 1 - shown.front if shown.swap else shown.front
+        if shown.swap:
+            self._show(front)
+        else:
+            self.refresh()
+        text = "\n".join(line for column in columns for line in column)
+        if text != shown.text:
+            self._draw(columns, 1 - front)
+        state.get_mutable_abstract_state(self._shown).set_value(
+            _Shown(text, front, text != shown.text)
+        )
+
+    def refresh(self) -> None:
+        """Make the browser render again: a texture that loaded after its last frame shows."""
+        self._meshcat.SetTransform(self._path, self._X_CH)
+
+    def _show(self, index: int) -> None:
+        self._meshcat.SetProperty(self.buffer(1 - index), "visible", False)
+        self._meshcat.SetProperty(self.buffer(index), "visible", True)
 
     def image(self, columns) -> Image.Image:
         """The HUD picture of (left, right, bottom) lines: grayscale, white on near-black."""
@@ -244,7 +300,7 @@ class Hud(LeafSystem):
                 draw.text(xy, line, font=self._font, fill=_FOREGROUND)
         return image
 
-    def _draw(self, columns) -> None:
+    def _draw(self, columns: Columns, index: int) -> None:
         png = io.BytesIO()
         self.image(columns).save(png, format="PNG", compress_level=1)
         supporting = {
@@ -252,4 +308,4 @@ class Hud(LeafSystem):
             "hud.png": MemoryFile(png.getvalue(), ".png", "hud.png"),
         }
         mesh = Mesh(InMemoryMesh(mesh_file=self._obj, supporting_files=supporting))
-        self._meshcat.SetObject(f"{self._path}/text", mesh, Rgba(1, 1, 1, 1))
+        self._meshcat.SetObject(self.buffer(index), mesh, Rgba(1, 1, 1, 1))

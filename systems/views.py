@@ -1,14 +1,20 @@
 """Meshcat views of the planner and the costmaps (visualisation only; nothing reads them back).
 
-- `PlanView` draws the tool trace of each new planned trajectory under `/plan`.
+- `PlanView` draws the tool trace of each new planned trajectory as `/plan/<k>` (k = 0, 1, …)
+  and shows only the newest.
 - `CostmapView` draws the costmaps as coloured point clouds under `/costmaps/<map>`: the
   robot's reachability once, and each human's distance, visibility and right-arm reachability
   around them, refreshed at `period_s` for each human whose perceived state changed (a still
   human keeps its state object, so its clouds are not redrawn). Each map is a separate
-  scene-tree path, so the
-  Meshcat controls panel toggles them one by one ("Open Controls", scene tree); all start
-  hidden. Colours: green = low cost, red = high; distance shown as the planner's cost
-  1 - c_dist / 1 m.
+  scene-tree path, so the Meshcat controls panel toggles them one by one ("Open Controls",
+  scene tree); all start hidden. A human's clouds are snapshots `<map>/<k>`, a new one at most
+  every `snapshot_s` (a redraw in between replaces the current one), only the newest shown.
+  Colours (`cost_colors`, one scale for every map): green = cost 0, yellow = 0.5, red = 1;
+  distance shown as the planner's cost 1 - c_dist / 1 m.
+
+Both set each trace's and snapshot's visibility with its time in Meshcat's recording, so the
+replay shows the plan and the clouds of the time it shows: hidden until their time, hidden
+again when a newer one appears.
 """
 
 from dataclasses import dataclass
@@ -27,6 +33,12 @@ from attn_drake.tasks import READY, PlanResult
 
 TRACE_SAMPLES = 60
 DISTANCE_RANGE = 1.0  # metres at which the distance map reads "far" (the planner's scale)
+COST_STOPS = ((0.0, "low cost"), (0.5, ""), (1.0, "high cost"))  # the legend's colour stops
+LAYERS = {
+    "distance": f"1 - distance / {DISTANCE_RANGE:g} m (red: touching)",
+    "visibility": "angle from the gaze / 180° (red: behind the head)",
+    "reachability": "arm reach cost (red: at the limit of reach)",
+}  # what each cloud's cost is, for the legend
 
 
 def tool_trace(trajectory, X_WB: np.ndarray, samples: int = TRACE_SAMPLES) -> np.ndarray:
@@ -44,6 +56,14 @@ def cost_colors(costs: np.ndarray) -> np.ndarray:
     return (255 * np.stack([red, green, 0.2 * np.ones_like(c)])).astype(np.uint8)
 
 
+def show_from(meshcat, path: str, t: float, previous: str | None) -> None:
+    """Show `path` from time `t` (hidden before it in the recording) in place of `previous`."""
+    meshcat.SetProperty(path, "visible", False, 0.0)
+    meshcat.SetProperty(path, "visible", True, t)
+    if previous is not None:
+        meshcat.SetProperty(previous, "visible", False, t)
+
+
 def _cloud(points: np.ndarray, costs: np.ndarray) -> PointCloud:
     cloud = PointCloud(points.shape[0], Fields(BaseField.kXYZs | BaseField.kRGBs))
     cloud.mutable_xyzs()[:] = points.T
@@ -52,7 +72,8 @@ def _cloud(points: np.ndarray, costs: np.ndarray) -> PointCloud:
 
 
 class PlanView(LeafSystem):
-    """Draws the tool trace of each new READY plan.
+    """Draws the tool trace of each new READY plan as `/plan/<k>`, shown from its time on
+    until the next one.
 
     .. pydrake_system::
 
@@ -67,24 +88,31 @@ class PlanView(LeafSystem):
         self._plan = self.DeclareAbstractInputPort(
             "plan", AbstractValue.Make(PlanResult(-1, "failed"))
         )
-        self._drawn = self.DeclareDiscreteState([-1.0])
+        self._drawn = self.DeclareDiscreteState([-1.0, 0.0])  # request id, traces drawn
         self.DeclarePeriodicDiscreteUpdateEvent(period_s, 0.0, self._update)
 
     def _update(self, context, state) -> None:
         plan = self._plan.Eval(context)
-        if plan.request_id == int(context.get_discrete_state(self._drawn).GetAtIndex(0)):
+        request_id, count = context.get_discrete_state(self._drawn).value().astype(int)
+        if plan.request_id == request_id:
             return
-        state.get_mutable_vector(self._drawn).SetAtIndex(0, plan.request_id)
-        if plan.status == READY and plan.trajectory is not None:
+        drawn = plan.status == READY and plan.trajectory is not None
+        state.get_mutable_vector(self._drawn).SetFromVector([plan.request_id, count + drawn])
+        if drawn:
             trace = tool_trace(plan.trajectory, self._X_WB)
-            self._meshcat.SetLine("/plan/tool_trace", trace, 3.0, Rgba(0.1, 0.4, 0.9, 1.0))
+            path = f"/plan/{count}"
+            self._meshcat.SetLine(path, trace, 3.0, Rgba(0.1, 0.4, 0.9, 1.0))
+            previous = f"/plan/{count - 1}" if count else None
+            show_from(self._meshcat, path, context.get_time(), previous)
 
 
 @dataclass(frozen=True)
 class _Drawn(Immutable):
-    """CostmapView's state: the human states last drawn, one per human (None: not yet)."""
+    """CostmapView's state, one entry per human: the state last drawn (None: not yet) and the
+    current snapshot (its index, -1: none yet, and its start time)."""
 
     humans: tuple
+    snapshots: tuple
 
 
 class CostmapView(LeafSystem):
@@ -105,9 +133,10 @@ class CostmapView(LeafSystem):
         X_WB: np.ndarray,
         spacing: float = 0.15,
         period_s: float = 0.5,
+        snapshot_s: float = 2.0,
     ):
         super().__init__()
-        self._meshcat, self._costmaps = meshcat, costmaps
+        self._meshcat, self._costmaps, self._snapshot_s = meshcat, costmaps, snapshot_s
         axis = np.arange(-1.0, 1.0 + 1e-9, spacing)
         self._around = np.stack(np.meshgrid(axis, axis, axis + 0.6, indexing="ij"), -1).reshape(
             -1, 3
@@ -122,15 +151,14 @@ class CostmapView(LeafSystem):
             meshcat.SetProperty(path, "visible", False)
         self._draw_robot_reach(np.asarray(X_WB), spacing)
         self._drawn = self.DeclareAbstractState(
-            AbstractValue.Make(_Drawn((None,) * len(human_names)))
+            AbstractValue.Make(_Drawn((None,) * len(human_names), ((-1, 0.0),) * len(human_names)))
         )
         self.DeclarePeriodicUnrestrictedUpdateEvent(period_s, 0.0, self._update)
 
     @staticmethod
     def paths(human_names: list[str]) -> list[str]:
         """The scene-tree path of each map's cloud."""
-        layers = ("distance", "visibility", "reachability")
-        humans = [f"/costmaps/{name}/{layer}" for name in human_names for layer in layers]
+        humans = [f"/costmaps/{name}/{layer}" for name in human_names for layer in LAYERS]
         return ["/costmaps/robot_reachability", *humans]
 
     def _draw_robot_reach(self, X_WB: np.ndarray, spacing: float) -> None:
@@ -145,28 +173,38 @@ class CostmapView(LeafSystem):
         self._meshcat.SetObject(path, _cloud(points, costs), point_size=0.02)
 
     def _update(self, context, state) -> None:
-        drawn = context.get_abstract_state(self._drawn).get_value().humans
+        drawn = context.get_abstract_state(self._drawn).get_value()
         humans = tuple(port.Eval(context) for port in self._humans.values())
-        if all(h is d for h, d in zip(humans, drawn)):
+        if all(h is d for h, d in zip(humans, drawn.humans)):
             return
-        for name, h, d in zip(self._humans, humans, drawn):
-            if h is not d:
-                self._draw(name, h)
-        state.get_mutable_abstract_state(self._drawn).set_value(_Drawn(humans))
+        t, snapshots = context.get_time(), list(drawn.snapshots)
+        for i, (name, h, d) in enumerate(zip(self._humans, humans, drawn.humans)):
+            if h is d or not h.tracked or not np.all(np.isfinite(h.pelvis)):
+                continue
+            k, start = snapshots[i]
+            new = k < 0 or t - start >= self._snapshot_s - 1e-9
+            if new:
+                snapshots[i] = (k + 1, t)
+            self._draw(name, h, snapshots[i][0])
+            if new:
+                for layer in LAYERS:
+                    path = f"/costmaps/{name}/{layer}"
+                    show_from(
+                        self._meshcat, f"{path}/{k + 1}", t, f"{path}/{k}" if k >= 0 else None
+                    )
+        state.get_mutable_abstract_state(self._drawn).set_value(_Drawn(humans, tuple(snapshots)))
 
-    def _draw(self, name: str, h: HumanState) -> None:
-        if not h.tracked or not np.all(np.isfinite(h.pelvis)):
-            return
+    def _draw(self, name: str, h: HumanState, k: int) -> None:
         points = self._around + np.array([h.pelvis[0], h.pelvis[1], 0.0])
         distance = distance_cost(points, h.head, h.feet)
         near = distance < DISTANCE_RANGE
         cost = 1.0 - distance[near] / DISTANCE_RANGE  # the planner's distance cost
-        self._set(f"/costmaps/{name}/distance", points[near], cost)
+        self._set(f"/costmaps/{name}/distance/{k}", points[near], cost)
         visibility = visibility_cost(points, h.eye, h.gaze)
-        self._set(f"/costmaps/{name}/visibility", points, visibility)
+        self._set(f"/costmaps/{name}/visibility/{k}", points, visibility)
         reach = self._reach(h, points)
         ok = reach < 1.0
-        self._set(f"/costmaps/{name}/reachability", points[ok], reach[ok])
+        self._set(f"/costmaps/{name}/reachability/{k}", points[ok], reach[ok])
 
     def _reach(self, h: HumanState, points: np.ndarray) -> np.ndarray:
         c, s = np.cos(h.yaw), np.sin(h.yaw)

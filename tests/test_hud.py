@@ -3,6 +3,7 @@
 import math
 
 import numpy as np
+import pytest
 from pydrake.geometry import Meshcat
 from pydrake.systems.analysis import Simulator
 
@@ -62,8 +63,8 @@ def test_hud_without_monitor_nobody_and_nothing_released():
     assert hud_columns(ExecutiveState(), status, 0.0, None, dt=0.02)[1][1] == "PICK 5 · 100 ms"
 
 
-def _fixed_hud(player=None, keys=None, **kwargs):
-    meshcat = Meshcat()
+def _fixed_hud(player=None, keys=None, meshcat=None, **kwargs):
+    meshcat = meshcat or Meshcat()
     hud = Hud(meshcat, list(STATUSES), period_s=0.1, player=player, keys=keys, **kwargs)
     context = hud.CreateDefaultContext()
     hud.GetInputPort("task").FixValue(context, GIVE_TASK)
@@ -114,26 +115,95 @@ def test_hud_image_is_large_white_on_near_black_and_fits_the_view():
     assert (image[:, -8:] < 128).all()  # no line runs off the right edge
 
 
+class _Calls:
+    """A Meshcat stand-in that records what the HUD sends (nobody watching)."""
+
+    def __init__(self):
+        self.calls = []
+
+    def SetTransform(self, path, X):
+        self.calls.append(("transform", path))
+
+    def SetProperty(self, path, name, value, *time):
+        self.calls.append((name, path, value))
+
+    def SetObject(self, path, *args, **kwargs):
+        self.calls.append(("object", path))
+
+    def GetNumActiveConnections(self):
+        return 0
+
+
+def _drawn(meshcat) -> list[str]:
+    return [call[1] for call in meshcat.calls if call[0] == "object"]
+
+
 def test_hud_hangs_under_the_camera_and_redraws_only_on_change():
-    meshcat, hud, context = _fixed_hud()
+    meshcat, hud, context = _fixed_hud(meshcat=_Calls())
+    assert ("transform", HUD_PATH) in meshcat.calls and HUD_PATH.startswith("/Cameras/default/")
     simulator = Simulator(hud, context)
-    simulator.AdvanceTo(0.05)
-    assert meshcat.HasPath(f"{HUD_PATH}/text") and HUD_PATH.startswith("/Cameras/default/")
-    meshcat.Delete(f"{HUD_PATH}/text")
-    simulator.AdvanceTo(0.55)  # five updates, the same text: not drawn again
-    assert not meshcat.HasPath(f"{HUD_PATH}/text")
+    simulator.AdvanceTo(0.55)  # six updates, the same text: drawn once, into quad 1
+    assert _drawn(meshcat) == [hud.buffer(1)]
     hud.GetInputPort("alpha").FixValue(simulator.get_context(), [0.3])
     simulator.AdvanceTo(0.65)
-    assert meshcat.HasPath(f"{HUD_PATH}/text")
-    assert "α  +0.30" in simulator.get_context().get_abstract_state(0).get_value()
+    assert _drawn(meshcat) == [hud.buffer(1), hud.buffer(0)]  # into the hidden quad
+    assert "α  +0.30" in simulator.get_context().get_abstract_state(0).get_value().text
+
+
+def test_hud_shows_a_new_text_one_update_after_drawing_it_and_refreshes_otherwise():
+    # A texture loads after the frame that shows its quad: a black quad in a browser that
+    # renders only on messages. So a new text goes into the hidden quad, shown next update.
+    meshcat = _Calls()
+    hud = Hud(meshcat, [], period_s=0.1)
+    context = hud.CreateDefaultContext()
+    hud.GetInputPort("task").FixValue(context, GIVE_TASK)
+    hud.GetInputPort("alpha").FixValue(context, [0.5])
+    q0, q1 = hud.buffer(0), hud.buffer(1)
+    simulator = Simulator(hud, context)
+    updates = []
+
+    def advance(t):
+        meshcat.calls.clear()
+        simulator.AdvanceTo(t)
+        updates.append(list(meshcat.calls))
+
+    advance(0.05)
+    hud.GetInputPort("alpha").FixValue(simulator.get_mutable_context(), [0.2])
+    advance(0.15)
+    advance(0.25)
+    advance(0.35)
+    assert updates == [
+        [("transform", HUD_PATH), ("object", q1)],  # drawn, hidden
+        [("visible", q0, False), ("visible", q1, True), ("object", q0)],  # shown; next drawn
+        [("visible", q1, False), ("visible", q0, True)],
+        [("transform", HUD_PATH)],  # a refresh: the browser renders the loaded texture
+    ]
+
+
+def test_hud_records_each_change_with_its_time_unwatched():
+    meshcat, hud, context = _fixed_hud(only_when_watched=True, meshcat=_Calls())
+    states = hud.start_recording()
+    simulator = Simulator(hud, context)
+    simulator.AdvanceTo(0.25)
+    hud.GetInputPort("alpha").FixValue(simulator.get_mutable_context(), [0.3])
+    simulator.AdvanceTo(0.45)
+    assert [t for t, _ in states] == pytest.approx([0.0, 0.3])
+    assert "α  +0.50     α_s  +0.25" in states[0][1][0]
+    assert "α  +0.30     α_s  +0.25" in states[1][1][0]
+    assert _drawn(meshcat) == []
 
 
 def test_hud_only_when_watched_draws_on_request():
-    meshcat, hud, context = _fixed_hud(only_when_watched=True)
+    meshcat, hud, context = _fixed_hud(only_when_watched=True, meshcat=_Calls())
     Simulator(hud, context).AdvanceTo(0.55)  # nobody connected: nothing drawn
-    assert not meshcat.HasPath(f"{HUD_PATH}/text")
-    hud.draw(context)  # the last frame of a headless recording
-    assert meshcat.HasPath(f"{HUD_PATH}/text")
+    assert _drawn(meshcat) == []
+    meshcat.calls.clear()
+    hud.draw(context)  # the last frame of a headless recording: drawn and shown
+    assert meshcat.calls[-3:] == [
+        ("object", hud.buffer(1)),
+        ("visible", hud.buffer(0), False),
+        ("visible", hud.buffer(1), True),
+    ]
 
 
 def test_diagram_feeds_the_hud_alpha_s_the_monitor_and_the_player():

@@ -95,16 +95,18 @@ def test_body_distance_memo_is_the_distance_of_its_inputs(monkeypatch):
 
 
 class _Clouds:
-    """Records the paths of `SetObject` calls."""
+    """Records the paths of `SetObject` / `SetLine` calls and the `SetProperty` calls."""
 
     def __init__(self):
-        self.paths = []
+        self.paths, self.properties = [], []
 
     def SetObject(self, path, *args, **kw):
         self.paths.append(path)
 
+    SetLine = SetObject
+
     def SetProperty(self, *args):
-        pass
+        self.properties.append(args)
 
 
 def test_costmap_view_redraws_a_human_only_when_its_state_changes():
@@ -117,6 +119,7 @@ def test_costmap_view_redraws_a_human_only_when_its_state_changes():
     meshcat, model = _Clouds(), HumanModel(1.75)
     view = CostmapView(meshcat, load_costmaps(), ["a", "b"], np.eye(4), period_s=0.5)
     assert meshcat.paths == ["/costmaps/robot_reachability"]
+    assert meshcat.properties == [(p, "visible", False) for p in CostmapView.paths(["a", "b"])]
     context = view.CreateDefaultContext()
     a = model.state("a", [1.5, 0.0, model.standing_pelvis_height], np.pi)
     b = model.state("b", [2.0, 1.0, model.standing_pelvis_height], np.pi)
@@ -125,8 +128,47 @@ def test_costmap_view_redraws_a_human_only_when_its_state_changes():
     sim = Simulator(view, context)
     sim.AdvanceTo(1.2)  # updates at 0, 0.5, 1.0: both drawn once (still: the same objects)
     layers = ("distance", "visibility", "reachability")
-    assert meshcat.paths[1:] == [f"/costmaps/{n}/{x}" for n in "ab" for x in layers]
-    moved = model.state("b", [2.0, 0.5, model.standing_pelvis_height], np.pi)
-    view.GetInputPort("human_b").FixValue(sim.get_mutable_context(), moved)
-    sim.AdvanceTo(1.7)
-    assert meshcat.paths[7:] == [f"/costmaps/b/{x}" for x in layers]
+    assert meshcat.paths[1:] == [f"/costmaps/{n}/{x}/0" for n in "ab" for x in layers]
+    for step in (0.5, 0.0):  # moved at 1.5 s: snapshot 0 redrawn; at 2.0 s: snapshot 1
+        moved = model.state("b", [2.0, step, model.standing_pelvis_height], np.pi)
+        view.GetInputPort("human_b").FixValue(sim.get_mutable_context(), moved)
+        sim.AdvanceTo(sim.get_context().get_time() + 0.5)
+    assert meshcat.paths[7:] == [f"/costmaps/b/{x}/{k}" for k in (0, 1) for x in layers]
+    # in the recording, each snapshot shows from its time until the next one
+    shown = [p[:4] for p in meshcat.properties[7:] if p[0].startswith("/costmaps/b/distance")]
+    assert shown == [
+        ("/costmaps/b/distance/0", "visible", False, 0.0),
+        ("/costmaps/b/distance/0", "visible", True, 0.0),
+        ("/costmaps/b/distance/1", "visible", False, 0.0),
+        ("/costmaps/b/distance/1", "visible", True, 2.0),
+        ("/costmaps/b/distance/0", "visible", False, 2.0),
+    ]
+
+
+def test_plan_view_shows_each_plan_from_its_time_until_the_next():
+    from pydrake.systems.analysis import Simulator
+
+    from attn_drake.systems.views import PlanView
+    from attn_drake.tasks import READY, PlanResult
+
+    q1 = np.array([0.5, -0.4, 0.0, 1.2, 0.0, -0.8, 0.0])
+    trajectory = time_parametrize(
+        np.stack([np.zeros(7), q1]), lwr.PLAN_VELOCITY, lwr.PLAN_ACCELERATION
+    )
+    meshcat = _Clouds()
+    view = PlanView(meshcat, np.eye(4), period_s=0.1)
+    context = view.CreateDefaultContext()
+    sim = Simulator(view, context)
+    for request_id, status, t in ((1, READY, 0.05), (2, "failed", 0.35), (3, READY, 0.55)):
+        view.get_input_port().FixValue(
+            sim.get_mutable_context(), PlanResult(request_id, status, trajectory=trajectory)
+        )
+        sim.AdvanceTo(t)
+    assert meshcat.paths == ["/plan/0", "/plan/1"]  # the failed plan draws nothing
+    assert meshcat.properties == [
+        ("/plan/0", "visible", False, 0.0),
+        ("/plan/0", "visible", True, 0.0),
+        ("/plan/1", "visible", False, 0.0),
+        ("/plan/1", "visible", True, pytest.approx(0.4)),  # the update after 0.35 s
+        ("/plan/0", "visible", False, pytest.approx(0.4)),
+    ]
