@@ -71,7 +71,7 @@ from attn_drake.geometry import human_capsules
 from attn_drake.human import HumanModel
 from attn_drake.planning.optimize import optimise_path
 from attn_drake.planning.smoothing import CRITERIA, path_cost
-from attn_drake.systems.planner import HumanAwarePlanner, PlannerConfig
+from attn_drake.systems.planner import TRRT, HumanAwarePlanner, PlannerConfig, RRTConnect
 from attn_drake.systems.station import TABLE_TOP_Z, ObstacleConfig, StationConfig
 from attn_drake.tasks import (
     GIVE,
@@ -264,7 +264,7 @@ def run_trial(
     }
     for algorithm in PAIR:
         config = PlannerConfig(
-            algorithm=algorithm,
+            algorithm={"trrt": TRRT(), "rrtconnect": RRTConnect()}[algorithm],
             seed=seed,
             hand_out_of_reach="transfer_point",
             smoothing_criterion=criterion,

@@ -230,6 +230,8 @@ def _check_union(node, args, path: str, lines: dict[str, int]) -> None:
             raise FieldError(path, f"unknown type tag {node.tag}; allowed: {known}")
         _check_fields(node, names[node.tag[1:]], path, lines)
         return
+    if len(classes) > 1 and isinstance(node, yaml.ScalarNode):  # e.g. an old `algorithm: trrt`
+        raise FieldError(path, _tag_hint(node, classes))
     if len(options) == 1 or classes:
         _check(node, options[0], path, lines)
         return
@@ -241,6 +243,15 @@ def _check_union(node, args, path: str, lines: dict[str, int]) -> None:
         except FieldError as error:
             errors.append(error.message)
     raise FieldError(path, " or ".join(errors))
+
+
+def _tag_hint(node, classes: list[type]) -> str:
+    """A plain value where one of several dataclasses is chosen by its YAML tag: name the tags
+    (the one whose name the value spells first)."""
+    tags = [f"!{a.__name__} {{}}" for a in classes]
+    named = [t for t, a in zip(tags, classes) if a.__name__.lower() == str(node.value).lower()]
+    hint = f"; write `{named[0]}`" if named else ""
+    return f"expected a type tag: {' or '.join(tags)}, got {_kind(node)}{hint}"
 
 
 _EXPECTED = {bool: "true or false", int: "a whole number", float: "a number", str: "a text"}

@@ -67,7 +67,7 @@ CONDITIONS = {
     "no_avoid": ("AVOID left out", [
         "behaviors.enabled=[" + ", ".join(b for b in BEHAVIORS if b != "avoid") + "]"
     ]),
-    "rrtconnect": ("RRTConnect instead of T-RRT", ["planner.algorithm=rrtconnect"]),
+    "rrtconnect": ("RRTConnect instead of T-RRT", ["planner.algorithm=!RRTConnect {}"]),
     "ssm_off": ("the separation monitor off", ["safety.ssm=false"]),
 }  # fmt: skip
 

@@ -5,7 +5,7 @@ place above a target, transfer point for a handover, a joint configuration, a to
 a retreat from a hand),
 plans with T-RRT on the eq.-(19) cost when a tracked human is in the interaction area
 (c_dist(r, p) ≤ `interaction_distance`, from the robot's shoulder) and collision-only
-otherwise (or with OMPL RRTConnect, `algorithm: rrtconnect`), smooths (shortcut +
+otherwise (or with OMPL RRTConnect, `algorithm: !RRTConnect {}`), smooths (shortcut +
 perturbation), times the path (toppra under the Jido bounds of `attn_drake.lwr`) and re-checks
 the timed trajectory every `check_dt` seconds. It returns a `PlanResult` and never raises for
 a bad request.
@@ -135,7 +135,6 @@ from attn_drake.tasks import (
 )
 from attn_drake.transfer import TransferConfig, ranked_transfer_points
 
-ALGORITHMS = ("trrt", "rrtconnect")
 LATENCIES = ("instant", "measured")
 OUT_OF_REACH = ("fail", "transfer_point")
 IN_COLLISION = "timed trajectory in collision"
@@ -147,8 +146,23 @@ HELD_MARGINS = (HELD_MARGIN, 0.01, 0.02)  # metres, tried in turn for a start in
 
 
 @dataclass
+class TRRT:
+    """`algorithm: !TRRT {}` (default): T-RRT on the eq.-(19) cost, tuned by `PlannerConfig.trrt`;
+    its paths are smoothed by that cost."""
+
+
+@dataclass
+class RRTConnect:
+    """`algorithm: !RRTConnect {}`: OMPL's RRTConnect, collision only (the baseline); its
+    paths are smoothed by length."""
+
+
+ALGORITHMS = (TRRT, RRTConnect)
+
+
+@dataclass
 class PlannerConfig:
-    algorithm: str = "trrt"
+    algorithm: TRRT | RRTConnect = field(default_factory=TRRT)
     latency: str = "instant"
     time_limit_s: float = 2.0  # path search
     smoothing_time_s: float = 1.0  # a cap only: the iteration counts bound smoothing
@@ -178,10 +192,9 @@ class PlannerConfig:
     transfer: TransferConfig = field(default_factory=TransferConfig)
 
     def validate(self) -> None:
-        if self.algorithm not in ALGORITHMS:
-            raise ValueError(
-                f"PlannerConfig.algorithm must be one of {ALGORITHMS}, got {self.algorithm!r}"
-            )
+        if not isinstance(self.algorithm, ALGORITHMS):
+            tags = " or ".join(f"!{a.__name__} {{}}" for a in ALGORITHMS)
+            raise ValueError(f"PlannerConfig.algorithm must be {tags}, got {self.algorithm!r}")
         if self.latency not in LATENCIES:
             raise ValueError(
                 f"PlannerConfig.latency must be one of {LATENCIES}, got {self.latency!r}"
@@ -485,7 +498,7 @@ class HumanAwarePlanner:
     # --- planning --------------------------------------------------------------------------
     def search(self, problem: Problem, seed: int) -> PlanOutcome:
         c, scene = self.config, self.scene
-        if c.algorithm == "rrtconnect":
+        if isinstance(c.algorithm, RRTConnect):
             from attn_drake.systems.ompl_baseline import plan_rrtconnect
 
             return plan_rrtconnect(
@@ -564,7 +577,7 @@ class HumanAwarePlanner:
         """Search, smoothing, straight-edge check, approach tail, timing and re-check."""
         c, scene = self.config, self.scene
         direct = np.array([problem.start, problem.goal])
-        cost = problem.cost if c.algorithm == "trrt" else None
+        cost = problem.cost if isinstance(c.algorithm, TRRT) else None
         fine = c.collision.fine_edge_step
         if scene.edge_free(*direct, fine) and (
             cost is None

@@ -107,3 +107,29 @@ def test_finite_and_validate_tree_name_the_path():
         validate_tree(Tree())
     with pytest.raises(FieldError, match=r"^items.0.v: must be a finite number"):
         check_finite(Tree([Checked(float("nan"))]))
+
+
+def test_planner_algorithm_is_a_tag_and_the_old_string_names_it(tmp_path):
+    """`planner.algorithm` picks the planner by YAML tag; a file or an override in the old
+    string form fails naming the tag to write; a dumped scenario loads back the same."""
+    from pydrake.common.yaml import yaml_dump_typed
+
+    from attn_drake.diagrams.scenario import Scenario
+    from attn_drake.sims.scenario import load_scenario
+    from attn_drake.systems.planner import TRRT, RRTConnect
+
+    path = tmp_path / "s.yaml"
+    path.write_text("planner:\n  algorithm: rrtconnect\n")
+    with pytest.raises(ScenarioError, match=r"s\.yaml:2: planner\.algorithm: .*`!RRTConnect \{\}`"):
+        load_scenario(str(path))
+    path.write_text("planner:\n  algorithm: !RRTConnect {}\n")
+    _, scenario = load_scenario(str(path))
+    assert isinstance(scenario.planner.algorithm, RRTConnect)
+    assert isinstance(Scenario().planner.algorithm, TRRT)
+    with pytest.raises(ScenarioError, match=r"--set planner\.algorithm=trrt: .*`!TRRT \{\}`"):
+        load_scenario(str(path), ["planner.algorithm=trrt"])
+    _, back = load_scenario(str(path), ["planner.algorithm=!TRRT {}"])
+    assert isinstance(back.planner.algorithm, TRRT)
+    dumped = tmp_path / "dumped.yaml"
+    dumped.write_text(yaml_dump_typed(scenario))
+    assert isinstance(load_scenario(str(dumped))[1].planner.algorithm, RRTConnect)

@@ -9,7 +9,13 @@ from pydrake.systems.framework import DiagramBuilder
 from attn_drake import lwr
 from attn_drake.human import HumanModel, HumanState
 from attn_drake.planning.smoothing import mechanical_work
-from attn_drake.systems.planner import HumanAwarePlanner, Planner, PlannerConfig
+from attn_drake.systems.planner import (
+    TRRT,
+    HumanAwarePlanner,
+    Planner,
+    PlannerConfig,
+    RRTConnect,
+)
 from attn_drake.systems.station import StationConfig, add_station
 from attn_drake.tasks import (
     FAILED,
@@ -92,9 +98,9 @@ def test_trrt_cost_below_rrtconnect_with_human_beside_the_straight_route():
     # Iteration-bound (30 s time limits never hit): deterministic.
     humans = {"alice": _human(hand=[0.75, 0.0, 1.0], x=1.2)}
     costs, clearance = {}, {}
-    for algorithm in ("trrt", "rrtconnect"):
+    for algorithm, tag in (("trrt", TRRT()), ("rrtconnect", RRTConnect())):
         config = PlannerConfig(
-            algorithm=algorithm,
+            algorithm=tag,
             weights=[4.0, 1.0],
             distance_power=2.0,
             reach_weight=0.0,
@@ -206,8 +212,8 @@ def test_leaf_system_takes_object_poses_from_the_plant():
 
 
 def test_planner_config_validate_names_field():
-    with pytest.raises(ValueError, match="algorithm"):
-        PlannerConfig(algorithm="prm").validate()
+    with pytest.raises(ValueError, match=r"algorithm must be !TRRT \{\} or !RRTConnect \{\}"):
+        PlannerConfig(algorithm="rrtconnect").validate()  # the old string form
     with pytest.raises(ValueError, match="hand_out_of_reach"):
         PlannerConfig(hand_out_of_reach="wait").validate()
     with pytest.raises(ValueError, match="smoothing_criterion"):
@@ -464,7 +470,7 @@ def test_a_collision_thinner_than_the_edge_checks_is_found_and_planned_round():
     # round it, collision-free on 5 ms samples.
     station = StationConfig()
     station.objects[0].xyz = [0.5769664756175776, 0.11750286559552019, 0.8]
-    p = HumanAwarePlanner(station, PlannerConfig(algorithm="rrtconnect"))
+    p = HumanAwarePlanner(station, PlannerConfig(algorithm=RRTConnect()))
     humans = {}
     pick = p.plan(PlanRequest(1, PICK, "approach", Goal(GOAL_GRASP, "tape_box")), Q_HOME, humans)
     assert pick.status == READY, pick.reason
@@ -598,8 +604,8 @@ def test_trrt_keeps_the_torso_further_and_costs_less_than_rrtconnect_in_a_sweep_
     assert kind["route_distance"] == pytest.approx(0.504, abs=1e-3)
     humans = {"human": human}
     cost, torso, clearance = {}, {}, {}
-    for algorithm in ("trrt", "rrtconnect"):
-        config = PlannerConfig(algorithm=algorithm, time_limit_s=30.0, smoothing_time_s=30.0)
+    for algorithm, tag in (("trrt", TRRT()), ("rrtconnect", RRTConnect())):
+        config = PlannerConfig(algorithm=tag, time_limit_s=30.0, smoothing_time_s=30.0)
         p = HumanAwarePlanner(station, config)
         runs = []
         for i in range(1, 5):
