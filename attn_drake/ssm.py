@@ -26,19 +26,13 @@ a robot at rest is too close: v_h T_r + C + Z > d).
 - Retreat (ours; ISO/TS 15066 is silent on a person who walked inside the S_p of an arm at
   rest): no motion toward them is safe, but motion away from them lowers the risk against
   standing still, and the issue's SSM violation is a cycle with the arm moving *toward* the
-  person. So inside that S_p the arm may still move, at every point at most `retreat_speed`,
-  when its separation from that person grows at ≥ `retreat_rate` × v₁ over each look-ahead
-  of `RETREAT_LOOKAHEAD_S` along the path in the direction it runs (`separation_rate`, from
-  the perceived body; a lost person, fail-safe distances only, keeps the full stop). The
+  person. So inside that S_p the arm may still move, every point at most `retreat_speed`,
+  when along its path (the next `RETREAT_LOOKAHEAD_S` of it, in the direction it runs) each
+  arm capsule that moves either moves away from the person's perceived body (its distance
+  grows by at least `retreat_rate` times its travel) or stays beyond the S_p of a point
+  approaching at `retreat_speed` (`retreat_clear`). The base link, which does not move,
+  may be the nearest. A lost person (fail-safe distances only) keeps the full stop. The
   logged S_p is then that of the arm at rest (above the separation: the monitor knows).
-- Hand-over mode (ISO/TS 15066 treats a handover as a collaborative operation of its own,
-  not SSM: the person must be within any S_p to take the object). While AVOID's handover
-  exemption applies to the target person (`attn_drake.behaviors.avoid_distance`: the final
-  approach, the target hand's envelope left out), S_p is not applied to that person;
-  instead every arm point is capped at `handover_speed` and the tool's speed toward the hand
-  at `hand_speed_cap` within `hand_cap_radius` of it. AVOID keeps its stops for the rest of
-  their body (closing within 0.2 m, contact) and for a hand grabbing at the tool, and every
-  other person keeps the full S_p. The logged S_p of that person is NaN (not enforced).
 """
 
 from __future__ import annotations
@@ -54,9 +48,11 @@ from attn_drake.behaviors import avoid_distance, in_final_approach
 from attn_drake.geometry import lwr_chain_points, stacked_robot_terms, terms_matrix
 from attn_drake.params import AvoidParams
 
-# s of path at alpha = 1: the separation must grow toward each of these points ahead (a
-# retreat that turns toward the person within them is refused before it turns)
-RETREAT_LOOKAHEAD_S = (0.02, 0.1)
+# s of path at alpha = 1 looked ahead by the retreat test (a path that turns toward the
+# person within them is refused before it turns), and the travel below which a capsule
+# does not move (m)
+RETREAT_LOOKAHEAD_S = (0.05, 0.15, 0.3)
+STATIC_TRAVEL = 0.001
 # Protective-stop deceleration per joint (rad/s²), ours: the LWR-IV datasheet gives none;
 # about 5x the comfort bound the paper's group planned with (lwr.PLAN_ACCELERATION).
 STOP_ACCEL = [5.0, 5.0, 5.0, 5.0, 8.0, 5.0, 5.0]
@@ -77,7 +73,7 @@ class SafetyConfig:
     hand_cap_radius: float = 0.15  # ... within this of it, m
     handover_speed: float = 0.25  # m/s, every arm point in a handover's final approach
     retreat_speed: float = 0.25  # m/s, every arm point retreating inside an S_p (0: never)
-    retreat_rate: float = 0.3  # a retreat's separation rate, at least this times v1
+    retreat_rate: float = 0.3  # a retreating capsule's distance gain per metre it travels
 
     def validate(self) -> None:
         names = ("human_speed", "near_human_speed", "near_distance", "hand_cap_radius")
@@ -129,17 +125,27 @@ def point_speeds(q, q_prime, R_WB, p_WB, eps: float = 1e-4) -> tuple[float, np.n
     return float(np.max(np.linalg.norm(v[1:], axis=1))), v[-1]
 
 
-def separation_rate(chain, chains_ahead, lookahead, body_terms) -> float | None:
-    """The smallest rate (m/s at α = 1) at which the arm's separation from a body grows from
-    `chain` to each of `chains_ahead` (`lwr_chain_points`, `lookahead` s of path apart; negative:
-    it shrinks); None without a finite arm or body."""
+def retreat_clear(chain, chains_ahead, body_terms, ratio: float, clear_of: float) -> bool | None:
+    """Whether the arm's motion from `chain` to each of `chains_ahead` (`lwr_chain_points`)
+    retreats from a body (`human_terms`): every arm capsule that travels more than
+    `STATIC_TRAVEL` and ends nearer than `clear_of` to the body gains at least `ratio` times
+    its travel in distance. None without a finite arm or body."""
     arm = stacked_robot_terms(chain, *chains_ahead)
     if arm is None or body_terms is None:
         return None
     rows = np.min(terms_matrix(arm, body_terms), axis=1)
-    d0 = float(np.min(rows[:5]))
-    return min((float(np.min(rows[5 * i : 5 * i + 5])) - d0) / dt
-               for i, dt in enumerate(lookahead, start=1))  # fmt: skip
+    ends = np.asarray(chain)[_CAPSULE_ENDS]
+    for k, ahead in enumerate(chains_ahead, start=1):
+        moved = np.linalg.norm(np.asarray(ahead)[_CAPSULE_ENDS] - ends, axis=1)
+        travel = np.maximum(moved[:-1], moved[1:])
+        d = rows[5 * k : 5 * k + 5]
+        bad = (travel > STATIC_TRAVEL) & (d < clear_of) & (d - rows[:5] < ratio * travel)
+        if bad.any():
+            return False
+    return True
+
+
+_CAPSULE_ENDS = [0, 2, 4, 6, 8, 9]  # `robot_capsules`' segment ends in the chain
 
 
 @dataclass(frozen=True)
@@ -161,11 +167,11 @@ def monitor(
     avoid: AvoidParams,
     reaction_s: dict[str, float],
     z_d: dict[str, float],
-    retreat_rate=None,
+    retreat=None,
 ) -> Separation:
-    """The speed limit over every human of the poster (module docstring). retreat_rate:
-    human -> their separation's growth rate along the arm's motion at α = 1 (m/s, None if
-    unknown), asked only for a person inside the S_p of an arm at rest."""
+    """The speed limit over every human of the poster (module docstring). retreat(h,
+    clear_of): `retreat_clear` of the arm's path ahead from human h's perceived body (None
+    if unknown), asked only for a person inside the S_p of an arm at rest."""
     best = Separation()
     for h in a.humans:
         if h.c_dist_rp is None:
@@ -184,7 +190,7 @@ def monitor(
         alpha = max_alpha(d, v1, rate, v_h, t_r, margin)
         at_rest = v_h * t_r + margin
         if d < at_rest:  # no motion toward them is safe: only a retreat (module docstring)
-            alpha = _retreat(h, v1, config, retreat_rate)
+            alpha = _retreat(h, v1, rate, v_h, t_r, margin, config, retreat)
         if best.human is None or alpha < best.limit:
             if d < at_rest:
                 s_p = at_rest
@@ -196,15 +202,16 @@ def monitor(
     return best
 
 
-def _retreat(h, v1: float, config: SafetyConfig, retreat_rate) -> float:
+def _retreat(h, v1, rate, v_h, t_r, margin, config: SafetyConfig, retreat) -> float:
     """The α limit for a person inside the S_p of an arm at rest: the retreat speed cap
-    while the arm clearly moves away from them, else 0 (module docstring)."""
-    if not h.tracked or retreat_rate is None or config.retreat_speed <= 0.0 or v1 <= 1e-9:
+    while the arm's path clearly retreats from them, else 0 (module docstring)."""
+    if not h.tracked or retreat is None or config.retreat_speed <= 0.0:
         return 0.0
-    growth = retreat_rate(h)
-    if growth is None or growth < config.retreat_rate * v1:
-        return 0.0
-    return min(1.0, config.retreat_speed / v1)
+    alpha = 1.0 if v1 <= config.retreat_speed else config.retreat_speed / v1
+    t_s = 0.0 if math.isinf(rate) else alpha / rate
+    v_r = config.retreat_speed
+    clear_of = protective_separation(v_h, t_r, t_s, v_r, 0.5 * v_r * t_s, 0.0, margin, 0.0)
+    return alpha if retreat(h, clear_of) else 0.0
 
 
 def _hand_cap(a: Assessment, h, tool_velocity, config: SafetyConfig) -> float:

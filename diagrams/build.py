@@ -338,7 +338,8 @@ def _add_monitor(builder, scenario, assessment, arm_state, loop) -> None:
         builder.Connect(
             behaviors["avoid"].GetOutputPort("status"), monitor.GetInputPort("avoid_status")
         )
-    builder.Connect(scaling.GetOutputPort("progress"), monitor.GetInputPort("progress"))
+    for port in ("progress", "trajectory"):
+        builder.Connect(scaling.GetOutputPort(port), monitor.GetInputPort(port))
     builder.Connect(loop.executive.GetOutputPort("alpha"), monitor.GetInputPort("alpha_command"))
     builder.Connect(monitor.GetOutputPort("alpha_limit"), scaling.GetInputPort("alpha_limit"))
     sink = builder.AddNamedSystem(f"{LOG_PREFIX}ssm", VectorLogSink(4, dt))

@@ -19,13 +19,15 @@ loop and no cycle of delay is added.
     - avoid_status (optional)
     - alpha_command (optional)
     - progress (optional)
+    - trajectory (optional)
     output_ports:
     - alpha_limit
     - ssm_numbers
 
-``alpha_command`` (the executive's α) and ``progress`` (the time scaling's, for α_s) give
-the direction the arm runs its path in, for the retreat test (`attn_drake.ssm`): both signs
-when they differ (the arm still decelerates one way), forward when neither is known.
+``trajectory`` and ``progress`` (the time scaling's: the trajectory it runs, τ and α_s) and
+``alpha_command`` (the executive's α) give the arm's path ahead for the retreat test
+(`attn_drake.ssm.retreat_clear`): in every direction it runs or is commanded to (both while
+it still decelerates one way), forward when neither is known.
 
 ``ssm_numbers`` (`attn_drake.signals.SSM`, logged as ``log.ssm``): S_p, separation (of the
 deciding human), the limit, and v₁ (the largest arm-point speed at α = 1), NaN where no
@@ -52,7 +54,7 @@ from attn_drake.ssm import (
     SafetyConfig,
     monitor,
     point_speeds,
-    separation_rate,
+    retreat_clear,
     stop_rate,
 )
 
@@ -93,6 +95,7 @@ class SeparationMonitor(LeafSystem):
         )
         self._command = self.DeclareVectorInputPort("alpha_command", 1)
         self._progress = self.DeclareVectorInputPort("progress", 4)
+        self._trajectory = self.DeclareAbstractInputPort("trajectory", AbstractValue.Make(None))
         numbers = self.DeclareVectorOutputPort("ssm_numbers", len(SSM), self._calc_numbers)
         self.DeclareVectorOutputPort(
             "alpha_limit",
@@ -106,18 +109,14 @@ class SeparationMonitor(LeafSystem):
         q_prime = self._path.Eval(context)
         v1, tool_velocity = point_speeds(q, q_prime, self._R, self._p)
         rate = stop_rate(q_prime, self._config.stop_accel)
-        directions = self._directions(context)
 
-        def retreat_rate(h):
+        def retreat(h, clear_of):
+            ahead = self._path_ahead(context)
+            if not ahead:
+                return None
             chain = lwr_chain_points(q, self._R, self._p)
-            rates = []
-            for sign in directions:
-                ahead = [
-                    lwr_chain_points(q + sign * dt * q_prime, self._R, self._p)
-                    for dt in RETREAT_LOOKAHEAD_S
-                ]
-                rates.append(separation_rate(chain, ahead, RETREAT_LOOKAHEAD_S, h.body_terms))
-            return None if None in rates else min(rates)
+            ratio = self._config.retreat_rate
+            return retreat_clear(chain, ahead, h.body_terms, ratio, clear_of)
 
         verdict = monitor(
             a,
@@ -128,7 +127,7 @@ class SeparationMonitor(LeafSystem):
             self._params.avoid,
             self._reaction,
             self._z_d,
-            retreat_rate,
+            retreat,
         )
         limit = verdict.limit
         if self._avoid_status.HasValue(context):
@@ -138,15 +137,24 @@ class SeparationMonitor(LeafSystem):
         s_p = verdict.s_p if verdict.human is not None else math.nan
         output.SetFromVector(np.array([s_p, verdict.separation, limit, v1]))
 
-    def _directions(self, context) -> tuple[float, ...]:
-        """The signs of the path speed the arm runs or is commanded to (module docstring)."""
-        signs = set()
-        if self._progress.HasValue(context):
-            alpha_s = float(self._progress.Eval(context)[2])
-            if alpha_s != 0.0:
-                signs.add(math.copysign(1.0, alpha_s))
+    def _path_ahead(self, context) -> list:
+        """The arm chains `RETREAT_LOOKAHEAD_S` ahead on the trajectory being run, in each
+        direction it runs or is commanded to (module docstring); [] without a trajectory."""
+        if not self._trajectory.HasValue(context) or not self._progress.HasValue(context):
+            return []
+        trajectory = self._trajectory.Eval(context)
+        tau, duration, alpha_s, _ = self._progress.Eval(context).tolist()
+        if trajectory is None:
+            return []
+        signs = {math.copysign(1.0, alpha_s)} if alpha_s != 0.0 else set()
         if self._command.HasValue(context):
             alpha = float(self._command.Eval(context)[0])
             if alpha != 0.0:
                 signs.add(math.copysign(1.0, alpha))
-        return tuple(sorted(signs)) or (1.0,)
+        return [
+            lwr_chain_points(
+                trajectory.value(min(duration, max(0.0, tau + sign * dt))), self._R, self._p
+            )
+            for sign in sorted(signs) or (1.0,)
+            for dt in RETREAT_LOOKAHEAD_S
+        ]

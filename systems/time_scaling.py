@@ -43,6 +43,7 @@ class TimeScaling(LeafSystem):
             - desired_state
             - progress
             - path_velocity
+            - trajectory
 
         ``plan``: abstract `PlanResult`; ``alpha`` (1): commanded speed ratio in [−1, 1] (1 when
         unconnected); ``arm_state`` (2n): measured positions and velocities. ``desired_state``
@@ -51,7 +52,8 @@ class TimeScaling(LeafSystem):
     optional, the separation monitor's): |α_s| is brought within it at the protective
     deceleration `stop_accel` (rad/s² per joint), before the comfort smoothing
     (`attn_drake.time_scaling.protect`). ``path_velocity`` (n): q'(τ), the path derivative at
-    α = 1 (zero without a trajectory), for the monitor.
+    α = 1 (zero without a trajectory), and ``trajectory`` (abstract: that trajectory, None
+    before the first plan), for the monitor.
     """
 
     def __init__(
@@ -91,6 +93,7 @@ class TimeScaling(LeafSystem):
         self.DeclareStateOutputPort("desired_state", self._desired)
         self.DeclareStateOutputPort("progress", self._progress)
         self.DeclareStateOutputPort("path_velocity", self._path_velocity)
+        self.DeclareStateOutputPort("trajectory", self._trajectory)
 
     def _update(self, context, state) -> None:
         discrete = context.get_discrete_state()

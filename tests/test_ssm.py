@@ -13,12 +13,11 @@ from attn_drake.behaviors import BehaviorStatus
 from attn_drake.geometry import lwr_chain_points, pair_terms
 from attn_drake.params import AttentionParams
 from attn_drake.ssm import (
-    RETREAT_LOOKAHEAD_S,
     SafetyConfig,
     max_alpha,
     monitor,
     protective_separation,
-    separation_rate,
+    retreat_clear,
     stop_rate,
 )
 from attn_drake.systems.ssm import SeparationMonitor
@@ -168,49 +167,63 @@ def test_handover_mode_caps_speed_instead_of_s_p_for_the_target_person_only():
     assert s.limit == 0.0 and s.s_p > 0.1
 
 
-def _rates(growth):
-    return lambda h: growth
+def _retreat(clear):
+    return lambda h, clear_of: clear
 
 
 def test_inside_the_rest_s_p_only_a_clear_retreat_moves_capped():
     """bob at 0.04 m, T_r 0.02 s: S_p at rest 2.0 x 0.02 + 0.01 = 0.05 > 0.04, no motion
-    toward him is safe. v1 = 0.5 m/s: a separation growing at 0.2 m/s (>= 0.3 x 0.5) is a
-    retreat, limited to 0.25 / 0.5 = 0.5; growing at 0.1 (< 0.15), shrinking, unknown, or
-    bob lost: a stop. The logged S_p is the one at rest."""
+    toward him is safe. v1 = 0.5 m/s: a path that retreats moves at 0.25 / 0.5 = 0.5; one
+    that does not, an unknown one, or bob lost: a stop. The logged S_p is the one at rest."""
     c, a = SafetyConfig(), Assessment(humans=(walker(0.04),))
-    s = monitor(a, 0.5, np.zeros(3), 10.0, c, P.avoid, {}, {}, _rates(0.2))
+    s = monitor(a, 0.5, np.zeros(3), 10.0, c, P.avoid, {}, {}, _retreat(True))
     assert s.limit == pytest.approx(0.5) and s.s_p == pytest.approx(0.05)
     assert s.separation == 0.04
-    for growth in (0.1, -0.3, None):
-        assert monitor(a, 0.5, np.zeros(3), 10.0, c, P.avoid, {}, {}, _rates(growth)).limit == 0
+    for clear in (False, None):
+        assert monitor(a, 0.5, np.zeros(3), 10.0, c, P.avoid, {}, {}, _retreat(clear)).limit == 0
     assert monitor(a, 0.5, np.zeros(3), 10.0, c, P.avoid, {}, {}).limit == 0.0  # no test given
+    # at the start of a path (v1 = 0) alpha is not capped: the time scaling ramps it up
+    assert monitor(a, 0.0, np.zeros(3), 10.0, c, P.avoid, {}, {}, _retreat(True)).limit == 1.0
     lost = HumanAssessment(name="bob", tracked=False, c_dist_rp=1.0, c_dist_hr=0.04)
     s = monitor(Assessment(humans=(lost,)), 0.5, np.zeros(3), 10.0, c, P.avoid, {}, {},
-                _rates(0.4))  # fmt: skip
+                _retreat(True))  # fmt: skip
     assert s.limit == 0.0
     off = SafetyConfig(retreat_speed=0.0)
-    assert monitor(a, 0.5, np.zeros(3), 10.0, off, P.avoid, {}, {}, _rates(0.4)).limit == 0.0
-    # outside the rest S_p the rate is not asked for: the ISO clamp alone
+    assert monitor(a, 0.5, np.zeros(3), 10.0, off, P.avoid, {}, {}, _retreat(True)).limit == 0.0
+    # outside the rest S_p the test is not asked: the ISO clamp alone
     s = monitor(Assessment(humans=(walker(0.2),)), 0.5, np.zeros(3), 10.0, c, P.avoid,
-                {"bob": 0.03}, {"bob": 0.0}, _rates(-1.0))  # fmt: skip
+                {"bob": 0.03}, {"bob": 0.0}, _retreat(False))  # fmt: skip
     assert s.limit == pytest.approx(0.56725, abs=1e-4)
 
 
-def test_separation_rate_of_the_arm_leaning_away_from_a_person_behind_it():
+def test_the_retreat_clear_of_distance_is_the_s_p_of_a_point_at_retreat_speed():
+    """bob at 0.04 m, T_r 0.02 s, v1 0.5, stop rate 10 /s: alpha 0.5, T_s 0.05 s; a point
+    approaching at 0.25 m/s needs 2.0 x 0.07 + 0.25 x 0.02 + 0.25 x 0.05 / 2 + 0.01
+    = 0.16125 m."""
+    asked = []
+    monitor(Assessment(humans=(walker(0.04),)), 0.5, np.zeros(3), 10.0, SafetyConfig(),
+            P.avoid, {}, {}, lambda h, clear_of: asked.append(clear_of))  # fmt: skip
+    assert asked == [pytest.approx(0.16125)]
+
+
+def test_retreat_clear_of_the_arm_leaning_away_from_a_person_behind_it():
     """A sphere of radius 0.1 m at (-0.5, 0, 1.2) behind the upright arm (base at the origin,
-    z up; J2's axis at z = 0.31 m): J2 at -0.5 rad/s leans the arm toward +x, away from it.
-    The arm's point nearest the sphere, at z = 1.2, is 0.89 m above J2 and moves at
-    0.89 x 0.5 = 0.445 m/s along +x, the direction from the sphere to it: the separation grows
-    at about 0.445 m/s (a little less over the 0.1 s look-ahead, as the point dips); run
-    backwards it shrinks as fast. J1 turns the arm about its own axis: no change."""
+    z up; J2's axis at z = 0.31 m). J2 at -0.5 rad leans the arm toward +x, away from it: the
+    top capsules move away, the base-J2 capsule does not move: a retreat; so is J4 folding
+    the forearm forward. Leaning toward it (+J2) is none, unless every capsule ends beyond
+    clear_of."""
     body = pair_terms([[-0.5, 0.0, 1.2]], [[-0.5, 0.0, 1.2]], [0.1], 1)
-    q, chain = np.zeros(7), lwr_chain_points(np.zeros(7))
+    chain = lwr_chain_points(np.zeros(7))
 
-    def rate(q_prime):
-        ahead = [lwr_chain_points(q + dt * np.asarray(q_prime)) for dt in RETREAT_LOOKAHEAD_S]
-        return separation_rate(chain, ahead, RETREAT_LOOKAHEAD_S, body)
+    def clear(dq, clear_of=1.0):
+        ahead = [lwr_chain_points(np.asarray(dq) * k) for k in (0.1, 0.3, 1.0)]
+        return retreat_clear(chain, ahead, body, 0.3, clear_of)
 
-    assert rate([0, -0.5, 0, 0, 0, 0, 0]) == pytest.approx(0.445, abs=0.015)
-    assert rate([0, 0.5, 0, 0, 0, 0, 0]) == pytest.approx(-0.445, abs=0.015)
-    assert rate([0.5, 0, 0, 0, 0, 0, 0]) == pytest.approx(0.0, abs=1e-9)
-    assert separation_rate(chain, [chain], (0.1,), None) is None
+    assert clear([0, -0.5, 0, 0, 0, 0, 0]) is True
+    assert clear([0, 0.5, 0, 0, 0, 0, 0]) is False
+    assert clear([0, 0, 0, 0.5, 0, 0, 0]) is True  # J4 folds the forearm forward
+    # leaning 0.1 rad toward it the top comes 0.89 x sin(0.1) = 0.09 m nearer, from
+    # 0.5 - 0.1 - 0.06 (link radius) = 0.34 m to about 0.25 m: beyond clear_of 0.2 it may
+    assert clear([0, 0.1, 0, 0, 0, 0, 0], clear_of=0.2) is True
+    assert clear([0, 0.1, 0, 0, 0, 0, 0], clear_of=0.3) is False
+    assert retreat_clear(chain, [chain], None, 0.3, 1.0) is None
