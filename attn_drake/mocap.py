@@ -330,7 +330,6 @@ class MocapReplay:
         cb = b[_ROW["pelvis"]] * np.array([1.0, 1.0, 0.0])
         self._passes = [(np.eye(3), np.zeros(3)), (R, cb - R @ ca)]
         self.segments = self._segments()
-        self.hold_until = hold_until
         if hold_until and hold_at_s is None:
             if self.segments["hold"] is None:
                 raise MocapError(

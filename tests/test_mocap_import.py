@@ -341,11 +341,12 @@ def test_every_driver_field_loads_from_a_scenario(tmp_path, tiny_bvh):
         f"    bvh: {tiny_bvh}\n    joint_map: cmu\n    units: cm\n    up: y\n    fps: 10.0\n"
         "    role: passerby\n    placement: root\n    xyz: [1.8, 0.5, 0.0]\n    yaw: 3.1416\n"
         "    start_s: 0.05\n    end_s: 0.15\n    hold_at_s: 0.1\n    hold_for_s: 2.0\n"
-        "    loop: true\n    time_scale: 0.5\n"
+        "    hold_until: handover\n    loop: true\n    time_scale: 0.5\n"
     )
     _, loaded = load_scenario(str(scenario))
     d = loaded.humans[0].driver
     assert (d.end_s, d.hold_at_s, d.hold_for_s, d.loop) == (0.15, 0.1, 2.0, True)
+    assert d.hold_until == "handover"
     # 0.05 s into the recording, the pelvis floor point is placed at (1.8, 0.5).
     np.testing.assert_allclose(d.replay().state("walker", 0.0).pelvis[:2], [1.8, 0.5])
 
