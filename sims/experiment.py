@@ -48,6 +48,7 @@ import numpy as np
 from attn_drake.behaviors import BEHAVIORS
 from attn_drake.metrics import aggregate_phases, phase_metrics
 from attn_drake.participants import draw_traits
+from attn_drake.signals import column
 from attn_drake.sims.runner import Trial, run_trials
 
 OBJECT_JITTER_M = 0.02  # per trial, each object's x and y
@@ -201,7 +202,10 @@ def trial_figures(summary: dict, signals: dict, record: dict, cpu_s: float = 0.0
     activations = {}
     for b in BEHAVIORS:
         key = f"behavior.{b}"
-        activations[b] = float(np.mean(signals[key][:, 1] > 0.5)) if key in signals else None
+        if key in signals:
+            activations[b] = float(np.mean(column(signals, key, "activated") > 0.5))
+        else:
+            activations[b] = None
     phases = summary["phases"]
     metrics = [
         {**m, "success": p["success"], "reason": p["reason"]}
