@@ -4,6 +4,7 @@ The live-view tests run `attn-drake simulate` in a subprocess at real-time rate 
 poses from the page's three.js scene tree while it runs.
 """
 
+import io
 import math
 import queue
 import re
@@ -14,6 +15,7 @@ import sys
 import threading
 import time
 
+import numpy as np
 import pytest
 from pydrake.geometry import Meshcat
 from pydrake.systems.analysis import Simulator
@@ -63,13 +65,20 @@ VISIBLE = """(path) => {
   }
   return node.object.visible;
 }"""
-# The HUD quad's texture source (a PNG data URL), or null before it is loaded.
-HUD_TEXTURE = """() => {
-  let hud = viewer.scene_tree;  // HUD_PATH: under the camera
+# The shown HUD quad (of its two, text0 and text1) under HUD_PATH, under the camera.
+SHOWN_QUAD = """
+  let hud = viewer.scene_tree;
   for (const name of ["Cameras", "default", "rotated", "<object>", "hud"]) {
     hud = hud && hud.children[name];
   }
-  const text = hud && hud.children.text;
+  const text = hud && [hud.children.text0, hud.children.text1].find(
+    q => q && q.object.visible && q.children["<object>"]);
+"""
+# The shown HUD quad's texture source (a PNG data URL), or null before it is loaded.
+HUD_TEXTURE = (
+    """() => {"""
+    + SHOWN_QUAD
+    + """
   let src = null;
   if (text) text.object.traverse(o => {
     const m = o.material && (Array.isArray(o.material) ? o.material[0] : o.material);
@@ -77,6 +86,7 @@ HUD_TEXTURE = """() => {
   });
   return src;
 }"""
+)
 ANIMATED = "() => viewer.animator.actions.length"
 PALM = "/drake/visualizer/gripper/gripper_palm"
 LINK_7 = "/drake/visualizer/lwr4/lwr_link_7"
@@ -257,7 +267,9 @@ def test_live_view_moves_a_walking_human_costmaps_hidden(browser, grids, tmp_pat
     finally:
         run.close()
     assert [p for p in paths if p.startswith("/costmaps/walker/")], paths
-    assert all(f"{path}/<object>" in drawn for path in clouds), "a cloud was never drawn"
+    # the robot's map once, each human map as snapshots <map>/<k>
+    assert f"{clouds[0]}/<object>" in drawn
+    assert all(f"{path}/0/<object>" in drawn for path in clouds[1:]), "a cloud was never drawn"
     assert hidden_at_start == [False] * len(clouds)
     assert hidden_later == [False] * len(clouds)  # drawing a cloud does not show it
     assert not seen["animated"], f"the run ended before it was seen moving: {seen['moved']}"
@@ -293,29 +305,60 @@ def test_keep_open_serves_the_replay_until_ctrl_c(browser, kept_open):
     assert code in (0, 1)  # exited by itself on Ctrl-C (1: the criteria are not met in 6 s)
 
 
-def test_replay_scrubs_to_different_arm_poses(browser, kept_open):
+# The replay's HUD overlay (text and the recorded time it shows), whether the HUD quad is
+# hidden, the plan traces shown and the legend's display.
+REPLAY_STATE = """() => {
+  const hud = document.getElementById("attn-hud");
+  let quad = viewer.scene_tree;
+  for (const name of ["Cameras", "default", "rotated", "<object>", "hud"]) {
+    quad = quad.children[name];
+  }
+  const plans = viewer.scene_tree.children.plan;
+  return {
+    hud: hud.innerText, time: parseFloat(hud.dataset.time),
+    fixed: getComputedStyle(hud).position, quad: quad.object.visible,
+    plans: Object.entries(plans ? plans.children : {}).filter(([, c]) => c.object.visible)
+      .map(([k]) => k),
+    legend: getComputedStyle(document.getElementById("attn-legend")).display,
+  };
+}"""
+SHOW_CLOUD = """() => { viewer.scene_tree.find(["costmaps", "robot_reachability"])
+  .set_property("visible", true); }"""
+
+
+def test_replay_scrubs_to_different_arm_poses_and_hud(browser, kept_open):
     page = browser.new_page()
     page.goto((kept_open.out / "replay.html").as_uri())
     _scene_paths(page, "gripper_palm")
-    poses = {}
+    poses, states = {}, {}
     for t in (0.0, 5.0):
         page.evaluate(f"() => {{ viewer.animator.pause(); viewer.animator.seek({t}); }}")
-        poses[t] = page.evaluate(POSITION, PALM)
+        page.wait_for_timeout(300)  # the overlay follows on the next animation frame
+        poses[t], states[t] = page.evaluate(POSITION, PALM), page.evaluate(REPLAY_STATE)
+    page.evaluate(SHOW_CLOUD)
+    page.wait_for_timeout(300)
+    legend = page.evaluate(REPLAY_STATE)["legend"]
     page.close()
     # The tool is 20 cm from home 2.7 s into the run, 31 cm by 5 s (the headless log).
     assert math.dist(poses[0.0], poses[5.0]) > 0.2, poses
+    start, later = states[0.0], states[5.0]
+    assert "TASK  IDLE" in start["hud"] and start["time"] == 0.0
+    assert "TASK  PICK" in later["hud"] and "RELEASED" in later["hud"], later
+    assert 0.0 < later["time"] <= 5.0  # the last HUD change at or before the scene's time
+    assert start["fixed"] == "fixed" and not start["quad"]  # the overlay, not the quad
+    assert start["plans"] == [] and later["plans"] == ["0"]  # the first plan, from its time
+    assert start["legend"] == "none" and legend == "block"  # the legend while a cloud shows
 
 
 # The HUD in the camera's frame and in normalised device coordinates (the view is [-1, 1]²),
 # and whether its texture is the emissive map (not greyed by the lights).
-HUD_IN_VIEW = """() => {
-  let node = viewer.scene_tree;
-  for (const name of ["Cameras", "default", "rotated", "<object>", "hud", "text"]) {
-    node = node && node.children[name];
-  }
-  if (!node) return null;
+HUD_IN_VIEW = (
+    """() => {"""
+    + SHOWN_QUAD
+    + """
+  if (!text) return null;
   let mesh = null;
-  node.object.traverse(o => { if (o.isMesh) mesh = o; });
+  text.object.traverse(o => { if (o.isMesh) mesh = o; });
   if (!mesh) return null;
   const camera = viewer.camera;
   camera.updateMatrixWorld(true);
@@ -335,6 +378,7 @@ HUD_IN_VIEW = """() => {
     emissive_map: !!(material && material.emissiveMap),
   };
 }"""
+)
 ORBIT = """() => {
   const c = viewer.camera.position;
   const r = Math.hypot(c.x, c.z);
@@ -345,7 +389,32 @@ ORBIT = """() => {
 }"""
 
 
-def test_hud_is_fixed_on_screen_under_the_camera(browser):
+def _hud_crop(page, corners) -> np.ndarray:
+    """The screenshot's grey levels inside the HUD quad's screen box (from its NDC corners)."""
+    from PIL import Image
+
+    shot = Image.open(io.BytesIO(page.screenshot())).convert("L")
+    w, h = shot.size
+    us, vs = [u for u, _, _ in corners], [v for _, v, _ in corners]
+    box = (
+        (min(us) + 1) / 2 * w,
+        (1 - max(vs)) / 2 * h,
+        (max(us) + 1) / 2 * w,
+        (1 - min(vs)) / 2 * h,
+    )
+    return np.asarray(shot.crop(tuple(round(x) for x in box)), dtype=float)
+
+
+def _readable(crop: np.ndarray, image) -> float:
+    """Correlation of the on-screen HUD with the HUD's own picture at the same size (1: the
+    same text; a black or blank quad: ~0)."""
+    picture = np.asarray(image.resize(crop.shape[::-1]), dtype=float)
+    if crop.std() == 0:
+        return 0.0
+    return float(np.corrcoef(crop.ravel(), picture.ravel())[0, 1])
+
+
+def test_hud_is_fixed_on_screen_under_the_camera_and_readable(browser):
     from attn_drake.executive import ExecutiveState
     from attn_drake.systems.hud import HUD_PATH, Hud
 
@@ -354,13 +423,18 @@ def test_hud_is_fixed_on_screen_under_the_camera(browser):
     context = hud.CreateDefaultContext()
     hud.GetInputPort("task").FixValue(context, ExecutiveState())
     hud.GetInputPort("alpha").FixValue(context, [1.0])
-    hud.draw(context)
+    simulator = Simulator(hud, context)
+    simulator.AdvanceTo(0.15)  # drawn at 0, shown at 0.1
     assert HUD_PATH == "/Cameras/default/rotated/<object>/hud"  # the camera's own node
     page = browser.new_page(viewport={"width": 1280, "height": 720})
     page.goto(meshcat.web_url() + "?reconnect_ms=-1")
-    _scene_paths(page, "<object>/hud/text", timeout_s=40)
+    _scene_paths(page, "<object>/hud/text1", timeout_s=40)
     page.wait_for_function(f"() => ({HUD_IN_VIEW})() !== null", timeout=40000)
+    page.wait_for_timeout(500)  # the texture loads after the scene's first frame
+    simulator.AdvanceTo(0.25)  # an update: it refreshes the view, which shows the texture now
+    page.wait_for_timeout(500)
     before = page.evaluate(HUD_IN_VIEW)
+    shown = _hud_crop(page, before["ndc"])
     page.evaluate(ORBIT)
     page.wait_for_timeout(200)
     after = page.evaluate(HUD_IN_VIEW)
@@ -374,3 +448,7 @@ def test_hud_is_fixed_on_screen_under_the_camera(browser):
     flat = [[u for corner in seen["ndc"] for u in corner] for seen in (before, after)]
     assert flat[0] == pytest.approx(flat[1], abs=1e-6)  # the same place on screen
     assert before["emissive_map"]
+    # readable: white glyphs on near-black where the HUD picture has them, not a black quad
+    assert shown.shape[0] > 100 and shown.shape[1] > 700, shown.shape  # large on screen
+    assert 0.01 < (shown > 200).mean() < 0.3 and np.median(shown) < 40
+    assert _readable(shown, hud.image(hud.columns(context))) > 0.8
