@@ -38,12 +38,15 @@ from attn_drake.assessment import Assessment, HumanAssessment
 from attn_drake.behaviors import BehaviorStatus
 from attn_drake.executive import ExecutiveState
 from attn_drake.immutable import Immutable
+from attn_drake.systems.views import cost_colors
 
 HUD_PATH = "/Cameras/default/rotated/<object>/hud"  # a child of the camera: on screen
 _MTL = "newmtl hud\nKa 0 0 0\nKd 0 0 0\nKe 1 1 1\nmap_Ke hud.png\nmap_Kd hud.png\n"
 _FONT_PX, _LINE_PX, _MARGIN_PX, _WIDTH_PX, _COLUMN_PX = 28, 38, 14, 1180, 600
 _TOP_ROWS = 5  # left: task, target, alpha, holding, S_p; right: released (header + 4)
-_FOREGROUND, _BACKGROUND = 255, 16
+_FOREGROUND, _BACKGROUND = (255, 255, 255), (16, 16, 16)
+_LEGEND = "CLOUDS", "cost 0 → 1  (show: Open Controls › costmaps)"
+_BAR_PX = 240  # the legend's colour bar, after its label
 _DISTANCE = 0.1  # m in front of the camera (its near plane is at 0.01 m)
 _FOV_DEG = 75.0  # Meshcat's default perspective camera
 _SCREEN_PX = 720  # a typical view height: text size is given for it
@@ -192,7 +195,7 @@ class Hud(LeafSystem):
         self._meshcat, self._path = meshcat, path
         self._only_when_watched = only_when_watched
         self._dt, self._player, self._keys = dt, player, keys
-        self._rows = _TOP_ROWS + (player is not None) + bool(keys)
+        self._rows = _TOP_ROWS + (player is not None) + bool(keys) + 1  # + the legend
         self._X_CH, width, height = camera_placement(self._rows)
         self._obj = MemoryFile(_quad_obj(width, height), ".obj", "hud.obj")
         self._font = _font(_FONT_PX)  # loading costs ~10 ms: once
@@ -289,16 +292,30 @@ class Hud(LeafSystem):
         self._meshcat.SetProperty(self.buffer(index), "visible", True)
 
     def image(self, columns) -> Image.Image:
-        """The HUD picture of (left, right, bottom) lines: grayscale, white on near-black."""
+        """The HUD picture of (left, right, bottom) lines, white on near-black, and the
+        costmap colour legend."""
         left, right, bottom = columns
         size = (_WIDTH_PX, self._rows * _LINE_PX + 2 * _MARGIN_PX)
-        image = Image.new("L", size, _BACKGROUND)
+        image = Image.new("RGB", size, _BACKGROUND)
         draw = ImageDraw.Draw(image)
         for x, y0, lines in ((0, 0, left), (_COLUMN_PX, 0, right), (0, _TOP_ROWS, bottom)):
             for row, line in enumerate(lines):
                 xy = (_MARGIN_PX + x, _MARGIN_PX + (y0 + row) * _LINE_PX)
                 draw.text(xy, line, font=self._font, fill=_FOREGROUND)
+        self._legend(draw, _MARGIN_PX + (self._rows - 1) * _LINE_PX)
         return image
+
+    def _legend(self, draw: ImageDraw.ImageDraw, y: int) -> None:
+        """The costmap clouds' colour scale (`cost_colors`, shared by every map) on row `y`."""
+        label, scale = _LEGEND
+        draw.text((_MARGIN_PX, y), label, font=self._font, fill=_FOREGROUND)
+        x0 = _MARGIN_PX + round(draw.textlength(label + "  ", font=self._font))
+        colors = cost_colors(np.linspace(0.0, 1.0, _BAR_PX)).T
+        for dx, color in enumerate(colors):
+            draw.line(
+                [(x0 + dx, y + 6), (x0 + dx, y + _FONT_PX)], fill=tuple(int(c) for c in color)
+            )
+        draw.text((x0 + _BAR_PX + 16, y), scale, font=self._font, fill=_FOREGROUND)
 
     def _draw(self, columns: Columns, index: int) -> None:
         png = io.BytesIO()

@@ -408,7 +408,7 @@ def _hud_crop(page, corners) -> np.ndarray:
 def _readable(crop: np.ndarray, image) -> float:
     """Correlation of the on-screen HUD with the HUD's own picture at the same size (1: the
     same text; a black or blank quad: ~0)."""
-    picture = np.asarray(image.resize(crop.shape[::-1]), dtype=float)
+    picture = np.asarray(image.convert("L").resize(crop.shape[::-1]), dtype=float)
     if crop.std() == 0:
         return 0.0
     return float(np.corrcoef(crop.ravel(), picture.ravel())[0, 1])

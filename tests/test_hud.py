@@ -15,6 +15,8 @@ from attn_drake.sims.scenario import load_scenario
 from attn_drake.systems.hud import (
     _FONT_PX,
     _FOV_DEG,
+    _LINE_PX,
+    _MARGIN_PX,
     _SCREEN_PX,
     HUD_PATH,
     Hud,
@@ -23,6 +25,7 @@ from attn_drake.systems.hud import (
     hud_text,
 )
 from attn_drake.systems.human import KEY_HELP
+from attn_drake.systems.views import cost_colors
 
 GIVE_TASK = ExecutiveState(task="GIVE", step="reach", target=Target("alice", "right", "cube"))
 STATUSES = {
@@ -107,12 +110,18 @@ def test_hud_image_is_large_white_on_near_black_and_fits_the_view():
     _, hud, context = _fixed_hud(player="you", keys=KEY_HELP)
     image = np.asarray(hud.image(hud.columns(context)))
     assert image.max() == 255 and np.median(image) <= 20  # white text on near-black
-    X_CH, width, height = camera_placement(7)
+    X_CH, width, height = camera_placement(8)  # 5 top rows, you, keys, the legend
     view_h = 2 * abs(X_CH.translation()[2]) * math.tan(math.radians(_FOV_DEG) / 2)
     screen_per_texture = height / image.shape[0] / (view_h / _SCREEN_PX)
     assert _FONT_PX * screen_per_texture >= 20  # font size in px of a 720 px high view
     assert height < 0.4 * view_h and width < 1.33 * view_h  # fits a 4:3 view, bottom band
     assert (image[:, -8:] < 128).all()  # no line runs off the right edge
+    # the last row: the costmap legend, green (cost 0) to red (cost 1) as the clouds
+    bar = image[-_MARGIN_PX - _LINE_PX // 2]
+    coloured = bar[(bar.max(axis=1) > 200) & (np.ptp(bar, axis=1) > 150)]
+    assert len(coloured) >= 200
+    assert coloured[0].tolist() == cost_colors(np.array([0.0]))[:, 0].tolist()
+    assert coloured[-1].tolist() == cost_colors(np.array([1.0]))[:, 0].tolist()
 
 
 class _Calls:
