@@ -27,11 +27,12 @@ a robot at rest is too close: v_h T_r + C + Z > d).
   rest): no motion toward them is safe, but motion away from them lowers the risk against
   standing still, and the issue's SSM violation is a cycle with the arm moving *toward* the
   person. So inside that S_p the arm may still move, every point at most `retreat_speed`,
-  when along its path (the next `RETREAT_LOOKAHEAD_S` of it, in the direction it runs) each
-  arm capsule that moves either moves away from the person's perceived body (its distance
-  grows by at least `retreat_rate` times its travel) or stays beyond the S_p of a point
-  approaching at `retreat_speed` (`retreat_clear`). The base link, which does not move,
-  may be the nearest. A lost person (fail-safe distances only) keeps the full stop. The
+  when along its path (the next `RETREAT_LOOKAHEAD_S` of it, in the direction it runs) no
+  arm capsule that ends nearer than the S_p of a point approaching at `retreat_speed` comes
+  nearer to the person's perceived body by more than `STATIC_TRAVEL` (`retreat_clear`): it
+  moves away, slides past, or does not move (the base link, which may be the nearest;
+  a link turning about its own near end). A lost person (fail-safe distances only) keeps
+  the full stop. The
   logged S_p is then that of the arm at rest (above the separation: the monitor knows).
 """
 
@@ -49,8 +50,8 @@ from attn_drake.geometry import lwr_chain_points, stacked_robot_terms, terms_mat
 from attn_drake.params import AvoidParams
 
 # s of path at alpha = 1 looked ahead by the retreat test (a path that turns toward the
-# person within them is refused before it turns), and the travel below which a capsule
-# does not move (m)
+# person within them is refused before it turns), and the distance a capsule may lose over
+# one look-ahead and still count as not approaching (m)
 RETREAT_LOOKAHEAD_S = (0.05, 0.15, 0.3)
 STATIC_TRAVEL = 0.001
 # Protective-stop deceleration per joint (rad/s²), ours: the LWR-IV datasheet gives none;
@@ -73,7 +74,6 @@ class SafetyConfig:
     hand_cap_radius: float = 0.15  # ... within this of it, m
     handover_speed: float = 0.25  # m/s, every arm point in a handover's final approach
     retreat_speed: float = 0.25  # m/s, every arm point retreating inside an S_p (0: never)
-    retreat_rate: float = 0.3  # a retreating capsule's distance gain per metre it travels
 
     def validate(self) -> None:
         names = ("human_speed", "near_human_speed", "near_distance", "hand_cap_radius")
@@ -83,8 +83,6 @@ class SafetyConfig:
         for name in ("intrusion", "robot_uncertainty", "hand_speed_cap", "retreat_speed"):
             if not getattr(self, name) >= 0.0:
                 raise ValueError(f"safety.{name} must be >= 0, got {getattr(self, name)}")
-        if not 0.0 < self.retreat_rate <= 1.0:
-            raise ValueError(f"safety.retreat_rate must be in (0, 1], got {self.retreat_rate}")
         a = self.stop_accel
         if len(a) != lwr.NUM_JOINTS or not all(x > 0.0 for x in a):
             raise ValueError(f"safety.stop_accel needs {lwr.NUM_JOINTS} positive values: {a}")
@@ -125,27 +123,16 @@ def point_speeds(q, q_prime, R_WB, p_WB, eps: float = 1e-4) -> tuple[float, np.n
     return float(np.max(np.linalg.norm(v[1:], axis=1))), v[-1]
 
 
-def retreat_clear(chain, chains_ahead, body_terms, ratio: float, clear_of: float) -> bool | None:
+def retreat_clear(chain, chains_ahead, body_terms, clear_of: float) -> bool | None:
     """Whether the arm's motion from `chain` to each of `chains_ahead` (`lwr_chain_points`)
-    retreats from a body (`human_terms`): every arm capsule that travels more than
-    `STATIC_TRAVEL` and ends nearer than `clear_of` to the body gains at least `ratio` times
-    its travel in distance. None without a finite arm or body."""
+    keeps clear of a body (`human_terms`): no arm capsule that ends nearer than `clear_of`
+    to it comes nearer by more than `STATIC_TRAVEL`. None without a finite arm or body."""
     arm = stacked_robot_terms(chain, *chains_ahead)
     if arm is None or body_terms is None:
         return None
-    rows = np.min(terms_matrix(arm, body_terms), axis=1)
-    ends = np.asarray(chain)[_CAPSULE_ENDS]
-    for k, ahead in enumerate(chains_ahead, start=1):
-        moved = np.linalg.norm(np.asarray(ahead)[_CAPSULE_ENDS] - ends, axis=1)
-        travel = np.maximum(moved[:-1], moved[1:])
-        d = rows[5 * k : 5 * k + 5]
-        bad = (travel > STATIC_TRAVEL) & (d < clear_of) & (d - rows[:5] < ratio * travel)
-        if bad.any():
-            return False
-    return True
-
-
-_CAPSULE_ENDS = [0, 2, 4, 6, 8, 9]  # `robot_capsules`' segment ends in the chain
+    rows = np.min(terms_matrix(arm, body_terms), axis=1).reshape(-1, 5)
+    now, ahead = rows[0], rows[1:]
+    return not bool(((ahead < clear_of) & (ahead < now - STATIC_TRAVEL)).any())
 
 
 @dataclass(frozen=True)

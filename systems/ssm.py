@@ -115,8 +115,7 @@ class SeparationMonitor(LeafSystem):
             if not ahead:
                 return None
             chain = lwr_chain_points(q, self._R, self._p)
-            ratio = self._config.retreat_rate
-            return retreat_clear(chain, ahead, h.body_terms, ratio, clear_of)
+            return retreat_clear(chain, ahead, h.body_terms, clear_of)
 
         verdict = monitor(
             a,

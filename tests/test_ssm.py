@@ -209,21 +209,22 @@ def test_the_retreat_clear_of_distance_is_the_s_p_of_a_point_at_retreat_speed():
 def test_retreat_clear_of_the_arm_leaning_away_from_a_person_behind_it():
     """A sphere of radius 0.1 m at (-0.5, 0, 1.2) behind the upright arm (base at the origin,
     z up; J2's axis at z = 0.31 m). J2 at -0.5 rad leans the arm toward +x, away from it: the
-    top capsules move away, the base-J2 capsule does not move: a retreat; so is J4 folding
-    the forearm forward. Leaning toward it (+J2) is none, unless every capsule ends beyond
-    clear_of."""
+    top capsules move away, the base-J2 capsule does not move: clear; so is J1 turning the
+    arm about its own axis (nothing comes nearer) and J4 folding the forearm forward.
+    Leaning toward it (+J2) is not, unless every capsule ends beyond clear_of."""
     body = pair_terms([[-0.5, 0.0, 1.2]], [[-0.5, 0.0, 1.2]], [0.1], 1)
     chain = lwr_chain_points(np.zeros(7))
 
     def clear(dq, clear_of=1.0):
         ahead = [lwr_chain_points(np.asarray(dq) * k) for k in (0.1, 0.3, 1.0)]
-        return retreat_clear(chain, ahead, body, 0.3, clear_of)
+        return retreat_clear(chain, ahead, body, clear_of)
 
     assert clear([0, -0.5, 0, 0, 0, 0, 0]) is True
+    assert clear([0.5, 0, 0, 0, 0, 0, 0]) is True
+    assert clear([0, 0, 0, 0.5, 0, 0, 0]) is True
     assert clear([0, 0.5, 0, 0, 0, 0, 0]) is False
-    assert clear([0, 0, 0, 0.5, 0, 0, 0]) is True  # J4 folds the forearm forward
     # leaning 0.1 rad toward it the top comes 0.89 x sin(0.1) = 0.09 m nearer, from
     # 0.5 - 0.1 - 0.06 (link radius) = 0.34 m to about 0.25 m: beyond clear_of 0.2 it may
     assert clear([0, 0.1, 0, 0, 0, 0, 0], clear_of=0.2) is True
     assert clear([0, 0.1, 0, 0, 0, 0, 0], clear_of=0.3) is False
-    assert retreat_clear(chain, [chain], None, 0.3, 1.0) is None
+    assert retreat_clear(chain, [chain], None, 1.0) is None
