@@ -4,6 +4,7 @@ The live-view tests run `attn-drake simulate` in a subprocess at real-time rate 
 poses from the page's three.js scene tree while it runs.
 """
 
+import base64
 import io
 import math
 import queue
@@ -242,6 +243,7 @@ def test_live_view_moves_the_arm_and_redraws_the_hud(browser, grids, tmp_path):
             lambda s: s["moved"][PALM] > 0.1 and s["moved"][LINK_7] > 0.05 and len(s["hud"]) > 1,
             timeout_s=40,
         )
+        readable = _shown_hud_readability(page)
         page.close()
     finally:
         run.close()
@@ -249,6 +251,7 @@ def test_live_view_moves_the_arm_and_redraws_the_hud(browser, grids, tmp_path):
     assert seen["moved"][PALM] > 0.1, seen["moved"]
     assert seen["moved"][LINK_7] > 0.05, seen["moved"]
     assert len(seen["hud"]) > 1, "the HUD texture never changed"
+    assert readable > 0.8, readable  # the HUD on screen is the text it shows, not black
 
 
 def test_live_view_moves_a_walking_human_costmaps_hidden(browser, grids, tmp_path):
@@ -412,6 +415,20 @@ def _readable(crop: np.ndarray, image) -> float:
     if crop.std() == 0:
         return 0.0
     return float(np.corrcoef(crop.ravel(), picture.ravel())[0, 1])
+
+
+def _shown_hud_readability(page, tries: int = 3) -> float:
+    """The best `_readable` of the live HUD on screen against the texture it shows, over
+    `tries` screenshots (a frame may lag a swap of the two quads)."""
+    from PIL import Image
+
+    best = 0.0
+    for _ in range(tries):
+        src, view = page.evaluate(HUD_TEXTURE), page.evaluate(HUD_IN_VIEW)
+        if src and view:
+            picture = Image.open(io.BytesIO(base64.b64decode(src.split(",", 1)[1])))
+            best = max(best, _readable(_hud_crop(page, view["ndc"]), picture))
+    return best
 
 
 def test_hud_is_fixed_on_screen_under_the_camera_and_readable(browser):
