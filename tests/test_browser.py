@@ -137,9 +137,8 @@ def test_live_page_shows_arm_and_table(browser, meshcat_run):
     page.close()
 
 
-def test_replay_loads_offline_without_requests(browser, meshcat_run, tmp_path):
-    replay = tmp_path / "replay.html"
-    replay.write_text(meshcat_run.StaticHtml())
+def test_replay_loads_offline_without_requests(browser, kept_open):
+    replay = kept_open.out / "replay.html"  # a run's, with the HUD overlay and its script
     context = browser.new_context(offline=True)
     requests = []
     context.on("request", lambda r: requests.append(r.url))
@@ -317,9 +316,11 @@ REPLAY_STATE = """() => {
     quad = quad.children[name];
   }
   const plans = viewer.scene_tree.children.plan;
+  const style = getComputedStyle(hud);
   return {
     hud: hud.innerText, time: parseFloat(hud.dataset.time),
-    fixed: getComputedStyle(hud).position, quad: quad.object.visible,
+    fixed: style.position, quad: quad.object.visible,
+    font_px: parseFloat(style.fontSize), colours: [style.color, style.backgroundColor],
     plans: Object.entries(plans ? plans.children : {}).filter(([, c]) => c.object.visible)
       .map(([k]) => k),
     legend: getComputedStyle(document.getElementById("attn-legend")).display,
@@ -349,6 +350,10 @@ def test_replay_scrubs_to_different_arm_poses_and_hud(browser, kept_open):
     assert "TASK  PICK" in later["hud"] and "RELEASED" in later["hud"], later
     assert 0.0 < later["time"] <= 5.0  # the last HUD change at or before the scene's time
     assert start["fixed"] == "fixed" and not start["quad"]  # the overlay, not the quad
+    assert start["font_px"] >= 18 and start["colours"] == [
+        "rgb(255, 255, 255)",
+        "rgba(8, 8, 8, 0.88)",
+    ]
     assert start["plans"] == [] and later["plans"] == ["0"]  # the first plan, from its time
     assert start["legend"] == "none" and legend == "block"  # the legend while a cloud shows
 
