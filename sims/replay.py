@@ -5,8 +5,11 @@ shows at its time, `systems/views.py`), but not the HUD's texture. The page ther
 HUD's recorded lines (`Hud.start_recording`: time, left, right, bottom) as JSON and a script
 that shows, in a box fixed at the bottom of the view, the lines of the time the scene was last
 posed at (it wraps the animation mixer's `update`, through which both playing and scrubbing
-pose the scene) and hides the HUD quad. A second box, the legend of the costmap colours,
+pose the scene) and hides the HUD quads. A second box, the legend of the costmap colours,
 shows while a cloud is visible. Everything is inline: the page still makes no request.
+
+The live page replays the same recording under the HUD quad, which holds the last text: the
+recording shows it only at the end (`hud_only_at_end`).
 """
 
 from __future__ import annotations
@@ -63,9 +66,12 @@ _SCRIPT = """
     if (costmaps) costmaps.object.traverseVisible(o => { any = any || !!o.isPoints; });
     return any;
   };
-  viewer.scene_tree.find(HUD_QUAD).set_property("visible", false);
   const frame = () => {
     wrap(viewer.animator.mixer);
+    for (const path of HUD_QUADS) {  // each frame: the embedded scene may load after this
+      const quad = viewer.scene_tree.find(path);
+      if (quad.object.visible) { quad.set_property("visible", false); viewer.set_dirty(); }
+    }
     const i = states.length ? at(shown) : -1;
     if (i !== drawn && i >= 0) {
       const [t, left, right, below] = states[i];
@@ -109,9 +115,9 @@ def overlay_html(states: list[tuple[float, Columns]]) -> str:
     """The HUD and legend boxes, their style, the recorded HUD `states` and the script."""
     data = json.dumps([[round(t, 4), *columns] for t, columns in states], ensure_ascii=False)
     data = data.replace("<", "\\u003c")  # no "</script>" in the data ends its element early
-    quad = json.dumps([name for name in HUD_PATH.split("/") if name])
+    quads = json.dumps([[n for n in f"{HUD_PATH}/text{i}".split("/") if n] for i in (0, 1)])
     script = _SCRIPT.replace("HUD_ID", HUD_ID).replace("LEGEND_ID", LEGEND_ID)
-    script = script.replace("HUD_QUAD", quad)
+    script = script.replace("HUD_QUADS", quads)
     return (
         f"<style>{_STYLE.replace('GRADIENT', _gradient())}</style>\n"
         f'<div id="{HUD_ID}" style="display: none"><div class="columns">'
@@ -121,6 +127,13 @@ def overlay_html(states: list[tuple[float, Columns]]) -> str:
         f'<script type="application/json" id="attn-hud-states">{data}</script>\n'
         f"<script>{script}</script>\n"
     )
+
+
+def hud_only_at_end(meshcat: Meshcat, end: float) -> None:
+    """In the recording (call it before it stops), hide the HUD quad, whose last text is the
+    end's, until `end`: a replay in the live page shows no stale HUD."""
+    meshcat.SetProperty(HUD_PATH, "visible", False, 0.0)
+    meshcat.SetProperty(HUD_PATH, "visible", True, end)
 
 
 def replay_html(meshcat: Meshcat, states: list[tuple[float, Columns]]) -> str:

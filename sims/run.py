@@ -23,7 +23,7 @@ from attn_drake.diagrams.scenario import Scenario
 from attn_drake.sims.config_io import RunFailed
 from attn_drake.sims.diagram_view import diagram_dot, render
 from attn_drake.sims.outcome import collect_signals, criteria_met, evaluate
-from attn_drake.sims.replay import write_replay
+from attn_drake.sims.replay import hud_only_at_end, write_replay
 from attn_drake.sims.report import write_report
 
 CHUNK_S = 0.1  # simulated seconds between progress updates
@@ -169,6 +169,7 @@ def _run(scenario, name, out_dir, meshcat, live_meshcat, realtime, progress, sto
 
     if visualizer is not None:
         state["stage"] = "writing the replay"
+        hud_only_at_end(meshcat, sim_time)
         visualizer.StopRecording()
         hud = diagram.GetSubsystemByName("hud")  # draws only while watched: the last text
         hud.draw(hud.GetMyContextFromRoot(context))

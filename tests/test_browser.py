@@ -299,11 +299,16 @@ def test_keep_open_serves_the_replay_until_ctrl_c(browser, kept_open):
     page.wait_for_function(ANIMATED, timeout=20000)
     connected = page.evaluate("() => viewer.connection.readyState")
     duration = page.evaluate("() => viewer.animator.duration")
+    hud_shown = {}  # the HUD quad holds the last text: the replay shows it only at the end
+    for t in (0.0, 3.0, duration):
+        page.evaluate(f"() => {{ viewer.animator.pause(); viewer.animator.seek({t}); }}")
+        hud_shown[t] = page.evaluate(VISIBLE, "/Cameras/default/rotated/<object>/hud")
     page.close()
     kept_open.proc.send_signal(signal.SIGINT)
     code = kept_open.proc.wait(timeout=20)
     assert connected == 1  # WebSocket.OPEN: no "No connection to server"
     assert duration == pytest.approx(6.0, abs=0.1)
+    assert list(hud_shown.values()) == [False, False, True], hud_shown
     assert code in (0, 1)  # exited by itself on Ctrl-C (1: the criteria are not met in 6 s)
 
 
@@ -319,7 +324,7 @@ REPLAY_STATE = """() => {
   const style = getComputedStyle(hud);
   return {
     hud: hud.innerText, time: parseFloat(hud.dataset.time),
-    fixed: style.position, quad: quad.object.visible,
+    fixed: style.position, quads: ["text0", "text1"].map(n => quad.children[n].object.visible),
     font_px: parseFloat(style.fontSize), colours: [style.color, style.backgroundColor],
     plans: Object.entries(plans ? plans.children : {}).filter(([, c]) => c.object.visible)
       .map(([k]) => k),
@@ -349,7 +354,7 @@ def test_replay_scrubs_to_different_arm_poses_and_hud(browser, kept_open):
     assert "TASK  IDLE" in start["hud"] and start["time"] == 0.0
     assert "TASK  PICK" in later["hud"] and "RELEASED" in later["hud"], later
     assert 0.0 < later["time"] <= 5.0  # the last HUD change at or before the scene's time
-    assert start["fixed"] == "fixed" and not start["quad"]  # the overlay, not the quad
+    assert start["fixed"] == "fixed" and start["quads"] == [False, False]  # not the quads
     assert start["font_px"] >= 18 and start["colours"] == [
         "rgb(255, 255, 255)",
         "rgba(8, 8, 8, 0.88)",
