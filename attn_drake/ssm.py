@@ -26,14 +26,17 @@ a robot at rest is too close: v_h T_r + C + Z > d).
 - Retreat (ours; ISO/TS 15066 is silent on a person who walked inside the S_p of an arm at
   rest): no motion toward them is safe, but motion away from them lowers the risk against
   standing still, and the issue's SSM violation is a cycle with the arm moving *toward* the
-  person. So inside that S_p the arm may still move, every point at most `retreat_speed`,
-  when along its path (the next `RETREAT_LOOKAHEAD_S` of it, in the direction it runs) no
-  arm capsule that ends nearer than the S_p of a point approaching at `retreat_speed` comes
-  nearer to the person's perceived body by more than `STATIC_TRAVEL` (`retreat_clear`): it
-  moves away, slides past, or does not move (the base link, which may be the nearest;
-  a link turning about its own near end). A lost person (fail-safe distances only) keeps
-  the full stop. The
-  logged S_p is then that of the arm at rest (above the separation: the monitor knows).
+  person. So where the clamp allows less, the arm may still move, every point at most
+  `retreat_speed`, when along its path (the next `RETREAT_LOOKAHEAD_S` of it, in the
+  direction it runs) no arm capsule that ends nearer than the S_p of a point approaching at
+  `retreat_speed` comes nearer to the person's perceived body by more than `STATIC_TRAVEL`
+  (`retreat_clear`): it moves away, slides past, or does not move (the base link, which may
+  be the nearest; a link turning about its own near end). This holds inside that S_p and
+  just outside it alike (else a noisy separation crossing it would toggle the arm between
+  the retreat speed and the near-zero clamp at the boundary). A lost person (fail-safe
+  distances only) keeps the full stop. The logged S_p is the (direction-blind) one of the
+  speed allowed, above the separation in a retreat: the safety metrics then count any
+  approach as a violation.
 """
 
 from __future__ import annotations
@@ -158,7 +161,7 @@ def monitor(
 ) -> Separation:
     """The speed limit over every human of the poster (module docstring). retreat(h,
     clear_of): `retreat_clear` of the arm's path ahead from human h's perceived body (None
-    if unknown), asked only for a person inside the S_p of an arm at rest."""
+    if unknown), asked only where the clamp allows less than the retreat speed."""
     best = Separation()
     for h in a.humans:
         if h.c_dist_rp is None:
@@ -174,31 +177,26 @@ def monitor(
         v_h = config.near_human_speed if d < config.near_distance else config.human_speed
         t_r = reaction_s.get(h.name, 0.02)
         margin = config.intrusion + z_d.get(h.name, 0.0) + config.robot_uncertainty
-        alpha = max_alpha(d, v1, rate, v_h, t_r, margin)
-        at_rest = v_h * t_r + margin
-        if d < at_rest:  # no motion toward them is safe: only a retreat (module docstring)
-            alpha = _retreat(h, v1, rate, v_h, t_r, margin, config, retreat)
+        alpha = _limit(h, d, v1, rate, v_h, t_r, margin, config, retreat)
         if best.human is None or alpha < best.limit:
-            if d < at_rest:
-                s_p = at_rest
-            else:
-                t_s = 0.0 if math.isinf(rate) else alpha / rate
-                v_r = alpha * v1
-                s_p = protective_separation(v_h, t_r, t_s, v_r, 0.5 * v_r * t_s, 0.0, margin, 0.0)
+            t_s = 0.0 if math.isinf(rate) else alpha / rate
+            v_r = alpha * v1
+            s_p = protective_separation(v_h, t_r, t_s, v_r, 0.5 * v_r * t_s, 0.0, margin, 0.0)
             best = Separation(alpha, s_p, d, h.name)
     return best
 
 
-def _retreat(h, v1, rate, v_h, t_r, margin, config: SafetyConfig, retreat) -> float:
-    """The α limit for a person inside the S_p of an arm at rest: the retreat speed cap
-    while the arm's path clearly retreats from them, else 0 (module docstring)."""
-    if not h.tracked or retreat is None or config.retreat_speed <= 0.0:
-        return 0.0
-    alpha = 1.0 if v1 <= config.retreat_speed else config.retreat_speed / v1
-    t_s = 0.0 if math.isinf(rate) else alpha / rate
+def _limit(h, d, v1, rate, v_h, t_r, margin, config: SafetyConfig, retreat) -> float:
+    """The α limit for one person: the ISO/TS 15066 clamp, raised to the retreat speed cap
+    while the arm's path clearly retreats from them (module docstring)."""
+    alpha = max_alpha(d, v1, rate, v_h, t_r, margin)
+    cap = 1.0 if v1 <= config.retreat_speed else config.retreat_speed / v1
+    if alpha >= cap or not h.tracked or retreat is None or config.retreat_speed <= 0.0:
+        return alpha
+    t_s = 0.0 if math.isinf(rate) else cap / rate
     v_r = config.retreat_speed
     clear_of = protective_separation(v_h, t_r, t_s, v_r, 0.5 * v_r * t_s, 0.0, margin, 0.0)
-    return alpha if retreat(h, clear_of) else 0.0
+    return cap if retreat(h, clear_of) else alpha
 
 
 def _hand_cap(a: Assessment, h, tool_velocity, config: SafetyConfig) -> float:

@@ -173,14 +173,17 @@ def _retreat(clear):
 
 def test_inside_the_rest_s_p_only_a_clear_retreat_moves_capped():
     """bob at 0.04 m, T_r 0.02 s: S_p at rest 2.0 x 0.02 + 0.01 = 0.05 > 0.04, no motion
-    toward him is safe. v1 = 0.5 m/s: a path that retreats moves at 0.25 / 0.5 = 0.5; one
-    that does not, an unknown one, or bob lost: a stop. The logged S_p is the one at rest."""
+    toward him is safe. v1 = 0.5 m/s, stop rate 10 /s: a path that retreats moves at
+    0.25 / 0.5 = 0.5, logged with the S_p of that speed, 2.0 x (0.02 + 0.05) + 0.25 x 0.02
+    + 0.25 x 0.05 / 2 + 0.01 = 0.16125 (above the separation); one that does not, an
+    unknown one, or bob lost: a stop at the rest S_p."""
     c, a = SafetyConfig(), Assessment(humans=(walker(0.04),))
     s = monitor(a, 0.5, np.zeros(3), 10.0, c, P.avoid, {}, {}, _retreat(True))
-    assert s.limit == pytest.approx(0.5) and s.s_p == pytest.approx(0.05)
+    assert s.limit == pytest.approx(0.5) and s.s_p == pytest.approx(0.16125)
     assert s.separation == 0.04
     for clear in (False, None):
-        assert monitor(a, 0.5, np.zeros(3), 10.0, c, P.avoid, {}, {}, _retreat(clear)).limit == 0
+        s = monitor(a, 0.5, np.zeros(3), 10.0, c, P.avoid, {}, {}, _retreat(clear))
+        assert s.limit == 0.0 and s.s_p == pytest.approx(0.05)
     assert monitor(a, 0.5, np.zeros(3), 10.0, c, P.avoid, {}, {}).limit == 0.0  # no test given
     # at the start of a path (v1 = 0) alpha is not capped: the time scaling ramps it up
     assert monitor(a, 0.0, np.zeros(3), 10.0, c, P.avoid, {}, {}, _retreat(True)).limit == 1.0
@@ -190,9 +193,19 @@ def test_inside_the_rest_s_p_only_a_clear_retreat_moves_capped():
     assert s.limit == 0.0
     off = SafetyConfig(retreat_speed=0.0)
     assert monitor(a, 0.5, np.zeros(3), 10.0, off, P.avoid, {}, {}, _retreat(True)).limit == 0.0
-    # outside the rest S_p the test is not asked: the ISO clamp alone
+
+
+def test_just_outside_the_rest_s_p_a_retreat_is_not_held_to_the_boundary_clamp():
+    """bob at 0.051 m, just beyond the rest S_p 0.05: the clamp allows about 0.005 (S_p(a) =
+    0.05 + 0.21 a + 0.025 a^2 = 0.051); a clear retreat still moves at 0.5, so noise that
+    carries the separation across 0.05 does not toggle the arm between 0.5 and 0.005. Far
+    enough that the clamp allows more than the cap (0.2 m: 0.567), the test is not asked."""
+    c, a = SafetyConfig(), Assessment(humans=(walker(0.051),))
+    s = monitor(a, 0.5, np.zeros(3), 10.0, c, P.avoid, {}, {}, _retreat(False))
+    assert s.limit == pytest.approx(0.001 / 0.21, rel=0.01)
+    assert monitor(a, 0.5, np.zeros(3), 10.0, c, P.avoid, {}, {}, _retreat(True)).limit == 0.5
     s = monitor(Assessment(humans=(walker(0.2),)), 0.5, np.zeros(3), 10.0, c, P.avoid,
-                {"bob": 0.03}, {"bob": 0.0}, _retreat(False))  # fmt: skip
+                {"bob": 0.03}, {"bob": 0.0}, _retreat(None))  # fmt: skip
     assert s.limit == pytest.approx(0.56725, abs=1e-4)
 
 
