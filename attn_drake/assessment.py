@@ -15,7 +15,7 @@ d_gt and c_reach_rt for the place target.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from attn_drake.immutable import Immutable
 
@@ -70,8 +70,9 @@ class HumanAssessment(Immutable):
     good_cycles: int = 0  # consecutive good perception cycles (trusted once enough)
     seen: tuple[float, float, float] | None = None  # last good sighting: (t, c_dist_rp, c_dist_hr)
     # the perceived body's capsules (`attn_drake.geometry.human_terms`), for the separation
-    # monitor's retreat test (`attn_drake.ssm.separation_rate`); None untracked
-    body_terms: object | None = None
+    # monitor's retreat test (`attn_drake.ssm.retreat_clear`); None untracked. Arrays: not
+    # compared (a function of the fields that are)
+    body_terms: object | None = field(default=None, compare=False)
 
     def hand(self, name: str) -> HandAssessment | None:
         return next((h for h in self.hands if h.name == name), None)

@@ -28,9 +28,11 @@ a robot at rest is too close: v_h T_r + C + Z > d).
   standing still, and the issue's SSM violation is a cycle with the arm moving *toward* the
   person. So where the clamp allows less, the arm may still move, every point at most
   `retreat_speed`, when along its path (the next `RETREAT_LOOKAHEAD_S` of it, in the
-  direction it runs) no arm capsule that ends nearer than the S_p of a point approaching at
-  `retreat_speed` comes nearer to the person's perceived body by more than `STATIC_TRAVEL`
-  (`retreat_clear`): it moves away, slides past, or does not move (the base link, which may
+  direction it runs) every arm capsule that ends nearer than the S_p of a point approaching
+  at `retreat_speed` moves away from the person's perceived body: its distance grows by at
+  least `RETREAT_SLACK` + (C + Z_d + Z_r) / separation (the direction error the tracker's
+  noise allows) times the travel of its point nearest the body (`retreat_clear`), or that
+  point does not move (the base link, which may
   be the nearest; a link turning about its own near end). This holds inside that S_p and
   just outside it alike (else a noisy separation crossing it would toggle the arm between
   the retreat speed and the near-zero clamp at the boundary). A lost person (fail-safe
@@ -56,7 +58,10 @@ from attn_drake.params import AvoidParams
 # person within them is refused before it turns), and the distance a capsule may lose over
 # one look-ahead and still count as not approaching (m)
 RETREAT_LOOKAHEAD_S = (0.05, 0.15, 0.3)
-STATIC_TRAVEL = 0.001
+STATIC_TRAVEL = 1e-4
+# a retreating capsule gains at least this share of its near point's travel, plus the
+# perceived body's direction error (C + Z_d + Z_r over the separation, at most 1)
+RETREAT_SLACK = 0.05
 # Protective-stop deceleration per joint (rad/s²), ours: the LWR-IV datasheet gives none;
 # about 5x the comfort bound the paper's group planned with (lwr.PLAN_ACCELERATION).
 STOP_ACCEL = [5.0, 5.0, 5.0, 5.0, 8.0, 5.0, 5.0]
@@ -126,16 +131,50 @@ def point_speeds(q, q_prime, R_WB, p_WB, eps: float = 1e-4) -> tuple[float, np.n
     return float(np.max(np.linalg.norm(v[1:], axis=1))), v[-1]
 
 
-def retreat_clear(chain, chains_ahead, body_terms, clear_of: float) -> bool | None:
+def retreat_clear(
+    chain, chains_ahead, body_terms, clear_of: float, slack: float = 0.0
+) -> bool | None:
     """Whether the arm's motion from `chain` to each of `chains_ahead` (`lwr_chain_points`)
-    keeps clear of a body (`human_terms`): no arm capsule that ends nearer than `clear_of`
-    to it comes nearer by more than `STATIC_TRAVEL`. None without a finite arm or body."""
+    retreats from a body (`human_terms`): every arm capsule that ends nearer than `clear_of`
+    to it gains at least `slack` times the travel of its point nearest the body, less
+    `STATIC_TRAVEL` (so a capsule that does not move there, as a link turning about its near
+    end, is clear; `slack` covers the perceived body's direction error). None without a
+    finite arm or body."""
     arm = stacked_robot_terms(chain, *chains_ahead)
     if arm is None or body_terms is None:
         return None
-    rows = np.min(terms_matrix(arm, body_terms), axis=1).reshape(-1, 5)
+    matrix = terms_matrix(arm, body_terms)
+    rows = np.min(matrix, axis=1).reshape(-1, 5)
     now, ahead = rows[0], rows[1:]
-    return not bool(((ahead < clear_of) & (ahead < now - STATIC_TRAVEL)).any())
+    near = ahead < clear_of
+    if not near.any():
+        return True
+    ends = [np.asarray(c, dtype=float)[_CAPSULE_ENDS] for c in (chain, *chains_ahead)]
+    m = body_terms.sq.shape[1]
+    for i in np.nonzero(near.any(axis=0))[0]:
+        j = int(np.argmin(matrix[i]))  # the body segment nearest capsule i now
+        a = body_terms.M[:3, j]
+        s = _closest_parameter(ends[0][i], ends[0][i + 1], a, a + body_terms.M[:3, m + j])
+        p0 = ends[0][i] + s * (ends[0][i + 1] - ends[0][i])
+        for k, e in enumerate(ends[1:]):
+            travel = float(np.linalg.norm(e[i] + s * (e[i + 1] - e[i]) - p0))
+            if near[k, i] and ahead[k, i] - now[i] < slack * travel - STATIC_TRAVEL:
+                return False
+    return True
+
+
+_CAPSULE_ENDS = [0, 2, 4, 6, 8, 9]  # `robot_capsules`' segment ends in the chain
+
+
+def _closest_parameter(a0, a1, b0, b1) -> float:
+    """The parameter on segment a0-a1 of its point nearest segment b0-b1 (Ericson, Real-Time
+    Collision Detection 5.1.9, as `attn_drake.geometry.segment_segment_distance`)."""
+    d1, d2, r = a1 - a0, b1 - b0, a0 - b0
+    a, e = max(float(d1 @ d1), 1e-12), max(float(d2 @ d2), 1e-12)
+    b, c, f = float(d1 @ d2), float(d1 @ r), float(d2 @ r)
+    s = min(1.0, max(0.0, (b * f - c * e) / max(a * e - b * b, 1e-12)))
+    t = min(1.0, max(0.0, (b * s + f) / e))
+    return min(1.0, max(0.0, (t * b - c) / a))
 
 
 @dataclass(frozen=True)
@@ -160,8 +199,8 @@ def monitor(
     retreat=None,
 ) -> Separation:
     """The speed limit over every human of the poster (module docstring). retreat(h,
-    clear_of): `retreat_clear` of the arm's path ahead from human h's perceived body (None
-    if unknown), asked only where the clamp allows less than the retreat speed."""
+    clear_of, slack): `retreat_clear` of the arm's path ahead from human h's perceived body
+    (None if unknown), asked only where the clamp allows less than the retreat speed."""
     best = Separation()
     for h in a.humans:
         if h.c_dist_rp is None:
@@ -196,7 +235,8 @@ def _limit(h, d, v1, rate, v_h, t_r, margin, config: SafetyConfig, retreat) -> f
     t_s = 0.0 if math.isinf(rate) else cap / rate
     v_r = config.retreat_speed
     clear_of = protective_separation(v_h, t_r, t_s, v_r, 0.5 * v_r * t_s, 0.0, margin, 0.0)
-    return cap if retreat(h, clear_of) else alpha
+    slack = min(1.0, RETREAT_SLACK + margin / max(d, 1e-3))
+    return cap if retreat(h, clear_of, slack) else alpha
 
 
 def _hand_cap(a: Assessment, h, tool_velocity, config: SafetyConfig) -> float:

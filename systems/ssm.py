@@ -110,12 +110,12 @@ class SeparationMonitor(LeafSystem):
         v1, tool_velocity = point_speeds(q, q_prime, self._R, self._p)
         rate = stop_rate(q_prime, self._config.stop_accel)
 
-        def retreat(h, clear_of):
+        def retreat(h, clear_of, slack):
             ahead = self._path_ahead(context)
             if not ahead:
                 return None
             chain = lwr_chain_points(q, self._R, self._p)
-            return retreat_clear(chain, ahead, h.body_terms, clear_of)
+            return retreat_clear(chain, ahead, h.body_terms, clear_of, slack)
 
         verdict = monitor(
             a,

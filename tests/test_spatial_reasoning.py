@@ -26,6 +26,7 @@ from attn_drake.costmaps.reach import HumanReachParams
 from attn_drake.geometry import (
     capsule_distance,
     human_capsules,
+    human_terms,
     lwr_chain_points,
     robot_capsules,
     segment_segment_distance,
@@ -302,6 +303,7 @@ def _reference(scene, t, q, humans, objects, held_by, grip, previous):
             name=h.name, tracked=True, c_dist_rp=dist, space=space_of(dist), hands=tuple(hands),
             c_dist_hr=max(0.0, float(np.min(d - robot[2][:, None] - r[None]))) if len(r) else None,
             c_visib_hr=None if eye is None else float(visibility_cost(tool, eye, g)),
+            body_terms=human_terms(h),  # the perceived body, as given to the monitor
         )  # fmt: skip
 
     holders = {v: k for k, v in held_by.items() if v is not None}
@@ -361,6 +363,8 @@ def _same(x, y, path="assessment"):
         assert isinstance(y, tuple) and len(x) == len(y), path
         for i, (a, b) in enumerate(zip(x, y)):
             _same(a, b, f"{path}[{i}]")
+    elif isinstance(x, np.ndarray):
+        assert isinstance(y, np.ndarray) and np.array_equal(x, y), path
     elif isinstance(x, float) and not isinstance(y, bool):
         assert isinstance(y, float) and abs(x - y) <= 1e-9, f"{path}: {x} != {y}"
     else:

@@ -168,7 +168,7 @@ def test_handover_mode_caps_speed_instead_of_s_p_for_the_target_person_only():
 
 
 def _retreat(clear):
-    return lambda h, clear_of: clear
+    return lambda h, clear_of, slack: clear
 
 
 def test_inside_the_rest_s_p_only_a_clear_retreat_moves_capped():
@@ -215,15 +215,16 @@ def test_the_retreat_clear_of_distance_is_the_s_p_of_a_point_at_retreat_speed():
     = 0.16125 m."""
     asked = []
     monitor(Assessment(humans=(walker(0.04),)), 0.5, np.zeros(3), 10.0, SafetyConfig(),
-            P.avoid, {}, {}, lambda h, clear_of: asked.append(clear_of))  # fmt: skip
-    assert asked == [pytest.approx(0.16125)]
+            P.avoid, {}, {}, lambda h, *args: asked.append(args))  # fmt: skip
+    # slack: 0.05 + (C + Z_d + Z_r) / d = 0.05 + 0.01 / 0.04 = 0.3
+    assert asked == [(pytest.approx(0.16125), pytest.approx(0.3))]
 
 
 def test_retreat_clear_of_the_arm_leaning_away_from_a_person_behind_it():
     """A sphere of radius 0.1 m at (-0.5, 0, 1.2) behind the upright arm (base at the origin,
     z up; J2's axis at z = 0.31 m). J2 at -0.5 rad leans the arm toward +x, away from it: the
     top capsules move away, the base-J2 capsule does not move: clear; so is J1 turning the
-    arm about its own axis (nothing comes nearer) and J4 folding the forearm forward.
+    arm about its own axis (nothing moves) and J4 folding the forearm forward.
     Leaning toward it (+J2) is not, unless every capsule ends beyond clear_of."""
     body = pair_terms([[-0.5, 0.0, 1.2]], [[-0.5, 0.0, 1.2]], [0.1], 1)
     chain = lwr_chain_points(np.zeros(7))
@@ -240,4 +241,11 @@ def test_retreat_clear_of_the_arm_leaning_away_from_a_person_behind_it():
     # 0.5 - 0.1 - 0.06 (link radius) = 0.34 m to about 0.25 m: beyond clear_of 0.2 it may
     assert clear([0, 0.1, 0, 0, 0, 0, 0], clear_of=0.2) is True
     assert clear([0, 0.1, 0, 0, 0, 0, 0], clear_of=0.3) is False
+    # J1 at 90 deg, then J2 leans the arm sideways (+y), past the sphere: its distance only
+    # grows at second order (0.028 m of travel gains under 1 mm), which slack 0 takes for a
+    # retreat and the perceived body's direction error (slack 0.05 and up) does not
+    side = np.array([np.pi / 2, 0, 0, 0, 0, 0, 0])
+    past = [lwr_chain_points(side + np.array([0, -0.3, 0, 0, 0, 0, 0]) * k) for k in (0.1, 1.0)]
+    assert retreat_clear(lwr_chain_points(side), past, body, 1.0, 0.0) is True
+    assert retreat_clear(lwr_chain_points(side), past, body, 1.0, 0.05) is False
     assert retreat_clear(chain, [chain], None, 1.0) is None
