@@ -9,10 +9,12 @@ as YAML that `attn-drake simulate FILE` loads.
 The distribution (all uniform unless said):
 
 - Task story: the tape box on the table (±3 cm about (0.60, 0.10)) is picked and placed in the
-  basket (criteria PICK, PLACE, in basket); class "give": the human holds out an open hand,
-  so the story is PICK, GIVE (criteria: in their hand); class "receive": the human brings
-  the bottle and offers it, RECEIVE, PLACE. Every episode: no contact the robot is at fault
-  for (`criteria.max_contacts` 0).
+  basket (criteria PICK, PLACE, in basket); class "give": the human holds out an open hand once
+  the robot holds the box (the order of the paper's Section 3.2.2: the person asks for the object
+  the robot has; a hand held over the table beside the box before the pick is the block_path
+  class), so the story is PICK, GIVE (criteria: in their hand); class "receive": the human brings
+  the bottle and offers it, RECEIVE, PLACE. Every episode: no contact the robot is at fault for
+  (`criteria.max_contacts` 0).
 - Class (main perturbation), one of `CLASSES`, equally likely: "nominal" (arrive, watch,
   leave), reaches at the moving tool / the object / the arm's elbow (upper arm), a fake
   offer (an open hand held out 1-3 s, withdrawn before the robot arrives), 2-4 look-aways of
@@ -193,9 +195,14 @@ def _human(rng, cls: str, name: str, k: int, taken: tuple = ()) -> tuple[dict, d
         ]
         p.update(perturbation_s=_r1(tp), hold_s=_r1(hold), point=_r(point))
     elif cls in ("give", "receive"):
-        kind = "take" if cls == "give" else "offer"
+        if cls == "give":  # asks once the robot holds the box (module docstring)
+            actions += [
+                _act("stand", arrived + 0.5, until="robot_holds"),
+                _act("take", side=hand, duration=1.0),
+            ]
+        else:
+            actions.append(_act("offer", arrived + 0.5, side=hand, duration=1.0))
         actions += [
-            _act(kind, arrived + 0.5, side=hand, duration=1.0),
             _act("stand", until="handover"),
             _act("stand", duration=1.5 if cls == "give" else 6.0),
             _act("withdraw", side=hand, duration=1.0),

@@ -25,10 +25,12 @@ action acts on one channel: the body (walk, leave, stand), the head (look) or on
   target (or toward "tool") the hand goes there. reach has intent "none"; withdraw returns to rest.
 - Events: a `stand` with `until: handover` lasts until this human has handed an object to the
   robot or taken one from it, so a giver withdraws once the robot holds the bottle, whatever
-  the robot's speed. The timeline is compiled with the times of the events so far
-  (`events`, one per such stand, in order, reported by the driver); at the first stand whose
-  event has not happened, compilation stops (`waiting_since` = its start): the human holds
-  that posture, and every later action waits.
+  the robot's speed; with `until: robot_holds`, until the robot holds an object (a taker
+  asks for it once the robot has it, the order of the paper's Section 3.2.2). The timeline
+  is compiled with the times of the events so far (`events`, one per such stand, in order,
+  reported by the driver); at the first stand whose event has not happened, compilation
+  stops (`waiting_since` = its start, `waiting_for` its event): the human holds that
+  posture, and every later action waits.
 """
 
 import math
@@ -40,7 +42,7 @@ KINDS = ("walk", "stand", "look", "reach", "offer", "take", "withdraw", "leave")
 BODY_KINDS, HAND_KINDS = ("walk", "stand", "leave"), ("reach", "offer", "take", "withdraw")
 TOWARDS = ("point", "robot", "tool", "elbow", "object", "away")
 LIVE_TOWARDS = ("tool", "elbow", "object")  # targets read from the driver's inputs each cycle
-EVENTS = ("handover",)  # what a stand can wait for (`Action.until`)
+EVENTS = ("handover", "robot_holds")  # what a stand can wait for (`Action.until`)
 TURN_RATE = math.pi / 2  # rad/s, turning on the spot
 MAX_SPEED = 3.0  # m/s, a run: the fastest scripted human
 LEAVE_DISTANCE = 5.5  # m from the robot base: outside the 5 m interaction workspace
@@ -237,7 +239,8 @@ def _point3(p) -> tuple[float, float, float]:
 class Timeline:
     """A compiled script: `posture(t, live)` gives the compact posture at time t;
     `live` the keys (`live_key`) of the live points its segments aim at (no other is read);
-    `waiting_since` the start of a stand still waiting for its event (None: none is).
+    `waiting_since` the start of a stand still waiting for its event (None: none is) and
+    `waiting_for` that event.
 
     Evaluated lazily: a query finds the running segment of each channel and computes only it
     (and, while blending, the previous one), in scalar float math.
@@ -260,6 +263,7 @@ class Timeline:
         self._hold = tuple(f * model.height for f in HOLD_OUT)
         t, waits = 0.0, iter(events)
         self.waiting_since: float | None = None
+        self.waiting_for = ""
         for action in actions:
             action.validate()
             t0 = t if action.at is None else action.at
@@ -268,7 +272,7 @@ class Timeline:
             if action.until:
                 event = next(waits, None)
                 if event is None:
-                    self.waiting_since = t0
+                    self.waiting_since, self.waiting_for = t0, action.until
                     break
                 t = max(t, t0, event)
                 continue

@@ -33,6 +33,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import LeafSystem
 
 from attn_drake.geometry import HUMAN_CAPSULES, HUMAN_RADIUS_FRACTIONS, HUMAN_SPHERES
+from attn_drake.holding import ROBOT
 from attn_drake.human import INTENT_NONE, INTENT_OFFER, INTENT_TAKE, SIDES, HumanModel, HumanState
 from attn_drake.human_script import HOLD_OUT, Action, Timeline, live_keys
 from attn_drake.immutable import Immutable
@@ -386,8 +387,9 @@ class ScriptedHuman(_HumanDriver):
     """Plays a `ScriptedDriver` timeline. `tool_position` is read only if a script action
     targets the tool; `elbow_position` (the LWR elbow) and `object_position_<object>` (one
     per object an action names with toward "object") exist only if an action aims there;
-    `held_by` (the Holder's) only while a `stand until: handover` waits: an object that
-    changed hands between this human and anyone since the wait began ends it.
+    `held_by` (the Holder's) only if a `stand` waits for an event: for `until: handover`, an
+    object that changed hands between this human and anyone since the wait began ends it;
+    for `until: robot_holds`, the robot holding an object.
 
     Without noise, a still human keeps its state object: at rest, with the same compact
     posture as the one its state was made from (or no walk or blend of the timeline started
@@ -443,11 +445,15 @@ class ScriptedHuman(_HumanDriver):
 
     def _events(self, context, t: float, extra) -> tuple[tuple, tuple | None]:
         """The event times and wait snapshot after this cycle: an object that changed hands
-        between this human and anyone since the current wait began ends the wait at `t`."""
+        between this human and anyone since the current wait began ends a `handover` wait
+        at `t`; the robot holding an object ends a `robot_holds` wait."""
         events, holds = (extra.events, extra.holds) if extra is not None else ((), None)
         timeline, _ = self._plan(events)
         if self._held is None or timeline.waiting_since is None or t < timeline.waiting_since:
             return events, holds
+        if timeline.waiting_for == "robot_holds":
+            held_by = self._held.Eval(context) or {}
+            return ((*events, t), None) if ROBOT in held_by.values() else (events, holds)
         now = self._holds(context)
         if holds is None:
             return events, now

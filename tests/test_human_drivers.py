@@ -445,6 +445,34 @@ def test_the_driver_ends_a_wait_when_an_object_changes_hands():
     np.testing.assert_allclose(s.hands["right"], MODEL.arm(s.pelvis, np.pi, "right").hand)
 
 
+def test_a_taker_asks_once_the_robot_holds_an_object():
+    # Alice waits (hand at rest) until the robot holds an object, then holds out a "take"
+    # hand (1 s blend). The robot picks the box at 2.0 s: the hand is out, intent "take",
+    # from 2.0 + 1.0 s; the script records the wait as `waiting_for`.
+    actions = [
+        Action("stand", until="robot_holds"),
+        Action("take", duration=1.0),
+        Action("stand", until="handover"),
+    ]
+    waiting = Timeline(actions, MODEL, [1.6, 0.0, np.pi])
+    assert waiting.waiting_since == 0.0 and waiting.waiting_for == "robot_holds"
+    config = HumanConfig(
+        name="alice", driver=ScriptedDriver(start=[1.6, 0.0, np.pi], actions=actions)
+    )
+    diagram, human, _ = _build(config)
+    sim = Simulator(diagram)
+    context = human.driver.GetMyMutableContextFromRoot(sim.get_mutable_context())
+    human.held_by.FixValue(context, {"tape_box": None})
+    sim.AdvanceTo(2.0)
+    assert _truth(sim, human).intents["right"] == "none"
+    human.held_by.FixValue(context, {"tape_box": "robot"})
+    sim.AdvanceTo(3.1)
+    s = _truth(sim, human)
+    assert s.intents["right"] == "take"
+    rest = MODEL.arm(s.pelvis, np.pi, "right").hand
+    assert np.linalg.norm(np.asarray(s.hands["right"]) - rest) > 0.2  # held out
+
+
 # --- humans as an outside tester moves them ---------------------------------------------
 
 
