@@ -180,6 +180,7 @@ def _add_motion(loop: _Loop) -> None:
         period=scenario.time_step,
         station_plant=loop.station.plant,
         handover_envelope=scenario.spatial.handover_envelope,
+        costmaps=loop.costmaps,
     )
     loop.planner = builder.AddNamedSystem("planner", planner)
     scaling = TimeScaling(

@@ -20,6 +20,13 @@ def is_replan(reason: str) -> bool:
     return reason.startswith(REPLAN)
 
 
+def moving(h, still_speed: float) -> bool:
+    """Whether the pelvis or a hand of `h` (a `HumanState`) moves faster than `still_speed`
+    (m/s): such a person is not replanned around yet (AVOID guards meanwhile)."""
+    speeds = [np.linalg.norm(h.velocity), *(np.linalg.norm(v) for v in h.hand_velocities.values())]
+    return bool(np.max(np.nan_to_num(speeds, nan=np.inf)) > still_speed)
+
+
 def remaining_times(tau: float, run_duration: float, plan_duration: float, dt: float):
     """Plan times from the running trajectory's tau to its end, `dt` apart (the end
     included). The run may be the plan slowed down uniformly (TimeScaling's jerk stretch,

@@ -56,6 +56,14 @@ def mechanical_work(
     return float(np.sum(np.maximum(0.0, np.diff(c))) + length_weight * np.sum(ds))
 
 
+def excess_work(path: np.ndarray, cost: CostFn) -> float:
+    """Mechanical work of `path` beyond the unavoidable rise max(0, c(goal) − c(start)),
+    length term left out: 0 for a path whose cost never rises above the goal's."""
+    ends = cost(path[[0, -1]])
+    rise = mechanical_work(path, cost, length_weight=0.0)
+    return rise - max(0.0, float(ends[1] - ends[0]))
+
+
 CRITERIA = ("integral", "work")
 
 
