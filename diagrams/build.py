@@ -29,7 +29,7 @@ from attn_drake.systems.attention import AttentionalBehavior, Executive
 from attn_drake.systems.gripper import GripperCommand
 from attn_drake.systems.holder import HoldConfig, Holder
 from attn_drake.systems.hud import Hud
-from attn_drake.systems.human import add_human, exclude_human_collisions
+from attn_drake.systems.human import PoseMemo, add_human, exclude_human_collisions
 from attn_drake.systems.planner import Planner
 from attn_drake.systems.probe import (
     ArmMotion,
@@ -112,8 +112,9 @@ def _add_humans(loop: _Loop, meshcat: Meshcat | None) -> None:
     humans hold at the start placed in their right hands."""
     builder, scenario, station = loop.builder, loop.scenario, loop.station
     plant, scene_graph = station.plant, station.scene_graph
+    poses = PoseMemo()
     loop.humans = [
-        add_human(builder, scene_graph, config, meshcat, scenario.random_seed + 10 * i)
+        add_human(builder, scene_graph, config, meshcat, scenario.random_seed + 10 * i, poses)
         for i, config in enumerate(scenario.humans)
     ]
     exclude_human_collisions(scene_graph, loop.humans)

@@ -20,6 +20,7 @@ from attn_drake.systems.human import (
     HumanConfig,
     InteractiveDriver,
     MocapDriver,
+    PoseMemo,
     ScriptedDriver,
     Tracker,
     TrackingConfig,
@@ -27,6 +28,7 @@ from attn_drake.systems.human import (
     button_name,
     exclude_human_collisions,
 )
+from attn_drake.tracking import TrackingModel
 
 MODEL = HumanModel()
 
@@ -696,8 +698,7 @@ def test_tracker_needs_the_pelvis_or_the_head_in_view():
         # 23.4 deg down; at 0.95 m the pelvis is level and the head 24.6 deg up; at 1.3 m
         # the pelvis is 13.4 deg down and the head 12.8 deg up: both out, lost.
         view = SensorView(xyz=[0.0, 0.0, z], vertical_half_angle_deg=10.0)
-        tracker = Tracker(TrackingConfig(sensor=view), human)
-        perceived = tracker.perceive(human, 0.0, 0)
+        perceived = TrackingModel(TrackingConfig(sensor=view)).perceive(human, 0.0, 0)
         assert perceived.tracked is seen, z
 
 
@@ -737,3 +738,41 @@ tracking:
     walk, reach, _ = config.driver.actions
     assert walk.accel == 2.0 and reach.object == "tape_box"
     assert config.tracking.sensor.max_range == 5.0 and not config.tracking.sensor.unlimited
+
+
+def test_pose_memo_computes_each_state_objects_poses_once_per_human():
+    memo, calls = PoseMemo(), []
+
+    def calc(state):
+        calls.append(state.name)
+        return object()
+
+    a, b = HumanState("a"), HumanState("b")
+    first = memo.poses(a, calc)
+    assert memo.poses(a, calc) is first and memo.poses(b, calc) is not first
+    assert memo.poses(HumanState("a"), calc) is not first  # an equal state, another object
+    assert calls == ["a", "b", "a"]
+
+
+def test_the_scripted_state_carries_the_script_compiled_with_its_events():
+    """The timeline of the events so far lives in the driver's state, not in the system: a
+    wait ended by a handover recompiles it once, with the event time."""
+    actions = [Action("offer", duration=1.0), Action("stand", until="handover")]
+    config = HumanConfig(
+        name="bob", driver=ScriptedDriver(start=[1.6, 0.0, np.pi], actions=actions)
+    )
+    diagram, human, _ = _build(config)
+    sim = Simulator(diagram)
+    context = human.driver.GetMyMutableContextFromRoot(sim.get_mutable_context())
+    human.held_by.FixValue(context, {"bottle": "bob/right"})
+    sim.AdvanceTo(2.0)
+    extra = context.get_abstract_state(0).get_value().extra
+    assert extra.events == () and extra.compiled[0].waiting_since == 1.0
+    waiting = extra.compiled
+    sim.AdvanceTo(2.5)
+    assert context.get_abstract_state(0).get_value().extra.compiled is waiting
+    human.held_by.FixValue(context, {"bottle": "robot"})
+    sim.AdvanceTo(2.6)
+    extra = context.get_abstract_state(0).get_value().extra
+    assert extra.events == pytest.approx((2.51,)) and extra.compiled[0].waiting_since is None
+    assert extra.compiled[1] == human.driver._plan(extra.events)[1]
