@@ -15,7 +15,12 @@ Decisions (our readings):
   its dominant behaviour is no longer released, and switched to the indicated task only when
   level(old dominant) - level(indicating behaviour) > K_new_old for `repeat_cycles` consecutive
   cycles (levels are phi(f_b), the attentional periods). After the first sub-step the robot is
-  committed (grasping, handing over) and the task runs to its end or failure.
+  committed (grasping, handing over) and the task runs to its end or failure, but for one
+  case: a hand that asks for the object (GIVE indicated, `repeat_cycles` cycles) while PICK
+  lifts it ends the PICK done ("done, given on request": it holds the object, the lift only
+  clears the table) and starts the GIVE from where the arm is. A person who holds out a hand
+  as soon as the robot has grasped stood next to the lifting gripper, held it by AVOID and
+  the separation monitor until the stall timeout, and got the object only after a give-up.
 - A dominant behaviour whose release drops during the first sub-step aborts the task only
   after `release_grace_s` without it (ours): tracker noise flickers a releaser (an offered
   hand's reach cost, its held-out test) for a cycle or two, and every flicker aborted and
@@ -350,6 +355,11 @@ class Executive:
             if ind is None or t < state.idle_until_s - 1e-9:
                 return _set(state, candidate="", candidate_count=0)
             return self._filtered(state, ind, a, t, reason="")
+        if state.task == PICK and state.step == "lift" and a.holding is not None:
+            if ind is not None and ind.task == GIVE:  # asked for it: the lift is cut short
+                return self._filtered(
+                    state, ind, a, t, reason="done, given on request", success=True
+                )
         if state.step != STEPS[state.task][0]:
             return state  # committed
         early = self._early_handover(state, a)
@@ -371,12 +381,12 @@ class Executive:
             return _set(state, candidate="", candidate_count=0)
         return self._filtered(state, ind, a, t, reason=f"switched to {ind.task}")
 
-    def _filtered(self, state, ind, a, t, reason) -> ExecutiveState:
+    def _filtered(self, state, ind, a, t, reason, success=False) -> ExecutiveState:
         count = state.candidate_count + 1 if state.candidate == ind.task else 1
         if count < self.ex.repeat_cycles:
             return replace(state, candidate=ind.task, candidate_count=count)
         if state.task != IDLE:
-            state = self._end(state, a, t, False, reason)
+            state = self._end(state, a, t, success, reason)
         return self._start(state, ind.task, ind.target, t)
 
     def _start(self, state, task, target, t) -> ExecutiveState:

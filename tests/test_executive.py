@@ -246,7 +246,7 @@ def test_pick_sequence_success():
     assert d.state.step == "close"
     held = scene(holding="tape_box", held_by="robot", d_go=0.0)
     d.step(statuses(st("pick", 10, released=False), st("give", 3, 0.3, BOB)), held)
-    assert d.state.step == "lift"  # committed: GIVE does not interrupt
+    assert d.state.step == "lift"  # committed: GIVE does not interrupt the grasp
     req = d.out.plan_request
     assert (req.request_id, req.goal.kind, req.goal.offset, req.holding) == (
         2,
@@ -259,6 +259,31 @@ def test_pick_sequence_success():
     r = d.state.phases[-1]
     assert (r.task, r.object, r.success, r.reason) == (PICK, "tape_box", True, "done")
     assert r.start_s == 0.03 and r.end_s == pytest.approx(d.cycle * 0.01)
+
+
+def test_a_hand_asking_during_the_lift_ends_the_pick_done_and_starts_the_give():
+    # The box is held, PICK lifts it; GIVE is indicated (bob's hand asks for it) for
+    # repeat_cycles (3) cycles: PICK ends done ("given on request", it holds the box) and GIVE
+    # starts toward bob's hand from where the arm is, holding the box.
+    d, s = Driver(), statuses(st("pick", 5, 0.5, BOX))
+    d.step(s, scene(), n=3)
+    d.finish_motion(s, scene(d_go=0.0))
+    held = scene(holding="tape_box", held_by="robot", d_go=0.0)
+    d.step(statuses(st("pick", 10, released=False)), held, n=6)
+    assert (d.state.task, d.state.step) == (PICK, "lift")
+    asked = statuses(st("pick", 10, released=False), st("give", 3, 0.3, BOB))
+    tasks = [d.step(asked, held).task for _ in range(3)]
+    assert tasks == [PICK, PICK, GIVE]
+    r = d.state.phases[-1]
+    assert (r.task, r.success, r.reason) == (PICK, True, "done, given on request")
+    req = d.out.plan_request
+    assert (req.goal.kind, req.goal.human, req.goal.hand, req.holding) == (
+        GOAL_HANDOVER,
+        "bob",
+        "right",
+        "tape_box",
+    )
+    assert d.state.target == BOB and d.state.step == "reach"
 
 
 def test_stale_done_is_ignored():
@@ -549,9 +574,10 @@ class ScriptedWorld:
 def test_pick_then_give_closed_loop():
     world = ScriptedWorld()
     world.run(300)
-    assert world.tasks == [IDLE, PICK, IDLE, GIVE, IDLE]
+    # bob's hand asks for the box all along: once it is held the lift gives way to GIVE
+    assert world.tasks == [IDLE, PICK, GIVE, IDLE]
     records = [(r.task, r.success, r.reason) for r in world.state.phases]
-    assert records == [(PICK, True, "done"), (GIVE, True, "done")]
+    assert records == [(PICK, True, "done, given on request"), (GIVE, True, "done")]
     assert world.state.phases[0].start_s == 0.03  # released at cycle 1, repeated 3 cycles
 
 
