@@ -11,8 +11,10 @@ lights do not grey it; about 22 px high in a 720 px high view (75° field of vie
 Drawing costs a few milliseconds, so the periodic update redraws only when the text changed.
 The browser loads a texture after the frame that showed its new quad and renders again only
 on its next message (a black quad until then), so a new text goes into a hidden second quad
-(`text0` / `text1`) that the next update shows, the texture loaded by then, and every other
-update `refresh`es the view (also for a page that connected after the last draw). With
+(`text0` / `text1`) that the first update `load_s` of wall time later shows (a loaded browser
+can take more than one 0.1 s update to load it), and every other update `refresh`es the view
+(also for a page that connected after the last draw). The wall clock only paces what the
+browser is sent; the text and the recording follow simulated time. With
 `only_when_watched`, it draws only while a browser is connected (`sims/run.py` calls `draw`
 for the last text of a headless run). `start_recording` keeps every change of the lines with
 its time, for the replay's HUD (`sims/replay.py`); like Meshcat's own recording, it lives
@@ -23,6 +25,7 @@ from __future__ import annotations
 
 import io
 import math
+import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
@@ -58,12 +61,12 @@ Columns = tuple[list[str], list[str], list[str]]  # the HUD's (left, right, bott
 
 @dataclass(frozen=True)
 class _Shown(Immutable):
-    """Hud's state: the text drawn last, the quad that shows (0 or 1, see `buffer`) and
-    whether the other quad holds a newer text to show at the next update."""
+    """Hud's state: the text drawn last, the quad that shows (0 or 1, see `buffer`) and the
+    wall time (`time.monotonic`) the other quad got a newer text (None: nothing pending)."""
 
     text: str = ""
     front: int = 0
-    swap: bool = False
+    sent: float | None = None
 
 
 def _quad_obj(width: float, height: float) -> str:
@@ -177,7 +180,9 @@ class Hud(LeafSystem):
     Under `path` (default `HUD_PATH`, fixed on screen), placed by `camera_placement`.
     ``dt``: one attentional cycle (for the periods in ms); ``player``: the interactive human's
     name and ``keys`` its key help (both shown at the bottom); ``only_when_watched``: redraw
-    only while Meshcat has a connection (see the module).
+    only while Meshcat has a connection (see the module); ``load_s``: the wall time a browser
+    gets to load a new text's texture before its quad shows (the text changes at most that
+    often on screen).
     """
 
     def __init__(
@@ -190,8 +195,10 @@ class Hud(LeafSystem):
         dt: float = 0.01,
         player: str | None = None,
         keys: str | None = None,
+        load_s: float = 0.5,
     ):
         super().__init__()
+        self._load_s = load_s
         self._meshcat, self._path = meshcat, path
         self._only_when_watched = only_when_watched
         self._dt, self._player, self._keys = dt, player, keys
@@ -271,17 +278,17 @@ class Hud(LeafSystem):
         if not watched:
             return
         shown = context.get_abstract_state(self._shown).get_value()
-        front = 1 - shown.front if shown.swap else shown.front
-        if shown.swap:
+        text, now = "\n".join(line for column in columns for line in column), time.monotonic()
+        front, sent = shown.front, shown.sent
+        if sent is not None and now - sent >= self._load_s:
+            front, sent = 1 - front, None
             self._show(front)
         else:
             self.refresh()
-        text = "\n".join(line for column in columns for line in column)
-        if text != shown.text:
+        if sent is None and text != shown.text:
             self._draw(columns, 1 - front)
-        state.get_mutable_abstract_state(self._shown).set_value(
-            _Shown(text, front, text != shown.text)
-        )
+            shown, sent = _Shown(text), now
+        state.get_mutable_abstract_state(self._shown).set_value(_Shown(shown.text, front, sent))
 
     def refresh(self) -> None:
         """Make the browser render again: a texture that loaded after its last frame shows."""

@@ -427,17 +427,23 @@ def _readable(crop: np.ndarray, image) -> float:
     return float(np.corrcoef(crop.ravel(), picture.ravel())[0, 1])
 
 
-def _shown_hud_readability(page, tries: int = 3) -> float:
-    """The best `_readable` of the live HUD on screen against the texture it shows, over
-    `tries` screenshots (a frame may lag a swap of the two quads)."""
+def _shown_hud_readability(page, tries: int = 5, enough: float = 0.8) -> float:
+    """The best `_readable` of the live HUD on screen against the texture it shows, over up
+    to `tries` screenshots while the run goes on, until one reaches `enough` (on a loaded
+    machine a frame may lag a swap of the two quads; a screenshot takes ~1 s there)."""
     from PIL import Image
 
     best = 0.0
     for _ in range(tries):
         src, view = page.evaluate(HUD_TEXTURE), page.evaluate(HUD_IN_VIEW)
+        if page.evaluate(ANIMATED):
+            break  # the run has ended: the replay hides the HUD
         if src and view:
             picture = Image.open(io.BytesIO(base64.b64decode(src.split(",", 1)[1])))
             best = max(best, _readable(_hud_crop(page, view["ndc"]), picture))
+        if best >= enough:
+            break
+        page.wait_for_timeout(300)
     return best
 
 
@@ -446,7 +452,7 @@ def test_hud_is_fixed_on_screen_under_the_camera_and_readable(browser):
     from attn_drake.systems.hud import HUD_PATH, Hud
 
     meshcat = Meshcat()
-    hud = Hud(meshcat, [])
+    hud = Hud(meshcat, [], load_s=0.0)  # no browser yet: show at the next update
     context = hud.CreateDefaultContext()
     hud.GetInputPort("task").FixValue(context, ExecutiveState())
     hud.GetInputPort("alpha").FixValue(context, [1.0])

@@ -148,7 +148,7 @@ def _drawn(meshcat) -> list[str]:
 
 
 def test_hud_hangs_under_the_camera_and_redraws_only_on_change():
-    meshcat, hud, context = _fixed_hud(meshcat=_Calls())
+    meshcat, hud, context = _fixed_hud(meshcat=_Calls(), load_s=0.0)
     assert ("transform", HUD_PATH) in meshcat.calls and HUD_PATH.startswith("/Cameras/default/")
     simulator = Simulator(hud, context)
     simulator.AdvanceTo(0.55)  # six updates, the same text: drawn once, into quad 1
@@ -163,7 +163,7 @@ def test_hud_shows_a_new_text_one_update_after_drawing_it_and_refreshes_otherwis
     # A texture loads after the frame that shows its quad: a black quad in a browser that
     # renders only on messages. So a new text goes into the hidden quad, shown next update.
     meshcat = _Calls()
-    hud = Hud(meshcat, [], period_s=0.1)
+    hud = Hud(meshcat, [], period_s=0.1, load_s=0.0)
     context = hud.CreateDefaultContext()
     hud.GetInputPort("task").FixValue(context, GIVE_TASK)
     hud.GetInputPort("alpha").FixValue(context, [0.5])
@@ -186,6 +186,30 @@ def test_hud_shows_a_new_text_one_update_after_drawing_it_and_refreshes_otherwis
         [("visible", q0, False), ("visible", q1, True), ("object", q0)],  # shown; next drawn
         [("visible", q1, False), ("visible", q0, True)],
         [("transform", HUD_PATH)],  # a refresh: the browser renders the loaded texture
+    ]
+
+
+def test_hud_gives_the_browser_load_s_of_wall_time_before_showing_a_new_text(monkeypatch):
+    from attn_drake.systems import hud as hud_module
+
+    clock = iter([0.0, 0.5, 1.0, 1.1])  # the wall time at each update
+    monkeypatch.setattr(hud_module.time, "monotonic", lambda: next(clock))
+    meshcat = _Calls()
+    hud = Hud(meshcat, [], period_s=0.1, load_s=1.0)
+    context = hud.CreateDefaultContext()
+    hud.GetInputPort("task").FixValue(context, GIVE_TASK)
+    hud.GetInputPort("alpha").FixValue(context, [0.5])
+    simulator = Simulator(hud, context)
+    simulator.AdvanceTo(0.05)
+    hud.GetInputPort("alpha").FixValue(simulator.get_mutable_context(), [0.2])
+    meshcat.calls.clear()
+    simulator.AdvanceTo(0.25)  # 0.5 s: still loading, the new text waits; 1.0 s: shown
+    q0, q1 = hud.buffer(0), hud.buffer(1)
+    assert meshcat.calls == [
+        ("transform", HUD_PATH),
+        ("visible", q0, False),
+        ("visible", q1, True),
+        ("object", q0),  # now the waiting text
     ]
 
 
