@@ -15,6 +15,7 @@ import dataclasses
 import difflib
 import functools
 import math
+import operator
 import re
 import types
 import typing
@@ -22,7 +23,7 @@ from pathlib import Path
 from typing import TypeVar
 
 import yaml
-from pydrake.common.yaml import yaml_load_typed
+from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
 
 from attn_drake.diagrams.scenario import FieldError
 
@@ -85,21 +86,91 @@ def join(path: str, name) -> str:
     return f"{path}.{name}" if path else str(name)
 
 
-@functools.cache
-def resolve_annotations(schema: type) -> type:
-    """Replace postponed (string) field annotations in a dataclass tree by their types.
+# Loading schemas. pydrake's `yaml_load_typed` reads each `field.type` as it is, and a module
+# with `from __future__ import annotations` leaves a string there. Instead of rewriting other
+# modules' classes, the loader gets a twin of every dataclass: the same name (its YAML tag),
+# fields and defaults, with the annotations resolved; the loaded twin is then copied into the
+# real class as `yaml_load_typed` fills one (a default instance, set field by field).
 
-    pydrake's `yaml_load_typed` reads `field.type` as it is; a module with
-    `from __future__ import annotations` leaves strings there. Resolved once per class.
-    """
-    for arg in typing.get_args(schema):
-        resolve_annotations(arg)
-    if dataclasses.is_dataclass(schema):
-        hints = typing.get_type_hints(schema)
-        for f in dataclasses.fields(schema):
-            f.type = hints[f.name]
-            resolve_annotations(f.type)
-    return schema
+
+@functools.cache
+def field_types(schema: type) -> dict[str, object]:
+    """Field name -> resolved type of a dataclass."""
+    hints = typing.get_type_hints(schema)
+    return {f.name: hints[f.name] for f in dataclasses.fields(schema)}
+
+
+@functools.cache
+def _twin_type(kind):
+    """`kind` with every dataclass in it replaced by its loading twin."""
+    if dataclasses.is_dataclass(kind):
+        return _twin(kind)
+    args = typing.get_args(kind)
+    if not args:
+        return kind
+    twins = tuple(_twin_type(a) for a in args)
+    if typing.get_origin(kind) in (typing.Union, types.UnionType):
+        return functools.reduce(operator.or_, twins)
+    return typing.get_origin(kind)[twins]  # list[...], dict[...]
+
+
+def _twin(schema: type) -> type:
+    """The loading twin of dataclass `schema` (above); `real_schema` names `schema`."""
+    specs = []
+    for f in dataclasses.fields(schema):
+        if f.default is not dataclasses.MISSING:
+            spec = dataclasses.field(default=_to_twin(f.default))
+        elif f.default_factory is not dataclasses.MISSING:
+            spec = dataclasses.field(
+                default_factory=lambda make=f.default_factory: _to_twin(make())
+            )
+        else:
+            spec = dataclasses.field()
+        specs.append((f.name, _twin_type(field_types(schema)[f.name]), spec))
+    twin = dataclasses.make_dataclass(schema.__name__, specs)
+    twin.real_schema = schema
+    return twin
+
+
+def _to_twin(value):
+    """A copy of `value` (a config tree) made of twins."""
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        twin = _twin_type(type(value))
+        return twin(**{f.name: _to_twin(getattr(value, f.name)) for f in dataclasses.fields(value)})
+    if isinstance(value, list):
+        return [_to_twin(v) for v in value]
+    if isinstance(value, dict):
+        return {k: _to_twin(v) for k, v in value.items()}
+    return value
+
+
+def _from_twin(value):
+    """The config tree of the real classes that a tree of twins stands for."""
+    real = getattr(type(value), "real_schema", None)
+    if real is not None:
+        out = real()
+        for f in dataclasses.fields(value):
+            setattr(out, f.name, _from_twin(getattr(value, f.name)))
+        return out
+    if isinstance(value, list):
+        return [_from_twin(v) for v in value]
+    if isinstance(value, dict):
+        return {k: _from_twin(v) for k, v in value.items()}
+    return value
+
+
+def _load(schema: type[T], text: str, defaults=None) -> T:
+    """`yaml_load_typed` of `text` as `schema` (over `defaults`), through the twins."""
+    twin = _twin_type(schema)
+    if defaults is None:
+        return _from_twin(yaml_load_typed(schema=twin, data=text))
+    return _from_twin(yaml_load_typed(schema=twin, data=text, defaults=_to_twin(defaults)))
+
+
+def dump_typed(obj) -> str:
+    """`obj` (a config tree) as YAML text that `load_typed` reads back (pydrake's
+    `yaml_dump_typed` through the twins: tags for the union variants)."""
+    return yaml_dump_typed(_to_twin(obj))
 
 
 def load_typed(schema: type[T], path: Path | str) -> T:
@@ -125,13 +196,12 @@ def load_with_source(schema: type[T], path: Path | str) -> tuple[T, Source]:
         raise ScenarioError(
             f"{given}: the file is empty; a scenario is a YAML mapping such as `duration: 10`"
         )
-    schema = resolve_annotations(schema)
     try:
         _check(node, schema, "", source.lines)
     except FieldError as error:
         raise ScenarioError(f"{source.where(error.path)}: {error}") from None
     try:
-        return yaml_load_typed(schema=schema, data=text), source
+        return _load(schema, text), source
     except Exception as error:  # noqa: BLE001  (the node check should have caught it)
         raise ScenarioError(f"{given}: {_describe(error)}") from None
 
@@ -208,7 +278,7 @@ def _mapping(node, path: str, what: str, lines: dict[str, int]) -> list[tuple[st
 
 def _check_fields(node, schema, path: str, lines: dict[str, int]) -> None:
     what = "a mapping of fields (`key: value`)"
-    fields = {f.name: f.type for f in dataclasses.fields(schema)}
+    fields = field_types(schema)
     for key, value in _mapping(node, path, what, lines):
         if key not in fields:
             close = difflib.get_close_matches(key, fields, n=1)
@@ -338,13 +408,13 @@ def _set(obj, parts: list[str], value: str, path: str):
         raise FieldError(here, f"unknown field {head!r}; known: {', '.join(names)}")
     if rest:
         return dataclasses.replace(obj, **{head: _set(getattr(obj, head), rest, value, here)})
-    schema = resolve_annotations(type(obj))
+    schema = type(obj)
     text = f"{head}: {value}"
     node = _compose(text, "the value")
     if node is None or not isinstance(node, yaml.MappingNode):
         raise FieldError(here, f"cannot read {value!r} as a YAML value")
     _check_fields(node, schema, path, {})
-    return yaml_load_typed(schema=schema, data=text, defaults=obj)
+    return _load(schema, text, defaults=obj)
 
 
 # Checks of a loaded tree.

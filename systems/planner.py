@@ -66,12 +66,12 @@ class Planner(LeafSystem):
     name); `body_poses`: the station plant's body poses, from which the planning scene takes
     the graspable objects' poses at each request (without it they stay where the
     `StationConfig` puts them); `progress` (4, optional): TimeScaling's tau, duration,
-    alpha_s, done, for online replanning (`PlannerConfig.replan`, module docstring).
+    alpha_s, done, for online replanning (`PlannerConfig.replan`).
     `plan`: abstract `PlanResult` (request_id −1 before any request). Planning runs inside
-    the 10 ms update that first sees the request; see the module docstring for the latency
-    model. The grasp chosen for each object (its
-    X_tool_object, used when that object is carried later) lives in the abstract state; the
-    planning scene is a cache rebuilt from the inputs at each request.
+    the 10 ms update that first sees the request; the latency and replanning models are
+    described in `attn_drake.systems.planning.human_aware`. The grasp chosen for each object
+    (its X_tool_object, used when that object is carried later) lives in the abstract state;
+    the planning scene is a cache rebuilt from the inputs at each request.
     """
 
     def __init__(

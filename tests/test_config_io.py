@@ -4,7 +4,7 @@ from dataclasses import dataclass, field
 
 import pytest
 
-from attn_drake.sims.config_io import ScenarioError, apply_override, load_typed
+from attn_drake.sims.config_io import ScenarioError, apply_override, dump_typed, load_typed
 
 
 @dataclass
@@ -112,8 +112,6 @@ def test_finite_and_validate_tree_name_the_path():
 def test_planner_algorithm_is_a_tag_and_the_old_string_names_it(tmp_path):
     """`planner.algorithm` picks the planner by YAML tag; a file or an override in the old
     string form fails naming the tag to write; a dumped scenario loads back the same."""
-    from pydrake.common.yaml import yaml_dump_typed
-
     from attn_drake.diagrams.scenario import Scenario
     from attn_drake.sims.scenario import load_scenario
     from attn_drake.systems.planner import TRRT, RRTConnect
@@ -131,5 +129,30 @@ def test_planner_algorithm_is_a_tag_and_the_old_string_names_it(tmp_path):
     _, back = load_scenario(str(path), ["planner.algorithm=!TRRT {}"])
     assert isinstance(back.planner.algorithm, TRRT)
     dumped = tmp_path / "dumped.yaml"
-    dumped.write_text(yaml_dump_typed(scenario))
+    dumped.write_text(dump_typed(scenario))
     assert isinstance(load_scenario(str(dumped))[1].planner.algorithm, RRTConnect)
+
+
+def test_loading_leaves_the_config_classes_as_their_modules_wrote_them(tmp_path):
+    """Postponed annotations (strings) stay strings: the loader resolves them on twins of the
+    classes, and what it returns is made of the real classes, equal to a direct build."""
+    import dataclasses
+
+    from attn_drake.diagrams.scenario import Scenario
+    from attn_drake.sims.scenario import load_scenario
+    from attn_drake.systems.collision import CollisionConfig
+    from attn_drake.systems.planner import PlannerConfig, RRTConnect
+
+    path = tmp_path / "s.yaml"
+    path.write_text("planner:\n  algorithm: !RRTConnect {}\n  collision: {edge_step: 0.02}\n")
+    _, scenario = load_scenario(str(path), ["planner.seed=3"])
+    types = {f.name: f.type for f in dataclasses.fields(PlannerConfig)}
+    assert types["algorithm"] == "TRRT | RRTConnect" and types["seed"] == "int"
+    assert [f.type for f in dataclasses.fields(CollisionConfig)][0] == "float"
+    planner = scenario.planner
+    assert type(planner) is PlannerConfig and type(planner.collision) is CollisionConfig
+    expected = PlannerConfig(algorithm=RRTConnect(), seed=3)
+    expected.collision.edge_step = 0.02
+    assert planner == expected
+    assert dataclasses.replace(scenario, planner=expected) == scenario
+    assert load_scenario(str(path))[1] != Scenario()
