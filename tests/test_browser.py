@@ -250,7 +250,7 @@ def test_live_view_moves_the_arm_and_redraws_the_hud(browser, grids, tmp_path):
     assert seen["moved"][PALM] > 0.1, seen["moved"]
     assert seen["moved"][LINK_7] > 0.05, seen["moved"]
     assert len(seen["hud"]) > 1, "the HUD texture never changed"
-    assert readable > 0.8, readable  # the HUD on screen is the text it shows, not black
+    assert max(readable, default=0) > 0.8, readable  # the HUD on screen is its text, not black
 
 
 def test_live_view_moves_a_walking_human_costmaps_hidden(browser, grids, tmp_path):
@@ -427,24 +427,24 @@ def _readable(crop: np.ndarray, image) -> float:
     return float(np.corrcoef(crop.ravel(), picture.ravel())[0, 1])
 
 
-def _shown_hud_readability(page, tries: int = 5, enough: float = 0.8) -> float:
-    """The best `_readable` of the live HUD on screen against the texture it shows, over up
-    to `tries` screenshots while the run goes on, until one reaches `enough` (on a loaded
-    machine a frame may lag a swap of the two quads; a screenshot takes ~1 s there)."""
+def _shown_hud_readability(page, tries: int = 8, enough: float = 0.8) -> list[float]:
+    """`_readable` of the live HUD on screen against the texture it shows, for up to `tries`
+    screenshots while the run goes on, until one reaches `enough` (on a loaded machine a
+    frame may lag a swap of the two quads; a screenshot takes ~1 s there)."""
     from PIL import Image
 
-    best = 0.0
+    seen = []
     for _ in range(tries):
         src, view = page.evaluate(HUD_TEXTURE), page.evaluate(HUD_IN_VIEW)
         if page.evaluate(ANIMATED):
             break  # the run has ended: the replay hides the HUD
         if src and view:
             picture = Image.open(io.BytesIO(base64.b64decode(src.split(",", 1)[1])))
-            best = max(best, _readable(_hud_crop(page, view["ndc"]), picture))
-        if best >= enough:
+            seen.append(round(_readable(_hud_crop(page, view["ndc"]), picture), 3))
+        if seen and seen[-1] >= enough:
             break
         page.wait_for_timeout(300)
-    return best
+    return seen
 
 
 def test_hud_is_fixed_on_screen_under_the_camera_and_readable(browser):
