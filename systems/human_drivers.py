@@ -19,8 +19,8 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem
 
-from attn_drake.holding import ROBOT
 from attn_drake.human import INTENT_NONE, INTENT_OFFER, INTENT_TAKE, SIDES, HumanModel, HumanState
+from attn_drake.human_events import holds_of, wait_events
 from attn_drake.human_script import HOLD_OUT, Timeline, live_keys
 from attn_drake.immutable import Immutable
 from attn_drake.tracking import noise
@@ -148,30 +148,15 @@ class ScriptedHuman(_HumanDriver):
         busy += [(b.t0, b.t0 + b.duration) for b in blends]
         return tl, busy
 
-    def _holds(self, context) -> tuple:
-        """The objects this human holds, by the `held_by` input."""
-        held_by = self._held.Eval(context) or {}
-        return tuple(
-            sorted(o for o, who in held_by.items() if (who or "").startswith(f"{self._name}/"))
-        )
-
     def _events(self, context, t: float, extra) -> tuple[tuple, tuple | None]:
-        """The event times and wait snapshot after this cycle: an object that changed hands
-        between this human and anyone since the current wait began ends a `handover` wait
-        at `t`; the robot holding an object ends a `robot_holds` wait."""
+        """The event times and wait snapshot after this cycle (`human_events.wait_events`;
+        `held_by` is read only while the script waits)."""
         events, holds = extra.events, extra.holds
         timeline, _ = self._plan(events, extra)
         if self._held is None or timeline.waiting_since is None or t < timeline.waiting_since:
             return events, holds
-        if timeline.waiting_for == "robot_holds":
-            held_by = self._held.Eval(context) or {}
-            return ((*events, t), None) if ROBOT in held_by.values() else (events, holds)
-        now = self._holds(context)
-        if holds is None:
-            return events, now
-        if now != holds:
-            return (*events, t), None
-        return events, holds
+        held_by = self._held.Eval(context) or {}
+        return wait_events(timeline.waiting_for, events, holds, t, held_by, self._name)
 
     def _posture_state(self, p, rng=None, **velocities):
         pelvis, targets = p.pelvis, p.hand_targets
@@ -268,9 +253,7 @@ class MocapHuman(_HumanDriver):
             return extra
         if extra is not None and extra.released is not None:
             return extra
-        held_by = self._held.Eval(context) or {}
-        prefix = f"{self._name}/"
-        now = tuple(sorted(o for o, who in held_by.items() if (who or "").startswith(prefix)))
+        now = holds_of(self._held.Eval(context) or {}, self._name)
         if extra is None:
             return _MocapHold(now)
         return extra if now == extra.holds else _MocapHold(extra.holds, t)
