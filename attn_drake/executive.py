@@ -266,8 +266,10 @@ class Executive:
         if released(RECEIVE_B) and fresh(RECEIVE_B):
             return _Indication(RECEIVE, RECEIVE_B, statuses[RECEIVE_B].target)
         if released(GIVE_BEHAVIOR) and fresh(GIVE_BEHAVIOR):
-            if a.holding is not None:
-                return _Indication(GIVE, GIVE_BEHAVIOR, statuses[GIVE_BEHAVIOR].target)
+            if a.holding is not None:  # what it gives is what it holds now (the status may
+                # be from an activation before the grasp, object None)
+                target = replace(statuses[GIVE_BEHAVIOR].target, object=a.holding)
+                return _Indication(GIVE, GIVE_BEHAVIOR, target)
             if released(PICK_B):
                 return _Indication(PICK, GIVE_BEHAVIOR, statuses[PICK_B].target)
         if released(PLACE_B):

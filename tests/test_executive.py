@@ -271,7 +271,10 @@ def test_a_hand_asking_during_the_lift_ends_the_pick_done_and_starts_the_give():
     held = scene(holding="tape_box", held_by="robot", d_go=0.0)
     d.step(statuses(st("pick", 10, released=False)), held, n=6)
     assert (d.state.task, d.state.step) == (PICK, "lift")
-    asked = statuses(st("pick", 10, released=False), st("give", 3, 0.3, BOB))
+    # GIVE's status is from an activation before the grasp (object None): the task still
+    # gives the box it holds, so the hand taking it during the reach opens the gripper
+    before_grasp = Target(human="bob", hand="right")
+    asked = statuses(st("pick", 10, released=False), st("give", 3, 0.3, before_grasp))
     tasks = [d.step(asked, held).task for _ in range(3)]
     assert tasks == [PICK, PICK, GIVE]
     r = d.state.phases[-1]
@@ -284,6 +287,9 @@ def test_a_hand_asking_during_the_lift_ends_the_pick_done_and_starts_the_give():
         "tape_box",
     )
     assert d.state.target == BOB and d.state.step == "reach"
+    taken = scene(held_by="bob/right", d_go=0.0)
+    d.step(statuses(st("give", 10, released=False)), taken)
+    assert d.state.step == "open"
 
 
 def test_stale_done_is_ignored():
