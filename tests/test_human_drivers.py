@@ -420,6 +420,16 @@ def test_still_human_keeps_its_state_object():
     np.testing.assert_allclose(_truth(sim, human).pelvis[0] - walking.pelvis[0], -0.01, atol=1e-9)
 
 
+def _waiting(actions, name, held_by):
+    """A scripted human at (1.6, 0) facing the robot, in a simulator, `held_by` fixed."""
+    config = HumanConfig(name=name, driver=ScriptedDriver(start=[1.6, 0.0, np.pi], actions=actions))
+    diagram, human, _ = _build(config)
+    sim = Simulator(diagram)
+    context = human.driver.GetMyMutableContextFromRoot(sim.get_mutable_context())
+    human.held_by.FixValue(context, held_by)
+    return sim, human, context
+
+
 def test_the_driver_ends_a_wait_when_an_object_changes_hands():
     # Bob offers the bottle, waits for the handover, withdraws 0.5 s after it. The robot
     # takes the bottle at 3.0 s (held_by "bob/right" -> "robot"): the hand is back at rest
@@ -430,13 +440,7 @@ def test_the_driver_ends_a_wait_when_an_object_changes_hands():
         Action("stand", duration=0.5),
         Action("withdraw", duration=1.0),
     ]
-    config = HumanConfig(
-        name="bob", driver=ScriptedDriver(start=[1.6, 0.0, np.pi], actions=actions)
-    )
-    diagram, human, _ = _build(config)
-    sim = Simulator(diagram)
-    context = human.driver.GetMyMutableContextFromRoot(sim.get_mutable_context())
-    human.held_by.FixValue(context, {"bottle": "bob/right"})
+    sim, human, context = _waiting(actions, "bob", {"bottle": "bob/right"})
     sim.AdvanceTo(3.0)
     assert _truth(sim, human).intents["right"] == "offer"
     human.held_by.FixValue(context, {"bottle": "robot"})
@@ -458,13 +462,7 @@ def test_a_taker_asks_once_the_robot_holds_an_object():
     ]
     waiting = Timeline(actions, MODEL, [1.6, 0.0, np.pi])
     assert waiting.waiting_since == 0.0 and waiting.waiting_for == "robot_holds"
-    config = HumanConfig(
-        name="alice", driver=ScriptedDriver(start=[1.6, 0.0, np.pi], actions=actions)
-    )
-    diagram, human, _ = _build(config)
-    sim = Simulator(diagram)
-    context = human.driver.GetMyMutableContextFromRoot(sim.get_mutable_context())
-    human.held_by.FixValue(context, {"tape_box": None})
+    sim, human, context = _waiting(actions, "alice", {"tape_box": None})
     sim.AdvanceTo(2.0)
     assert _truth(sim, human).intents["right"] == "none"
     human.held_by.FixValue(context, {"tape_box": "robot"})
@@ -758,13 +756,7 @@ def test_the_scripted_state_carries_the_script_compiled_with_its_events():
     """The timeline of the events so far lives in the driver's state, not in the system: a
     wait ended by a handover recompiles it once, with the event time."""
     actions = [Action("offer", duration=1.0), Action("stand", until="handover")]
-    config = HumanConfig(
-        name="bob", driver=ScriptedDriver(start=[1.6, 0.0, np.pi], actions=actions)
-    )
-    diagram, human, _ = _build(config)
-    sim = Simulator(diagram)
-    context = human.driver.GetMyMutableContextFromRoot(sim.get_mutable_context())
-    human.held_by.FixValue(context, {"bottle": "bob/right"})
+    sim, human, context = _waiting(actions, "bob", {"bottle": "bob/right"})
     sim.AdvanceTo(2.0)
     extra = context.get_abstract_state(0).get_value().extra
     assert extra.events == () and extra.compiled[0].waiting_since == 1.0
