@@ -650,13 +650,31 @@ def test_a_blocked_place_is_given_up_and_the_fallback_runs():
     assert d.state.task == PLACE  # tries again
 
 
-def test_progress_resets_the_stall_clock():
+def _placing_with_tool(speed, seconds):
+    """PLACE's approach running `seconds` with the tool moving at `speed` m/s along x
+    (tau advancing every cycle)."""
     d = placing()
     s = statuses(st("place", 8, 0.8, PLACE_T))
-    a = scene(holding="tape_box", held_by="robot")
-    for k in range(3000):  # 30 s of a slow motion: tau advances every cycle
+    for k in range(round(seconds * 100)):
+        o = ObjectAssessment("tape_box", d_go=0.3, c_reach_ro=0.2, held_by="robot")
+        a = Assessment(objects=(o,), holding="tape_box", tool_position=(k * 0.01 * speed, 0, 1))
         d.step(s, a, d.ready(), (k * 1e-3, 5.0, 0.1, 0.0))
+    return d
+
+
+def test_progress_resets_the_stall_clock():
+    # 30 s of a slow motion at 1.5 cm/s: the tool travels 0.2 m every 13.3 s, within the 20 s
+    d = _placing_with_tool(0.015, 30.0)
     assert d.state.task == PLACE and not d.state.phases
+
+
+def test_a_creep_below_one_centimetre_per_second_is_no_progress():
+    # tau advances every cycle but the tool creeps at 5 mm/s: 0.1 m in 20 s, short of the
+    # 0.2 m progress; the task is given up at 20 s (+ the first cycle that marks the tool)
+    d = _placing_with_tool(0.005, 21.0)
+    r = d.state.phases[0]
+    assert (r.task, r.success, r.reason) == (PLACE, False, "given up: no progress")
+    assert r.end_s == pytest.approx(20.03, abs=0.02)
 
 
 def test_plans_failing_in_a_row_are_given_up():
