@@ -15,12 +15,7 @@ Decisions (our readings):
   its dominant behaviour is no longer released, and switched to the indicated task only when
   level(old dominant) - level(indicating behaviour) > K_new_old for `repeat_cycles` consecutive
   cycles (levels are phi(f_b), the attentional periods). After the first sub-step the robot is
-  committed (grasping, handing over) and the task runs to its end or failure, but for one
-  case: a hand that asks for the object (GIVE indicated, `repeat_cycles` cycles) while PICK
-  lifts it ends the PICK done ("done, given on request": it holds the object, the lift only
-  clears the table) and starts the GIVE from where the arm is. A person who holds out a hand
-  as soon as the robot has grasped stood next to the lifting gripper, held it by AVOID and
-  the separation monitor until the stall timeout, and got the object only after a give-up.
+  committed (grasping, handing over) and the task runs to its end or failure.
 - A dominant behaviour whose release drops during the first sub-step aborts the task only
   after `release_grace_s` without it (ours): tracker noise flickers a releaser (an offered
   hand's reach cost, its held-out test) for a cycle or two, and every flicker aborted and
@@ -72,17 +67,15 @@ Decisions (our readings):
   flag for a cycle or two). A hand still held out after handing the robot a bottle is not a
   request to have it back, nor is the hand that just took the cube an offer to return it;
   without this the robot started GIVE back toward the giver's lingering hand.
-- Give-up and recovery (ours; DESIGN.md: nothing waits forever). A task whose progress (its
-  sub-step changing, or the tool travelling `progress_travel_m` from where it was at the last
-  progress: 0.2 m, 1 cm/s over the stall timeout, the safety metrics' "still"; a trajectory's
-  tau creeping on while the arm barely moves is no progress) stalls for `stall_timeout_s` ends
-  failed with a reason ("blocked by <human>" when AVOID or the visibility clause holds the
-  arm, "held by the separation monitor" when alpha > 0 but the time scaling's alpha_s is held
-  at 0, else "no progress"), and so does a task whose plans failed `max_plan_failures` times
-  in a row ("no path"). The executive then runs the FALLBACK task: the arm goes home (its
-  holding pose near the body) carrying what it holds, and waits there; no other task starts
-  for `give_up_retry_s`, after which the 3.2.2 rules try again. The fallback is itself bounded
-  by the stall timeout.
+- Give-up and recovery (ours; DESIGN.md: nothing waits forever). A task whose progress
+  (its sub-step changing, or the trajectory's tau advancing) stalls for `stall_timeout_s`
+  ends failed with a reason ("blocked by <human>" when AVOID or the visibility clause holds
+  the arm, "held by the separation monitor" when alpha > 0 but the time scaling's alpha_s is
+  held at 0, else "no progress"), and so does a task whose plans failed `max_plan_failures`
+  times in a row ("no path"). The executive then runs the FALLBACK task: the arm goes home
+  (its holding pose near the body) carrying what it holds, and waits there; no other task
+  starts for `give_up_retry_s`, after which the 3.2.2 rules try again. The fallback is
+  itself bounded by the stall timeout.
 - Online replanning (issue 13): a motion's plan FAILED with a "replan: " reason (the
   planner saw a person move into the rest of the path, `attn_drake.planning.replan`) asks
   for the same sub-step again, a new request planned from the arm's current state; it is
@@ -94,7 +87,6 @@ Decisions (our readings):
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 
@@ -173,8 +165,8 @@ class ExecutiveState(Immutable):
     spent_hand: tuple[str, str] | None = None  # (human, hand) of the last handover
     spent_offer_s: float = 0.0  # when the spent hand was last seen offering
     grasp_offset_m: float = 0.0  # tool to object centre at the current plan's grasp
-    progress_s: float = 0.0  # when the task last progressed (sub-step change, tool travel)
-    progress_at: tuple | None = None  # the tool's position at the last progress
+    progress_s: float = 0.0  # when the task last progressed (sub-step change, tau advance)
+    tau: float = 0.0  # the trajectory's tau at the last progress
     plan_failures: int = 0  # plans failed in a row
     unreleased_s: float | None = None  # since when the first sub-step's dominant is unreleased
     phases: tuple[PhaseRecord, ...] = ()
@@ -326,12 +318,10 @@ class Executive:
 
     def _watch_progress(self, state, statuses, a, progress, t) -> ExecutiveState:
         """Give up a task that has not progressed for `stall_timeout_s` (module docstring)."""
-        tool = a.tool_position
-        if state.step in MOTIONS and state.ready_s is not None and tool is not None:
-            if state.progress_at is None:
-                return replace(state, progress_at=tool)
-            if math.dist(tool, state.progress_at) >= self.ex.progress_travel_m:
-                return replace(state, progress_at=tool, progress_s=t)
+        tau = float(progress[0])
+        moved = abs(tau - state.tau) > self.ex.progress_tau_s
+        if state.step in MOTIONS and state.ready_s is not None and moved:
+            return replace(state, tau=tau, progress_s=t)
         if t - state.progress_s < self.ex.stall_timeout_s - 1e-9:
             return state
         avoid = statuses.get(AVOID)
@@ -362,11 +352,6 @@ class Executive:
             if ind is None or t < state.idle_until_s - 1e-9:
                 return _set(state, candidate="", candidate_count=0)
             return self._filtered(state, ind, a, t, reason="")
-        if state.task == PICK and state.step == "lift" and a.holding is not None:
-            if ind is not None and ind.task == GIVE:  # asked for it: the lift is cut short
-                return self._filtered(
-                    state, ind, a, t, reason="done, given on request", success=True
-                )
         if state.step != STEPS[state.task][0]:
             return state  # committed
         early = self._early_handover(state, a)
@@ -388,12 +373,12 @@ class Executive:
             return _set(state, candidate="", candidate_count=0)
         return self._filtered(state, ind, a, t, reason=f"switched to {ind.task}")
 
-    def _filtered(self, state, ind, a, t, reason, success=False) -> ExecutiveState:
+    def _filtered(self, state, ind, a, t, reason) -> ExecutiveState:
         count = state.candidate_count + 1 if state.candidate == ind.task else 1
         if count < self.ex.repeat_cycles:
             return replace(state, candidate=ind.task, candidate_count=count)
         if state.task != IDLE:
-            state = self._end(state, a, t, success, reason)
+            state = self._end(state, a, t, False, reason)
         return self._start(state, ind.task, ind.target, t)
 
     def _start(self, state, task, target, t) -> ExecutiveState:
@@ -409,7 +394,7 @@ class Executive:
             step_start_s=t,
             ready_s=None,
             progress_s=t,
-            progress_at=None,
+            tau=0.0,
             unreleased_s=None,
         )
         if step in MOTIONS:
@@ -551,7 +536,7 @@ class Executive:
             return state
         if plan.status == FAILED and is_replan(plan.reason):  # a person moved into the path
             again = self._enter(state, state.step, t)  # the step planned again from here
-            return replace(again, progress_s=state.progress_s, progress_at=state.progress_at)
+            return replace(again, progress_s=state.progress_s, tau=state.tau)  # stall kept
         if plan.status == FAILED:
             failures = state.plan_failures + 1
             if failures >= self.ex.max_plan_failures or state.task == FALLBACK:

@@ -85,9 +85,7 @@ class ExecutiveParams:
     fresh_offer_s: float = 0.5  # a spent handover hand counts again after this long withdrawn
     stall_timeout_s: float = 20.0  # a task without progress this long is given up
     release_grace_s: float = 0.3  # the dominant may be unreleased this long in a first sub-step
-    # progress: the tool travelled this far since the last progress (m): 1 cm/s over the
-    # stall timeout, the safety metrics' "arm still" (a creep below it is no progress)
-    progress_travel_m: float = 0.2
+    progress_tau_s: float = 0.5  # progress: tau advanced this much (s of trajectory)
     max_plan_failures: int = 3  # a task whose plans failed this many times in a row is given up
     give_up_retry_s: float = 10.0  # after a give-up no task starts again before this long
 
@@ -160,7 +158,7 @@ class AttentionParams:
             "executive.retry_delay_s": self.executive.retry_delay_s,
             "executive.fresh_offer_s": self.executive.fresh_offer_s,
             "executive.give_up_retry_s": self.executive.give_up_retry_s,
-            "executive.progress_travel_m": self.executive.progress_travel_m,
+            "executive.progress_tau_s": self.executive.progress_tau_s,
             "executive.release_grace_s": self.executive.release_grace_s,
         }
         for name, value in gains.items():

@@ -246,7 +246,7 @@ def test_pick_sequence_success():
     assert d.state.step == "close"
     held = scene(holding="tape_box", held_by="robot", d_go=0.0)
     d.step(statuses(st("pick", 10, released=False), st("give", 3, 0.3, BOB)), held)
-    assert d.state.step == "lift"  # committed: GIVE does not interrupt the grasp
+    assert d.state.step == "lift"  # committed: GIVE does not interrupt
     req = d.out.plan_request
     assert (req.request_id, req.goal.kind, req.goal.offset, req.holding) == (
         2,
@@ -261,34 +261,16 @@ def test_pick_sequence_success():
     assert r.start_s == 0.03 and r.end_s == pytest.approx(d.cycle * 0.01)
 
 
-def test_a_hand_asking_during_the_lift_ends_the_pick_done_and_starts_the_give():
-    # The box is held, PICK lifts it; GIVE is indicated (bob's hand asks for it) for
-    # repeat_cycles (3) cycles: PICK ends done ("given on request", it holds the box) and GIVE
-    # starts toward bob's hand from where the arm is, holding the box.
-    d, s = Driver(), statuses(st("pick", 5, 0.5, BOX))
-    d.step(s, scene(), n=3)
-    d.finish_motion(s, scene(d_go=0.0))
-    held = scene(holding="tape_box", held_by="robot", d_go=0.0)
-    d.step(statuses(st("pick", 10, released=False)), held, n=6)
-    assert (d.state.task, d.state.step) == (PICK, "lift")
-    # GIVE's status is from an activation before the grasp (object None): the task still
-    # gives the box it holds, so the hand taking it during the reach opens the gripper
-    before_grasp = Target(human="bob", hand="right")
-    asked = statuses(st("pick", 10, released=False), st("give", 3, 0.3, before_grasp))
-    tasks = [d.step(asked, held).task for _ in range(3)]
-    assert tasks == [PICK, PICK, GIVE]
-    r = d.state.phases[-1]
-    assert (r.task, r.success, r.reason) == (PICK, True, "done, given on request")
-    req = d.out.plan_request
-    assert (req.goal.kind, req.goal.human, req.goal.hand, req.holding) == (
-        GOAL_HANDOVER,
-        "bob",
-        "right",
-        "tape_box",
-    )
-    assert d.state.target == BOB and d.state.step == "reach"
-    taken = scene(held_by="bob/right", d_go=0.0)
-    d.step(statuses(st("give", 10, released=False)), taken)
+def test_a_give_gives_what_the_robot_holds_whatever_its_status_says():
+    # GIVE's status comes from an activation before the grasp (object None): the task gives
+    # the box the robot holds, so the hand taking it during the reach opens the gripper
+    d = Driver()
+    held = scene(holding="tape_box", held_by="robot")
+    asked = statuses(st("give", 3, 0.3, Target(human="bob", hand="right")))
+    d.step(asked, held, n=3)
+    assert d.state.task == GIVE and d.state.target == BOB and d.state.step == "reach"
+    assert d.out.plan_request.holding == "tape_box"
+    d.step(statuses(st("give", 10, released=False)), scene(held_by="bob/right", d_go=0.0))
     assert d.state.step == "open"
 
 
@@ -580,10 +562,9 @@ class ScriptedWorld:
 def test_pick_then_give_closed_loop():
     world = ScriptedWorld()
     world.run(300)
-    # bob's hand asks for the box all along: once it is held the lift gives way to GIVE
-    assert world.tasks == [IDLE, PICK, GIVE, IDLE]
+    assert world.tasks == [IDLE, PICK, IDLE, GIVE, IDLE]
     records = [(r.task, r.success, r.reason) for r in world.state.phases]
-    assert records == [(PICK, True, "done, given on request"), (GIVE, True, "done")]
+    assert records == [(PICK, True, "done"), (GIVE, True, "done")]
     assert world.state.phases[0].start_s == 0.03  # released at cycle 1, repeated 3 cycles
 
 
@@ -650,31 +631,13 @@ def test_a_blocked_place_is_given_up_and_the_fallback_runs():
     assert d.state.task == PLACE  # tries again
 
 
-def _placing_with_tool(speed, seconds):
-    """PLACE's approach running `seconds` with the tool moving at `speed` m/s along x
-    (tau advancing every cycle)."""
+def test_progress_resets_the_stall_clock():
     d = placing()
     s = statuses(st("place", 8, 0.8, PLACE_T))
-    for k in range(round(seconds * 100)):
-        o = ObjectAssessment("tape_box", d_go=0.3, c_reach_ro=0.2, held_by="robot")
-        a = Assessment(objects=(o,), holding="tape_box", tool_position=(k * 0.01 * speed, 0, 1))
+    a = scene(holding="tape_box", held_by="robot")
+    for k in range(3000):  # 30 s of a slow motion: tau advances every cycle
         d.step(s, a, d.ready(), (k * 1e-3, 5.0, 0.1, 0.0))
-    return d
-
-
-def test_progress_resets_the_stall_clock():
-    # 30 s of a slow motion at 1.5 cm/s: the tool travels 0.2 m every 13.3 s, within the 20 s
-    d = _placing_with_tool(0.015, 30.0)
     assert d.state.task == PLACE and not d.state.phases
-
-
-def test_a_creep_below_one_centimetre_per_second_is_no_progress():
-    # tau advances every cycle but the tool creeps at 5 mm/s: 0.1 m in 20 s, short of the
-    # 0.2 m progress; the task is given up at 20 s (+ the first cycle that marks the tool)
-    d = _placing_with_tool(0.005, 21.0)
-    r = d.state.phases[0]
-    assert (r.task, r.success, r.reason) == (PLACE, False, "given up: no progress")
-    assert r.end_s == pytest.approx(20.03, abs=0.02)
 
 
 def test_plans_failing_in_a_row_are_given_up():
