@@ -238,13 +238,18 @@ def _ctrl_c_stops():
 
 
 def serve_until_interrupted(meshcat: Meshcat, poll_s: float = 0.2) -> None:
-    """Keep the Meshcat server (and the published replay) up until Ctrl-C."""
+    """Keep the Meshcat server (and the published replay) up until Ctrl-C (SIGINT), also when
+    the process was started with SIGINT ignored (a background job, nohup): it would then
+    never end."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     print(f"attn-drake: replay served at {meshcat.web_url()}; Ctrl-C to exit", flush=True)
     try:
         while True:
             time.sleep(poll_s)
     except KeyboardInterrupt:
         print("", flush=True)
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def _progress_bar(total: float, enabled: bool):
