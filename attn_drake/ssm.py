@@ -26,19 +26,19 @@ a robot at rest is too close: v_h T_r + C + Z > d).
 - Retreat (ours; ISO/TS 15066 is silent on a person who walked inside the S_p of an arm at
   rest): no motion toward them is safe, but motion away from them lowers the risk against
   standing still, and the issue's SSM violation is a cycle with the arm moving *toward* the
-  person. So where the clamp allows less, the arm may still move, every point at most
-  `retreat_speed`, when along its path (the next `RETREAT_LOOKAHEAD_S` of it, in the
-  direction it runs) every arm capsule that ends nearer than the S_p of a point approaching
-  at `retreat_speed` moves away from the person's perceived body: its distance grows by at
-  least `RETREAT_SLACK` + (C + Z_d + Z_r) / separation (the direction error the tracker's
-  noise allows) times the travel of its point nearest the body (`retreat_clear`), or that
-  point does not move (the base link, which may
-  be the nearest; a link turning about its own near end). This holds inside that S_p and
-  just outside it alike (else a noisy separation crossing it would toggle the arm between
-  the retreat speed and the near-zero clamp at the boundary). A lost person (fail-safe
-  distances only) keeps the full stop. The logged S_p is the (direction-blind) one of the
-  speed allowed, above the separation in a retreat: the safety metrics then count any
-  approach as a violation.
+  person. So where the clamp allows less than half (`RETREAT_BELOW`) of the retreat speed
+  cap (every point at most `retreat_speed`), the arm may still move at that cap when along
+  its path (the next `RETREAT_LOOKAHEAD_S` of it, in the direction it runs) every arm
+  capsule that ends nearer than the S_p of a point approaching at `retreat_speed` moves away
+  from the person's perceived body: its distance grows by at least `RETREAT_SLACK` + (C +
+  Z_d + Z_r) / separation (the direction error the tracker's noise allows) times the travel
+  of its point nearest the body (`retreat_clear`), or that point does not move (the base
+  link, which may be the nearest; a link turning about its own near end). This holds inside
+  that S_p and just outside it alike (else a noisy separation crossing it would toggle the
+  arm between the retreat speed and the near-zero clamp at the boundary). A lost person
+  (fail-safe distances only) keeps the full stop. The logged S_p is the (direction-blind)
+  one of the speed allowed, above the separation in a retreat: the safety metrics then count
+  any approach as a violation.
 """
 
 from __future__ import annotations
@@ -62,6 +62,10 @@ STATIC_TRAVEL = 1e-4
 # a retreating capsule gains at least this share of its near point's travel, plus the
 # perceived body's direction error (C + Z_d + Z_r over the separation, at most 1)
 RETREAT_SLACK = 0.05
+# the retreat raises only a clamp below this share of its cap: above it the direction-blind
+# clamp already moves the arm, and raising it on a noisy perception let it approach the true
+# body at 1 cm/s for a cycle (campaign seed 5 episodes 35, 44)
+RETREAT_BELOW = 0.5
 # Protective-stop deceleration per joint (rad/s²), ours: the LWR-IV datasheet gives none;
 # about 5x the comfort bound the paper's group planned with (lwr.PLAN_ACCELERATION).
 STOP_ACCEL = [5.0, 5.0, 5.0, 5.0, 8.0, 5.0, 5.0]
@@ -230,7 +234,9 @@ def _limit(h, d, v1, rate, v_h, t_r, margin, config: SafetyConfig, retreat) -> f
     while the arm's path clearly retreats from them (module docstring)."""
     alpha = max_alpha(d, v1, rate, v_h, t_r, margin)
     cap = 1.0 if v1 <= config.retreat_speed else config.retreat_speed / v1
-    if alpha >= cap or not h.tracked or retreat is None or config.retreat_speed <= 0.0:
+    if alpha >= RETREAT_BELOW * cap or not h.tracked or retreat is None:
+        return alpha
+    if config.retreat_speed <= 0.0:
         return alpha
     t_s = 0.0 if math.isinf(rate) else cap / rate
     v_r = config.retreat_speed

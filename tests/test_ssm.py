@@ -199,7 +199,7 @@ def test_just_outside_the_rest_s_p_a_retreat_is_not_held_to_the_boundary_clamp()
     """bob at 0.051 m, just beyond the rest S_p 0.05: the clamp allows about 0.005 (S_p(a) =
     0.05 + 0.21 a + 0.025 a^2 = 0.051); a clear retreat still moves at 0.5, so noise that
     carries the separation across 0.05 does not toggle the arm between 0.5 and 0.005. Far
-    enough that the clamp allows more than the cap (0.2 m: 0.567), the test is not asked."""
+    enough that the clamp allows more than half the cap (0.2 m: 0.567), it is not asked."""
     c, a = SafetyConfig(), Assessment(humans=(walker(0.051),))
     s = monitor(a, 0.5, np.zeros(3), 10.0, c, P.avoid, {}, {}, _retreat(False))
     assert s.limit == pytest.approx(0.001 / 0.21, rel=0.01)
@@ -207,6 +207,11 @@ def test_just_outside_the_rest_s_p_a_retreat_is_not_held_to_the_boundary_clamp()
     s = monitor(Assessment(humans=(walker(0.2),)), 0.5, np.zeros(3), 10.0, c, P.avoid,
                 {"bob": 0.03}, {"bob": 0.0}, _retreat(None))  # fmt: skip
     assert s.limit == pytest.approx(0.56725, abs=1e-4)
+    # nor above half the cap: at 0.11525 m the clamp allows 0.3 (0.05 + 0.21 x 0.3 + 0.025 x
+    # 0.09), over 0.5 x 0.5, and a clear retreat keeps it
+    a = Assessment(humans=(walker(0.11525),))
+    s = monitor(a, 0.5, np.zeros(3), 10.0, c, P.avoid, {}, {}, _retreat(True))
+    assert s.limit == pytest.approx(0.3, abs=1e-6)
 
 
 def test_the_retreat_clear_of_distance_is_the_s_p_of_a_point_at_retreat_speed():
