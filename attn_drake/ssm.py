@@ -39,6 +39,14 @@ a robot at rest is too close: v_h T_r + C + Z > d).
   (fail-safe distances only) keeps the full stop. The logged S_p is the (direction-blind)
   one of the speed allowed, above the separation in a retreat: the safety metrics then count
   any approach as a violation.
+- Hand-over mode (ISO/TS 15066 treats a handover as a collaborative operation of its own,
+  not SSM: the person must be within any S_p to take the object). While AVOID's handover
+  exemption applies to the target person (`attn_drake.behaviors.avoid_distance`: the final
+  approach, the target hand's envelope left out), S_p is not applied to that person;
+  instead every arm point is capped at `handover_speed` and the tool's speed toward the hand
+  at `hand_speed_cap` within `hand_cap_radius` of it. AVOID keeps its stops for the rest of
+  their body (closing within 0.2 m, contact) and for a hand grabbing at the tool, and every
+  other person keeps the full S_p. The logged S_p of that person is NaN (not enforced).
 """
 
 from __future__ import annotations
@@ -204,7 +212,7 @@ def monitor(
 ) -> Separation:
     """The speed limit over every human of the poster (module docstring). retreat(h,
     clear_of, slack): `retreat_clear` of the arm's path ahead from human h's perceived body
-    (None if unknown), asked only where the clamp allows less than the retreat speed."""
+    (None if unknown), asked only where the clamp allows less than half the retreat cap."""
     best = Separation()
     for h in a.humans:
         if h.c_dist_rp is None:
@@ -234,9 +242,8 @@ def _limit(h, d, v1, rate, v_h, t_r, margin, config: SafetyConfig, retreat) -> f
     while the arm's path clearly retreats from them (module docstring)."""
     alpha = max_alpha(d, v1, rate, v_h, t_r, margin)
     cap = 1.0 if v1 <= config.retreat_speed else config.retreat_speed / v1
-    if alpha >= RETREAT_BELOW * cap or not h.tracked or retreat is None:
-        return alpha
-    if config.retreat_speed <= 0.0:
+    off = config.retreat_speed <= 0.0 or not h.tracked or retreat is None
+    if off or alpha >= RETREAT_BELOW * cap:
         return alpha
     t_s = 0.0 if math.isinf(rate) else cap / rate
     v_r = config.retreat_speed
