@@ -50,6 +50,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from attn_drake.seeding import derive
+
 CLASSES = (
     "nominal",
     "intrusion_tool",
@@ -293,7 +295,7 @@ def draw_episode(
         for config, p in zip(humans, params):
             config["tracking"].update(noise_std=0.0, latency_cycles=0)
             p.update(noise_m=0.0, latency_cycles=0)
-    random_seed = int(seed) * 10000 + int(k)
+    random_seed = derive(seed, k)
     ideal = ", ideal tracker" if tracker == "ideal" else ""
     scenario = {
         "description": f"campaign seed {seed} episode {k}: {cls}{ideal}",
@@ -301,7 +303,6 @@ def draw_episode(
         "random_seed": random_seed,
         "station": {"objects": objects},
         "humans": humans,
-        "planner": {"seed": random_seed},
         "criteria": criteria,
     }
     return Episode(k, int(seed), cls, cls in BLOCKING, {"humans": params}, scenario)

@@ -337,12 +337,11 @@ def step(
 class ParticipantDriver:
     """A simulated participant as a human driver (`driver: !ParticipantDriver`): `traits`
     (the human's `height` and `body_mass` should be the traits', as `sims/experiment.py`
-    writes them), the story's `protocol`, the trial's `seed` (`draw_trial`) and where "look
-    robot" looks (`robot_point`)."""
+    writes them), the story's `protocol` and where "look robot" looks (`robot_point`); the
+    trial's draws (`draw_trial`) are seeded from the run's generator."""
 
     traits: Traits = field(default_factory=Traits)
     protocol: Protocol = field(default_factory=Protocol)
-    seed: int = 0
     robot_point: list[float] = field(default_factory=lambda: [0.0, 0.0, 1.1])
 
     def validate(self) -> None:

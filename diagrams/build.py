@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 
+from pydrake.common import RandomGenerator
 from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams
 from pydrake.math import RigidTransform
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorConfig
@@ -59,6 +60,7 @@ class _Loop:
     scenario: Scenario
     station: object  # `attn_drake.systems.station.Station`
     humans: list
+    seeds: tuple = ()  # `run_seeds`
     tool: object = None  # FramePosition of the tool
     holder: object = None
     gripper: object = None
@@ -82,7 +84,7 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram
     attentional system (spatial reasoning, behaviours, executive), motion (planner, time
     scaling, separation monitor), then the loggers, probes and views."""
     builder = DiagramBuilder()
-    loop = _Loop(builder, scenario, add_station(builder, scenario.station), [])
+    loop = _Loop(builder, scenario, add_station(builder, scenario.station), [], run_seeds(scenario))
     _add_humans(loop, meshcat)
     _add_holding(loop)
     _add_attention(loop)
@@ -106,16 +108,25 @@ def build_diagram(scenario: Scenario, meshcat: Meshcat | None = None) -> Diagram
     return diagram
 
 
+def run_seeds(scenario: Scenario) -> tuple[int, list[tuple[int, int]]]:
+    """The run's seeds, drawn from its one `RandomGenerator(random_seed)` in a fixed order:
+    the planner's, then each human's driver and tracker (so a human added at the end changes
+    no one else's)."""
+    generator = RandomGenerator(scenario.random_seed)
+    planner = generator()
+    return planner, [(generator(), generator()) for _ in scenario.humans]
+
+
 def _add_humans(loop: _Loop, meshcat: Meshcat | None) -> None:
-    """Each human's driver, tracker and geometry (seeded `random_seed + 10 i`), no collisions
+    """Each human's driver, tracker and geometry (seeded by `run_seeds`), no collisions
     between humans and the plant, the tool's position for the drivers, and the objects the
     humans hold at the start placed in their right hands."""
     builder, scenario, station = loop.builder, loop.scenario, loop.station
     plant, scene_graph = station.plant, station.scene_graph
     poses = PoseMemo()
     loop.humans = [
-        add_human(builder, scene_graph, config, meshcat, scenario.random_seed + 10 * i, poses)
-        for i, config in enumerate(scenario.humans)
+        add_human(builder, scene_graph, config, meshcat, seeds, poses)
+        for config, seeds in zip(scenario.humans, loop.seeds[1])
     ]
     exclude_human_collisions(scene_graph, loop.humans)
     loop.tool = builder.AddNamedSystem("tool_position", FramePosition(plant, station.tool_frame))
@@ -182,6 +193,7 @@ def _add_motion(loop: _Loop) -> None:
         station_plant=loop.station.plant,
         handover_envelope=scenario.spatial.handover_envelope,
         costmaps=loop.costmaps,
+        seed=loop.seeds[0],
     )
     loop.planner = builder.AddNamedSystem("planner", planner)
     scaling = TimeScaling(

@@ -3,14 +3,14 @@
     attn-drake batch [SCENARIO] --trials N [--seed S] [--jobs J | --scheduler ADDR] [--out DIR]
                      [--set ...]
 
-Trial k runs the scenario with `random_seed` = S + k (the scripted humans' and the trackers'
-noise) and `planner.seed` = S + k, headless, through `simulate`, so every trial keeps its own
-replay, signals, summary and report in DIR/trial_<k>/. The trials run on the Dask runner
-(`attn_drake.sims.runner`: a LocalCluster of `--jobs` workers, default one per core, `--jobs 1`
-in this process, or `--scheduler tcp://host:port`); each finished trial is a row of
-DIR/results.csv, so a rerun resumes, and a trial that fails is counted (`errors`) and left out
-of the figures. The aggregate goes to DIR/batch.json and DIR/batch.md: per task, the phase times,
-failure rates, dominant and AVOID activation rates and the velocity attenuation, beside the
+Trial k runs the scenario with `random_seed` = `attn_drake.seeding.derive(S, k)` (the seed of the
+run's one generator: humans' and trackers' noise, the planner's searches), headless, through
+`simulate`, so every trial keeps its own replay, signals, summary and report in DIR/trial_<k>/. The
+trials run on the Dask runner (`attn_drake.sims.runner`: a LocalCluster of `--jobs` workers, default
+one per core, `--jobs 1` in this process, or `--scheduler tcp://host:port`); each finished trial is
+a row of DIR/results.csv, so a rerun resumes, and a trial that fails is counted (`errors`) and left
+out of the figures. The aggregate goes to DIR/batch.json and DIR/batch.md: per task, the phase
+times, failure rates, dominant and AVOID activation rates and the velocity attenuation, beside the
 paper's Tables 3 and 4 (20 trials there), plus how many trials met the scenario's criteria.
 What counts as a phase and a failure: `attn_drake.metrics.aggregate_phases`.
 """
@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from attn_drake.metrics import aggregate_phases, phase_metrics
+from attn_drake.seeding import derive
 from attn_drake.sims.report import PAPER_FAILURES, PAPER_TABLE3, PAPER_TIME
 from attn_drake.sims.runner import Trial, run_trials
 from attn_drake.sims.scenario import ScenarioError, load_scenario
@@ -32,7 +33,7 @@ def run_trial(out_dir: Path, name: str, overrides: list[str], seed: int) -> dict
     """One seeded run into `out_dir`: its summary and per-phase metrics (`phase_metrics`)."""
     from attn_drake.sims.run import simulate
 
-    sets = [*overrides, f"random_seed={seed}", f"planner.seed={seed}"]
+    sets = [*overrides, f"random_seed={seed}"]
     _, scenario = load_scenario(name, sets)
     summary = simulate(scenario, name, out_dir, live_meshcat=False, progress=False)
     with np.load(Path(out_dir) / "signals.npz") as data:
@@ -61,7 +62,8 @@ def run_batch(
     load_scenario(name, overrides)  # a bad scenario or override fails here, not in a worker
     out_dir = Path(out_dir)
     work = [
-        Trial(f"trial_{k}", run_trial, (name, list(overrides), seed + k)) for k in range(trials)
+        Trial(f"trial_{k}", run_trial, (name, list(overrides), derive(seed, k)))
+        for k in range(trials)
     ]
     outcomes = run_trials(work, out_dir, jobs=jobs, scheduler=scheduler, desc="batch")
     results = [r.value for r in outcomes if r.ok]

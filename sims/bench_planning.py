@@ -266,12 +266,11 @@ def run_trial(
     for algorithm in PAIR:
         config = PlannerConfig(
             algorithm={"trrt": TRRT(), "rrtconnect": RRTConnect()}[algorithm],
-            seed=seed,
             hand_out_of_reach="transfer_point",
             smoothing_criterion=criterion,
             **cost,
         )
-        planner = HumanAwarePlanner(station, config, costmaps=costmaps)
+        planner = HumanAwarePlanner(station, config, costmaps=costmaps, seed=seed)
         q = np.array(station.initial_q)
         out[algorithm] = {phase: None for phase in out["phases"]}
         if algorithm == "rrtconnect":

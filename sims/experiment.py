@@ -48,6 +48,7 @@ import numpy as np
 from attn_drake.behaviors import BEHAVIORS
 from attn_drake.metrics import aggregate_phases, phase_metrics
 from attn_drake.participants import draw_traits
+from attn_drake.seeding import derive
 from attn_drake.signals import column
 from attn_drake.sims.runner import Trial, run_trials
 
@@ -96,7 +97,8 @@ TASKS = ("PICK", "GIVE", "PLACE", "RECEIVE")  # the paper's column order
 
 
 def trial_seed(seed: int, participant: int, trial: int) -> int:
-    return 100_000 * seed + 100 * participant + trial
+    """The `random_seed` of participant `participant`'s trial `trial` in experiment `seed`."""
+    return derive(seed, participant, trial)
 
 
 def story_yaml(seed: int, participant: int, trial: int, duration: float = STORY_DURATION_S) -> str:
@@ -116,7 +118,6 @@ def story_yaml(seed: int, participant: int, trial: int, duration: float = STORY_
         'pick, give, receive, place"',
         f"duration: {duration}",
         f"random_seed: {s}",
-        f"planner: {{seed: {s}}}",
         "station:",
         "  objects:",
         *objects,
@@ -126,7 +127,6 @@ def story_yaml(seed: int, participant: int, trial: int, duration: float = STORY_
         f"  body_mass: {traits.body_mass}",
         f"  tracking: {{noise_std: {TRACKER_NOISE_M}}}",
         "  driver: !ParticipantDriver",
-        f"    seed: {s}",
         f"    traits: {{{fields}}}",
         "criteria:",
         f"  in_basket: [{', '.join(o[0] for o in OBJECTS)}]",

@@ -100,26 +100,28 @@ class HumanHandle:
         return self.driver.GetInputPort(name) if self.driver.HasInputPort(name) else None
 
 
-def add_human(builder, scene_graph, config: HumanConfig, meshcat=None, random_seed=0, poses=None):
+def add_human(builder, scene_graph, config: HumanConfig, meshcat=None, seeds=(0, 1), poses=None):
     """Adds driver `<name>_driver`, tracker `<name>_tracker`, geometry `<name>_geometry`;
-    `poses`: the diagram's `PoseMemo` for the geometry (default: its own)."""
+    `seeds`: the driver's and the tracker's (`diagrams/build.py: run_seeds`); `poses`: the
+    diagram's `PoseMemo` for the geometry (default: its own)."""
+    driver_seed, tracker_seed = seeds
     config.validate()
     name, model = config.name, HumanModel(config.height, config.body_mass)
     d = config.driver
     if isinstance(d, ScriptedDriver):
-        driver = ScriptedHuman(name, model, d, random_seed)
+        driver = ScriptedHuman(name, model, d, driver_seed)
     elif isinstance(d, MocapDriver):
         driver = MocapHuman(name, config.height, d)
     elif isinstance(d, ParticipantDriver):  # a simulated participant (systems/participant.py)
         from attn_drake.systems.participant import ParticipantHuman
 
-        driver = ParticipantHuman(name, model, d)
+        driver = ParticipantHuman(name, model, d, driver_seed)
     else:
         driver = InteractiveHuman(name, model, d, meshcat)
     builder.AddNamedSystem(f"{name}_driver", driver)
     initial = driver.GetOutputPort("human_state").Allocate().get_value()
     tracker = builder.AddNamedSystem(
-        f"{name}_tracker", Tracker(config.tracking, initial, random_seed + 1)
+        f"{name}_tracker", Tracker(config.tracking, initial, tracker_seed)
     )
     geometry = builder.AddNamedSystem(
         f"{name}_geometry", HumanGeometry(scene_graph, initial, config.shirt_rgba, poses)

@@ -46,10 +46,11 @@ class _ParticipantState(Immutable):
 class ParticipantHuman(_HumanDriver):
     """Plays a `ParticipantDriver` (module docstring)."""
 
-    def __init__(self, name: str, model: HumanModel, config: pm.ParticipantDriver):
+    def __init__(self, name: str, model: HumanModel, config: pm.ParticipantDriver, seed=0):
+        """`seed`: the trial's (`draw_trial`), from the run's generator."""
         config.validate()
         self._name, self._model, self._config = name, model, config
-        self._draws = pm.draw_trial(config.traits, config.seed)
+        self._draws = pm.draw_trial(config.traits, seed)
         self._timelines: dict[int, Timeline] = {}
         start = _ParticipantState(pm.Memory())
         super().__init__(self._state(self._timeline(()), 0.0, start), start)

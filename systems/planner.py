@@ -78,11 +78,12 @@ class Planner(LeafSystem):
         station_plant=None,
         handover_envelope: float | None = None,
         costmaps=None,
+        seed: int = 0,
     ):
         """`planner`: the core to use (default: one made from `station`, `config`, the
-        diagram's `costmaps` and `handover_envelope`)."""
+        diagram's `costmaps`, `handover_envelope` and the run's planner `seed`)."""
         super().__init__()
-        self.core = planner or HumanAwarePlanner(station, config, costmaps, handover_envelope)
+        self.core = planner or HumanAwarePlanner(station, config, costmaps, handover_envelope, seed)
         self.body_poses_port = None
         if station_plant is not None:
             self.body_poses_port = self.DeclareAbstractInputPort(

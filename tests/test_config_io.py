@@ -144,13 +144,13 @@ def test_loading_leaves_the_config_classes_as_their_modules_wrote_them(tmp_path)
 
     path = tmp_path / "s.yaml"
     path.write_text("planner:\n  algorithm: !RRTConnect {}\n  collision: {edge_step: 0.02}\n")
-    _, scenario = load_scenario(str(path), ["planner.seed=3"])
+    _, scenario = load_scenario(str(path), ["planner.time_limit_s=3"])
     types = {f.name: f.type for f in dataclasses.fields(PlannerConfig)}
-    assert types["algorithm"] == "TRRT | RRTConnect" and types["seed"] == "int"
+    assert types["algorithm"] == "TRRT | RRTConnect" and types["time_limit_s"] == "float"
     assert [f.type for f in dataclasses.fields(CollisionConfig)][0] == "float"
     planner = scenario.planner
     assert type(planner) is PlannerConfig and type(planner.collision) is CollisionConfig
-    expected = PlannerConfig(algorithm=RRTConnect(), seed=3)
+    expected = PlannerConfig(algorithm=RRTConnect(), time_limit_s=3.0)
     expected.collision.edge_step = 0.02
     assert planner == expected
     assert dataclasses.replace(scenario, planner=expected) == scenario

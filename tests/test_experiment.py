@@ -19,7 +19,7 @@ def test_story_scenarios_load_and_vary_per_trial_not_per_call(tmp_path):
     human = scenario.humans[0]
     assert human.height == human.driver.traits.height == ex.draw_traits(0, 1).height
     assert scenario.behaviors.fixed_period_all == 1
-    assert scenario.random_seed == ex.trial_seed(0, 1, 0) == scenario.planner.seed
+    assert scenario.random_seed == ex.trial_seed(0, 1, 0)
     _, no_avoid = load_scenario(str(path), ex.CONDITIONS["no_avoid"][1])
     assert "avoid" not in no_avoid.behaviors.enabled and len(no_avoid.behaviors.enabled) == 6
 

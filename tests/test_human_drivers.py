@@ -46,7 +46,7 @@ def _build(config, meshcat=None, seed=0, with_box=False, exclude=True):
         box = Box(0.1, 0.1, 0.1)
         plant.RegisterCollisionGeometry(body, RigidTransform(), box, "box", CoulombFriction())
     plant.Finalize()
-    human = add_human(builder, scene_graph, config, meshcat, random_seed=seed)
+    human = add_human(builder, scene_graph, config, meshcat, seeds=(seed, seed + 1))
     if exclude:
         exclude_human_collisions(scene_graph, [human])
     if meshcat is not None:

@@ -121,8 +121,8 @@ def test_driver_holds_the_hand_out_a_reaction_after_the_robot_presents():
     traits = pm.Traits(gaze_lapse_rate_hz=0.0)
     protocol = pm.Protocol(start=[1.3, 0.0, math.pi], stand=[1.3, 0.0, math.pi],
                            arrive_after_places=0)  # fmt: skip
-    config = pm.ParticipantDriver(traits=traits, protocol=protocol, seed=4)
-    driver = ParticipantHuman("p", HumanModel(traits.height, traits.body_mass), config)
+    config = pm.ParticipantDriver(traits=traits, protocol=protocol)
+    driver = ParticipantHuman("p", HumanModel(traits.height, traits.body_mass), config, seed=4)
     simulator = Simulator(driver)
     context = simulator.get_mutable_context()
     port = driver.GetInputPort("held_by")

@@ -238,7 +238,7 @@ def test_work_criterion_searches_a_free_edge_that_climbs_and_does_no_worse():
     request = PlanRequest(1, PICK, "x", Goal(GOAL_CONFIG, q=tuple(QB)))
     runs = {}
     for criterion in ("integral", "work"):
-        p = HumanAwarePlanner(config=PlannerConfig(smoothing_criterion=criterion, seed=3))
+        p = HumanAwarePlanner(config=PlannerConfig(smoothing_criterion=criterion), seed=3)
         runs[criterion] = p.plan(request, QA, humans)
         assert runs[criterion].status == READY, runs[criterion].reason
     straight = np.array([QA, QB])

@@ -114,7 +114,6 @@ class PlannerConfig:
     perturb_iterations: int = 30
     smoothing_criterion: str = "integral"  # T-RRT's smoothing: "integral" (eq. 19) or "work"
     direct_excess_work: float = 0.02  # "work": a free straight edge above this is searched
-    seed: int = 0
     weights: list[float] = field(default_factory=lambda: [1.0, 1.0])  # distance, visibility
     reach_weight: float = 0.5  # human reachability, GIVE / RECEIVE only
     distance_range: float = 1.0  # metres at which the distance cost reaches 0

@@ -67,7 +67,7 @@ def _human(config: HumanConfig):
     """Driver, tracker and geometry (`add_human`) with a bare SceneGraph (no plant)."""
     builder = DiagramBuilder()
     scene_graph = builder.AddSystem(SceneGraph())
-    human = add_human(builder, scene_graph, config, random_seed=1)
+    human = add_human(builder, scene_graph, config, seeds=(1, 2))
     return builder.Build(), human
 
 

@@ -61,8 +61,9 @@ Decisions:
   a CPU limit T-RRT still failed 1 of 20 gives of sims/bench_planning.py that RRTConnect
   solved (the transition test refuses the climbs out of a narrow passage); a plan whose
   search ignored the cost is better than none.
-- Each request is seeded with (`seed`, request_id): runs are reproducible unless a time
-  limit (`time_limit_s` of the search, `smoothing_time_s` cap) cuts a loop short.
+- Each request's attempt is seeded with `derive(seed, request_id, attempt)`: runs are
+  reproducible unless a time limit (`time_limit_s` of the search, `smoothing_time_s` cap)
+  cuts a loop short.
 - Handovers at the hand: GIVE (the request holds the object) presents the object's centre a
   few cm before the target hand point (`GoalSolver.at_hand`: pre-pose, then the straight
   approach from the robot's side); RECEIVE (the request holds nothing, the target hand holds
@@ -124,6 +125,7 @@ from attn_drake.planning.smoothing import excess_work, mechanical_work, path_cos
 from attn_drake.planning.timing import TimingError, time_parametrize
 from attn_drake.planning.trajectory import JointTrajectory
 from attn_drake.planning.trrt import PlanOutcome, TRRTConfig, plan_trrt
+from attn_drake.seeding import derive
 from attn_drake.station import StationConfig
 from attn_drake.systems.collision import HELD_MARGIN, PlanningScene
 from attn_drake.systems.grasping import GoalSolver
@@ -169,10 +171,13 @@ class HumanAwarePlanner:
         config: PlannerConfig | None = None,
         costmaps=None,
         handover_envelope: float | None = None,
+        seed: int = 0,
     ):
         """`costmaps`: an `attn_drake.costmaps.maps.Costmaps` to share (default: loaded);
         `handover_envelope`: the exempt part of a handover hand's forearm
-        (`PlanningScene`)."""
+        (`PlanningScene`); `seed`: the run's planner seed (`diagrams/build.py` draws it from
+        the run's generator), from which each request's searches are seeded."""
+        self.seed = seed
         self.config = config or PlannerConfig()
         self.config.validate()
         self.scene = PlanningScene(station, self.config.collision, handover_envelope)
@@ -490,10 +495,10 @@ class HumanAwarePlanner:
                 if not (scene.allow_contacts(q_now, in_hands) and scene.is_free(q_now)):
                     raise PlanFailure("start in collision")
             problem = self.resolve(request, q_now, humans, held_by)
-            seed = c.seed * 1_000_003 + request.request_id
             for attempt in range(c.attempts):
+                seed = derive(self.seed, request.request_id, attempt)
                 try:
-                    path, traj, samples, outcome = self._solve(problem, seed + 7919 * attempt)
+                    path, traj, samples, outcome = self._solve(problem, seed)
                     break
                 except PlanFailure as e:
                     if attempt == c.attempts - 1 or str(e) != IN_COLLISION:
