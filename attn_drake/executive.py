@@ -10,19 +10,27 @@ Decisions (our readings):
   -> PLACE if the robot holds an object, else RECEIVE; GIVE released -> GIVE if holding, else
   PICK (pick one to give) if PICK is released; PLACE released -> PLACE; PICK released -> PICK;
   otherwise none (IDLE, where SEARCH keeps scanning).
-- From IDLE the indicated task starts once the indication repeated `repeat_cycles` cycles.
-  During a task's first sub-step (approach / reach) the task is interruptible: it is aborted if
-  its dominant behaviour is no longer released, and switched to the indicated task only when
-  level(old dominant) - level(indicating behaviour) > K_new_old for `repeat_cycles` consecutive
-  cycles (levels are phi(f_b), the attentional periods). After the first sub-step the robot is
-  committed (grasping, handing over) and the task runs to its end or failure.
+- The paper's "repeated indication" filter counts *activations*: from IDLE the indicated task
+  starts once the indicating behaviour was activated `repeat_activations` times with the
+  indication standing on every cycle between (a status persists between activations, so
+  counting 10 ms cycles let one activation pass the filter on its own). During a task's first
+  sub-step (approach / reach) the task is interruptible: it is aborted if its dominant
+  behaviour is no longer released, and switched to the indicated task only when
+  level(old dominant) - level(indicating behaviour) > K_new_old over `repeat_activations`
+  activations of the indicating behaviour (levels are phi(f_b), the attentional periods).
+  After the first sub-step the robot is committed (grasping, handing over) and the task runs
+  to its end or failure.
 - A dominant behaviour whose release drops during the first sub-step aborts the task only
   after `release_grace_s` without it (ours): tracker noise flickers a releaser (an offered
   hand's reach cost, its held-out test) for a cycle or two, and every flicker aborted and
   restarted a handover (a campaign RECEIVE restarted 30 times in 60 s); the arm holds
   (alpha_task 0) meanwhile.
-- The task's target (human, hand, object) is the dominant behaviour's target when the task
-  starts and stays fixed for the task (no re-targeting, which would mean re-planning).
+- Re-targeting (the paper: "the executive system always enables the target suggested by the
+  dominant behavior"): during the first sub-step, a target (human, hand, object, place) the
+  rules now suggest for the running task replaces the task's once it stood over
+  `repeat_activations` activations, as a task switch would; the sub-step is planned again
+  toward it (a new request from the arm's state; the phase record goes on). After the first
+  sub-step the target is fixed: the robot is committed to that hand or object.
 - alpha = min(alpha_avoid, alpha_task) (alpha of a behaviour that is not released: 1); AVOID's
   protective stop alpha_avoid = 0 (pelvis within 0.1 m, body too near) wins over everything,
   also over GIVE's / RECEIVE's -1. When AVOID stops only because the human does not see the
@@ -160,7 +168,8 @@ class ExecutiveState(Immutable):
     request: PlanRequest | None = None
     ready_s: float | None = None  # when the current request's plan was first seen READY
     candidate: str = ""  # task indicated for a start / switch
-    candidate_count: int = 0
+    candidate_target: Target | None = None  # its target
+    candidate_count: int = 0  # activations of its indicating behaviour while it stood
     alpha: float = 0.0
     grip: float = 0.0
     idle_until_s: float = 0.0  # after a failure no task starts before this time
@@ -361,7 +370,7 @@ class Executive:
             state = _set(state, grip=1.0 if a.holding is not None else 0.0)
             if ind is None or t < state.idle_until_s - 1e-9:
                 return _set(state, candidate="", candidate_count=0)
-            return self._filtered(state, ind, a, t, reason="")
+            return self._filtered(state, ind, statuses, a, t, reason="")
         if state.step != STEPS[state.task][0]:
             return state  # committed
         early = self._early_handover(state, a)
@@ -376,17 +385,29 @@ class Executive:
             return self._end(state, a, t, False, "dominant behaviour no longer released")
         if state.unreleased_s is not None:
             state = replace(state, unreleased_s=None)
+        if ind is not None and ind.task == state.task and ind.target != state.target:
+            return self._filtered(state, ind, statuses, a, t, reason="")  # re-target
         if ind is None or ind.task == state.task:
             return _set(state, candidate="", candidate_count=0)
         gap = self._level(statuses, DOMINANT[state.task]) - self._level(statuses, ind.behavior)
         if gap <= self.ex.k_new_old:
             return _set(state, candidate="", candidate_count=0)
-        return self._filtered(state, ind, a, t, reason=f"switched to {ind.task}")
+        return self._filtered(state, ind, statuses, a, t, reason=f"switched to {ind.task}")
 
-    def _filtered(self, state, ind, a, t, reason) -> ExecutiveState:
-        count = state.candidate_count + 1 if state.candidate == ind.task else 1
-        if count < self.ex.repeat_cycles:
-            return replace(state, candidate=ind.task, candidate_count=count)
+    def _filtered(self, state, ind, statuses, a, t, reason) -> ExecutiveState:
+        """Start, switch to or re-target the indicated task once its behaviour's activations
+        while it stood (the same task and target) reach `repeat_activations`."""
+        status = statuses.get(ind.behavior)
+        fresh = int(status is not None and status.activated)
+        same = state.candidate == ind.task and state.candidate_target == ind.target
+        count = (state.candidate_count if same else 0) + fresh
+        if count < self.ex.repeat_activations:
+            return replace(
+                state, candidate=ind.task, candidate_target=ind.target, candidate_count=count
+            )
+        if state.task == ind.task:  # re-target the first sub-step
+            state = _set(state, target=ind.target, candidate="", candidate_count=0)
+            return self._enter(state, state.step, t)
         if state.task != IDLE:
             state = self._end(state, a, t, False, reason)
         return self._start(state, ind.task, ind.target, t)

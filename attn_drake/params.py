@@ -73,7 +73,7 @@ class HandoverParams:
 @dataclass
 class ExecutiveParams:
     k_new_old: int = 3  # switch only when p_old - p_new > k_new_old
-    repeat_cycles: int = 3  # the switch indication must repeat this many consecutive cycles
+    repeat_activations: int = 3  # a start / switch indication must stand this many activations
     d_go_held: float = 0.03  # "between the fingers": RECEIVE closes (<= Holder grasp_tolerance)
     grasp_timeout_s: float = 2.0  # close -> held_by == "robot"
     open_time_s: float = 0.5  # time given to the gripper to open
@@ -176,8 +176,8 @@ class AttentionParams:
             resume,
             f"must exceed avoid.stop_distance = {self.avoid.stop_distance} (hysteresis)",
         )
-        repeat = self.executive.repeat_cycles
-        _check(repeat >= 1, "executive.repeat_cycles", repeat, "must be >= 1")
+        repeat = self.executive.repeat_activations
+        _check(repeat >= 1, "executive.repeat_activations", repeat, "must be >= 1")
         stall = self.executive.stall_timeout_s
         _check(stall > 0, "executive.stall_timeout_s", stall, "must be > 0")
         failures = self.executive.max_plan_failures

@@ -40,7 +40,7 @@ def test_a_removed_behaviour_is_absent_and_the_loop_still_runs():
 
 def test_executive_knobs_are_scenario_fields():
     _, scenario = load_scenario(
-        "pick_give", ["attention.executive.k_new_old=5", "attention.executive.repeat_cycles=7"]
+        "pick_give", ["attention.executive.k_new_old=5", "attention.executive.repeat_activations=7"]
     )
     assert scenario.attention.executive.k_new_old == 5
-    assert scenario.attention.executive.repeat_cycles == 7
+    assert scenario.attention.executive.repeat_activations == 7

@@ -45,7 +45,7 @@ def test_defaults_are_table_1():
         ({"avoid": AvoidParams(beta=-1.0)}, "avoid.beta = -1.0 must be >= 0"),
         ({"k_visibility": 1.5}, "k_visibility = 1.5 must lie in [0, 1]"),
         ({"receive": HandoverParams(beta=2.0)}, "receive.beta = 2.0"),
-        ({"executive": ExecutiveParams(repeat_cycles=0)}, "executive.repeat_cycles = 0"),
+        ({"executive": ExecutiveParams(repeat_activations=0)}, "executive.repeat_activations = 0"),
         ({"avoid": AvoidParams(stop_distance=-0.1)}, "avoid.stop_distance = -0.1 must be >= 0"),
         ({"avoid": AvoidParams(resume_distance=0.2)}, "avoid.resume_distance = 0.2 must exceed"),
         ({"search": SearchParams(period=12)}, "search.period = 12"),
@@ -115,11 +115,13 @@ def test_executive_system_fix_value_eval():
     names = [system.get_input_port(i).get_name() for i in range(system.num_input_ports())]
     assert names == ["status_pick", "status_avoid", "assessment", "plan", "progress"]
     context = system.CreateDefaultContext()
-    pick = BehaviorStatus("pick", released=True, level=5, alpha=0.5, target=Target(object="x"))
+    pick = BehaviorStatus(  # as if PICK were activated every cycle (fixed period 1)
+        "pick", activated=True, released=True, level=5, alpha=0.5, target=Target(object="x")
+    )
     system.GetInputPort("status_pick").FixValue(context, pick)
     assert system.GetOutputPort("task").Eval(context).task == IDLE
     assert system.GetOutputPort("plan_request").Eval(context) is None
-    context = _simulate(system, context, 0.025)  # three cycles: the repeat filter passes
+    context = _simulate(system, context, 0.025)  # three activations: the repeat filter passes
     assert system.GetOutputPort("task").Eval(context).task == PICK
     request = system.GetOutputPort("plan_request").Eval(context)
     assert (request.request_id, request.goal.kind, request.goal.object) == (1, GOAL_GRASP, "x")

@@ -42,8 +42,11 @@ class Traj:
 RUNNING, DONE = (1.0, 2.0, 1.0, 0.0), (2.0, 2.0, 1.0, 1.0)
 
 
-def st(name, level=10, alpha=1.0, target=None, released=True):
-    return name, BehaviorStatus(name, released=released, level=level, alpha=alpha, target=target)
+def st(name, level=10, alpha=1.0, target=None, released=True, activated=True):
+    """A status as of an activation (`activated`: this cycle, as at fixed period 1)."""
+    return name, BehaviorStatus(
+        name, activated=activated, released=released, level=level, alpha=alpha, target=target
+    )
 
 
 def statuses(*items):
@@ -94,6 +97,25 @@ def test_idle_to_pick_after_repeated_indication():
     assert d.out.alpha == 0.0
     d.step(s, scene(), d.ready())
     assert d.out.alpha == 0.5
+
+
+def test_the_repeat_filter_counts_activations_not_cycles():
+    """A status persists between activations: one activation at level 5 stands for 5 cycles
+    and must not pass a 3-activation filter alone; the third activation starts the task."""
+    d, a = Driver(), scene()
+    once, between = (
+        statuses(st("pick", 5, 0.5, BOX)),
+        statuses(st("pick", 5, 0.5, BOX, activated=False)),
+    )
+    tasks = [d.step(once, a).task] + [d.step(between, a).task for _ in range(4)]
+    assert tasks == [IDLE] * 5
+    assert d.step(once, a).task == IDLE and d.step(between, a).task == IDLE
+    assert d.step(once, a).task == PICK
+    # an indication that lapses for a cycle starts the count again
+    d = Driver()
+    d.step(once, a), d.step(once, a)
+    d.step(statuses(st("pick", 5, 0.5, BOX, released=False)), a)
+    assert [d.step(once, a).task for _ in range(3)] == [IDLE, IDLE, PICK]
 
 
 def test_no_task_stays_idle_and_search_alone_does_nothing():
@@ -272,6 +294,36 @@ def test_a_give_gives_what_the_robot_holds_whatever_its_status_says():
     assert d.out.plan_request.holding == "tape_box"
     d.step(statuses(st("give", 10, released=False)), scene(held_by="bob/right", d_go=0.0))
     assert d.state.step == "open"
+
+
+def test_the_first_sub_step_follows_the_target_the_dominant_behaviour_suggests():
+    """The paper: the executive "always enables the target suggested by the dominant
+    behavior". GIVE reaching for bob's right hand; GIVE now suggests his left: after three
+    activations standing, the reach is planned again toward it (request 2), in the same
+    phase; a one-activation flicker does not re-target; after the reach it is fixed."""
+    d, held = Driver(), scene(holding="tape_box", held_by="robot")
+    d.step(statuses(st("give", 3, 0.3, BOB)), held, n=3)
+    assert (d.state.step, d.out.plan_request.request_id) == ("reach", 1)
+    left = Target(human="bob", hand="left", object="tape_box")
+    d.step(statuses(st("give", 3, 0.3, left)), held, d.ready(), RUNNING)
+    d.step(statuses(st("give", 3, 0.3, BOB)), held, d.ready(), RUNNING, n=3)
+    assert d.state.target == BOB and d.out.plan_request.request_id == 1
+    now_left = [statuses(st("give", 3, 0.3, left, activated=k % 3 == 0)) for k in range(7)]
+    for k, s in enumerate(now_left):
+        d.step(s, held, d.ready(), RUNNING)
+        assert d.state.target == (left if k == 6 else BOB)
+    req = d.out.plan_request
+    assert (req.request_id, req.step, req.goal.hand, req.holding) == (
+        2,
+        "reach",
+        "left",
+        "tape_box",
+    )
+    assert d.state.phases == () and d.out.alpha == 0.0  # waiting for the new plan
+    d.finish_motion(statuses(st("give", 3, 0.3, left)), held)
+    assert d.state.step == "wait_take"
+    d.step(statuses(st("give", 3, 0.3, BOB)), held, n=5)
+    assert d.state.target == left
 
 
 def test_stale_done_is_ignored():
@@ -565,7 +617,9 @@ def test_pick_then_give_closed_loop():
     assert world.tasks == [IDLE, PICK, IDLE, GIVE, IDLE]
     records = [(r.task, r.success, r.reason) for r in world.state.phases]
     assert records == [(PICK, True, "done"), (GIVE, True, "done")]
-    assert world.state.phases[0].start_s == 0.03  # released at cycle 1, repeated 3 cycles
+    # PICK released at cycle 1 with period 5 (eq. 14 at d_go 0.35): activated at cycles 1, 6
+    # and 11, the third activation starts the task
+    assert world.state.phases[0].start_s == 0.11
 
 
 def _place_then_human(d_gt, cycles=80):
@@ -590,12 +644,13 @@ def _place_then_human(d_gt, cycles=80):
 
 
 def test_place_to_give_with_real_behaviour_levels():
-    # PLACE at d_gt = 0.7: level 10. GIVE (activations at 1, 11, ..., 51): hand at 0.6 m,
-    # f1 = 9 * 0.6 / 1.5 + 1 = 4.6, 0.8 * 4.6 + 0.2 * 10 = 5.68 -> 5. Gap 5 > 3, indicated at
-    # cycles 51, 52, 53 -> switch at 53.
+    # PLACE at d_gt = 0.7: level 10, activated at cycles 1, 11, 21 -> starts at 21. GIVE
+    # (activations at 1, 11, ..., 51): hand at 0.6 m, f1 = 9 * 0.6 / 1.5 + 1 = 4.6,
+    # 0.8 * 4.6 + 0.2 * 10 = 5.68 -> 5. Gap 5 > 3 from cycle 51, GIVE activated at 51, 56, 61
+    # -> switch at 61.
     tasks, statuses = _place_then_human(0.7)
     assert statuses["give"].level == 5
-    assert tasks.index(PLACE) == 2 and tasks.index(GIVE) == 52
+    assert tasks.index(PLACE) == 20 and tasks.index(GIVE) == 60
     # At d_gt = 0.5 PLACE's level is 7 (9 * 0.5 / 0.7 + 1 = 7.43): gap 2, PLACE is kept.
     tasks, _ = _place_then_human(0.5)
     assert GIVE not in tasks and tasks[-1] == PLACE
