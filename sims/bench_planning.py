@@ -73,7 +73,7 @@ from attn_drake.planning.config import TRRT, PlannerConfig, RRTConnect
 from attn_drake.planning.optimize import optimise_path
 from attn_drake.planning.smoothing import CRITERIA, path_cost
 from attn_drake.station import TABLE_TOP_Z, ObstacleConfig, StationConfig
-from attn_drake.systems.planner import HumanAwarePlanner
+from attn_drake.systems.planning import HumanAwarePlanner
 from attn_drake.tasks import (
     GIVE,
     GOAL_GRASP,

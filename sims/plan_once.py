@@ -31,7 +31,6 @@ from pydrake.systems.analysis import Simulator
 from attn_drake.assessment import Assessment
 from attn_drake.diagrams.build import build_diagram
 from attn_drake.diagrams.scenario import Scenario
-from attn_drake.holding import ROBOT
 from attn_drake.sims.config_io import ScenarioError
 from attn_drake.systems.views import tool_trace
 from attn_drake.tasks import (
@@ -122,7 +121,7 @@ def plan_once(
     context = simulator.get_context()
     t, request = _advance(diagram, simulator, goal, at, scenario.duration)
     planner = diagram.GetSubsystemByName("planner")
-    q, humans, held, held_by = _planner_inputs(planner, context)
+    q, humans, held, held_by = planner.observe(planner.GetMyContextFromRoot(context))
     result = planner.core.plan(request, q, humans, held, held_by)
     target = " ".join(x for x in (request.goal.object, request.goal.human, request.goal.hand) if x)
     status = f"{request.task} {request.goal.kind} -> {result.status} {result.reason}".strip()
@@ -181,26 +180,6 @@ def _advance(diagram, simulator, goal: str, at: float | None, duration: float):
                 ) from None
         t = min(t + STEP_S, duration)
         simulator.AdvanceTo(t)
-
-
-def _planner_inputs(planner, context):
-    """(q, humans, held, held_by) as the planner's update reads them at this context, with
-    the planning scene's object poses and grasps set the same way (`Planner._update`)."""
-    pc = planner.GetMyContextFromRoot(context)
-    q = planner.arm_port.Eval(pc)[:7]
-    humans = {n: p.Eval(pc) for n, p in planner.human_ports.items()}
-    held_by = planner.held_port.Eval(pc) or {}
-    held = next((o for o, who in held_by.items() if who == ROBOT), None)
-    core, scene = planner.core, planner.core.scene
-    core.grasps = dict(pc.get_abstract_state(planner.state_index).get_value().grasps)
-    if planner.body_poses_port is not None:
-        poses = planner.body_poses_port.Eval(pc)
-        scene.hold(None)
-        for obj, index in planner.object_bodies.items():
-            scene.set_object_pose(obj, poses[index])
-        if held is not None:
-            core.grasps[held] = scene.X_W_tool(q).inverse() @ poses[planner.object_bodies[held]]
-    return q, humans, held, held_by
 
 
 def _animate(diagram, context, meshcat, trajectory, scenario, carried, planner) -> None:

@@ -3,8 +3,9 @@
 import numpy as np
 import pytest
 
+from attn_drake.planning.goals import BASKET_SPOTS
 from attn_drake.station import ObjectConfig, StationConfig
-from attn_drake.systems.planner import BASKET_SPOTS, HumanAwarePlanner
+from attn_drake.systems.planning import HumanAwarePlanner
 
 
 def _planner(objects):

@@ -11,7 +11,8 @@ from attn_drake.human import HumanModel, HumanState
 from attn_drake.planning.config import TRRT, PlannerConfig, RRTConnect
 from attn_drake.planning.smoothing import mechanical_work
 from attn_drake.station import StationConfig
-from attn_drake.systems.planner import HumanAwarePlanner, Planner
+from attn_drake.systems.planner import Planner
+from attn_drake.systems.planning import HumanAwarePlanner
 from attn_drake.systems.station import add_station, object_pose
 from attn_drake.tasks import (
     FAILED,

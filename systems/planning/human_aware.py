@@ -120,7 +120,7 @@ from attn_drake.human import HumanState
 from attn_drake.planning import goals, human_cost
 from attn_drake.planning.config import TRRT, PlannerConfig, RRTConnect
 from attn_drake.planning.cost import ConfigCost
-from attn_drake.planning.replan import moving
+from attn_drake.planning.replan import moving, remaining_times
 from attn_drake.planning.smoothing import excess_work, mechanical_work, path_cost, smooth
 from attn_drake.planning.timing import TimingError, time_parametrize
 from attn_drake.planning.trajectory import JointTrajectory
@@ -464,6 +464,22 @@ class HumanAwarePlanner:
         traj, samples = self.timed(path)
         return path, traj, samples, outcome
 
+    def observe(
+        self, grasps: dict, q_now: np.ndarray, held: str | None, object_poses: dict | None
+    ) -> None:
+        """Take the diagram's view before a plan: the `grasps` kept so far (object ->
+        X_tool_object) and, when given, the objects at `object_poses` (name -> X_WO), the
+        grasp of the `held` one as it is at `q_now`, not as it was planned."""
+        self.grasps = dict(grasps)
+        if object_poses is None:
+            return
+        scene = self.scene
+        scene.hold(None)
+        for name, X_WO in object_poses.items():
+            scene.set_object_pose(name, X_WO)
+        if held is not None:
+            self.grasps[held] = scene.X_W_tool(q_now).inverse() @ object_poses[held]
+
     def plan(
         self,
         request: PlanRequest,
@@ -587,6 +603,22 @@ class HumanAwarePlanner:
             if free[0] and not np.all(free[1:]):
                 return h.name
         return None
+
+    def blocker_ahead(
+        self,
+        request: PlanRequest,
+        q_now: np.ndarray,
+        humans: dict,
+        trajectory: JointTrajectory,
+        tau: float,
+        run_duration: float,
+    ) -> str | None:
+        """`blocker` of the rest of `trajectory` as it runs (TimeScaling's `tau` of
+        `run_duration`), sampled every `check_dt`."""
+        ts = remaining_times(tau, run_duration, trajectory.duration, self.config.check_dt)
+        if len(ts) == 0:
+            return None
+        return self.blocker(request, q_now, humans, trajectory.sample(ts))
 
     def _transfer_clearance(self, q_now: np.ndarray) -> None:
         """Palm and held object (its shapes are the palm's) keep `transfer_clearance` from
