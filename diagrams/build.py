@@ -33,7 +33,8 @@ from attn_drake.systems.attention import AttentionalBehavior, Executive
 from attn_drake.systems.gripper import GripperCommand
 from attn_drake.systems.holder import Holder
 from attn_drake.systems.hud import Hud
-from attn_drake.systems.human import PoseMemo, add_human, exclude_human_collisions
+from attn_drake.systems.human import add_human
+from attn_drake.systems.human_geometry import PoseMemo, exclude_human_collisions
 from attn_drake.systems.planner import Planner
 from attn_drake.systems.probe import (
     ArmMotion,

@@ -44,7 +44,6 @@ from attn_drake.holding import (
 )
 from attn_drake.human import INTENT_TAKE, SIDES, HumanState
 
-__all__ = ["Hold", "Holder", "collision_bounds"]
 IDENTITY = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
 
 

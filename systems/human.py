@@ -5,7 +5,6 @@ drivers in `attn_drake/human_config.py`, `attn_drake/mocap_driver.py`,
 `attn_drake/participants.py`); `add_human` adds its driver (`systems/human_drivers.py`,
 `systems/participant.py`), tracker (`systems/tracker.py`, the model in
 `attn_drake/tracking.py`) and geometry (`systems/human_geometry.py`) and returns the ports.
-The names those system modules define are importable from here too.
 """
 
 from dataclasses import dataclass
@@ -16,42 +15,14 @@ from attn_drake.human_script import live_keys
 from attn_drake.mocap_driver import MocapDriver
 from attn_drake.participants import ParticipantDriver
 from attn_drake.systems.human_drivers import (
-    KEY_HELP,
-    PERIOD,
     InteractiveHuman,
     MocapHuman,
     ScriptedHuman,
     _HumanDriver,
-    button_name,
     live_port_name,
 )
-from attn_drake.systems.human_geometry import (
-    CAPSULES,
-    SPHERES,
-    HumanGeometry,
-    PoseMemo,
-    exclude_human_collisions,
-)
+from attn_drake.systems.human_geometry import HumanGeometry
 from attn_drake.systems.tracker import Tracker
-
-__all__ = [  # with the names of the split modules that importers know from here
-    "CAPSULES",
-    "KEY_HELP",
-    "PERIOD",
-    "SPHERES",
-    "HumanGeometry",
-    "HumanHandle",
-    "InteractiveHuman",
-    "MocapHuman",
-    "PoseMemo",
-    "ScriptedHuman",
-    "Tracker",
-    "_HumanDriver",
-    "add_human",
-    "button_name",
-    "exclude_human_collisions",
-    "live_port_name",
-]
 
 
 @dataclass

@@ -31,7 +31,7 @@ from attn_drake.holding import ROBOT
 from attn_drake.human import INTENT_NONE, HumanModel
 from attn_drake.human_script import Timeline
 from attn_drake.immutable import Immutable
-from attn_drake.systems.human import PERIOD, _HumanDriver
+from attn_drake.systems.human_drivers import PERIOD, _HumanDriver
 
 AT_TABLE_MODES = (pm.AT_TABLE, pm.TAKING, pm.HOLDING, pm.OFFERING)
 

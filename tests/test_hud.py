@@ -24,7 +24,7 @@ from attn_drake.systems.hud import (
     hud_columns,
     hud_text,
 )
-from attn_drake.systems.human import KEY_HELP
+from attn_drake.systems.human_drivers import KEY_HELP
 from attn_drake.systems.views import cost_colors
 
 GIVE_TASK = ExecutiveState(task="GIVE", step="reach", target=Target("alice", "right", "cube"))

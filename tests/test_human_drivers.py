@@ -18,13 +18,10 @@ from attn_drake.human_config import HumanConfig, InteractiveDriver, ScriptedDriv
 from attn_drake.human_script import LEAVE_DISTANCE, Action, Timeline
 from attn_drake.mocap_driver import MocapDriver
 from attn_drake.sensor_view import SensorView
-from attn_drake.systems.human import (
-    PoseMemo,
-    Tracker,
-    add_human,
-    button_name,
-    exclude_human_collisions,
-)
+from attn_drake.systems.human import add_human
+from attn_drake.systems.human_drivers import button_name
+from attn_drake.systems.human_geometry import PoseMemo, exclude_human_collisions
+from attn_drake.systems.tracker import Tracker
 from attn_drake.tracking import TrackingConfig, TrackingModel
 
 MODEL = HumanModel()

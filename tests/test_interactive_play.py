@@ -7,7 +7,7 @@ from pydrake.systems.analysis import Simulator
 
 from attn_drake.diagrams.build import build_diagram
 from attn_drake.sims.scenario import load_scenario
-from attn_drake.systems.human import KEY_HELP, button_name
+from attn_drake.systems.human_drivers import KEY_HELP, button_name
 
 
 def _msgpack_button(name: str) -> bytes:

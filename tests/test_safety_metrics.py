@@ -240,7 +240,7 @@ def test_unfinished_and_hung():
 def test_probes_as_systems():
     """ContactProbe and ArmMotion give `contact_row` and `chain_speeds` from their ports;
     the segment order is the geometry system's."""
-    from attn_drake.systems.human import CAPSULES, SPHERES
+    from attn_drake.systems.human_geometry import CAPSULES, SPHERES
     from attn_drake.systems.probe import ArmMotion, ContactProbe
 
     assert sm.SEGMENTS == CAPSULES + SPHERES
