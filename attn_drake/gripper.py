@@ -1,4 +1,5 @@
-"""The gripper's finger motion parameters (Drake-free); `systems/gripper.py` moves the fingers."""
+"""The gripper's finger motion, Drake-free: its parameters and one rate-limited step of a finger
+opening; `systems/gripper.py` moves the fingers with it every 10 ms."""
 
 from dataclasses import dataclass
 
@@ -20,3 +21,11 @@ class GripperConfig:
             raise ValueError(f"GripperConfig.speed must be positive, got {self.speed}")
         if not self.period > 0.0:
             raise ValueError(f"GripperConfig.period must be positive, got {self.period}")
+
+
+def step_opening(q: float, grip: float, config: GripperConfig) -> tuple[float, float]:
+    """One rate-limited step of a finger opening `q`; returns (new q, finger velocity)."""
+    target = 0.0 if grip > 0.5 else config.open_width / 2.0
+    max_step = config.speed * config.period
+    new_q = q + min(max(target - q, -max_step), max_step)
+    return new_q, (new_q - q) / config.period

@@ -10,15 +10,7 @@ from __future__ import annotations
 
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from attn_drake.gripper import GripperConfig
-
-
-def step_opening(q: float, grip: float, config: GripperConfig) -> tuple[float, float]:
-    """One rate-limited step of a finger opening `q`; returns (new q, finger velocity)."""
-    target = 0.0 if grip > 0.5 else config.open_width / 2.0
-    max_step = config.speed * config.period
-    new_q = q + min(max(target - q, -max_step), max_step)
-    return new_q, (new_q - q) / config.period
+from attn_drake.gripper import GripperConfig, step_opening
 
 
 class GripperCommand(LeafSystem):

@@ -8,11 +8,11 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
-from attn_drake.gripper import GripperConfig
+from attn_drake.gripper import GripperConfig, step_opening
 from attn_drake.sim_config import MultibodyPlantConfig
 from attn_drake.station import ObjectConfig, ObstacleConfig, StationConfig
 from attn_drake.systems.collision import PlanningScene
-from attn_drake.systems.gripper import GripperCommand, step_opening
+from attn_drake.systems.gripper import GripperCommand
 from attn_drake.systems.station import add_station
 
 
