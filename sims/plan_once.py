@@ -26,10 +26,9 @@ from pathlib import Path
 import numpy as np
 from pydrake.geometry import Meshcat
 from pydrake.multibody.tree import BodyIndex
-from pydrake.systems.analysis import Simulator
 
 from attn_drake.assessment import Assessment
-from attn_drake.diagrams.build import build_diagram
+from attn_drake.diagrams.build import build_diagram, make_simulator
 from attn_drake.diagrams.scenario import Scenario
 from attn_drake.sims.config_io import ScenarioError
 from attn_drake.systems.views import tool_trace
@@ -116,7 +115,7 @@ def plan_once(
     if viewer is not None:
         print(f"attn-drake: Meshcat is live at {viewer.web_url()}", flush=True)
     diagram = build_diagram(scenario, meshcat=viewer)
-    simulator = Simulator(diagram)
+    simulator = make_simulator(diagram, scenario, realtime=0.0)  # as fast as it goes
     simulator.Initialize()
     context = simulator.get_context()
     t, request = _advance(diagram, simulator, goal, at, scenario.duration)

@@ -13,7 +13,8 @@ compares instead the two ways `attn-drake simulate` runs, both recording the rep
 the CPU cost of one visualizer publish each way, then the real-time factors of both modes
 switched every 0.5 s simulated within the same runs, without a browser and with one
 connected (a websocket client in another process that reads and drops what Meshcat sends,
-standing for a browser on its own cores).
+standing for a browser on its own cores). The diagrams run under the scenario's
+`simulator_config` (`make_simulator`), unpaced (`target_realtime_rate` 0).
 """
 
 import argparse
@@ -24,9 +25,8 @@ import sys
 import time
 
 from pydrake.geometry import Meshcat
-from pydrake.systems.analysis import Simulator
 
-from attn_drake.diagrams.build import build_diagram
+from attn_drake.diagrams.build import build_diagram, make_simulator
 from attn_drake.sims.run import start_recording
 from attn_drake.sims.scenario import DEFAULT_SCENARIO, load_scenario
 
@@ -35,7 +35,7 @@ def real_time_factor(
     scenario, duration: float, meshcat=None, warmup: float = 0.5
 ) -> tuple[float, float]:
     """Simulated seconds per wall second and per CPU second of this process."""
-    simulator = Simulator(build_diagram(scenario, meshcat=meshcat))
+    simulator = make_simulator(build_diagram(scenario, meshcat=meshcat), scenario, realtime=0.0)
     simulator.AdvanceTo(warmup)
     wall, cpu = time.perf_counter(), time.process_time()
     simulator.AdvanceTo(warmup + duration)
@@ -88,7 +88,7 @@ def live_view_cost(
     watches throughout (so the HUD, drawn only while watched, redraws in both modes)."""
     meshcat = meshcat or Meshcat()
     diagram = build_diagram(scenario, meshcat=meshcat)
-    simulator = Simulator(diagram)
+    simulator = make_simulator(diagram, scenario, realtime=0.0)
     visualizer = diagram.GetSubsystemByName("visualizer")
     spent = {False: [0.0, 0.0], True: [0.0, 0.0]}  # mode -> [wall, CPU] seconds
     viewer = _connect_client(meshcat) if client else None
@@ -142,7 +142,7 @@ def publish_cost(scenario, meshcat: Meshcat, publishes: int = 300) -> dict[bool,
 
 def profile_updates(scenario, duration: float) -> list[tuple[str, float]]:
     """(function, µs per cycle) of the update and output methods of our systems."""
-    simulator = Simulator(build_diagram(scenario))
+    simulator = make_simulator(build_diagram(scenario), scenario, realtime=0.0)
     simulator.AdvanceTo(0.5)
     profiler = cProfile.Profile()
     profiler.enable()

@@ -13,7 +13,9 @@ interleaved `--repeat` times (each figure the best of its runs: other jobs share
 - ``fixed1``: the whole diagram headless with every behaviour's clock at fixed period 1
   (`behaviors.fixed_period_all = 1`: every perceptual schema runs every cycle).
 
-Real-time factors are simulated seconds per wall second (``real_time_factor``) and per CPU
+The diagrams run under the scenario's `simulator_config` (`make_simulator`), unpaced
+(`target_realtime_rate` 0: a bench measures how fast the loop can go). Real-time factors are
+simulated seconds per wall second (``real_time_factor``) and per CPU
 second of this process (``real_time_factor_cpu``). The attentional part's CPU (the seven
 behaviours, the executive and the spatial reasoning: the process CPU time spent inside those
 systems' Python callbacks, update and output methods, outermost call only) is measured in the
@@ -37,9 +39,8 @@ from pathlib import Path
 
 import numpy as np
 from pydrake.geometry import Meshcat
-from pydrake.systems.analysis import Simulator
 
-from attn_drake.diagrams.build import LOG_PREFIX, build_diagram
+from attn_drake.diagrams.build import LOG_PREFIX, build_diagram, make_simulator
 from attn_drake.sims.bench.station import real_time_factor as station_real_time_factor
 from attn_drake.sims.bench.timing import measure
 from attn_drake.sims.scenario import DEFAULT_SCENARIO, load_scenario
@@ -123,11 +124,11 @@ class _Loop:
 
     def __init__(self, scenario, start: float, duration: float, meshcat=None, clock=None):
         self.start, self.duration, self.meshcat, self.clock = start, duration, meshcat, clock
-        self.diagram = build_diagram(scenario, meshcat=meshcat)
+        self.scenario, self.diagram = scenario, build_diagram(scenario, meshcat=meshcat)
         self.runs: list[dict] = []
 
     def run(self) -> dict:
-        simulator = Simulator(self.diagram)
+        simulator = make_simulator(self.diagram, self.scenario, realtime=0.0)
         simulator.Initialize()
         simulator.AdvanceTo(self.start)
         if self.clock is not None:
