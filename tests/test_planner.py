@@ -593,7 +593,11 @@ def test_the_executive_plans_the_step_again_on_a_replan():
 
     ex = Executive(AttentionParams(), tuple(Q0))
     target = Target(object="tape_box", place="basket")
-    place = {"place": BehaviorStatus("place", released=True, level=8, alpha=0.8, target=target)}
+    place = {  # activated every cycle, so three cycles pass the repeat filter
+        "place": BehaviorStatus(
+            "place", activated=True, released=True, level=8, alpha=0.8, target=target
+        )
+    }
     a = Assessment(
         objects=(ObjectAssessment("tape_box", d_go=0.3, c_reach_ro=0.2, held_by="robot"),),
         holding="tape_box",
@@ -625,16 +629,18 @@ def test_trrt_keeps_the_torso_further_and_costs_less_than_rrtconnect_in_a_sweep_
     # sims/bench_planning.py's human-in-the-sweep trial 6: the person stands at the table's
     # left side 0.50 m (eq. 1) from the straight HOME-to-box route, looking at it, the right
     # hand held out over the table's left edge into that route (it stops at (0.39, 0.47,
-    # 0.94)): the straight edge is blocked and both planners search. Measured over request
-    # seeds 1-4, iteration-bound (30 s limits never hit), default eq.-(19) weights:
-    #   eq.-19 integral  T-RRT 4.582 3.356 3.567 3.963 (mean 3.867)
-    #                    RRTConnect 4.982 3.812 3.714 3.765 (mean 4.068): ratio 0.951;
+    # 0.94)): the straight edge is blocked and both planners search. Measured over requests
+    # 1-12 (seeds derive(0, request, 0)), iteration-bound (30 s limits never hit), default
+    # eq.-(19) weights:
+    #   eq.-19 integral  T-RRT mean 3.503 (3.08-4.18), RRTConnect 4.003 (3.16-5.46): 0.875;
     #   torso distance (smallest eq.-1 c_dist of elbow, wrist and tool to the head-feet axis
-    #   along the trajectory) T-RRT mean 0.307 m, RRTConnect 0.244 m: ratio 1.26;
-    #   minimum clearance to the body (any part) 0.102-0.106 m for T-RRT, 0.100-0.109 m for
+    #   along the trajectory) T-RRT mean 0.313 m, RRTConnect 0.257 m: ratio 1.22;
+    #   minimum clearance to the body (any part) 0.101-0.117 m for T-RRT, 0.101-0.122 m for
     #   RRTConnect: both pass the held-out hand at the 0.10 m human clearance, because the
     #   distance costmap measures to the torso axis and does not see the hand. So the test
-    #   asserts cost ≤ 0.97 × and torso distance ≥ 1.15 ×, not more minimum clearance.
+    #   asserts cost ≤ 0.97 × and torso distance ≥ 1.15 ×, not more minimum clearance. Four
+    #   requests were too few: with the seeds of the sixth session they gave 0.951 and 1.26,
+    #   with today's 0.91 and 1.05.
     from attn_drake.costmaps.exact import distance_cost
     from attn_drake.sims.bench_planning import sweep_layout
 
@@ -647,7 +653,7 @@ def test_trrt_keeps_the_torso_further_and_costs_less_than_rrtconnect_in_a_sweep_
         config = PlannerConfig(algorithm=tag, time_limit_s=30.0, smoothing_time_s=30.0)
         p = HumanAwarePlanner(station, config)
         runs = []
-        for i in range(1, 5):
+        for i in range(1, 13):
             request = PlanRequest(i, PICK, "approach", Goal(GOAL_GRASP, "tape_box"))
             r = p.plan(request, Q_HOME, humans)
             assert r.status == READY and dict(r.info)["search_time_s"] > 0.0, r.reason
