@@ -260,7 +260,7 @@ def stacked_robot_terms(*chains_W: list[tuple[float, float, float]]) -> PairTerm
 def human_capsules(h: HumanState) -> Capsules:
     """The body of `h` (world frame) as capsules; segments with non-finite ends are left out.
 
-    The shapes of `attn_drake.systems.human.HumanGeometry` (what SceneGraph and Meshcat
+    The shapes of `attn_drake.systems.human_geometry.HumanGeometry` (what SceneGraph and Meshcat
     show): trunk pelvis to mid-shoulders, two legs from the hips (0.05 H to each side) down to
     0.04 H above the feet, upper arms, forearms (elbow to wrist), spheres at the head and hands,
     radii `HUMAN_RADIUS_FRACTIONS` of the height.

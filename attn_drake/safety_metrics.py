@@ -46,7 +46,7 @@ from attn_drake.human import INTENT_OFFER, INTENT_TAKE, HumanState
 from attn_drake.signals import SSM
 from attn_drake.tasks import FALLBACK, TASKS
 
-SEGMENTS = HUMAN_CAPSULES + HUMAN_SPHERES  # the order of systems/human.py's shapes
+SEGMENTS = HUMAN_CAPSULES + HUMAN_SPHERES  # the order of systems/human_geometry.py's shapes
 HANDS = {"left": SEGMENTS.index("left_hand"), "right": SEGMENTS.index("right_hand")}
 PARTS = ("trunk", "head", "upper_arm", "forearm", "hand", "leg")
 PART_SEGMENTS = {p: [i for i, s in enumerate(SEGMENTS) if s.split("_", 1)[-1] == p] for p in PARTS}

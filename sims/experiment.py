@@ -139,11 +139,12 @@ def story_yaml(seed: int, participant: int, trial: int, duration: float = STORY_
 def _instruments():
     """Times the attentional part's and the executive's updates and records every plan
     (module docstring), in this process, while the block runs."""
-    from attn_drake.systems import attention, planner
+    from attn_drake.systems import attention
+    from attn_drake.systems.planning import HumanAwarePlanner
 
     record = {"behaviors_ns": 0, "behavior_calls": 0, "executive_ns": 0, "plans": []}
     behavior, executive = attention.AttentionalBehavior._update, attention.Executive._update
-    plan = planner.HumanAwarePlanner.plan
+    plan = HumanAwarePlanner.plan
 
     def timed_behavior(self, context, state):
         t0 = time.perf_counter_ns()
@@ -167,13 +168,13 @@ def _instruments():
 
     attention.AttentionalBehavior._update = timed_behavior
     attention.Executive._update = timed_executive
-    planner.HumanAwarePlanner.plan = recorded_plan
+    HumanAwarePlanner.plan = recorded_plan
     try:
         yield record
     finally:
         attention.AttentionalBehavior._update = behavior
         attention.Executive._update = executive
-        planner.HumanAwarePlanner.plan = plan
+        HumanAwarePlanner.plan = plan
 
 
 def run_story(folder: Path, text: str, overrides: list[str], name: str) -> dict:

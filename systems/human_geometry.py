@@ -26,13 +26,12 @@ SKIN_RGBA = (0.87, 0.70, 0.58, 1.0)
 TROUSERS_RGBA = (0.25, 0.25, 0.3, 1.0)
 
 
-CAPSULES, SPHERES = HUMAN_CAPSULES, HUMAN_SPHERES
 # Radii as fractions of H: the capsules the spatial reasoning measures distances to.
 _RADII = HUMAN_RADIUS_FRACTIONS
 
 
 def _segments(state: HumanState) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """End points a, b (7, 3) of the `CAPSULES` and centres (3, 3) of the `SPHERES`."""
+    """End points a, b (7, 3) of the `HUMAN_CAPSULES` and centres (3, 3) of the `HUMAN_SPHERES`."""
     h = state.height
     px, py, pz = state.pelvis.tolist()
     dx, dy = -0.05 * h * math.sin(state.yaw), 0.05 * h * math.cos(state.yaw)  # to the left hip
@@ -117,10 +116,10 @@ class HumanGeometry(LeafSystem):
         h = initial.height
         a, b, _ = _segments(initial)
         lengths = np.linalg.norm(b - a, axis=1)
-        shapes = [Capsule(_RADII[_kind(n)] * h, float(x)) for n, x in zip(CAPSULES, lengths)]
-        shapes += [Sphere(_RADII[_kind(n)] * h) for n in SPHERES]
+        shapes = [Capsule(_RADII[_kind(n)] * h, float(x)) for n, x in zip(HUMAN_CAPSULES, lengths)]
+        shapes += [Sphere(_RADII[_kind(n)] * h) for n in HUMAN_SPHERES]
         self._capsules, self._spheres = [], []
-        for name, shape in zip(CAPSULES + SPHERES, shapes):
+        for name, shape in zip(HUMAN_CAPSULES + HUMAN_SPHERES, shapes):
             kind = _kind(name)
             frame = scene_graph.RegisterFrame(
                 self.source_id, GeometryFrame(f"{initial.name}/{name}")
@@ -131,7 +130,7 @@ class HumanGeometry(LeafSystem):
             gi.set_illustration_properties(MakePhongIllustrationProperties(list(rgba)))
             gi.set_proximity_properties(ProximityProperties())
             self.geometry_ids.append(scene_graph.RegisterGeometry(self.source_id, frame, gi))
-            (self._capsules if name in CAPSULES else self._spheres).append(frame)
+            (self._capsules if name in HUMAN_CAPSULES else self._spheres).append(frame)
         self._input = self.DeclareAbstractInputPort("human_state", AbstractValue.Make(initial))
         self.DeclareAbstractOutputPort(
             "geometry_pose",
@@ -145,9 +144,9 @@ class HumanGeometry(LeafSystem):
         output.set_value(self._memo.poses(human, self._frame_poses))  # one copy in C++
 
     def _frame_poses(self, state: HumanState) -> FramePoseVector:
-        """Poses of the `CAPSULES` then `SPHERES` frames: a capsule's z along its segment
-        (RotationMatrix.MakeFromOneVector), origin at its middle; a sphere's unrotated, at
-        the centre."""
+        """Poses of the `HUMAN_CAPSULES` then `HUMAN_SPHERES` frames: a capsule's z along its
+        segment (RotationMatrix.MakeFromOneVector), origin at its middle; a sphere's
+        unrotated, at the centre."""
         a, b, centres = _segments(state)
         poses = FramePoseVector()
         for frame, axis, middle in zip(self._capsules, b - a, 0.5 * (a + b)):

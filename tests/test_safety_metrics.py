@@ -240,10 +240,10 @@ def test_unfinished_and_hung():
 def test_probes_as_systems():
     """ContactProbe and ArmMotion give `contact_row` and `chain_speeds` from their ports;
     the segment order is the geometry system's."""
-    from attn_drake.systems.human_geometry import CAPSULES, SPHERES
+    from attn_drake.geometry import HUMAN_CAPSULES, HUMAN_SPHERES
     from attn_drake.systems.probe import ArmMotion, ContactProbe
 
-    assert sm.SEGMENTS == CAPSULES + SPHERES
+    assert sm.SEGMENTS == HUMAN_CAPSULES + HUMAN_SPHERES
     x = np.concatenate([np.zeros(7), np.eye(7)[1]])
     motion = ArmMotion(BASE)
     context = motion.CreateDefaultContext()
