@@ -74,6 +74,22 @@ def _point_velocity(V: list[float], p_WA, p_WQ) -> tuple[float, float, float]:
     return (v0 + w1 * r2 - w2 * r1, v1 + w2 * r0 - w0 * r2, v2 + w0 * r1 - w1 * r0)
 
 
+def _initial_holds(names, initial, human_names) -> dict[str, Hold]:
+    """Each object's `Hold` at the start from `HolderConfig.initial` (unknown objects and
+    holders are errors)."""
+    holds = {n: Hold() for n in names}
+    for hold in initial:
+        if hold.object not in holds:
+            raise ValueError(f"HolderConfig.initial: unknown object {hold.object!r}")
+        if hold.holder == ROBOT:
+            holds[hold.object] = Hold(robot=True)
+        elif hold.holder.split("/")[0] in human_names:
+            holds[hold.object] = Hold(hand=hold.holder)
+        else:
+            raise ValueError(f"HolderConfig.initial: unknown holder {hold.holder!r}")
+    return holds
+
+
 class Holder(LeafSystem):
     """Holdings of graspable objects by the robot and human hands, and their pinning wrenches.
 
@@ -115,54 +131,10 @@ class Holder(LeafSystem):
         self._palm = int(tool_frame.body().index())
         self._p_PT = tuple(tool_frame.GetFixedPoseInBodyFrame().translation().tolist())
         self._gravity = tuple(plant.gravity_field().gravity_vector().tolist())
-        self._bounds = {}
-        self._inertia = {}
-        self._com = {}
-        for name, body in object_bodies.items():
-            M = body.default_spatial_inertia()
-            com = M.get_com()
-            I_C = M.Shift(com).CalcRotationalInertia().CopyToFullMatrix3()
-            mass = body.default_mass()
-            self._com[name] = com
-            self._inertia[name] = (mass, tuple(com.tolist()), tuple(I_C.ravel().tolist()))
-            self._bounds[name] = (
-                collision_bounds(plant, inspector, body)
-                if inspector is not None
-                else _inertia_box(mass, com, I_C)
-            )
+        self._read_objects(plant, object_bodies, inspector)
         self._hand_keys = {n: {s: f"{n}/{s}" for s in SIDES} for n in human_names}
-        # One force per object, its body and point set once: the output calculation only sets
-        # the wrench (F_Bq_W) of those it lists (the output holds copies).
-        self._forces = {}
-        for name, body in object_bodies.items():
-            force = ExternallyAppliedSpatialForce()
-            force.body_index, force.p_BoBq_B = body.index(), self._com[name]
-            self._forces[name] = force
-
-        self._poses = self.DeclareAbstractInputPort("body_poses", Value[list[RigidTransform]]())
-        self._velocities = self.DeclareAbstractInputPort(
-            "body_spatial_velocities", Value[list[SpatialVelocity]]()
-        )
-        self._grip = self.DeclareVectorInputPort("grip", 1)
-        self._humans = [
-            (
-                name,
-                self.DeclareAbstractInputPort(
-                    f"human_{name}", AbstractValue.Make(HumanState(name=name))
-                ),
-            )
-            for name in human_names
-        ]
-        holds = {n: Hold() for n in self._names}
-        for hold in config.initial:
-            if hold.object not in holds:
-                raise ValueError(f"HolderConfig.initial: unknown object {hold.object!r}")
-            if hold.holder == ROBOT:
-                holds[hold.object] = Hold(robot=True)
-            elif hold.holder.split("/")[0] in human_names:
-                holds[hold.object] = Hold(hand=hold.holder)
-            else:
-                raise ValueError(f"HolderConfig.initial: unknown holder {hold.holder!r}")
+        self._declare_inputs(human_names)
+        holds = _initial_holds(self._names, config.initial, human_names)
         robot_start = any(h.robot for h in holds.values())
         self._state = self.DeclareAbstractState(AbstractValue.Make(Holdings(holds, robot_start)))
         # Initially held objects start with their weight carried (the first pin acts one step late).
@@ -184,6 +156,44 @@ class Holder(LeafSystem):
             self._calc_held_by,
             {self.abstract_state_ticket(self._state)},
         )
+
+    def _read_objects(self, plant, object_bodies, inspector) -> None:
+        """Each object's mass properties, collision bounds (from `inspector`, else a box of its
+        inertia) and its one applied force, whose body and point are set once: the output
+        calculation only sets the wrench (F_Bq_W) of those it lists (the output holds
+        copies)."""
+        self._bounds, self._inertia, self._com, self._forces = {}, {}, {}, {}
+        for name, body in object_bodies.items():
+            M = body.default_spatial_inertia()
+            com = M.get_com()
+            I_C = M.Shift(com).CalcRotationalInertia().CopyToFullMatrix3()
+            mass = body.default_mass()
+            self._com[name] = com
+            self._inertia[name] = (mass, tuple(com.tolist()), tuple(I_C.ravel().tolist()))
+            self._bounds[name] = (
+                collision_bounds(plant, inspector, body)
+                if inspector is not None
+                else _inertia_box(mass, com, I_C)
+            )
+            force = ExternallyAppliedSpatialForce()
+            force.body_index, force.p_BoBq_B = body.index(), com
+            self._forces[name] = force
+
+    def _declare_inputs(self, human_names) -> None:
+        self._poses = self.DeclareAbstractInputPort("body_poses", Value[list[RigidTransform]]())
+        self._velocities = self.DeclareAbstractInputPort(
+            "body_spatial_velocities", Value[list[SpatialVelocity]]()
+        )
+        self._grip = self.DeclareVectorInputPort("grip", 1)
+        self._humans = [
+            (
+                name,
+                self.DeclareAbstractInputPort(
+                    f"human_{name}", AbstractValue.Make(HumanState(name=name))
+                ),
+            )
+            for name in human_names
+        ]
 
     def _hands(self, context) -> dict[str, tuple]:
         """Every hand, keyed "<human>/<side>": (its HumanState, side, intent)."""
