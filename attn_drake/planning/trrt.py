@@ -192,6 +192,42 @@ class _Search:
     def cost_range(self) -> float:
         return max(self.cmax - self.cmin, 1e-9)
 
+    def endpoint_cost_error(self) -> str:
+        """Why the start or goal is too costly for `max_cost` ("" when neither is)."""
+        if self.cost_mode and self.config.max_cost is not None:
+            for name, tree in (("start", self.trees[0]), ("goal", self.trees[1])):
+                if tree.cost[0] > self.config.max_cost:
+                    return f"{name} cost {tree.cost[0]:.3g} above max_cost"
+        return ""
+
+    def outcome(self, path, reason: str, iterations: int, t0: float) -> PlanOutcome:
+        """The query's outcome: a success when `path` (start first) is given."""
+        nodes = sum(t.n for t in self.trees)
+        elapsed = time.perf_counter() - t0
+        return PlanOutcome(path is not None, path, reason, iterations, elapsed, self.history, nodes)
+
+    def iterate(self, a: int, b: int, goal: np.ndarray) -> np.ndarray | None:
+        """One iteration growing tree `a` (toward a sample, or the other tree's root with
+        `goal_bias`): the path when the trees meet (bidirectional) or the goal is reached."""
+        c, rng = self.config, self.rng
+        ta, tb = self.trees[a], self.trees[b]
+        target = (
+            tb.q[0].copy() if rng.random() < c.goal_bias else rng.uniform(self.lower, self.upper)
+        )
+        new = self.extend(ta, target)
+        if new is None:
+            return None
+        if c.bidirectional:
+            j = self.connect(tb, ta.q[new])
+            if j is None:
+                return None
+            pa, pb = ta.branch(new), tb.branch(tb.parent[j])
+            start_first = (pa, pb) if a == 0 else (pb, pa)
+            return np.array(start_first[0][::-1] + start_first[1])
+        if np.linalg.norm(ta.q[new] - goal) <= c.step and self._accept(ta, new, goal, tb.cost[0]):
+            return np.array(ta.branch(new)[::-1] + [goal])
+        return None
+
     def _cost(self, qs: np.ndarray) -> np.ndarray:
         return np.asarray(self.cost_fn(qs), dtype=float)
 
@@ -264,51 +300,34 @@ def plan_trrt(
     t0, cpu0 = time.perf_counter(), time.process_time()
     start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
     lower, upper = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
-
-    def fail(reason: str, iterations: int = 0, search: _Search | None = None) -> PlanOutcome:
-        history = search.history if search else []
-        nodes = sum(t.n for t in search.trees) if search else 0
-        return PlanOutcome(
-            False, None, reason, iterations, time.perf_counter() - t0, history, nodes
-        )
-
-    for name, q in (("start", start), ("goal", goal)):
-        if np.any(q < lower) or np.any(q > upper):
-            return fail(f"{name} outside the joint limits")
-        if not is_free(q):
-            return fail(f"{name} in collision")
+    reason = _query_error(start, goal, lower, upper, is_free)
+    if reason:
+        return PlanOutcome(False, None, reason, 0, time.perf_counter() - t0)
     edge_free = edge_free or straight_edge_checker(is_free, config.edge_resolution)
     rng = np.random.default_rng(config.seed)
     s = _Search(start, goal, lower, upper, is_free, edge_free, cost, config, rng)
-    if s.cost_mode and config.max_cost is not None:
-        for name, c in (("start", s.trees[0].cost[0]), ("goal", s.trees[1].cost[0])):
-            if c > config.max_cost:
-                return fail(f"{name} cost {c:.3g} above max_cost")
-
-    def done(a_branch: list[np.ndarray], b_branch: list[np.ndarray], it: int) -> PlanOutcome:
-        path = np.array(a_branch[::-1] + b_branch)
-        nodes = sum(t.n for t in s.trees)
-        return PlanOutcome(True, path, OK, it, time.perf_counter() - t0, s.history, nodes)
-
+    reason = s.endpoint_cost_error()
+    if reason:
+        return PlanOutcome(False, None, reason, 0, time.perf_counter() - t0)
     if edge_free(start, goal) and (not s.cost_mode or np.allclose(start, goal)):
-        return done([start], [goal], 0)
+        return s.outcome(np.array([start, goal]), OK, 0, t0)
     a, b = 0, 1
     for it in range(1, config.max_iterations + 1):
         if time.process_time() - cpu0 > config.time_limit_s:
-            return fail("time limit", it - 1, s)
-        ta, tb = s.trees[a], s.trees[b]
-        toward_other = rng.random() < config.goal_bias
-        target = tb.q[0].copy() if toward_other else rng.uniform(lower, upper)
-        new = s.extend(ta, target)
-        if new is not None:
-            if config.bidirectional:
-                j = s.connect(tb, ta.q[new])
-                if j is not None:
-                    pa, pb = ta.branch(new), tb.branch(tb.parent[j])
-                    return done(pa, pb, it) if a == 0 else done(pb, pa, it)
-            elif np.linalg.norm(ta.q[new] - goal) <= config.step:
-                if s._accept(ta, new, goal, tb.cost[0]):
-                    return done(ta.branch(new), [goal], it)
+            return s.outcome(None, "time limit", it - 1, t0)
+        path = s.iterate(a, b, goal)
+        if path is not None:
+            return s.outcome(path, OK, it, t0)
         if config.bidirectional:
             a, b = b, a
-    return fail("iteration limit", config.max_iterations, s)
+    return s.outcome(None, "iteration limit", config.max_iterations, t0)
+
+
+def _query_error(start, goal, lower, upper, is_free) -> str:
+    """Why the query cannot be planned at all ("" when it can)."""
+    for name, q in (("start", start), ("goal", goal)):
+        if np.any(q < lower) or np.any(q > upper):
+            return f"{name} outside the joint limits"
+        if not is_free(q):
+            return f"{name} in collision"
+    return ""
