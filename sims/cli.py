@@ -219,7 +219,12 @@ def make_parser() -> argparse.ArgumentParser:
     prev.add_argument("--out", type=Path, help="output folder (default out/mocap/<file stem>/)")
 
     bench = sub.add_parser("bench", help="benchmarks")
-    bench.add_argument("what", choices=["loop", "planning"], help="loop: the closed loop's ratios")
+    bench.add_argument(
+        "what",
+        choices=["loop", "planning", "trrt"],
+        help="loop: the closed loop's ratios; planning: the planners on the workcell; "
+        "trrt: T-RRT against RRT-Connect on a 7-D toy problem",
+    )
     bench.add_argument("rest", nargs=argparse.REMAINDER, help="arguments of the benchmark")
     return parser
 
@@ -342,13 +347,9 @@ def _dispatch(args) -> int:
                 print(path)
         return 0
     if args.command == "bench":
-        if args.what == "loop":
-            from attn_drake.sims.bench import loop
+        from attn_drake.sims.bench import loop, planning, trrt
 
-            return loop.main(args.rest)
-        from attn_drake.sims import bench_planning
-
-        return bench_planning.main(args.rest)
+        return {"loop": loop, "planning": planning, "trrt": trrt}[args.what].main(args.rest)
 
     if args.command == "experiment":
         from attn_drake.sims import experiment

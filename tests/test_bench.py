@@ -3,6 +3,7 @@
 
 import json
 import math
+from pathlib import Path
 
 import pytest
 
@@ -38,6 +39,20 @@ def test_cli_has_bench_loop():
 
     args = make_parser().parse_args(["bench", "loop", "--duration", "1", "--json", "x.json"])
     assert args.what == "loop" and args.rest == ["--duration", "1", "--json", "x.json"]
+
+
+def test_every_bench_is_one_module_of_the_bench_package_reached_from_the_cli(capsys):
+    import attn_drake.sims.bench as pkg
+    from attn_drake.sims.cli import main, make_parser
+
+    for what in ("loop", "planning", "trrt"):
+        assert make_parser().parse_args(["bench", what]).what == what
+    names = {p.stem for p in Path(pkg.__file__).parent.glob("*.py")}
+    assert {"loop", "planning", "trrt", "timing"} <= names
+    assert not list(Path(pkg.__file__).parent.parent.glob("bench_*.py"))  # none left outside
+    with pytest.raises(SystemExit) as exit_:
+        main(["bench", "trrt", "--help"])
+    assert exit_.value.code == 0 and "attn-drake bench trrt" in capsys.readouterr().out
 
 
 @pytest.mark.slow

@@ -1,8 +1,8 @@
-"""The planning benchmark's ratios, on hand-made trials (sims/bench_planning.py)."""
+"""The planning benchmark's ratios, on hand-made trials (sims/bench/planning.py)."""
 
 import pytest
 
-from attn_drake.sims.bench_planning import _ratios, summarise
+from attn_drake.sims.bench.planning import _ratios, summarise
 
 
 def phase(cost, searched=False, optimum=None, time=0.1):
@@ -75,7 +75,7 @@ def sweep_trial(trrt, rrtc, opt):
 
 
 def test_sweep_family_keys_and_ratios_by_hand():
-    from attn_drake.sims.bench_planning import _flat
+    from attn_drake.sims.bench.planning import _flat
 
     s1 = sweep_trial(
         [(2.0, 0.30, 0.1), (1.0, 0.40, 0.3)],
@@ -108,7 +108,7 @@ def test_sweep_family_keys_and_ratios_by_hand():
 def test_field_of_view_by_hand():
     import numpy as np
 
-    from attn_drake.sims.bench_planning import in_view
+    from attn_drake.sims.bench.planning import in_view
 
     # eye at the origin looking along +x; 60° is the half angle: atan(1.7) = 59.5° is in,
     # atan(1.8) = 60.9° is out, behind is out.

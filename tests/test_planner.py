@@ -38,7 +38,7 @@ Q0 = np.array([0.0, -0.5, 0.0, 1.3, 0.0, -1.3, 0.0])  # StationConfig.initial_q
 # A sweep of the arm across the table, J1 from +0.7 to -0.7 rad.
 QA = np.array([0.7, -1.1, 0.0, 0.8, 0.0, -0.9, 0.0])
 QB = QA * [-1, 1, 1, 1, 1, 1, 1]
-Q_HOME = np.array([1.4, -0.2, 0.0, 1.9, 0.0, -0.8, 0.0])  # sims/bench_planning.py HOME
+Q_HOME = np.array([1.4, -0.2, 0.0, 1.9, 0.0, -0.8, 0.0])  # sims/bench/planning.py HOME
 
 
 def _human(hand=None, x=1.5):
@@ -496,7 +496,7 @@ def test_a_start_touching_the_handover_hand_may_only_move_away(planner):
 
 @pytest.mark.parametrize("clearance", [0.0, 0.01])
 def test_a_collision_thinner_than_the_edge_checks_is_found_and_planned_round(clearance):
-    # Seen in a sims/bench_planning.py sweep trial (nobody near the arm): after the pick of
+    # Seen in a sims/bench/planning.py sweep trial (nobody near the arm): after the pick of
     # the tape box at (0.577, 0.118) from HOME, the straight edge from the grasp to the place
     # above the basket is free at the search's 0.03 rad checks, but its configurations about
     # 0.68-0.71 of the way (0.02 of 0.73 rad) collide. Before the fine checks every attempt
@@ -626,7 +626,7 @@ def test_the_executive_plans_the_step_again_on_a_replan():
 
 
 def test_trrt_keeps_the_torso_further_and_costs_less_than_rrtconnect_in_a_sweep_layout():
-    # sims/bench_planning.py's human-in-the-sweep trial 6: the person stands at the table's
+    # sims/bench/planning.py's human-in-the-sweep trial 6: the person stands at the table's
     # left side 0.50 m (eq. 1) from the straight HOME-to-box route, looking at it, the right
     # hand held out over the table's left edge into that route (it stops at (0.39, 0.47,
     # 0.94)): the straight edge is blocked and both planners search. Measured over requests
@@ -642,7 +642,7 @@ def test_trrt_keeps_the_torso_further_and_costs_less_than_rrtconnect_in_a_sweep_
     #   requests were too few: with the seeds of the sixth session they gave 0.951 and 1.26,
     #   with today's 0.91 and 1.05.
     from attn_drake.costmaps.exact import distance_cost
-    from attn_drake.sims.bench_planning import sweep_layout
+    from attn_drake.sims.bench.planning import sweep_layout
 
     station, human, kind = sweep_layout(6, 0)
     assert (kind["place"], kind["away"], kind["hand"]) == ("pick_left", False, True)

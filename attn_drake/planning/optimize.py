@@ -9,7 +9,7 @@ whose samples (the base path's count per segment, so the estimate is smooth) for
 perturbations go to the cost in one call.
 
 `optimise_path` resamples a path to evenly spaced via points first and descends until it
-stalls: sims/bench_planning.py (`--optimum`) runs it from every path a planner returned, to
+stalls: sims/bench/planning.py (`--optimum`) runs it from every path a planner returned, to
 measure how far the cost could fall near the planners' paths (same ends, same homotopy).
 Decision: not a smoothing stage of the planner. Tried as one (15 steps, 0.15 s cap, after the
 perturbation): the bench's mean costs moved by < 1 %, and the tighter paths made 2 % of the

@@ -14,7 +14,7 @@ grows with the grid density (a 3-via-point LWR path: 2.4 rad/s³ with 10 grid po
 80, 51 with 200, at nearly the same duration). With `j_max` given, several grid densities
 (3, 5, 8, 13 points per via-point segment) are tried, each slowed down to respect the jerk
 bound too, and the shortest result is kept. On the 48 paths of the first 24 bench trials
-(sims/bench_planning.py) the winners were 3: 21, 5: 14, 8: 11, 13: 2 times; a density of 20
+(sims/bench/planning.py) the winners were 3: 21, 5: 14, 8: 11, 13: 2 times; a density of 20
 never won (it ends 43 % longer on average) and cost 40 % of the toppra time, so it is not
 tried.
 

@@ -9,7 +9,7 @@ the other end). A new node is kept only if its edge is free and it passes
     after every `max_failures` + 1 rejections T ← T · factor. Decision: accepted climbs do not
     reset the rejection count; with a reset, the many tiny accepted climbs of a nearly flat
     landscape kept the count from ever reaching `max_failures`, and T only ever fell (to
-    ≈1e-3 · K on `sims/bench_trrt.py`, where the tree then could not climb at all);
+    ≈1e-3 · K on `sims/bench/trrt.py`, where the tree then could not climb at all);
   * the *minimal-expansion control* — an extension is a refinement when the sample lies within
     one step of its nearest node; refinements are refused while #refinements / #frontier
     extensions exceeds `refinement_ratio`, so the tree keeps exploring instead of filling in
@@ -25,7 +25,7 @@ run that stops on `max_iterations` is reproducible (one stopped by `time_limit_s
 Decision: `time_limit_s` is the process's CPU time (`time.process_time`), not wall time. On
 the 2-core machine loaded by other jobs (load average 6-10) a 2 s wall limit gave T-RRT a
 fraction of its iterations and 2 of 53 feasible gives failed "no path within time limit"
-(sims/bench_planning.py); a CPU budget is the same search on a quiet or a loaded machine
+(sims/bench/planning.py); a CPU budget is the same search on a quiet or a loaded machine
 (the wall time it takes grows with the load). `PlanOutcome.time_s` stays wall time.
 """
 

@@ -26,14 +26,14 @@ Decisions:
 - A free straight start-goal edge skips the search (either algorithm): the edge is the path,
   deformed by the cost-driven perturbation for T-RRT (a shortest path for RRTConnect). With
   eq. (19) integrated along the path (`smoothing_criterion: integral`, default) the free edge
-  is within a few % of the local optimum: on sims/bench_planning.py `--optimum` (gradient
+  is within a few % of the local optimum: on sims/bench/planning.py `--optimum` (gradient
   descent of 6 via points, kept collision-free) lowers the free-edge phases by 2-5 % only
   (the cost is nearly a floor times the length: visibility hardly varies along the route,
   any detour adds length), so a search cannot pay. With `smoothing_criterion: work`
   (T-RRT's own criterion, Jaillet 2010 / Mainprice 2011: the cost rises plus 1e-3 · length)
   a free edge is searched with T-RRT
   when its `excess_work` (rises beyond the unavoidable max(0, c_goal − c_start)) exceeds
-  `direct_excess_work`; measured on sims/bench_planning.py (53 trials): mechanical work
+  `direct_excess_work`; measured on sims/bench/planning.py (53 trials): mechanical work
   0.92 × RRTConnect's, but the integral 1.24 × and execution 1.5 × (the tiny length weight
   lets the path wander), hence not the default.
 - The RRTConnect baseline is smoothed by length (it has no cost) with the same smoother.
@@ -48,7 +48,7 @@ Decisions:
   the trajectory is split at the via point nearest the collision and comes to rest there
   (the unsmoothed corner), repeated; at worst every via point is a stop, the polyline itself.
 - Tight tail. A collision region narrower than the search's edge checks (`edge_step`,
-  0.03 rad) can lie on a "free" edge: sims/bench_planning.py's sweep trial 5 places the box
+  0.03 rad) can lie on a "free" edge: sims/bench/planning.py's sweep trial 5 places the box
   along a straight 0.73 rad edge whose configurations 0.68-0.71 of the way collide, so the
   timed check failed and every retry, finding the same free edge, failed alike ("timed
   trajectory in collision" on a feasible problem). So the straight start-goal edge and the
@@ -58,7 +58,7 @@ Decisions:
 - Fallback: a T-RRT search that runs out of its budget (`time_limit_s`, CPU time) is run
   again without the costmap (T-RRT with no cost is RRT-Connect), for the same budget, and
   its path is smoothed by the eq.-(19) cost like any other (info `search_fallback`). Under
-  a CPU limit T-RRT still failed 1 of 20 gives of sims/bench_planning.py that RRTConnect
+  a CPU limit T-RRT still failed 1 of 20 gives of sims/bench/planning.py that RRTConnect
   solved (the transition test refuses the climbs out of a narrow passage); a plan whose
   search ignored the cost is better than none.
 - Each request's attempt is seeded with `derive(seed, request_id, attempt)`: runs are

@@ -53,7 +53,7 @@ its planning time is RRTConnect's plus the optimisation and the timing;
 `ratio.cost_trrt_over_optimizer` and `ratio.plan_time_trrt_over_optimizer` compare it.
 Statistics carry a 95th percentile (`p95`).
 
-    python -m attn_drake.sims.bench_planning --trials 53 --optimum --json out/bench.json
+    python -m attn_drake.sims.bench.planning --trials 53 --optimum --json out/bench.json
 """
 
 from __future__ import annotations

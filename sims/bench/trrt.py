@@ -5,20 +5,20 @@ window q1 > 1, q2 < −0.5; 40 seeded random boxes (half-width 0.35) add clutter
 unit Gaussian "human" bump (σ = 0.6) centred in the window, so a good path crosses the window
 away from its centre. Each planner runs on the same seeds; figures are medians, the cost ratio
 is per seed (planner's ∫cost ds / RRT-Connect's), raw and after `smooth` (by cost for all);
-t/RRTC is the median planning time over RRT-Connect's.
+t/RRTC is the median planning CPU time over RRT-Connect's (`sims/bench/timing.measure`).
 
-    python -m attn_drake.sims.bench_trrt [--runs 20]
+    attn-drake bench trrt [--runs 20]
 """
 
 from __future__ import annotations
 
 import argparse
-import time
 
 import numpy as np
 
 from attn_drake.planning.smoothing import path_cost, smooth
 from attn_drake.planning.trrt import TRRTConfig, plan_trrt, straight_edge_checker
+from attn_drake.sims.bench.timing import measure
 
 LO, HI = np.full(7, -2.0), np.full(7, 2.0)
 START = np.array([-1.0, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0])
@@ -60,16 +60,18 @@ def run(runs: int) -> None:
         rows = []
         for seed in range(runs):
             cfg = TRRTConfig(**{**base.__dict__, "seed": seed})
-            t0 = time.perf_counter()
-            out = plan_trrt(START, GOAL, LO, HI, is_free, c, cfg)
-            t_plan = time.perf_counter() - t0
+            timed = measure(lambda c=c, cfg=cfg: plan_trrt(START, GOAL, LO, HI, is_free, c, cfg))
+            out, t_plan = timed.value, timed.cpu_s
             if not out.success:
                 rows.append((False, t_plan, np.nan, np.nan, np.nan, out.iterations))
                 continue
             rng = np.random.default_rng(seed)
-            t0 = time.perf_counter()
-            sm = smooth(out.path, is_free, edge, cost, rng, LO, HI, time_limit_s=5.0)
-            t_smooth = time.perf_counter() - t0
+            timed = measure(
+                lambda out=out, rng=rng: smooth(
+                    out.path, is_free, edge, cost, rng, LO, HI, time_limit_s=5.0
+                )
+            )
+            sm, t_smooth = timed.value, timed.cpu_s
             rows.append(
                 (
                     True,
@@ -104,10 +106,13 @@ def _median(x: np.ndarray) -> float:
     return float(np.median(x)) if x.size else float("nan")
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="attn-drake bench trrt", description=__doc__.splitlines()[0]
+    )
     parser.add_argument("--runs", type=int, default=20)
-    run(parser.parse_args().runs)
+    run(parser.parse_args(argv).runs)
+    return 0
 
 
 if __name__ == "__main__":
