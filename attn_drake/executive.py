@@ -77,9 +77,11 @@ Decisions (our readings):
   without this the robot started GIVE back toward the giver's lingering hand.
 - Give-up and recovery (ours; DESIGN.md: nothing waits forever). A task whose progress
   (its sub-step changing, or the trajectory's tau advancing) stalls for `stall_timeout_s`
-  ends failed with a reason ("blocked by <human>" when AVOID or the visibility clause holds
-  the arm, "held by the separation monitor" when alpha > 0 but the time scaling's alpha_s is
-  held at 0, else "no progress"), and so does a task whose plans failed `max_plan_failures`
+  ends failed with the reason that held the arm for most of the stall's cycles ("blocked by
+  <human>" when AVOID or the visibility clause stopped it, the human the last such stop
+  named; "held by the separation monitor" when alpha > 0 but the time scaling's alpha_s was
+  held at 0; else "no progress": a noisy limit that lifts now and then no longer turns a
+  monitor hold into "no progress"), and so does a task whose plans failed `max_plan_failures`
   times in a row ("no path"). The executive then runs the FALLBACK task: the arm goes home
   (its holding pose near the body) carrying what it holds, and waits there; no other task
   starts for `give_up_retry_s`, after which the 3.2.2 rules try again. The fallback is
@@ -180,6 +182,8 @@ class ExecutiveState(Immutable):
     progress_s: float = 0.0  # when the task last progressed (sub-step change, tau advance)
     tau: float = 0.0  # the trajectory's tau at the last progress
     plan_failures: int = 0  # plans failed in a row
+    stall: tuple[int, int, int] = (0, 0, 0)  # cycles since progress: all, AVOID-stopped, held
+    stall_blocker: str = ""  # the human of the stall's last AVOID stop
     unreleased_s: float | None = None  # since when the first sub-step's dominant is unreleased
     phases: tuple[PhaseRecord, ...] = ()
 
@@ -333,15 +337,23 @@ class Executive:
         tau = float(progress[0])
         moved = abs(tau - state.tau) > self.ex.progress_tau_s
         if state.step in MOTIONS and state.ready_s is not None and moved:
-            return replace(state, tau=tau, progress_s=t)
-        if t - state.progress_s < self.ex.stall_timeout_s - 1e-9:
-            return state
+            return replace(state, tau=tau, progress_s=t, stall=(0, 0, 0), stall_blocker="")
         avoid = statuses.get(AVOID)
         stopped = avoid is not None and avoid.released and avoid.alpha <= 0.0
         who = avoid.target.human if stopped and avoid.target is not None else None
-        if who:
-            return self._give_up(state, a, t, f"blocked by {who}")
-        if state.alpha > 0.0 and abs(float(progress[2])) < 1e-3:  # alpha_s held at 0
+        held = not who and state.alpha > 0.0 and abs(float(progress[2])) < 1e-3  # alpha_s 0
+        n, blocked, monitor = state.stall
+        state = replace(
+            state,
+            stall=(n + 1, blocked + bool(who), monitor + held),
+            stall_blocker=who or state.stall_blocker,
+        )
+        if t - state.progress_s < self.ex.stall_timeout_s - 1e-9:
+            return state
+        n, blocked, monitor = state.stall
+        if blocked >= monitor and 2 * blocked >= n:
+            return self._give_up(state, a, t, f"blocked by {state.stall_blocker}")
+        if 2 * monitor >= n:
             return self._give_up(state, a, t, "held by the separation monitor")
         return self._give_up(state, a, t, "no progress")
 
@@ -425,6 +437,8 @@ class Executive:
             step_start_s=t,
             ready_s=None,
             progress_s=t,
+            stall=(0, 0, 0),
+            stall_blocker="",
             tau=0.0,
             unreleased_s=None,
         )
@@ -567,7 +581,8 @@ class Executive:
             return state
         if plan.status == FAILED and is_replan(plan.reason):  # a person moved into the path
             again = self._enter(state, state.step, t)  # the step planned again from here
-            return replace(again, progress_s=state.progress_s, tau=state.tau)  # stall kept
+            kept = dict(stall=state.stall, stall_blocker=state.stall_blocker)
+            return replace(again, progress_s=state.progress_s, tau=state.tau, **kept)  # stall
         if plan.status == FAILED:
             failures = state.plan_failures + 1
             if failures >= self.ex.max_plan_failures or state.task == FALLBACK:
@@ -579,7 +594,10 @@ class Executive:
             return state
         if state.ready_s is None:
             offset = float(dict(plan.info).get("grasp_offset_m", 0.0))
-            return replace(state, ready_s=t, grasp_offset_m=offset, plan_failures=0, progress_s=t)
+            return replace(
+                state, ready_s=t, grasp_offset_m=offset, plan_failures=0, progress_s=t,
+                stall=(0, 0, 0), stall_blocker="",
+            )  # fmt: skip
         duration = getattr(plan.trajectory, "duration", None)
         same = duration is None or progress[1] >= duration - 1e-6
         if t > state.ready_s and progress[3] >= 0.5 and same:

@@ -733,6 +733,42 @@ def test_a_stall_under_the_separation_monitor_names_it():
     assert d.state.phases[-1].reason == "given up: held by the separation monitor"
 
 
+def test_a_stall_is_named_by_what_held_the_arm_most_of_the_time():
+    """A noisy limit: the monitor holds alpha_s at 0 on 3 cycles of 4 and lets it to 0.05 on
+    the fourth (tau advancing 0.0001 s a cycle: 0.2 s in 20 s, under progress_tau_s), and
+    the give-up's cycle is a free one: still "held by the separation monitor" (75 % of the
+    cycles; the cause at the last cycle alone said "no progress"); held on 1 cycle of 4:
+    "no progress". An AVOID stop by bob on 60 % of the cycles, the monitor on the rest:
+    "blocked by bob"."""
+    s = statuses(st("place", 8, 0.8, PLACE_T))
+    a = scene(holding="tape_box", held_by="robot")
+
+    def stall(free):
+        d, tau = placing(), 1.0
+        for k in range(1, 2100):
+            tau += 0.0001
+            d.step(s, a, d.ready(), (tau, 2.0, 0.05 if free(k) else 0.0, 0.0))
+            if d.state.task != PLACE:
+                return k, d.state.phases[-1].reason
+
+    last, reason = stall(lambda k: False)
+    assert reason == "given up: held by the separation monitor"
+    # the limit lets through every 4th cycle, the give-up's cycle among them
+    k, reason = stall(lambda k: k % 4 == last % 4)
+    assert k == last and reason == "given up: held by the separation monitor"
+    k, reason = stall(lambda k: k % 4 != last % 4)  # held on 1 cycle of 4 only
+    assert k == last and reason == "given up: no progress"
+
+    d = placing()
+    avoid = st("avoid", 1, 0.0, Target(human="bob"))
+    for k in range(2010):
+        if d.state.task != PLACE:
+            break
+        stats = statuses(st("place", 8, 0.8, PLACE_T), *([avoid] if k % 5 < 3 else []))
+        d.step(stats, a, d.ready(), (1.0, 2.0, 0.0, 0.0))
+    assert d.state.phases[-1].reason == "given up: blocked by bob"
+
+
 def test_a_stalled_move_away_after_the_goal_ends_the_task_successful():
     """PLACE has let the box go into the basket (placed), then its retreat is held by the
     separation monitor (alpha 0.8, alpha_s 0, tau stuck) for stall_timeout_s = 20 s: the box
