@@ -207,8 +207,10 @@ def _through_contact(flags: np.ndarray, hand_distance: np.ndarray) -> np.ndarray
 def human_contacts(t, rows, arm_speed, handover_task=None) -> dict:
     """Contacts of one human from its probe rows (T, `CONTACT_COLUMNS`): `events` (of the body
     without the handover hands, each with the `parts` it touched), `parts` (per part of `PARTS`:
-    contacts, time_s, max_overlap_m) and `handover` (the handover hands' contact events).
-    `handover_task` (T,) bool: GIVE/RECEIVE running (None: always)."""
+    contacts, time_s, max_overlap_m), `handover` (the handover hands' contact events) and
+    `min_body_m`, the smallest signed distance of the body without the handover hands by the
+    same rule (NaN when never measured). `handover_task` (T,) bool: GIVE/RECEIVE running
+    (None: always)."""
     rows = np.asarray(rows, dtype=float)
     dist = rows[:, : len(SEGMENTS)].copy()
     flags = rows[:, len(SEGMENTS) : len(SEGMENTS) + 2] > 0.5
@@ -238,6 +240,7 @@ def human_contacts(t, rows, arm_speed, handover_task=None) -> dict:
         "events": events,
         "parts": parts,
         "handover": contact_events(t, np.fmin.reduce(handover, axis=1), arm_speed),
+        "min_body_m": float(np.nanmin(body)) if np.any(np.isfinite(body)) else math.nan,
     }
 
 

@@ -1,6 +1,8 @@
 """What a run produced: logged signals, phases, safety figures and the scenario's criteria.
 
 Safety keys of the summary (`safety`; definitions in `attn_drake.safety_metrics`):
+`min_separation_m` (the body without the handover hands, by the contacts' rule: a hand of a
+GIVE or RECEIVE flagged offer/take, through the rest of a contact it began flagged),
 `contacts` (non-handover contacts, both classes), `contacts_arm_moving`, `contacts_arm_at_rest`,
 `contacts_arm_moved_in_contact`, `contacts_robot_fault` (moving at the start or moved while in
 it: what `criteria.max_contacts` bounds), `handover_contacts`, `contact_time_s`,
@@ -15,6 +17,7 @@ at rest with a person inside an arm-at-rest S_p: the tracker leaves no safe spee
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict
 
 import numpy as np
@@ -118,10 +121,11 @@ def safety(scenario: Scenario, signals: dict, phase_list: list[dict]) -> dict:
     task = column(signals, "executive", "task") if "executive" in signals else None
     handover = None if task is None else np.isin(task, [TASK_INDEX[GIVE], TASK_INDEX[RECEIVE]])
     events, handover_events, parts = [], [], {p: [] for p in sm.PARTS}
-    gripper, body, approach = [], [], []
+    gripper, body, approach, min_body = [], [], [], math.nan
     for key in sorted(k for k in signals if k.startswith("contact.")):
         rows = signals[key]
         found = sm.human_contacts(t, rows, arm_speed, handover)
+        min_body = float(np.fmin(min_body, found["min_body_m"]))
         human = key.split(".", 1)[1]
         events += [{"human": human, **e} for e in found["events"]]
         handover_events += found["handover"]
@@ -133,6 +137,9 @@ def safety(scenario: Scenario, signals: dict, phase_list: list[dict]) -> dict:
     moving = [e for e in events if e["arm_moving_at_start"]]
     moved = [e for e in events if e["arm_moved_in_contact"]]
     out = {
+        # the body without the handover hands by the contacts' own rule (a hand that held the
+        # object in the gripper stays a handover hand through that contact)
+        "min_separation_m": None if math.isnan(min_body) else round(min_body, 4),
         "contacts": len(events),
         "contacts_arm_moving": len(moving),
         "contacts_arm_at_rest": len(events) - len(moving),
@@ -195,13 +202,12 @@ def _lost(scenario: Scenario, signals: dict) -> list[dict]:
 def evaluate(diagram, context, scenario: Scenario, signals: dict) -> dict:
     """The summary's outcome part: success, criteria, phases, min separation, safety figures."""
     results = check_criteria(diagram, context, scenario)
-    min_sep, min_hand = float("nan"), float("nan")
+    min_hand = float("nan")
     for key in (k for k in signals if k.startswith("separation.")):  # ground truth
-        without_hands = column(signals, key, "without_handover_hands")
-        min_sep = np.fmin(min_sep, separation(without_hands)[1])
         min_hand = np.fmin(min_hand, separation(column(signals, key, "whole_body"))[1])
     phase_list = phases(diagram, context)
     figures = safety(scenario, signals, phase_list)
+    min_sep = math.nan if figures["min_separation_m"] is None else figures["min_separation_m"]
     c = scenario.criteria
     for name in c.released:
         key = f"behavior.{name}"
@@ -223,7 +229,6 @@ def evaluate(diagram, context, scenario: Scenario, signals: dict) -> dict:
         "success": all(results.values()),
         "criteria": results,
         "phases": phase_list,
-        "min_separation_m": None if np.isnan(min_sep) else round(float(min_sep), 4),
         "min_separation_with_handover_hands_m": (
             None if np.isnan(min_hand) else round(float(min_hand), 4)
         ),

@@ -138,6 +138,11 @@ def test_a_handover_contact_stays_one_when_the_intent_ends_before_the_hand_leave
     found = sm.human_contacts(t, rows, speed, handover_task=np.ones(10, bool))
     assert len(found["handover"]) == 1 and found["events"] == []
     assert found["handover"][0]["duration_s"] == pytest.approx(0.06)
+    # the minimum separation follows the same rule: the hand in the gripper is left out (the
+    # rest of the body stays 0.5 m away), also after its intent flag turned off at cycle 5
+    assert found["min_body_m"] == 0.5
+    outside = sm.human_contacts(t, rows, speed, handover_task=np.zeros(10, bool))
+    assert outside["min_body_m"] == -0.01  # no handover task: the hand counts
     rows[8, sm.SEGMENTS.index("right_hand")] = -0.01
     rows[7, sm.SEGMENTS.index("right_hand")] = 0.02  # the hand left at 7, back at 8
     again = sm.human_contacts(t, rows, speed, handover_task=np.ones(10, bool))
