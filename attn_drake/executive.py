@@ -29,8 +29,9 @@ Decisions (our readings):
   dominant behavior"): during the first sub-step, a target (human, hand, object, place) the
   rules now suggest for the running task replaces the task's once it stood over
   `repeat_activations` activations, as a task switch would; the sub-step is planned again
-  toward it (a new request from the arm's state; the phase record goes on). After the first
-  sub-step the target is fixed: the robot is committed to that hand or object.
+  toward it (a new request from the arm's state; the phase record goes on, and so does the
+  stall timer: targets flickering between two hands cannot hold the arm forever). After the
+  first sub-step the target is fixed: the robot is committed to that hand or object.
 - alpha = min(alpha_avoid, alpha_task) (alpha of a behaviour that is not released: 1); AVOID's
   protective stop alpha_avoid = 0 (pelvis within 0.1 m, body too near) wins over everything,
   also over GIVE's / RECEIVE's -1. When AVOID stops only because the human does not see the
@@ -417,9 +418,11 @@ class Executive:
             return replace(
                 state, candidate=ind.task, candidate_target=ind.target, candidate_count=count
             )
-        if state.task == ind.task:  # re-target the first sub-step
+        if state.task == ind.task:  # re-target the first sub-step; the stall timer runs on
+            kept = dict(progress_s=state.progress_s, tau=state.tau, stall=state.stall,
+                        stall_blocker=state.stall_blocker)  # fmt: skip
             state = _set(state, target=ind.target, candidate="", candidate_count=0)
-            return self._enter(state, state.step, t)
+            return replace(self._enter(state, state.step, t), **kept)
         if state.task != IDLE:
             state = self._end(state, a, t, False, reason)
         return self._start(state, ind.task, ind.target, t)
@@ -594,10 +597,10 @@ class Executive:
             return state
         if state.ready_s is None:
             offset = float(dict(plan.info).get("grasp_offset_m", 0.0))
-            return replace(
-                state, ready_s=t, grasp_offset_m=offset, plan_failures=0, progress_s=t,
-                stall=(0, 0, 0), stall_blocker="",
-            )  # fmt: skip
+            state = replace(state, ready_s=t, grasp_offset_m=offset, plan_failures=0)
+            if state.progress_s < state.step_start_s - 1e-9:
+                return state  # a replan or re-target: the stall timer runs on
+            return replace(state, progress_s=t, stall=(0, 0, 0), stall_blocker="")
         duration = getattr(plan.trajectory, "duration", None)
         same = duration is None or progress[1] >= duration - 1e-6
         if t > state.ready_s and progress[3] >= 0.5 and same:

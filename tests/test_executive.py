@@ -326,6 +326,47 @@ def test_the_first_sub_step_follows_the_target_the_dominant_behaviour_suggests()
     assert d.state.target == left
 
 
+def test_replans_that_never_get_the_arm_moving_still_end_in_the_give_up():
+    """A person keeps standing in the rest of PLACE's path: every new plan is READY, then
+    FAILED "replan: ..." a few cycles later, and tau never advances. Each replan is a new
+    request, READY each time, but the stall timer runs on: given up after 20 s."""
+    d = placing()
+    s, a = statuses(st("place", 8, 0.8, PLACE_T)), scene(holding="tape_box", held_by="robot")
+    d.step(s, a, d.ready(), (0.0, 2.0, 1.0, 0.0))  # the first plan READY: the timer starts
+    start, requests = d.cycle, set()
+    for k in range(2100):
+        rid = d.state.request.request_id
+        requests.add(rid)
+        plan = d.ready() if k % 5 else PlanResult(rid, FAILED, "replan: path blocked by fay")
+        d.step(s, a, plan, (0.0, 2.0, 1.0, 0.0))
+        if d.state.task != PLACE:
+            break
+    assert len(requests) > 300
+    record = d.state.phases[-1]
+    assert (record.task, record.success) == (PLACE, False) and "given up" in record.reason
+    assert record.end_s == pytest.approx(start * 0.01 + 20.0, abs=0.05)
+
+
+def test_targets_flickering_between_two_hands_still_end_in_the_give_up():
+    """GIVE's suggested hand alternates right / left every 3 activations (at fixed period 1):
+    the reach is re-planned each time and the arm never moves, but the stall timer runs on
+    through the re-targets, so the GIVE is given up after stall_timeout_s (20 s)."""
+    d, held = Driver(), scene(holding="tape_box", held_by="robot")
+    left = Target(human="bob", hand="left", object="tape_box")
+    d.step(statuses(st("give", 3, 0.3, BOB)), held, n=3)
+    start, requests = d.cycle, set()
+    for k in range(2100):
+        hand = BOB if (k // 3) % 2 else left
+        d.step(statuses(st("give", 3, 0.3, hand)), held, d.ready(), (0.0, 2.0, 0.0, 0.0))
+        if d.state.task != GIVE:
+            break
+        requests.add(d.state.request.request_id)
+    assert len(requests) > 300  # re-planned again and again
+    record = d.state.phases[-1]
+    assert (record.task, record.success) == (GIVE, False) and "given up" in record.reason
+    assert record.end_s == pytest.approx(start * 0.01 + 20.0, abs=0.05)
+
+
 def test_stale_done_is_ignored():
     d, s = Driver(), statuses(st("pick", 5, 0.5, BOX))
     d.step(s, scene(), n=3)
