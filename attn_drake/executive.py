@@ -183,7 +183,7 @@ class ExecutiveState(Immutable):
     progress_s: float = 0.0  # when the task last progressed (sub-step change, tau advance)
     tau: float = 0.0  # the trajectory's tau at the last progress
     plan_failures: int = 0  # plans failed in a row
-    stall: tuple[int, int, int] = (0, 0, 0)  # cycles since progress: all, AVOID-stopped, held
+    stall: tuple[int, int] = (0, 0)  # cycles since progress: AVOID-stopped, monitor-held
     stall_blocker: str = ""  # the human of the stall's last AVOID stop
     unreleased_s: float | None = None  # since when the first sub-step's dominant is unreleased
     phases: tuple[PhaseRecord, ...] = ()
@@ -247,8 +247,9 @@ def outputs_of(state: ExecutiveState) -> ExecutiveOutputs:
 
 
 class Executive:
-    def __init__(self, params: AttentionParams, home_q: Sequence[float]):
-        self.params = params
+    def __init__(self, params: AttentionParams, home_q: Sequence[float], cycle_s: float = 0.01):
+        """`cycle_s`: the period `step` is called at (the stall's cycles are counted in it)."""
+        self.params, self.cycle_s = params, cycle_s
         self.ex = params.executive
         self.home_q = tuple(float(q) for q in home_q)
         self._avoid = Avoid(params)
@@ -338,20 +339,19 @@ class Executive:
         tau = float(progress[0])
         moved = abs(tau - state.tau) > self.ex.progress_tau_s
         if state.step in MOTIONS and state.ready_s is not None and moved:
-            return replace(state, tau=tau, progress_s=t, stall=(0, 0, 0), stall_blocker="")
+            return replace(state, tau=tau, progress_s=t, stall=(0, 0), stall_blocker="")
         avoid = statuses.get(AVOID)
         stopped = avoid is not None and avoid.released and avoid.alpha <= 0.0
         who = avoid.target.human if stopped and avoid.target is not None else None
         held = not who and state.alpha > 0.0 and abs(float(progress[2])) < 1e-3  # alpha_s 0
-        n, blocked, monitor = state.stall
-        state = replace(
-            state,
-            stall=(n + 1, blocked + bool(who), monitor + held),
-            stall_blocker=who or state.stall_blocker,
-        )
+        if who or held:  # a cycle the arm is held (no allocation on the others)
+            blocked, monitor = state.stall
+            stall = (blocked + 1, monitor) if who else (blocked, monitor + 1)
+            state = replace(state, stall=stall, stall_blocker=who or state.stall_blocker)
         if t - state.progress_s < self.ex.stall_timeout_s - 1e-9:
             return state
-        n, blocked, monitor = state.stall
+        n = round((t - state.progress_s) / self.cycle_s)  # the stall's cycles
+        blocked, monitor = state.stall
         if blocked >= monitor and 2 * blocked >= n:
             return self._give_up(state, a, t, f"blocked by {state.stall_blocker}")
         if 2 * monitor >= n:
@@ -440,7 +440,7 @@ class Executive:
             step_start_s=t,
             ready_s=None,
             progress_s=t,
-            stall=(0, 0, 0),
+            stall=(0, 0),
             stall_blocker="",
             tau=0.0,
             unreleased_s=None,
@@ -600,7 +600,7 @@ class Executive:
             state = replace(state, ready_s=t, grasp_offset_m=offset, plan_failures=0)
             if state.progress_s < state.step_start_s - 1e-9:
                 return state  # a replan or re-target: the stall timer runs on
-            return replace(state, progress_s=t, stall=(0, 0, 0), stall_blocker="")
+            return replace(state, progress_s=t, stall=(0, 0), stall_blocker="")
         duration = getattr(plan.trajectory, "duration", None)
         same = duration is None or progress[1] >= duration - 1e-6
         if t > state.ready_s and progress[3] >= 0.5 and same:

@@ -139,7 +139,7 @@ class Executive(LeafSystem):
         time_step: float = 0.01,
     ):
         super().__init__()
-        self._core = ExecutiveCore(params, home_q)
+        self._core = ExecutiveCore(params, home_q, time_step)
         self._statuses = {
             name: self.DeclareAbstractInputPort(f"status_{name}", AbstractValue.Make(object()))
             for name in behavior_names
