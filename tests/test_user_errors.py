@@ -436,7 +436,10 @@ def test_ctrl_c_at_any_moment_writes_what_was_simulated(tmp_path, moment):
     process.send_signal(signal.SIGINT)
     _, err = process.communicate(timeout=120)
     assert "Traceback" not in err, err
-    assert process.returncode == 130, err
+    # 130, or killed by the SIGINT itself (-2: a shell reports both as 130); seen once in CI
+    # for a Ctrl-C while pydrake loads, after "interrupted" was printed
+    assert process.returncode in (130, -signal.SIGINT), err
+    assert "interrupted" in err, err
     if moment == "loading":
         assert not out.exists()
         return
