@@ -22,6 +22,7 @@ import numpy as np
 from attn_drake import lwr
 from attn_drake.costmaps.exact import point_segment_distance
 from attn_drake.human import SIDES, HumanState
+from attn_drake.sensor_view import unseen_distance
 
 __all__ = [
     "Capsules",
@@ -321,3 +322,22 @@ def _finite(a, b) -> bool:
 
 _RADII = HUMAN_RADIUS_FRACTIONS
 _ZERO5 = (0.0, 0.0, 0.0, 0.0, 0.0)
+
+
+UNSEEN_SPACING = 0.02  # m between the points `arm_unseen_distance` samples on each capsule axis
+
+
+def arm_unseen_distance(chain_W, view) -> float:
+    """The surface distance (m, >= 0) of the arm (`robot_capsules` of `lwr_chain_points`) to
+    the space the sensor `view` does not see (`sensor_view.unseen_distance`; inf for an
+    unlimited view): where a person the tracker has not seen may be. Sampled on each capsule
+    axis every `UNSEEN_SPACING` at most; the distance to a set changes by at most the travel,
+    so taking half a spacing off keeps the value on the near (safe) side."""
+    caps = robot_capsules(np.asarray(chain_W, dtype=float))
+    points, radii = [], []
+    for a, b, r in zip(caps.a, caps.b, caps.r):
+        n = max(2, int(math.ceil(float(np.linalg.norm(b - a)) / UNSEEN_SPACING)) + 1)
+        points.append(a + np.linspace(0.0, 1.0, n)[:, None] * (b - a))
+        radii.append(np.full(n, r))
+    d = unseen_distance(np.concatenate(points), view) - np.concatenate(radii)
+    return max(0.0, float(np.min(d)) - 0.5 * UNSEEN_SPACING)

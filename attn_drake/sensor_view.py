@@ -17,6 +17,8 @@ a 360° lidar.
 import math
 from dataclasses import dataclass, field
 
+import numpy as np
+
 
 @dataclass
 class SensorView:
@@ -92,3 +94,55 @@ def in_view(point, view: SensorView) -> bool:
         if abs(math.degrees(math.atan2(z, math.hypot(x, y)))) > view.vertical_half_angle_deg:
             return False
     return True
+
+
+def _sensor_frame(points: np.ndarray, view: SensorView) -> np.ndarray:
+    """Points (N, 3) world in the sensor frame (x forward, y left, z up): `in_view`'s axes."""
+    d = np.asarray(points, dtype=float) - np.asarray(view.xyz, dtype=float)
+    yaw, pitch = math.radians(view.yaw_deg), math.radians(view.pitch_deg)
+    cy, sy, cp, sp = math.cos(yaw), math.sin(yaw), math.cos(pitch), math.sin(pitch)
+    horizontal = d[:, 0] * cy + d[:, 1] * sy
+    return np.stack(
+        [
+            horizontal * cp - d[:, 2] * sp,
+            -d[:, 0] * sy + d[:, 1] * cy,
+            horizontal * sp + d[:, 2] * cp,
+        ],
+        axis=1,
+    )
+
+
+def _to_rays(radius: np.ndarray, angle: np.ndarray, limit: float) -> np.ndarray:
+    """In a plane, the distance from points at polar (radius, angle), |angle| <= limit, to the
+    two rays at +-limit from the origin: radius sin(gap) for a gap up to 90 degrees, else the
+    distance to the origin."""
+    out = np.full(radius.shape, np.inf)
+    for ray in (limit, -limit):
+        gap = np.abs(angle - ray)
+        out = np.minimum(out, np.where(gap < math.pi / 2, radius * np.sin(gap), radius))
+    return out
+
+
+def unseen_distance(points, view: SensorView) -> np.ndarray:
+    """The distance (m) from each point (N, 3, world) to the space the sensor does not see
+    (0 for a point outside the view, as `in_view` decides; inf for an unlimited view): the
+    least of its distances to the outside of the azimuth wedge (the two half-planes at
+    +-horizontal_half_angle about the sensor's up axis), of the elevation band (the two cones
+    at +-vertical_half_angle, nearest in the point's meridian plane) and of the range ball;
+    exact, as the unseen space is the union of those three outsides."""
+    p = _sensor_frame(np.atleast_2d(points), view)
+    out = np.full(len(p), np.inf)
+    unseen = np.zeros(len(p), dtype=bool)
+    rho, r3 = np.hypot(p[:, 0], p[:, 1]), np.linalg.norm(p, axis=1)
+    if view.horizontal_half_angle_deg < 180.0:
+        h, azimuth = math.radians(view.horizontal_half_angle_deg), np.arctan2(p[:, 1], p[:, 0])
+        out = np.minimum(out, _to_rays(rho, azimuth, h))
+        unseen |= np.abs(azimuth) > h
+    if view.vertical_half_angle_deg < 90.0:
+        v, elevation = math.radians(view.vertical_half_angle_deg), np.arctan2(p[:, 2], rho)
+        out = np.minimum(out, _to_rays(r3, elevation, v))
+        unseen |= np.abs(elevation) > v
+    if view.max_range is not None:
+        out = np.minimum(out, np.maximum(0.0, view.max_range - r3))
+        unseen |= r3 > view.max_range
+    return np.where(unseen, 0.0, out)

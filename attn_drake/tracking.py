@@ -45,10 +45,13 @@ class TrackingConfig:
     latency_cycles of delay beyond the one cycle every 10 ms system adds; dropout_probability
     per cycle and dropout_intervals as flat [start, end, start, end, ...] pairs (s);
     sensor: the field of view and range (`SensorView`; default: sees everywhere). The human
-    is tracked while their pelvis or head is in view (a skeleton tracker locks on to a
-    visible torso or face, so a person half behind the view's edge, or whose legs the table
-    hides, is still seen); otherwise, e.g. arriving from behind the robot, lost
-    (`tracked=False`). Velocities pass unchanged."""
+    is tracked while any point of their skeleton (pelvis, head, a shoulder, elbow, wrist or
+    hand) is in view, and then the whole skeleton is reported (a tracker fits the body to
+    the part it sees; a safety sensor detects whatever enters its view, so a hand reaching in
+    from outside it is seen: the poster's unseen-space guard, `attn_drake.costmaps.assess`,
+    then only has to cover the space the sensor does not see, not a reach beyond it);
+    otherwise, e.g. arriving from behind the robot, lost (`tracked=False`). Velocities pass
+    unchanged."""
 
     noise_std: float = 0.0
     gaze_noise_std: float = 0.0
@@ -74,6 +77,15 @@ class TrackingConfig:
                 f"TrackingConfig.dropout_intervals: need [start, end] pairs, got {pairs}"
             )
         self.sensor.validate("TrackingConfig.sensor")
+
+
+def _skeleton(h: HumanState):
+    """The points the sensor may see a person by: pelvis and head first (most often seen),
+    then each side's shoulder, elbow, wrist and hand."""
+    yield h.pelvis
+    yield h.head
+    for points in (h.shoulders, h.elbows, h.wrists, h.hands):
+        yield from points.values()
 
 
 class TrackingModel:
@@ -112,7 +124,7 @@ class TrackingModel:
         if c.dropout_probability > 0.0:
             dropped |= self._noise(cycle, 1).uniform() < c.dropout_probability
         if not dropped and not c.sensor.unlimited:
-            dropped = not (in_view(truth.pelvis, c.sensor) or in_view(truth.head, c.sensor))
+            dropped = not any(in_view(p, c.sensor) for p in _skeleton(truth))
         if dropped:
             return dataclasses.replace(truth, tracked=False)
         if c.noise_std == 0.0 and c.gaze_noise_std == 0.0:

@@ -170,6 +170,7 @@ def _add_attention(loop: _Loop) -> None:
         loop.costmaps,
         scenario.spatial,
         loop.distances,
+        {h.name: h.tracking.sensor for h in scenario.humans},
     )
     loop.spatial = builder.AddNamedSystem("spatial_reasoning", spatial)
     params = scenario.attention

@@ -91,6 +91,8 @@ class SpatialReasoning(LeafSystem):
         params: `SpatialReasoningParams`.
         distances: the diagram's arm x body distance memo, shared with its separation probes
             (default: its own).
+        views: per human name, the `SensorView` of its tracker (default: sees everywhere);
+            a human known nowhere counts in the space a limited one does not see.
     """
 
     def __init__(
@@ -103,6 +105,7 @@ class SpatialReasoning(LeafSystem):
         costmaps: Costmaps,
         params: SpatialReasoningParams | None = None,
         distances: DistanceMemo | None = None,
+        views: dict | None = None,
     ):
         super().__init__()
         params = params or SpatialReasoningParams()
@@ -116,6 +119,7 @@ class SpatialReasoning(LeafSystem):
             place_target,
             params,
             distances or DistanceMemo(),
+            {n: v for n, v in (views or {}).items() if not v.unlimited},
         )
         self._objects = [(n, int(_object_body_index(plant, n))) for n in object_names]
         self._arm_state = self.DeclareVectorInputPort("arm_state", 2 * lwr.NUM_JOINTS)

@@ -1,5 +1,6 @@
 """Human drivers, the tracker and the human geometry in a Drake diagram."""
 
+import dataclasses
 import struct
 
 import numpy as np
@@ -682,21 +683,36 @@ def test_tracker_sees_only_inside_its_field_of_view():
             assert perceived is truth  # no noise: the state passes unchanged
 
 
-def test_tracker_needs_the_pelvis_or_the_head_in_view():
-    # A human at 1.5 m: pelvis at 0.950 m, head centre at 1.636 m.
+def test_tracker_sees_a_person_by_any_point_of_the_skeleton():
+    # A human at 1.5 m: pelvis at 0.950 m, head centre at 1.636 m, shoulders at 1.4315 m,
+    # 0.2266 m either side.
     human = _standing(1.5, 0.0)
-    for z, seen in ((1.6, True), (0.95, True), (1.3, False)):
-        # Sensor at z, +-10 deg vertically: at 1.6 m the head is 1.4 deg up and the pelvis
-        # 23.4 deg down; at 0.95 m the pelvis is level and the head 24.6 deg up; at 1.3 m
-        # the pelvis is 13.4 deg down and the head 12.8 deg up: both out, lost.
+    for z, seen in ((1.6, True), (0.95, True), (1.3, True), (2.5, False)):
+        # Sensor at z, +-10 deg vertically: at 1.6 m the head is 1.4 deg up; at 0.95 m the
+        # pelvis is level; at 1.3 m the pelvis is 13.4 deg down and the head 12.8 deg up,
+        # both out, but the shoulders are atan(0.1315 / 1.517) = 5.0 deg up: seen (a person
+        # was lost there while only the pelvis and head counted); at 2.5 m the head, the
+        # highest point, is atan(0.864 / 1.5) = 29.9 deg down: lost.
         view = SensorView(xyz=[0.0, 0.0, z], vertical_half_angle_deg=10.0)
         perceived = TrackingModel(TrackingConfig(sensor=view)).perceive(human, 0.0, 0)
         assert perceived.tracked is seen, z
+    # Behind a +-45 deg view, the whole body at azimuth 180 deg: lost; a hand reaching into
+    # the view (0.5, 0, 1.0), azimuth 0: seen, with the whole skeleton.
+    behind = _standing(-1.0, 0.0, 0.0)
+    view = TrackingConfig(sensor=SensorView(xyz=[0.0, 0.0, 1.1], horizontal_half_angle_deg=45.0))
+    assert TrackingModel(view).perceive(behind, 0.0, 0).tracked is False
+    reaching = dataclasses.replace(
+        behind, hands={**behind.hands, "right": np.array([0.5, 0.0, 1.0])}
+    )
+    perceived = TrackingModel(view).perceive(reaching, 0.0, 0)
+    assert perceived.tracked is True and perceived.pelvis[0] == -1.0
 
 
 def test_a_human_arriving_from_behind_is_tracked_once_in_view():
-    # Walks along y = 2 from x = -1 at 1 m/s; the view is +-45 deg about +x, so the pelvis
-    # and head (above it) enter it at atan2(2, x) = 45 deg: x = 2 m, t = 3 s.
+    # Walks along y = 2 from x = -1 at 1 m/s, facing +x; the view is +-45 deg about +x. The
+    # first skeleton point to enter it is the right hand, 0.0906 m ahead of the pelvis and
+    # 0.3190 m to its right (y = 1.6810): at x + 0.0906 = 1.6810, x = 1.5904 m, t = 2.59 s
+    # (the pelvis and head only at x = 2 m, t = 3 s).
     walk = Action("walk", target=[3.0, 2.0, 0.0], speed=1.0)
     view = SensorView(xyz=[0.0, 0.0, 1.1], horizontal_half_angle_deg=45.0)
     config = HumanConfig(
@@ -705,7 +721,7 @@ def test_a_human_arriving_from_behind_is_tracked_once_in_view():
     )
     diagram, human, _ = _build(config)
     sim = Simulator(diagram)
-    for t, tracked in ((0.5, False), (2.95, False), (3.05, True), (4.0, True)):
+    for t, tracked in ((0.5, False), (2.55, False), (2.65, True), (4.0, True)):
         sim.AdvanceTo(t)
         assert _perceived(sim, human).tracked is tracked, t
     with pytest.raises(ValueError, match="TrackingConfig.sensor.horizontal_half_angle_deg"):

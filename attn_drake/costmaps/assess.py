@@ -30,6 +30,14 @@ Readings and decisions:
   (`HumanState.exited`: they walked away, out of its range), is forgotten, as one never seen
   is not in the poster's distances; one who leaves the view near the robot (through its side,
   e.g. walking round behind the arm) stays lost at shrinking distances.
+- The unseen space (ours; ISO/TS 15066 asks the sensing to cover the whole approach, and
+  occlusion-aware monitors treat what they cannot see as occupied): a human whose tracker has
+  a limited view (`Scene.views`) and who is not known to be anywhere (never seen yet, or
+  forgotten as above) may be anywhere that sensor does not see. The poster keeps them
+  untracked at the distances of that space: c_dist_hr the arm's (`geometry.
+  arm_unseen_distance`), c_dist_rp the robot base's vertical line's. So the arm keeps the
+  protective separation from where an unseen person may step out, and a sensor that does not
+  see behind the robot holds an arm reachable from behind.
 - Velocities of objects: finite differences against the previous assessment (zero at first).
 - Unknown values are None: an untracked human gives a HumanAssessment with tracked=False and
   no hands; a non-finite or out-of-workspace pelvis does the same; a non-finite or
@@ -64,6 +72,7 @@ from attn_drake.assessment import (
 from attn_drake.costmaps.maps import Costmaps
 from attn_drake.geometry import (
     PairTerms,
+    arm_unseen_distance,
     human_terms,
     lwr_chain_points,
     robot_terms,
@@ -72,6 +81,7 @@ from attn_drake.geometry import (
 from attn_drake.holding import ROBOT
 from attn_drake.human import SIDES, HumanState
 from attn_drake.offer import OfferParams, faces, hold_out, looks, offers
+from attn_drake.sensor_view import unseen_distance
 
 
 @dataclass
@@ -206,6 +216,7 @@ class Scene:
     target: PlaceTarget
     params: SpatialReasoningParams
     distances: DistanceMemo = field(default_factory=DistanceMemo, compare=False)
+    views: dict = field(default_factory=dict)  # human name: limited `SensorView` of its tracker
     # base x, y, squared horizontal radius, z range: the per-cycle workspace test
     workspace: tuple[float, float, float, float, float] = _derived()
     _R_WB: list[list[float]] = _derived()  # R_WB as nested lists (`robot_reach`)
@@ -476,9 +487,11 @@ def _fail_safe(
     t: float,
     p: SpatialReasoningParams,
     exited: bool = False,
+    unseen=None,
 ) -> HumanAssessment:
     """The poster's entry of a human from this cycle's perception `fresh` and the last
-    cycle's entry (module docstring: a lost human stays, at distances shrunk since seen)."""
+    cycle's entry (module docstring: a lost human stays, at distances shrunk since seen; one
+    known nowhere is at `unseen()`, the unseen space's (c_dist_rp, c_dist_hr), if given)."""
     if fresh.tracked:
         seen = (t, fresh.c_dist_rp, fresh.c_dist_hr)
         if previous is None:  # seen from the start: trusted
@@ -488,9 +501,26 @@ def _fail_safe(
             return _with(fresh, good_cycles=good, seen=seen)
         return _lost(fresh.name, seen, t, good, p)
     far = previous is None or previous.seen is None or previous.seen[1] > p.forget_distance
-    if far or exited:
+    if not (far or exited):
+        return _lost(fresh.name, previous.seen, t, 0, p)
+    if unseen is None:
         return HumanAssessment(name=fresh.name, tracked=False)
-    return _lost(fresh.name, previous.seen, t, 0, p)
+    rp, hr = unseen()
+    return _human(name=fresh.name, tracked=False, c_dist_rp=rp, c_dist_hr=hr, space=space_of(rp))
+
+
+def unseen_distances(view, chain, p_WB) -> tuple[float, float]:
+    """(c_dist_rp, c_dist_hr) of a person somewhere `view` does not see (module docstring):
+    the robot base's vertical line (0-2.2 m, every 5 cm, half of it taken off) and the arm."""
+    line = [(p_WB[0], p_WB[1], z) for z in np.arange(0.0, 2.2001, 0.05)]
+    rp = max(0.0, float(np.min(unseen_distance(line, view))) - 0.025)
+    return rp, arm_unseen_distance(chain, view)
+
+
+def _unseen_of(scene: Scene, name: str, chain):
+    """`_fail_safe`'s `unseen` for human `name`: None for a tracker that sees everywhere."""
+    view = scene.views.get(name)
+    return None if view is None else lambda: unseen_distances(view, chain, scene._p_WB)
 
 
 def _maker(cls):
@@ -603,6 +633,7 @@ def assess(
                 float(time),
                 scene.params,
                 exited=not h.tracked and h.exited,
+                unseen=_unseen_of(scene, h.name, chain),
             )
             for h in humans
         ),
