@@ -80,7 +80,7 @@ Decisions (our readings):
   (its sub-step changing, or the trajectory's tau advancing) stalls for `stall_timeout_s`
   ends failed with the reason that held the arm for most of the stall's cycles ("blocked by
   <human>" when AVOID or the visibility clause stopped it, the human the last such stop
-  named; "held by the separation monitor" when alpha > 0 but the time scaling's alpha_s was
+  named, "(lost)" or "(unseen)" added when only the fail-safe distances knew them; "held by the separation monitor" when alpha > 0 but the time scaling's alpha_s was
   held at 0; else "no progress": a noisy limit that lifts now and then no longer turns a
   monitor hold into "no progress"), and so does a task whose plans failed `max_plan_failures`
   times in a row ("no path"). The executive then runs the FALLBACK task: the arm goes home
@@ -159,6 +159,15 @@ class PhaseRecord(Immutable):
     end_s: float
     success: bool
     reason: str
+
+
+def _who(a: Assessment, name: str) -> str:
+    """A blocker's name for a give-up, "(lost)" or "(unseen)" added when the poster only
+    knows them by the fail-safe distances of a lost track or of the unseen space."""
+    h = a.human(name)
+    if h is None or h.tracked:
+        return name
+    return f"{name} ({'unseen' if h.lost_s is None else 'lost'})"
 
 
 @dataclass(frozen=True)
@@ -353,7 +362,7 @@ class Executive:
         n = round((t - state.progress_s) / self.cycle_s)  # the stall's cycles
         blocked, monitor = state.stall
         if blocked >= monitor and 2 * blocked >= n:
-            return self._give_up(state, a, t, f"blocked by {state.stall_blocker}")
+            return self._give_up(state, a, t, f"blocked by {_who(a, state.stall_blocker)}")
         if 2 * monitor >= n:
             return self._give_up(state, a, t, "held by the separation monitor")
         return self._give_up(state, a, t, "no progress")

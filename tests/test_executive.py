@@ -780,7 +780,8 @@ def test_a_stall_is_named_by_what_held_the_arm_most_of_the_time():
     the give-up's cycle is a free one: still "held by the separation monitor" (75 % of the
     cycles; the cause at the last cycle alone said "no progress"); held on 1 cycle of 4:
     "no progress". An AVOID stop by bob on 60 % of the cycles, the monitor on the rest:
-    "blocked by bob"."""
+    "blocked by bob", "(lost)" or "(unseen)" added when the poster knows bob only by the
+    fail-safe distances of a lost track or of the unseen space."""
     s = statuses(st("place", 8, 0.8, PLACE_T))
     a = scene(holding="tape_box", held_by="robot")
 
@@ -800,14 +801,22 @@ def test_a_stall_is_named_by_what_held_the_arm_most_of_the_time():
     k, reason = stall(lambda k: k % 4 != last % 4)  # held on 1 cycle of 4 only
     assert k == last and reason == "given up: no progress"
 
-    d = placing()
-    avoid = st("avoid", 1, 0.0, Target(human="bob"))
-    for k in range(2010):
-        if d.state.task != PLACE:
-            break
-        stats = statuses(st("place", 8, 0.8, PLACE_T), *([avoid] if k % 5 < 3 else []))
-        d.step(stats, a, d.ready(), (1.0, 2.0, 0.0, 0.0))
-    assert d.state.phases[-1].reason == "given up: blocked by bob"
+    # bob tracked, known only by a lost track's distances, or by the unseen space's
+    entries = {
+        "bob": HumanAssessment("bob", tracked=True),
+        "bob (lost)": HumanAssessment("bob", tracked=False, c_dist_rp=0.5, lost_s=2.0),
+        "bob (unseen)": HumanAssessment("bob", tracked=False, c_dist_rp=0.0),
+    }
+    for who, bob in entries.items():
+        a = scene(holding="tape_box", held_by="robot", humans=(bob,))
+        d = placing()
+        avoid = st("avoid", 1, 0.0, Target(human="bob"))
+        for k in range(2010):
+            if d.state.task != PLACE:
+                break
+            stats = statuses(st("place", 8, 0.8, PLACE_T), *([avoid] if k % 5 < 3 else []))
+            d.step(stats, a, d.ready(), (1.0, 2.0, 0.0, 0.0))
+        assert d.state.phases[-1].reason == f"given up: blocked by {who}"
 
 
 def test_a_stalled_move_away_after_the_goal_ends_the_task_successful():

@@ -4,7 +4,8 @@ import math
 
 import pytest
 
-from attn_drake.sensor_view import SensorView, at_range_edge, in_view
+from attn_drake.geometry import arm_unseen_distance, lwr_chain_points
+from attn_drake.sensor_view import SensorView, at_range_edge, in_view, unseen_distance
 
 # A Kinect-like view on the robot at 1.1 m, facing +x: ±60° across, ±45° up/down, 5 m.
 KINECT = SensorView(
@@ -78,3 +79,37 @@ def test_heading_and_pitch():
 def test_invalid_fields_are_named(field, value):
     with pytest.raises(ValueError, match=f"TrackingConfig.sensor.{field}"):
         SensorView(**{field: value}).validate("TrackingConfig.sensor")
+
+
+def test_unseen_distance_by_hand():
+    # +-45 deg about +x from the origin: (1, 0, 0) is sin 45 = 0.7071 from either edge; for
+    # (1, 0.2, 5) the nearer edge is the +45 deg half-plane, (x - y) sin 45 = 0.5657 (the
+    # height does not count); (0, 1, 0) is outside: 0.
+    view = SensorView(xyz=[0.0, 0.0, 0.0], horizontal_half_angle_deg=45.0)
+    d = unseen_distance([[1.0, 0.0, 0.0], [1.0, 0.2, 5.0], [0.0, 1.0, 0.0]], view)
+    assert d == pytest.approx([0.70711, 0.56569, 0.0], abs=1e-5)
+    # +-120 deg: from (1, 0, 0) both edges are more than 90 deg away, the nearest unseen point
+    # is the apex, 1 m; (0, 1, 0) is 30 deg from the +120 deg edge: sin 30 = 0.5.
+    wide = SensorView(xyz=[0.0, 0.0, 0.0], horizontal_half_angle_deg=120.0)
+    assert unseen_distance([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], wide) == pytest.approx([1.0, 0.5])
+    # +-30 deg up/down and 2 m: (1, 0, 0) is sin 30 = 0.5 from the cones, (1.9, 0, 0) 0.1
+    # from the range, (0, 0, 0.5) (straight up) and (3, 0, 0) unseen.
+    band = SensorView(xyz=[0.0, 0.0, 0.0], vertical_half_angle_deg=30.0, max_range=2.0)
+    points = [[1.0, 0.0, 0.0], [1.9, 0.0, 0.0], [0.0, 0.0, 0.5], [3.0, 0.0, 0.0]]
+    assert unseen_distance(points, band) == pytest.approx([0.5, 0.1, 0.0, 0.0])
+    assert unseen_distance([[1.0, 2.0, 3.0]], SensorView()) == [math.inf]
+
+
+def test_arm_unseen_distance_takes_off_the_radius_and_half_a_spacing():
+    # The arm upright at the origin (q = 0: every capsule on the z axis); a view from
+    # (-1, 0, 1) looking +x, +-45 deg: each axis point is sin 45 = 0.7071 from the edges, the
+    # links' capsules 0.07 thick, half a sampling spacing (0.01) off: 0.6271.
+    chain = lwr_chain_points([0.0] * 7)
+    view = SensorView(xyz=[-1.0, 0.0, 1.0], horizontal_half_angle_deg=45.0)
+    assert arm_unseen_distance(chain, view) == pytest.approx(0.70711 - 0.07 - 0.01, abs=1e-5)
+    assert arm_unseen_distance(chain, SensorView()) == math.inf
+    # from (0.1, 0, 1) looking +x, the arm is behind the sensor: 0
+    assert (
+        arm_unseen_distance(chain, SensorView(xyz=[0.1, 0.0, 1.0], horizontal_half_angle_deg=45.0))
+        == 0.0
+    )

@@ -32,6 +32,7 @@ from attn_drake.geometry import (
     segment_segment_distance,
 )
 from attn_drake.human import HumanModel, HumanState
+from attn_drake.sensor_view import SensorView
 from attn_drake.systems.spatial_reasoning import SpatialReasoning
 
 BASE = np.array([0.0, 0.0, 0.75])
@@ -561,3 +562,25 @@ def test_handover_exempt_distance_leaves_out_only_that_hand(maps):
     assert a.handover == ("alice", "right")
     other = assess(scene, 0.01, q, [h], {}, {}, None, None, handover=("bob", "right"))
     assert other.human("alice").c_dist_hr_exempt is None
+
+
+def test_a_human_known_nowhere_counts_in_the_space_a_limited_view_does_not_see(maps):
+    """A tracker looking +x from (-1, 0, 1) with +-45 deg: the space it does not see is
+    sin 45 = 0.7071 from the base's vertical line (0.6821 with half of its 5 cm sampling off)
+    and 0.6271 from the upright arm (q = 0; less its 0.07 m links and half of a 2 cm
+    sampling). Alice, never seen, counts there, untracked; so she does when forgotten (her
+    track left through the range's edge). Without a limited view she is in no distance."""
+    view = SensorView(xyz=[-1.0, 0.0, 1.0], horizontal_half_angle_deg=45.0)
+    scene, q = dataclasses.replace(_scene(maps), views={"alice": view}), np.zeros(7)
+    unseen = assess(scene, 0.01, q, [_human(tracked=False)], {}, {}, None, None).human("alice")
+    assert not unseen.tracked and unseen.hands == () and unseen.lost_s is None
+    assert unseen.c_dist_rp == pytest.approx(0.70711 - 0.025, abs=1e-5)
+    assert unseen.c_dist_hr == pytest.approx(0.70711 - 0.08, abs=1e-5)
+    plain = assess(_scene(maps), 0.01, q, [_human(tracked=False)], {}, {}, None, None)
+    assert plain.human("alice").c_dist_rp is None
+    a = assess(scene, 0.01, q, [_human()], {}, {}, None, None)
+    exited = dataclasses.replace(_human(tracked=False), exited=True)
+    forgotten = assess(scene, 0.02, q, [exited], {}, {}, None, a).human("alice")
+    assert forgotten.c_dist_rp == pytest.approx(unseen.c_dist_rp)
+    lost = assess(scene, 0.02, q, [_human(tracked=False)], {}, {}, None, a).human("alice")
+    assert lost.c_dist_rp == pytest.approx(1.5 - 0.02)  # a plain loss: the fail-safe growth
