@@ -80,9 +80,10 @@ Decisions (our readings):
   (its sub-step changing, or the trajectory's tau advancing) stalls for `stall_timeout_s`
   ends failed with the reason that held the arm for most of the stall's cycles ("blocked by
   <human>" when AVOID or the visibility clause stopped it, the human the last such stop
-  named, "(lost)" or "(unseen)" added when only the fail-safe distances knew them; "held by the separation monitor" when alpha > 0 but the time scaling's alpha_s was
-  held at 0; else "no progress": a noisy limit that lifts now and then no longer turns a
-  monitor hold into "no progress"), and so does a task whose plans failed `max_plan_failures`
+  named, "(lost)" or "(unseen)" added when only the fail-safe distances knew them; "held
+  by the separation monitor" when alpha > 0 but the time scaling's alpha_s was held at 0;
+  else "no progress": a noisy limit that lifts now and then no longer turns a monitor hold
+  into "no progress"), and so does a task whose plans failed `max_plan_failures`
   times in a row ("no path"). The executive then runs the FALLBACK task: the arm goes home
   (its holding pose near the body) carrying what it holds, and waits there; no other task
   starts for `give_up_retry_s`, after which the 3.2.2 rules try again. The fallback is
