@@ -31,10 +31,7 @@ a robot at rest is too close: v_h T_r + C + Z > d).
   its path (the next `RETREAT_LOOKAHEAD_S` of it, in the direction it runs) every arm
   capsule that ends nearer than the S_p of a point approaching at `retreat_speed` moves away
   from the person's perceived body: its distance grows by at least `RETREAT_SLACK` + (C +
-  Z_d + Z_r + v_h T_r) / separation (the direction error the tracker's noise and the
-  person's motion since the perception allow: a perception 180 ms late judged a motion
-  away from where the person had been, while it approached where they were, campaign seed
-  5 episode 410) times the travel
+  Z_d + Z_r) / separation (the direction error the tracker's noise allows) times the travel
   of its point nearest the body (`retreat_clear`), or that point does not move (the base
   link, which may be the nearest; a link turning about its own near end). This holds inside
   that S_p and just outside it alike (else a noisy separation crossing it would toggle the
@@ -71,7 +68,7 @@ from attn_drake.params import AvoidParams
 RETREAT_LOOKAHEAD_S = (0.05, 0.15, 0.3)
 STATIC_TRAVEL = 1e-4
 # a retreating capsule gains at least this share of its near point's travel, plus the
-# perceived body's direction error ((C + Z_d + Z_r + v_h T_r) over the separation, at most 1)
+# perceived body's direction error (C + Z_d + Z_r over the separation, at most 1)
 RETREAT_SLACK = 0.05
 # the retreat raises only a clamp below this share of its cap: above it the direction-blind
 # clamp already moves the arm, and raising it on a noisy perception let it approach the true
@@ -258,7 +255,7 @@ def _limit(h, d, v1, rate, v_h, t_r, margin, config: SafetyConfig, retreat) -> f
     t_s = 0.0 if math.isinf(rate) else cap / rate
     v_r = config.retreat_speed
     clear_of = protective_separation(v_h, t_r, t_s, v_r, 0.5 * v_r * t_s, 0.0, margin, 0.0)
-    slack = min(1.0, RETREAT_SLACK + (margin + v_h * t_r) / max(d, 1e-3))
+    slack = min(1.0, RETREAT_SLACK + margin / max(d, 1e-3))
     return cap if retreat(h, clear_of, slack) else alpha
 
 

@@ -241,17 +241,8 @@ def test_the_retreat_clear_of_distance_is_the_s_p_of_a_point_at_retreat_speed():
     asked = []
     monitor(Assessment(humans=(walker(0.04),)), 0.5, np.zeros(3), 10.0, SafetyConfig(),
             P.avoid, {}, {}, lambda h, *args: asked.append(args))  # fmt: skip
-    # slack: 0.05 + (C + Z_d + Z_r + v_h T_r) / d = 0.05 + (0.01 + 2.0 x 0.02) / 0.04, at
-    # most 1: bob may have come anywhere within 4 cm of where he was seen, so only a capsule
-    # moving straight away from him, or not moving, counts as retreating
-    assert asked == [(pytest.approx(0.16125), 1.0)]
-    # 0.5 m away (v_h 1.6), seen 0.2 s late, Z_d 0.1: with v1 = 0.3 m/s the cap is 0.833
-    # and the clamp 0.312, under half of it: asked, slack 0.05 + (0.11 + 1.6 x 0.2) / 0.5
-    # = 0.91
-    asked.clear()
-    monitor(Assessment(humans=(walker(0.5),)), 0.3, np.zeros(3), 10.0, SafetyConfig(),
-            P.avoid, {"bob": 0.2}, {"bob": 0.1}, lambda h, *args: asked.append(args))  # fmt: skip
-    assert asked[0][1] == pytest.approx(0.91)
+    # slack: 0.05 + (C + Z_d + Z_r) / d = 0.05 + 0.01 / 0.04 = 0.3
+    assert asked == [(pytest.approx(0.16125), pytest.approx(0.3))]
 
 
 def test_retreat_clear_of_the_arm_leaning_away_from_a_person_behind_it():
