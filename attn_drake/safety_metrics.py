@@ -14,7 +14,11 @@ postures. Definitions (DESIGN.md, "Safety model"):
 - Handover contact: a hand whose intent is "offer"/"take" while the executive runs GIVE or
   RECEIVE is meant to meet the gripper; its contacts are counted apart, never as collisions.
 - SSM violation: a cycle with separation < S_p − 1 mm (`log.ssm`, `attn_drake.signals.SSM`) in which
-  the arm moves toward the nearest human (approach speed > `MOVING_SPEED`) either more than
+  the arm moves toward the human whose S_p and separation these are (the monitor's deciding
+  one, `toward_deciding`; the nearest one was another person's approach judged against a
+  farther person's S_p: campaign seed 5 episode 410, the arm closing at 1 cm/s on a person
+  0.48 m away, tracked with one cycle of latency, under the 0.5 m S_p of a person tracked
+  180 ms late) (approach speed > `MOVING_SPEED`) either more than
   `STOP_GRACE_S` after the monitor's limit fell to 0, or under a limit above 0 (the monitor's
   retreat inside an at-rest S_p, `attn_drake.ssm`: it allowed motion away from the person,
   so any approach is a violation) (`ssm_violations`).
@@ -242,6 +246,20 @@ def human_contacts(t, rows, arm_speed, handover_task=None) -> dict:
         "handover": contact_events(t, np.fmin.reduce(handover, axis=1), arm_speed),
         "min_body_m": float(np.nanmin(body)) if np.any(np.isfinite(body)) else math.nan,
     }
+
+
+def toward_deciding(ssm, names: list[str], approach: dict) -> np.ndarray:
+    """Per cycle, the arm's approach speed (m/s) toward the human the monitor's S_p is of:
+    `ssm` (T, len(SSM)) with their index in `names` (NaN: none, speed 0); `approach`: per
+    human name, (T,) m/s (a human without a row: 0)."""
+    ssm = np.asarray(ssm, dtype=float)
+    who = ssm[:, SSM.index("human")]
+    out = np.zeros(len(ssm))
+    for i, name in enumerate(names):
+        rows = who == i
+        if name in approach and rows.any():
+            out[rows] = np.asarray(approach[name], dtype=float)[rows]
+    return out
 
 
 def ssm_violations(

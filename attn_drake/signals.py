@@ -19,7 +19,9 @@ HUMAN = ("c_dist_rp", "c_dist_hr", "c_visib_hr", "hand_tool_m", "hand_speed")  #
 # separation.<human>, ground truth: without the hands taking part in a handover, and all
 SEPARATION = ("without_handover_hands", "whole_body")
 ARM_MOTION = ("tool_speed", "arm_speed")  # the tool's and the fastest arm point's, m/s
-SSM = ("s_p", "separation", "limit", "v1")  # the separation monitor (log.ssm)
+# the separation monitor (log.ssm); human: the index, in the scenario's humans, of the one
+# whose S_p and separation these are (NaN: none)
+SSM = ("s_p", "separation", "limit", "v1", "human")
 LAYOUTS = {
     "executive": TASK,
     "time_scaling": PROGRESS,

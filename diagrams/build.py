@@ -28,6 +28,7 @@ from attn_drake.costmaps.assess import DistanceMemo, PlaceTarget
 from attn_drake.costmaps.maps import load_costmaps
 from attn_drake.diagrams.scenario import Scenario
 from attn_drake.holding import HoldConfig
+from attn_drake.signals import SSM
 from attn_drake.sim_config import VisualizationConfig, as_drake
 from attn_drake.systems.attention import AttentionalBehavior, Executive
 from attn_drake.systems.gripper import GripperCommand
@@ -382,7 +383,7 @@ def _add_monitor(builder, scenario, assessment, arm_state, loop) -> None:
         builder.Connect(scaling.GetOutputPort(port), monitor.GetInputPort(port))
     builder.Connect(loop.executive.GetOutputPort("alpha"), monitor.GetInputPort("alpha_command"))
     builder.Connect(monitor.GetOutputPort("alpha_limit"), scaling.GetInputPort("alpha_limit"))
-    sink = builder.AddNamedSystem(f"{LOG_PREFIX}ssm", VectorLogSink(4, dt))
+    sink = builder.AddNamedSystem(f"{LOG_PREFIX}ssm", VectorLogSink(len(SSM), dt))
     builder.Connect(monitor.GetOutputPort("ssm_numbers"), sink.get_input_port())
 
 

@@ -121,7 +121,7 @@ def safety(scenario: Scenario, signals: dict, phase_list: list[dict]) -> dict:
     task = column(signals, "executive", "task") if "executive" in signals else None
     handover = None if task is None else np.isin(task, [TASK_INDEX[GIVE], TASK_INDEX[RECEIVE]])
     events, handover_events, parts = [], [], {p: [] for p in sm.PARTS}
-    gripper, body, approach, min_body = [], [], [], math.nan
+    gripper, approach, min_body = [], {}, math.nan
     for key in sorted(k for k in signals if k.startswith("contact.")):
         rows = signals[key]
         found = sm.human_contacts(t, rows, arm_speed, handover)
@@ -132,8 +132,7 @@ def safety(scenario: Scenario, signals: dict, phase_list: list[dict]) -> dict:
         for part, figures in found["parts"].items():
             parts[part].append(figures)
         gripper.append(rows[:, sm.CONTACT_COLUMNS.index("gripper_distance")])
-        body.append(np.fmin.reduce(rows[:, : len(sm.SEGMENTS)], axis=1))
-        approach.append(rows[:, sm.CONTACT_COLUMNS.index("approach")])
+        approach[human] = rows[:, sm.CONTACT_COLUMNS.index("approach")]
     moving = [e for e in events if e["arm_moving_at_start"]]
     moved = [e for e in events if e["arm_moved_in_contact"]]
     out = {
@@ -170,8 +169,7 @@ def safety(scenario: Scenario, signals: dict, phase_list: list[dict]) -> dict:
         near = np.fmin.reduce(np.stack(gripper), axis=0)
         out["peak_tool_speed_near_human_mps"] = sm.peak_speed_near(tool_speed, near)
     if "ssm" in signals and n:
-        nearest = np.nan_to_num(np.stack(body), nan=np.inf).argmin(axis=0) if body else None
-        toward = np.zeros(n) if nearest is None else np.stack(approach)[nearest, np.arange(n)]
+        toward = sm.toward_deciding(signals["ssm"], [h.name for h in scenario.humans], approach)
         cycles, time = sm.ssm_violations(t, signals["ssm"], toward)
         out["ssm_violations"], out["ssm_violation_time_s"] = cycles, time
         out["held_inside_rest_sp_s"] = sm.held_inside_rest_sp_s(t, signals["ssm"])

@@ -48,6 +48,7 @@ from attn_drake.assessment import Assessment, HumanAssessment
 from attn_drake.behaviors import BehaviorStatus
 from attn_drake.executive import ExecutiveState
 from attn_drake.immutable import Immutable
+from attn_drake.signals import SSM
 from attn_drake.systems.views import cost_colors
 
 HUD_PATH = "/Cameras/default/rotated/<object>/hud"  # a child of the camera: on screen
@@ -235,7 +236,7 @@ class Hud(LeafSystem):
             "assessment", AbstractValue.Make(Assessment())
         )
         self._progress = self.DeclareVectorInputPort("progress", 4)
-        self._ssm = self.DeclareVectorInputPort("ssm_numbers", 4)
+        self._ssm = self.DeclareVectorInputPort("ssm_numbers", len(SSM))
         self._player_port = self.DeclareAbstractInputPort("player", AbstractValue.Make(""))
         self._shown = self.DeclareAbstractState(AbstractValue.Make(_Shown()))
         self._recording: list[tuple[float, Columns]] | None = None

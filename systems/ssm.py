@@ -30,8 +30,8 @@ loop and no cycle of delay is added.
 it still decelerates one way), forward when neither is known.
 
 ``ssm_numbers`` (`attn_drake.signals.SSM`, logged as ``log.ssm``): S_p, separation (of the
-deciding human), the limit, and v₁ (the largest arm-point speed at α = 1), NaN where no
-human is in the poster.
+deciding human), the limit, v₁ (the largest arm-point speed at α = 1) and the deciding
+human's index in the poster (the scenario's order), NaN where no human decides.
 """
 
 from __future__ import annotations
@@ -136,7 +136,9 @@ class SeparationMonitor(LeafSystem):
             if s.released and s.alpha == 0.0 and not self._avoid.blind_only(s.sigma):
                 limit = 0.0
         s_p = verdict.s_p if verdict.human is not None else math.nan
-        output.SetFromVector(np.array([s_p, verdict.separation, limit, v1]))
+        names = [h.name for h in a.humans]
+        who = names.index(verdict.human) if verdict.human in names else math.nan
+        output.SetFromVector(np.array([s_p, verdict.separation, limit, v1, who]))
 
     def _path_ahead(self, context) -> list | None:
         """The arm chains `RETREAT_LOOKAHEAD_S` ahead on the trajectory being run, in each

@@ -75,7 +75,7 @@ def _fixed_hud(player=None, keys=None, meshcat=None, **kwargs):
         hud.GetInputPort(f"status_{name}").FixValue(context, status)
     hud.GetInputPort("alpha").FixValue(context, [0.5])
     hud.GetInputPort("progress").FixValue(context, [1.0, 4.0, 0.25, 0.0])
-    hud.GetInputPort("ssm_numbers").FixValue(context, [0.9, 1.5, 1.0, 0.2])
+    hud.GetInputPort("ssm_numbers").FixValue(context, [0.9, 1.5, 1.0, 0.2, 0.0])
     hand = HandAssessment("right", holding="cube", offering=True)
     you = HumanAssessment("you", tracked=True, hands=(HandAssessment("left"), hand))
     hud.GetInputPort("assessment").FixValue(context, Assessment(humans=(you,), holding=None))

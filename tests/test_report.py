@@ -45,7 +45,8 @@ def _signals(duration_s: float = 10.0, periods: dict | None = None) -> dict:
     hand = np.column_stack([np.ones((n, 3)), 1.0 - t / duration_s, np.sin(t) ** 2])
     hand[0] = np.nan  # the first sample of a human logger is before any update
     signals["human.alice"] = hand
-    signals["ssm"] = np.column_stack([np.full(n, 0.2), 1.0 - t / duration_s, np.ones((n, 2))])
+    separation = 1.0 - t / duration_s
+    signals["ssm"] = np.column_stack([np.full(n, 0.2), separation, np.ones((n, 2)), np.zeros(n)])
     return signals
 
 

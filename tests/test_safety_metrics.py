@@ -152,7 +152,8 @@ def test_a_handover_contact_stays_one_when_the_intent_ends_before_the_hand_leave
 
 def test_ssm_violations_only_while_the_arm_approaches_after_its_stop_time():
     t = np.arange(9) * 0.1
-    # [S_p, separation, limit, v1]: clear; 10 cm inside with the limit 0 from 0.1 s: the
+    # [S_p, separation, limit, v1] (the deciding human's index is not read here): clear;
+    # 10 cm inside with the limit 0 from 0.1 s: the
     # arm may still approach while it stops (grace 0.2 s), at 0.4 s and 0.5 s it must not;
     # at 0.6 s it moves away, at 0.7 s slower than 1 cm/s; at 0.8 s the separation unknown.
     ssm = np.array([[0.5, 0.6, 1, 1], [0.5, 0.4, 0, 1], [0.5, 0.4, 0, 1], [0.5, 0.4, 0, 1],
@@ -168,6 +169,27 @@ def test_ssm_violations_only_while_the_arm_approaches_after_its_stop_time():
     retreat = np.array([[0.5, 0.4, 0.5, 0.5]] * 2)
     assert sm.ssm_violations(t[:2], retreat, np.array([-0.2, 0.0])) == (0, 0.0)
     assert sm.ssm_violations(t[:2], retreat, np.array([0.2, 0.3])) == (2, pytest.approx(0.2))
+
+
+def test_a_violation_is_judged_toward_the_human_whose_s_p_it_is():
+    """Campaign seed 5 episode 410, in two cycles: the monitor's S_p 0.505 m is alice's
+    (index 0, tracked 180 ms late), her separation 0.423 m; it allows a retreat from her
+    (limit 1). The arm closes on bob (index 1, seen with one cycle of latency, whose own S_p
+    is far below his 0.48 m) at 1 cm/s and moves away from alice: no violation, where the
+    nearest human's approach (bob's) counted two. Approaching alice is one per cycle; with
+    no deciding human (NaN) the speed is 0."""
+    t = np.arange(2) * 0.01
+    ssm = np.array([[0.505, 0.423, 1.0, 0.064, 0.0]] * 2)
+    approach = {"alice": np.array([-0.02, -0.02]), "bob": np.array([0.0102, 0.0102])}
+    toward = sm.toward_deciding(ssm, ["alice", "bob"], approach)
+    assert toward.tolist() == [-0.02, -0.02]
+    assert sm.ssm_violations(t, ssm, toward) == (0, 0.0)
+    approach["alice"] = np.array([0.02, 0.0])
+    toward = sm.toward_deciding(ssm, ["alice", "bob"], approach)
+    assert sm.ssm_violations(t, ssm, toward) == (1, pytest.approx(0.01))
+    none = ssm.copy()
+    none[:, 4] = np.nan
+    assert sm.toward_deciding(none, ["alice", "bob"], approach).tolist() == [0.0, 0.0]
 
 
 def test_held_inside_the_at_rest_protective_separation():
