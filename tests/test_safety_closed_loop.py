@@ -4,6 +4,7 @@ resumes once the person is seen again (issue 10, DESIGN.md safety model)."""
 import numpy as np
 import pytest
 
+from attn_drake.episodes import EPISODE_DURATION_S, draw_episode, scenario_yaml
 from attn_drake.sims.run import simulate
 from attn_drake.sims.scenario import load_scenario
 
@@ -138,3 +139,31 @@ def test_a_hand_reaching_at_the_moving_tool_never_meets_a_moving_arm(start, at, 
     # the reach was a real intrusion: her hand came within 0.2 m of the arm (measured 0.097 m
     # from the side, 0.169 m from behind)
     assert summary["min_separation_m"] < 0.2
+
+
+def test_a_person_never_seen_reaching_from_behind_never_meets_a_moving_arm(tmp_path):
+    """Campaign seed 5 episode 118: alice (1.62 m) arrives from behind the robot at 1.9 m/s
+    and reaches at its upper arm; her tracker looks +x from the base with +-67 deg, so she
+    walks and reaches outside its view. Before the unseen-space guard the arm, at 2-15 cm/s,
+    moved into her hand. Now she counts in the space the view does not see, which touches the
+    back of the shoulder: the arm does not move while she is known nowhere, so no contact
+    starts with the arm moving, and none is the robot's fault."""
+    episode = draw_episode(5, 118, EPISODE_DURATION_S)
+    assert (
+        episode.cls == "intrusion_upper_arm" and episode.params["humans"][0]["arrival"] == "behind"
+    )
+    scenario = _load_text(scenario_yaml(episode), tmp_path)
+    summary, _ = _run(scenario, tmp_path, "episode 118")
+    assert summary["contacts_arm_moving"] == 0 and summary["contacts_robot_fault"] == 0
+    assert summary["success"] is False  # the arm could not work with her unseen behind it
+
+
+def test_a_limited_view_that_sees_the_person_leaves_the_arm_free(tmp_path):
+    """`too_close` with carol's tracker cut to +-40 deg about +x from the base: she stands at
+    (1.2, -0.2), 9.5 deg off its axis, always in view, so nobody is known nowhere and the
+    story completes as with a full view."""
+    overrides = ["humans.0.tracking.sensor.horizontal_half_angle_deg=40.0"]
+    _, scenario = load_scenario("too_close", overrides)
+    summary, _ = _run(scenario, tmp_path, "too_close, limited view")
+    assert [p["task"] for p in summary["phases"] if p["success"]] == ["PICK", "PLACE"]
+    assert summary["contacts_arm_moving"] == 0
