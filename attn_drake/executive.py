@@ -77,7 +77,12 @@ Decisions (our readings):
   request to have it back, nor is the hand that just took the cube an offer to return it;
   without this the robot started GIVE back toward the giver's lingering hand.
 - Give-up and recovery (ours; DESIGN.md: nothing waits forever). A task whose progress
-  (its sub-step changing, or the trajectory's tau advancing) stalls for `stall_timeout_s`
+  (its sub-step changing, or the trajectory's tau advancing `progress_tau_s`, an advance
+  dated from when tau was last marked, so an arm creeping at the separation monitor's
+  boundary, 0.5 s of tau in 7 s at under 1 cm/s, does not restart the timer at the end of
+  each creep: campaign seed 5 episode 344; so a trajectory advancing slower than
+  2 x progress_tau_s per stall_timeout_s, alpha_s 0.05 with the defaults, is given up)
+  stalls for `stall_timeout_s`
   ends failed with the reason that held the arm for most of the stall's cycles ("blocked by
   <human>" when AVOID or the visibility clause stopped it, the human the last such stop
   named, "(lost)" or "(unseen)" added when only the fail-safe distances knew them; "held
@@ -192,6 +197,7 @@ class ExecutiveState(Immutable):
     grasp_offset_m: float = 0.0  # tool to object centre at the current plan's grasp
     progress_s: float = 0.0  # when the task last progressed (sub-step change, tau advance)
     tau: float = 0.0  # the trajectory's tau at the last progress
+    tau_s: float = 0.0  # when it was there: the next advance's progress dates from then
     plan_failures: int = 0  # plans failed in a row
     stall: tuple[int, int] = (0, 0)  # cycles since progress: AVOID-stopped, monitor-held
     stall_blocker: str = ""  # the human of the stall's last AVOID stop
@@ -348,8 +354,11 @@ class Executive:
         """Give up a task that has not progressed for `stall_timeout_s` (module docstring)."""
         tau = float(progress[0])
         moved = abs(tau - state.tau) > self.ex.progress_tau_s
-        if state.step in MOTIONS and state.ready_s is not None and moved:
-            return replace(state, tau=tau, progress_s=t, stall=(0, 0), stall_blocker="")
+        if state.step in MOTIONS and state.ready_s is not None and moved:  # dated at its start
+            since = max(state.progress_s, state.tau_s)
+            return replace(
+                state, tau=tau, tau_s=t, progress_s=since, stall=(0, 0), stall_blocker=""
+            )
         avoid = statuses.get(AVOID)
         stopped = avoid is not None and avoid.released and avoid.alpha <= 0.0
         who = avoid.target.human if stopped and avoid.target is not None else None
@@ -429,7 +438,8 @@ class Executive:
                 state, candidate=ind.task, candidate_target=ind.target, candidate_count=count
             )
         if state.task == ind.task:  # re-target the first sub-step; the stall timer runs on
-            kept = dict(progress_s=state.progress_s, tau=state.tau, stall=state.stall,
+            # (the new plan's tau starts at 0: its mark too, or tau 0 read as an advance)
+            kept = dict(progress_s=state.progress_s, stall=state.stall,
                         stall_blocker=state.stall_blocker)  # fmt: skip
             state = _set(state, target=ind.target, candidate="", candidate_count=0)
             return replace(self._enter(state, state.step, t), **kept)
@@ -453,6 +463,7 @@ class Executive:
             stall=(0, 0),
             stall_blocker="",
             tau=0.0,
+            tau_s=t,
             unreleased_s=None,
         )
         if step in MOTIONS:
@@ -595,7 +606,7 @@ class Executive:
         if plan.status == FAILED and is_replan(plan.reason):  # a person moved into the path
             again = self._enter(state, state.step, t)  # the step planned again from here
             kept = dict(stall=state.stall, stall_blocker=state.stall_blocker)
-            return replace(again, progress_s=state.progress_s, tau=state.tau, **kept)  # stall
+            return replace(again, progress_s=state.progress_s, **kept)  # the stall timer runs on
         if plan.status == FAILED:
             failures = state.plan_failures + 1
             if failures >= self.ex.max_plan_failures or state.task == FALLBACK:
@@ -610,7 +621,7 @@ class Executive:
             state = replace(state, ready_s=t, grasp_offset_m=offset, plan_failures=0)
             if state.progress_s < state.step_start_s - 1e-9:
                 return state  # a replan or re-target: the stall timer runs on
-            return replace(state, progress_s=t, stall=(0, 0), stall_blocker="")
+            return replace(state, progress_s=t, tau_s=t, stall=(0, 0), stall_blocker="")
         duration = getattr(plan.trajectory, "duration", None)
         same = duration is None or progress[1] >= duration - 1e-6
         if t > state.ready_s and progress[3] >= 0.5 and same:

@@ -347,6 +347,53 @@ def test_replans_that_never_get_the_arm_moving_still_end_in_the_give_up():
     assert record.end_s == pytest.approx(start * 0.01 + 20.0, abs=0.05)
 
 
+def test_an_arm_creeping_at_the_monitor_boundary_is_given_up_from_where_its_creep_began():
+    """Campaign seed 5 episode 344: PLACE's plan READY at t0, then tau creeps 0.51 s in 7 s
+    (alpha_s 0.07, the arm under 1 cm/s) and 0.06 s in the 16 s after. The advance past
+    progress_tau_s (0.5) is dated from where it began, t0: given up at t0 + 20 s. Dating it
+    at its end (t0 + 7 s) restarted the timer, a give-up due only at t0 + 27 s. A replan
+    restarts the trajectory at tau 0: its mark too, so tau 0 is no advance (before, the new
+    plan's tau 0 against the old mark 1.2 read as progress)."""
+    d = placing()
+    s, a = statuses(st("place", 8, 0.8, PLACE_T)), scene(holding="tape_box", held_by="robot")
+    d.step(s, a, d.ready(), (0.0, 2.0, 0.0, 0.0))  # READY: the timer starts at t0
+    t0 = d.cycle * 0.01
+    for k in range(1, 3000):
+        tau = 0.51 * min(k, 700) / 700 + 0.06 * max(0, k - 700) / 1600
+        d.step(s, a, d.ready(), (tau, 2.0, 0.07 if k <= 700 else 0.004, 0.0))
+        if d.state.task != PLACE:
+            break
+    record = d.state.phases[-1]
+    assert (record.task, record.reason) == (PLACE, "given up: no progress")
+    assert record.end_s == pytest.approx(t0 + 20.0, abs=0.05)
+    # steady motion: an advance of 0.5 s takes 0.5 / rate, and the next one must end within
+    # 20 s of where the last one began, so a rate (alpha_s) of 0.05 is the least that goes
+    # on: at 0.06 (8.3 s per advance) PLACE runs on for 40 s; at 0.04 (12.5 s) it is given
+    # up 20 s after the first advance began, at t0 + 20 s
+    for rate, running in ((0.06, True), (0.04, False)):
+        d = placing()
+        d.step(s, a, d.ready(), (0.0, 2.0, 0.0, 0.0))
+        t0 = d.cycle * 0.01
+        for k in range(1, 4001):
+            d.step(s, a, d.ready(), (0.01 * rate * k, 200.0, rate, 0.0))
+            if d.state.task != PLACE:
+                break
+        assert (d.state.task == PLACE) is running
+        if not running:
+            assert d.state.phases[-1].end_s == pytest.approx(t0 + 20.0, abs=0.05)
+    # a replan at tau 1.2: the new plan's tau 0 does not count as an advance of 1.2
+    d = placing()
+    d.step(s, a, d.ready(), (0.0, 2.0, 0.0, 0.0))
+    for k in range(1, 121):
+        d.step(s, a, d.ready(), (0.01 * k, 2.0, 1.0, 0.0))  # tau 1.2 after 1.2 s: progress
+    rid = d.state.request.request_id
+    d.step(s, a, PlanResult(rid, FAILED, "replan: path blocked by fay"), (1.2, 2.0, 0.0, 0.0))
+    marked = d.state.progress_s
+    for _ in range(30):
+        d.step(s, a, d.ready(), (0.0, 2.0, 0.0, 0.0))
+    assert d.state.progress_s == marked
+
+
 def test_targets_flickering_between_two_hands_still_end_in_the_give_up():
     """GIVE's suggested hand alternates right / left every 3 activations (at fixed period 1):
     the reach is re-planned each time and the arm never moves, but the stall timer runs on
