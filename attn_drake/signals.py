@@ -16,8 +16,6 @@ TASK = ("task", "alpha", "grip")  # executive: task index (`TASK_INDEX`), alpha,
 TASK_INDEX = {IDLE: 0, **{task: i + 1 for i, task in enumerate(TASKS)}}
 PROGRESS = ("tau", "duration", "alpha_s", "done")  # time_scaling
 HUMAN = ("c_dist_rp", "c_dist_hr", "c_visib_hr", "hand_tool_m", "hand_speed")  # human.<name>
-# separation.<human>, ground truth: without the hands taking part in a handover, and all
-SEPARATION = ("without_handover_hands", "whole_body")
 ARM_MOTION = ("tool_speed", "arm_speed")  # the tool's and the fastest arm point's, m/s
 # the separation monitor (log.ssm); human: the index, in the scenario's humans, of the one
 # whose S_p and separation these are (NaN: none)
@@ -29,7 +27,6 @@ LAYOUTS = {
     "ssm": SSM,
     "behavior.": STATUS,
     "human.": HUMAN,
-    "separation.": SEPARATION,
 }
 
 

@@ -43,7 +43,6 @@ from attn_drake.systems.probe import (
     FramePosition,
     ObjectProbe,
     ProbeMemo,
-    SeparationProbe,
 )
 from attn_drake.systems.spatial_reasoning import SpatialReasoning
 from attn_drake.systems.ssm import SeparationMonitor
@@ -394,10 +393,9 @@ def _place_in_right_hand(plant, body, human) -> None:
 
 
 def _add_probes(builder, dt, station, arm_state, held_by, humans, distances) -> None:
-    """Ground-truth probes for the safety figures and their loggers: `log.separation.<human>`
-    (SeparationProbe), `log.contact.<human>` (ContactProbe), `log.arm_motion` (ArmMotion) and
-    `log.objects` (ObjectProbe, if there are objects); the first three share one `ProbeMemo`
-    over the spatial reasoning's `distances`."""
+    """Ground-truth probes for the safety figures and their loggers: `log.contact.<human>`
+    (ContactProbe), `log.arm_motion` (ArmMotion) and `log.objects` (ObjectProbe, if there are
+    objects); the first two share one `ProbeMemo` over the spatial reasoning's `distances`."""
     base_xyz, memo = station.config.base_xyz, ProbeMemo(distances)
 
     def log(name: str, port) -> None:
@@ -406,14 +404,10 @@ def _add_probes(builder, dt, station, arm_state, held_by, humans, distances) -> 
 
     for human in humans:
         name = human.config.name
-        for kind, probe in (
-            ("separation", SeparationProbe(name, base_xyz, memo)),
-            ("contact", ContactProbe(name, base_xyz, memo)),
-        ):
-            builder.AddNamedSystem(f"probe.{kind}.{name}", probe)
-            builder.Connect(human.human_state, probe.GetInputPort("human_state"))
-            builder.Connect(arm_state, probe.GetInputPort("arm_state"))
-            log(f"{kind}.{name}", probe.get_output_port())
+        probe = builder.AddNamedSystem(f"probe.contact.{name}", ContactProbe(name, base_xyz, memo))
+        builder.Connect(human.human_state, probe.GetInputPort("human_state"))
+        builder.Connect(arm_state, probe.GetInputPort("arm_state"))
+        log(f"contact.{name}", probe.get_output_port())
     motion = builder.AddNamedSystem("probe.arm_motion", ArmMotion(base_xyz, memo))
     builder.Connect(arm_state, motion.get_input_port())
     log("arm_motion", motion.get_output_port())

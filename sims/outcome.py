@@ -198,11 +198,17 @@ def _lost(scenario: Scenario, signals: dict) -> list[dict]:
 
 
 def evaluate(diagram, context, scenario: Scenario, signals: dict) -> dict:
-    """The summary's outcome part: success, criteria, phases, min separation, safety figures."""
+    """The summary's outcome part: success, criteria, phases, min separation, safety figures.
+
+    `min_separation_with_handover_hands_m`: the smallest signed distance of the whole body, the
+    handover hands included, to the arm (every `SEGMENTS` column of the `contact.<human>` rows,
+    ground truth; None when never measured).
+    """
     results = check_criteria(diagram, context, scenario)
     min_hand = float("nan")
-    for key in (k for k in signals if k.startswith("separation.")):  # ground truth
-        min_hand = np.fmin(min_hand, separation(column(signals, key, "whole_body"))[1])
+    for key in (k for k in signals if k.startswith("contact.")):
+        segments = signals[key][:, : len(sm.SEGMENTS)]
+        min_hand = np.fmin(min_hand, separation(segments.ravel())[1])
     phase_list = phases(diagram, context)
     figures = safety(scenario, signals, phase_list)
     min_sep = math.nan if figures["min_separation_m"] is None else figures["min_separation_m"]

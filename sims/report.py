@@ -3,8 +3,7 @@
 Signals are the arrays `simulate` saves in `signals.npz`, sampled every 10 ms on one time base
 `t`: `behavior.<NAME>` (period, activated, released, alpha), `executive` (task index, alpha),
 `time_scaling` (tau, duration, alpha_s, done) and `human.<name>` (c_dist_rp, c_dist_hr,
-c_visib_hr, hand distance to the tool, hand speed); the ground-truth probes'
-`separation.<name>` (body without handover hands, whole body), `contact.<name>`
+c_visib_hr, hand distance to the tool, hand speed); the ground-truth probes' `contact.<name>`
 (`attn_drake.safety_metrics.CONTACT_COLUMNS`), `arm_motion` (tool speed, fastest arm point's
 speed) and `objects` (x, y, z, holder per object); `ssm` once the separation monitor logs it.
 Every column is read by its name (`attn_drake.signals`).

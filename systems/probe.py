@@ -9,15 +9,14 @@ The probes of one diagram share one `ProbeMemo` (`build_diagram` makes it): the 
 points at q and one finite-difference step ahead (q + 1e-4 v) and their capsule terms, once
 per arm state, and the arm x body distance matrix of both chains once per (human, arm state)
 (one `terms_matrix` call for both chains: the same numbers as two calls), read by the contact
-probe, the separation probe and `ArmMotion`; the separation probe leaves its whole-body
-distance in the spatial reasoning's `DistanceMemo`. These memos hold pure functions of
-immutable inputs: every output is the number the probe computed on its own before.
+probe and `ArmMotion`; the contact probe leaves the matrix's whole-body distance in the spatial
+reasoning's `DistanceMemo`. These memos hold pure functions of immutable inputs: every output
+is the number the probe computed on its own before.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 from typing import NamedTuple
 
 import numpy as np
@@ -30,14 +29,12 @@ from attn_drake.geometry import (
     HUMAN_RADIUS_FRACTIONS,
     PairTerms,
     _terms,
-    human_terms,
     lwr_chain_points,
     stacked_robot_terms,
-    terms_distance,
     terms_matrix,
 )
 from attn_drake.holding import ROBOT
-from attn_drake.human import INTENT_NONE, INTENT_OFFER, INTENT_TAKE, HumanState
+from attn_drake.human import INTENT_OFFER, INTENT_TAKE, HumanState
 from attn_drake.safety_metrics import (
     _FD_STEP,
     CONTACT_COLUMNS,
@@ -71,61 +68,6 @@ class FramePosition(LeafSystem):
 
     def _calc(self, context, output: BasicVector) -> None:
         output.SetFromVector(self._poses.Eval(context)[self._body] @ self._p_BF)
-
-
-class SeparationProbe(LeafSystem):
-    """True robot-human separation, for the safety figures of a run (not for control).
-
-    From the ground-truth posture (not the tracked one) and the measured arm: the capsule
-    distance between the arm + gripper and the human body, once for the whole body and once
-    without the hands that take part in a handover (intent "offer" or "take"): those are
-    meant to meet the object the gripper holds, so touching them is not a collision.
-
-    .. pydrake_system::
-
-        name: SeparationProbe
-        input_ports:
-        - human_state
-        - arm_state
-        output_ports:
-        - separation
-    """
-
-    def __init__(self, name: str, base_xyz, memo: ProbeMemo | None = None):
-        super().__init__()
-        self._p_WB = tuple(float(v) for v in base_xyz)
-        self._memo = memo or ProbeMemo()
-        self._human = self.DeclareAbstractInputPort(
-            "human_state", AbstractValue.Make(HumanState(name))
-        )
-        self._arm = self.DeclareVectorInputPort("arm_state", 2 * lwr.NUM_JOINTS)
-        self.DeclareVectorOutputPort("separation", 2, self._calc)
-
-    def _calc(self, context, output: BasicVector) -> None:
-        h, memo = self._human.Eval(context), self._memo
-        arm = memo.arm(self._arm.Eval(context), self._p_WB)
-        chain = arm.chain
-        m = memo.pair(h, arm)
-        if m is not None:  # every end finite: the same numbers from the shared matrix
-            m0 = m[: len(m) // 2]
-            whole = float(np.minimum.reduce(m0, axis=None))
-            memo.distances.remember(chain, h, whole)
-            handover = _handover_columns(h)
-            if not handover:
-                output.SetFromVector([whole, whole])
-                return
-            free = [i for i in range(m0.shape[1]) if i not in handover]
-            output.SetFromVector([float(np.minimum.reduce(m0[:, free], axis=None)), whole])
-            return
-        everything, handover, body = memo.human_sets(h)
-        # The whole body through the memo the spatial reasoning shares (`body_distance`).
-        whole = (
-            math.nan if everything is None else memo.distances.body_distance(chain, h, everything)
-        )
-        if not handover:  # no handover hand: one distance
-            output.SetFromVector([whole, whole])
-            return
-        output.SetFromVector([_distance(memo.distances.arm_terms(chain), body), whole])
 
 
 class ContactProbe(LeafSystem):
@@ -170,6 +112,7 @@ class ContactProbe(LeafSystem):
         m0, m1 = m[:k], m[k:]
         handover = [float(h.intents.get(s) in (INTENT_OFFER, INTENT_TAKE)) for s in HANDS]
         d0, d1 = np.fmin.reduce(m0, axis=None), np.fmin.reduce(m1, axis=None)
+        memo.distances.remember(arm.chain, h, float(d0))  # = `body_distance` (all ends finite)
         output.SetFromVector(
             [
                 *m0.min(axis=0).tolist(),
@@ -253,14 +196,13 @@ class _Arm(NamedTuple):
 
 class ProbeMemo:
     """What the probes of one diagram share (module docstring): the last arm state's `_Arm`;
-    per human name, the last state object's pair terms and capsule sets and its distance
-    matrix to the last arm state; `distances`, the spatial reasoning's memo."""
+    per human name, the last state object's pair terms and its distance matrix to the last arm
+    state; `distances`, the spatial reasoning's memo."""
 
     def __init__(self, distances: DistanceMemo | None = None):
         self.distances = distances or DistanceMemo()
         self._arm: _Arm | None = None
         self._pairs: dict = {}  # human name -> [HumanState, its pair terms, arm key, matrix]
-        self._sets: dict = {}  # human name -> (HumanState, `_human_sets` of it)
 
     def arm(self, x, p_WB: tuple) -> _Arm:
         """The `_Arm` of arm state x (q, v)."""
@@ -294,13 +236,6 @@ class ProbeMemo:
             m = None if human is None or arm.terms is None else terms_matrix(arm.terms, human)
             memo[2:] = [arm.key, m]
         return memo[3]
-
-    def human_sets(self, h: HumanState) -> tuple:
-        """`_human_sets(h)` (a still human's driver keeps its state object: built once)."""
-        memo = self._sets.get(h.name)
-        if memo is None or memo[0] is not h:
-            self._sets[h.name] = memo = (h, _human_sets(h))
-        return memo[1]
 
 
 def segment_terms(h: HumanState) -> PairTerms | None:
@@ -347,22 +282,3 @@ def _floats(p) -> list[float]:
 def _point(points: dict, side: str) -> list[float]:
     p = points.get(side)
     return _NAN3 if p is None else _floats(p)
-
-
-def _handover_columns(h: HumanState) -> set[int]:
-    """`SEGMENTS` columns of the hands taking part in a handover (intent not "none")."""
-    return {HANDS[s] for s in h.hands if h.intents.get(s, INTENT_NONE) != INTENT_NONE}
-
-
-def _human_sets(h: HumanState) -> tuple:
-    """The capsule terms of the whole body; whether a hand takes part in a handover; the
-    terms without those hands (None without a handover hand)."""
-    free_hands = {s: p for s, p in h.hands.items() if h.intents.get(s, INTENT_NONE) == INTENT_NONE}
-    if len(free_hands) == len(h.hands):
-        return human_terms(h), False, None
-    return human_terms(h), True, human_terms(replace(h, hands=free_hands))
-
-
-def _distance(robot, human) -> float:
-    """Capsule distance from the terms of both sets; NaN when a set has no finite capsule."""
-    return math.nan if robot is None or human is None else terms_distance(robot, human)

@@ -74,14 +74,10 @@ def _eval(system, h, x):
 
 @pytest.mark.parametrize("seed", [0, 1])
 def test_probes_equal_the_plain_functions(seed):
-    from attn_drake.systems.probe import ArmMotion, ContactProbe, ProbeMemo, SeparationProbe
+    from attn_drake.systems.probe import ArmMotion, ContactProbe, ProbeMemo
 
     memo = ProbeMemo()  # shared, as in a diagram
-    contact, separation, motion = (
-        ContactProbe("h", BASE, memo),
-        SeparationProbe("h", BASE, memo),
-        ArmMotion(BASE, memo),
-    )
+    contact, motion = ContactProbe("h", BASE, memo), ArmMotion(BASE, memo)
     for h, x in _cases(100, seed):
         q, v = x[:7], x[7:]
         row = _eval(contact, h, x)
@@ -90,9 +86,9 @@ def test_probes_equal_the_plain_functions(seed):
         assert np.array_equal(_eval(motion, h, x), [speeds[-1], speeds.max()])
         chain = lwr_chain_points(q, p_WB=BASE)
         whole = terms_distance(robot_terms(chain), human_terms(h))
-        free = {s: p for s, p in h.hands.items() if h.intents.get(s, "none") == "none"}
-        body = terms_distance(robot_terms(chain), human_terms(replace(h, hands=free)))
-        assert np.array_equal(_eval(separation, h, x), [body, whole])
+        # the whole body, handover hands included, from the segment columns (the summary's
+        # `min_separation_with_handover_hands_m`)
+        assert np.array_equal(np.fmin.reduce(row[: len(sm.SEGMENTS)]), whole, equal_nan=True)
         if human_terms(h) is not None:  # it left the whole-body distance in the shared memo
             answer = memo.distances.body_distance(chain, h, None)
             assert np.array_equal(answer, whole, equal_nan=True)

@@ -17,7 +17,7 @@ def test_columns_by_name_and_family():
                "behavior.give": np.array([[4.0, 1.0, 0.0, 0.5]])}  # fmt: skip
     np.testing.assert_array_equal(column(signals, "executive", "alpha"), [0.4, 0.3])
     np.testing.assert_array_equal(column(signals, "behavior.give", "released"), [0.0])
-    assert layout("human.alice") == HUMAN and layout("separation.bob")[0].startswith("without")
+    assert layout("human.alice") == HUMAN and layout("behavior.give") == STATUS
     with pytest.raises(KeyError, match="contact.alice"):
         layout("contact.alice")
     with pytest.raises(ValueError):

@@ -28,13 +28,14 @@ def test_tool_trace_starts_and_ends_at_the_tool():
     assert trace[:, -1] == pytest.approx(end[lwr.TOOL] + [0.0, 0.0, 0.75], abs=1e-9)
 
 
-def test_separation_probe_excludes_only_handover_hands():
+def test_contact_probe_excludes_only_handover_hands():
     """A hand held out to take touches the gripper: it counts for the whole body only; the same
-    hand with no handover intent counts for both."""
+    hand with no handover intent counts for both (the contacts' body, `min_body_m`)."""
     from pydrake.systems.framework import DiagramBuilder  # noqa: F401  (pydrake loaded)
 
+    from attn_drake import safety_metrics as sm
     from attn_drake.human import HumanModel
-    from attn_drake.systems.probe import SeparationProbe
+    from attn_drake.systems.probe import ContactProbe
 
     q = np.array([0.0, -0.6, 0.0, 1.2, 0.0, -0.6, 0.0])  # tool in front, at (0.73, 0, 1.17)
     points, _ = lwr.fk(q)
@@ -45,11 +46,14 @@ def test_separation_probe_excludes_only_handover_hands():
         h = model.state("h", pelvis, np.pi, 0.0, 0.0,
                         {"right": tool + [0.08, 0.0, 0.0], "left": None},
                         {"right": intent, "left": "none"})  # fmt: skip
-        probe = SeparationProbe("h", [0.0, 0.0, 0.75])
+        probe = ContactProbe("h", [0.0, 0.0, 0.75])
         context = probe.CreateDefaultContext()
         probe.GetInputPort("human_state").FixValue(context, h)
         probe.GetInputPort("arm_state").FixValue(context, np.concatenate([q, np.zeros(7)]))
-        body, everything = probe.get_output_port().Eval(context)
+        row = np.asarray(probe.get_output_port().Eval(context))
+        everything = np.fmin.reduce(row[: len(sm.SEGMENTS)])  # the whole body
+        body = sm.human_contacts([0.0], row[None], [0.0])["min_body_m"]
+        assert row[sm.CONTACT_COLUMNS.index("handover_right")] == float(excluded)
         assert np.linalg.norm(h.hands["right"] - (tool + [0.08, 0.0, 0.0])) < 1e-6
         assert everything <= 0.0  # the hand sphere overlaps the gripper capsule
         assert (body > 0.05) == excluded  # the forearm stays > 5 cm away
@@ -57,7 +61,7 @@ def test_separation_probe_excludes_only_handover_hands():
 
 def test_body_distance_memo_is_the_distance_of_its_inputs(monkeypatch):
     """`DistanceMemo.body_distance` gives the capsule distance of (arm, human) whether or not
-    the memo (shared by one diagram's separation probes and spatial reasoning) answers; a new
+    the memo (shared by one diagram's contact probes and spatial reasoning) answers; a new
     arm or a new state object recomputes; another diagram's memo shares nothing."""
     from attn_drake.costmaps import assess
     from attn_drake.geometry import human_terms, lwr_chain_points, robot_terms, terms_distance

@@ -156,7 +156,7 @@ class DistanceMemo:
     """The arm x body distances of one diagram's cycle, each computed once.
 
     `arm_terms` is memoised on the last chain (all readers of one cycle's arm state ask for
-    the same chain), `body_distance` per human name on (state object, chain): the separation
+    the same chain), `body_distance` per human name on (state object, chain): the contact
     probe (ground truth, at the publish of t) and the spatial reasoning (perceived, at the
     update of t) see the same arm, and for a still human the same state object (an ideal
     tracker passes it through), so the second asks for a distance already computed. One per
@@ -187,7 +187,7 @@ class DistanceMemo:
         return distance
 
     def remember(self, chain: list, h: HumanState, distance: float) -> None:
-        """Store `body_distance(chain, h, human_terms(h))` computed elsewhere (the separation
+        """Store `body_distance(chain, h, human_terms(h))` computed elsewhere (the contact
         probe takes it from its own distance matrix: the same number)."""
         self._distances[h.name] = (h, chain, distance)
 
@@ -201,7 +201,7 @@ def _derived():
 class Scene:
     """Everything `assess` needs that does not change: maps, frames, names, parameters.
 
-    `distances`: the arm x body distances, shared with the diagram's separation probes. The
+    `distances`: the arm x body distances, shared with the diagram's contact probes. The
     fields after it are not arguments (`init=False`) and take no part in `repr` or `==`: values
     derived once in `__post_init__` from the arguments, in plain floats because they are read
     every cycle (`workspace`, `_R_WB`, `_p_WB`, `_target`, `_target_reach`), and `_memo`, per
