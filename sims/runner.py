@@ -26,13 +26,18 @@ What is written, and when (so that a killed run loses at most the trials that we
 Results table: CSV, not Parquet. A row is appended per finished trial, which CSV does in one
 write while a Parquet file is immutable (an append rewrites it or adds a part file per row);
 CSV needs no pyarrow/pandas in the workers, and any tool reads it. Columns `RESULT_COLUMNS`:
-the id, a fingerprint (hash of the function's name and arguments), status `ok` / `error`,
+the id, a fingerprint (hash of the code's version, the function's name and arguments),
+status `ok` / `error`,
 the error (type: message; the traceback goes to `<id>/error.txt` for staged trials), wall
 time, worker, UTC time, and the trial's returned dict as JSON. A last line without its
 newline (a kill while writing) is ignored, and the latest row of an id wins.
 
 A rerun resumes: a trial whose latest row is `ok` with the same fingerprint is skipped and
 its result read from the row; one that failed, has another fingerprint or no row runs (again).
+The code's version (`code_version`: a hash of every file of the attn_drake packages, models
+and scenarios included) is in the fingerprint, so a rerun after the code changed runs every
+trial again instead of reading results of other code (an out folder of an earlier session
+once passed its old episodes off as a new campaign's).
 A trial that raises, or whose worker dies (Dask's KilledWorker), is recorded as `error` and
 the run goes on. Progress: a tqdm bar over trials with the ETA (on stderr; `progress=False`
 for none), counting skipped trials at once.
@@ -41,7 +46,9 @@ for none), counting skipped trials at once.
 from __future__ import annotations
 
 import csv
+import functools
 import hashlib
+import importlib.util
 import io
 import json
 import os
@@ -63,6 +70,27 @@ RESULT_COLUMNS = (
 OK, ERROR, MISSING = "ok", "error", "missing"
 
 
+_PACKAGES = ("attn_drake", "attn_drake.systems", "attn_drake.diagrams", "attn_drake.sims",
+             "attn_drake.models")  # fmt: skip
+
+
+@functools.cache
+def code_version() -> str:
+    """A hash of every file (path and bytes, `__pycache__` left out) under the folders of
+    `_PACKAGES` as imported: what a trial's result depends on besides its arguments."""
+    digest = hashlib.sha256()
+    for name in _PACKAGES:
+        spec = importlib.util.find_spec(name)
+        for root in spec.submodule_search_locations or ():
+            for folder, dirs, files in os.walk(root, followlinks=True):
+                dirs[:] = sorted(d for d in dirs if d != "__pycache__")
+                for f in sorted(files):
+                    path = Path(folder, f)
+                    digest.update(f"{name}/{path.relative_to(root)}".encode())
+                    digest.update(path.read_bytes())
+    return digest.hexdigest()[:16]
+
+
 @dataclass(frozen=True)
 class Trial:
     """One unit of work: `fn(folder, *args, **kwargs)` (staged) or `fn(*args, **kwargs)`
@@ -77,8 +105,8 @@ class Trial:
 
     @property
     def fingerprint(self) -> str:
-        what = [f"{self.fn.__module__}.{self.fn.__qualname__}", self.staged, self.args,
-                sorted(self.kwargs.items())]  # fmt: skip
+        what = [code_version(), f"{self.fn.__module__}.{self.fn.__qualname__}", self.staged,
+                self.args, sorted(self.kwargs.items())]  # fmt: skip
         text = json.dumps(what, default=str, sort_keys=True)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 

@@ -54,6 +54,25 @@ def test_serial_run_records_failures_and_a_rerun_runs_only_them(tmp_path):
     assert ran(log).count("t0") == 2
 
 
+def test_a_rerun_with_other_code_runs_every_trial_again(tmp_path, monkeypatch):
+    """The code's version is in the fingerprint: a folder of an earlier version's results
+    is not read as this version's."""
+    import attn_drake.sims.runner as runner
+
+    log, out = tmp_path / "log.txt", tmp_path / "run"
+    run_trials(trials(2, log), out, jobs=1, progress=False)
+    assert [r.skipped for r in run_trials(trials(2, log), out, jobs=1, progress=False)] == [
+        True,
+        True,
+    ]
+    version = runner.code_version
+    monkeypatch.setattr(runner, "code_version", lambda: "another version")
+    again = run_trials(trials(2, log), out, jobs=1, progress=False)
+    assert not any(r.skipped for r in again) and ran(log) == ["t0", "t0", "t1", "t1"]
+    # the version: a hash of the package's files, the same on every call
+    assert version.__wrapped__() == version() and len(version()) == 16
+
+
 def test_redo_reruns_finished_trials_whose_result_asks_for_it(tmp_path):
     log = tmp_path / "log.txt"
     run_trials(trials(2, log), tmp_path / "run", jobs=1, progress=False)
