@@ -297,8 +297,11 @@ def test_live_page_without_a_free_port_is_a_one_line_error():
 
     meshcat = Meshcat()
     taken = socket.socket()
-    taken.bind(("", meshcat.port() + 1))
-    taken.listen()
+    try:  # the page's one port to try, taken (already, by another process, is as good)
+        taken.bind(("", meshcat.port() + 1))
+        taken.listen()
+    except OSError:
+        pass
     try:
         with pytest.raises(LivePageError, match=r"^no free port from \d+ to \d+ \(.*\)$"):
             start_live_page(meshcat, tries=1)
