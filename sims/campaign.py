@@ -86,6 +86,7 @@ def run_episode(seed: int, k: int, duration: float, out_dir: Path, tracker="draw
         "class": episode.cls,
         "blocks_task": episode.blocks_task,
         "good_sensor": good_sensor(episode.params),
+        "full_view": not any(h.get("field_of_view") for h in episode.params.get("humans", [])),
     }
     (folder / "episode.json").write_text(json.dumps({**meta, **episode.params}, indent=2) + "\n")
     if not (same and done.is_file()):
@@ -211,7 +212,14 @@ def _aggregate(rows: list[dict]) -> dict:
         "success_clear": sum(bool(r["success"]) for r in clear),
         "clear": len(clear),
         "good_sensor": sum(bool(r.get("good_sensor")) for r in free),
+        "success_limited_view": sum(bool(r["success"]) for r in free if not _full_view(r)),
+        "limited_view": sum(not _full_view(r) for r in free),
     }
+
+
+def _full_view(row: dict) -> bool:
+    """Whether every tracker of the episode saw everywhere (rows before the field: yes)."""
+    return row.get("full_view", True)
 
 
 def _cell(key: str, row: dict) -> str:
@@ -244,6 +252,8 @@ def markdown(campaign: dict) -> str:
         f"- of those not held by their sensor (arm held at rest inside an at-rest S_p for "
         f">= {SENSOR_HELD_S:g} s): {total['success_clear']}/{total['clear']} "
         f"({100 * total['success_clear'] / max(1, total['clear']):.0f} %)",
+        f"- of those with a limited field of view (the unseen-space guard holds the arm while "
+        f"anyone is known nowhere): {total['success_limited_view']}/{total['limited_view']}",
     ]
     bad = [
         r
