@@ -350,19 +350,41 @@ def unfinished(task_index, phases) -> str | None:
     return TASKS[int(task_index[-1]) - 1]
 
 
-def hung(t, arm_speed, running: str | None, started_s: float | None, stall_s=20.0) -> bool:
+def hung(
+    t,
+    arm_speed,
+    running: str | None,
+    started_s: float | None,
+    stall_s=20.0,
+    grip=None,
+    tau=None,
+    progress_tau_s=0.5,
+) -> bool:
     """Whether the run ended stuck: a task running (`unfinished`) for longer than `stall_s`
-    (+ 1 s) with the arm still for the last `stall_s`, i.e. the executive failed to give it
-    up (its give-up ends a task that has not progressed for `stall_s`). An arm held still by
-    the safety rules while the executive keeps giving up with reasons is blocked, not hung
-    (`given_up`); the FALLBACK waiting at home is not a hang either."""
+    (+ 1 s) that made no progress in the last `stall_s`, i.e. the executive failed to give it
+    up (its give-up ends a task that has not progressed for `stall_s`). No progress: the arm
+    still (every sample at most `MOVING_SPEED`), the gripper command `grip` (T,) unchanged
+    (a grasp is a sub-step of its own) and the time scaling's `tau` (T,) advanced less than
+    `progress_tau_s` in all (per-sample steps of one trajectory; a fall back to a new one's
+    start is none): a fine approach to a grasp at alpha_s 0.1 moves under 1 cm/s but advances
+    (campaign seed 5 episode 162). An arm held still by the safety rules while the executive
+    keeps giving up with reasons is blocked, not hung (`given_up`); the FALLBACK waiting at
+    home is not a hang either."""
     t, speed = np.asarray(t, dtype=float), np.asarray(arm_speed, dtype=float)
     if running in (None, FALLBACK) or len(t) == 0 or t[-1] - t[0] < stall_s:
         return False
     if started_s is not None and t[-1] - started_s < stall_s + 1.0:
         return False
     last = t >= t[-1] - stall_s
-    return bool(np.all(np.nan_to_num(speed[last], nan=0.0) <= MOVING_SPEED))
+    if not np.all(np.nan_to_num(speed[last], nan=0.0) <= MOVING_SPEED):
+        return False
+    if grip is not None and np.ptp(np.nan_to_num(np.asarray(grip, dtype=float)[last])) > 0.0:
+        return False
+    if tau is not None:
+        steps = np.diff(np.nan_to_num(np.asarray(tau, dtype=float)[last]))
+        if float(np.sum(np.abs(steps[steps > -1e-9]))) >= progress_tau_s:
+            return False
+    return True
 
 
 def given_up(phases) -> dict[str, int]:

@@ -178,7 +178,9 @@ def safety(scenario: Scenario, signals: dict, phase_list: list[dict]) -> dict:
     running = sm.unfinished(task, phase_list)
     out["unfinished_task"] = running
     started = phase_list[-1]["start_s"] if running is not None and phase_list else None
-    out["hung"] = sm.hung(t, arm_speed, running, started)
+    grip = column(signals, "executive", "grip") if "executive" in signals else None
+    tau = column(signals, "time_scaling", "tau") if "time_scaling" in signals else None
+    out["hung"] = sm.hung(t, arm_speed, running, started, grip=grip, tau=tau)
     out["given_up"] = sm.given_up(phase_list)
     return out
 

@@ -255,6 +255,17 @@ def test_unfinished_and_hung():
     assert not sm.hung(t, still, "PLACE", 15.0)
     assert not sm.hung(t, still, None, None) and not sm.hung(t[:10], still[:10], "PLACE", 0.0)
     assert not sm.hung(t, still, "FALLBACK", 0.0)  # waiting at home after a give-up
+    # the arm under 1 cm/s, but the gripper closes at 20 s (a grasp), or tau advances 0.6 s
+    # in the last 20 s (40 steps of 0.015 s from 9.5 s on): progress, not hung; tau 0.4 s in
+    # all (steps of 0.01 s), or only a fall back to 0 (a new trajectory counts for nothing):
+    # hung
+    grip = np.where(t >= 20.0, 1.0, 0.0)
+    assert not sm.hung(t, still, "PICK", 0.0, grip=grip)
+    assert sm.hung(t, still, "PICK", 0.0, grip=np.ones_like(t))
+    slow = np.where(t >= 9.5, 0.01 * (t - 9.5) / 0.5, 0.0) * 0.6 / 0.4
+    assert not sm.hung(t, still, "PICK", 0.0, tau=slow)
+    assert sm.hung(t, still, "PICK", 0.0, tau=slow * 0.4 / 0.6)
+    assert sm.hung(t, still, "PICK", 0.0, tau=np.where(t < 20.0, 3.0, 0.0))
     phases = [
         {"reason": "given up: blocked by bob"},
         {"reason": "given up: blocked by alice"},
