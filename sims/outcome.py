@@ -31,7 +31,7 @@ from attn_drake.holding import ROBOT
 from attn_drake.metrics import separation
 from attn_drake.signals import TASK_INDEX, column
 from attn_drake.station import TABLE_TOP_Z
-from attn_drake.tasks import GIVE, RECEIVE
+from attn_drake.tasks import FALLBACK, GIVE, RECEIVE
 
 
 def collect_signals(diagram, context) -> dict[str, np.ndarray]:
@@ -98,9 +98,17 @@ def check_criteria(diagram, context, scenario: Scenario) -> dict[str, bool]:
     for name, hand in c.in_hand.items():
         results[f"{name} in {hand}"] = holders.get(name) == hand
     if c.phases:
-        done = [p["task"] for p in phases(diagram, context) if p["success"]]
-        results[f"phases {' > '.join(c.phases)}"] = done[: len(c.phases)] == list(c.phases)
+        results[f"phases {' > '.join(c.phases)}"] = story_done(phases(diagram, context), c.phases)
     return results
+
+
+def story_done(phase_list: list[dict], wanted) -> bool:
+    """Whether the successful task phases, in order, begin with `wanted`: the FALLBACK after a
+    give-up is a recovery, not a phase of the story (before, a PICK given up, the fallback
+    home and the PICK and PLACE that then succeeded read as the story PICK > PLACE failed:
+    campaign seed 5 episode 166)."""
+    done = [p["task"] for p in phase_list if p["success"] and p["task"] != FALLBACK]
+    return done[: len(wanted)] == list(wanted)
 
 
 def criteria_met(diagram, context, scenario: Scenario) -> bool:

@@ -297,3 +297,18 @@ def test_probes_as_systems():
     assert row == pytest.approx(sm.contact_row(np.zeros(7), np.eye(7)[1], h, BASE))
     assert row[sm.SEGMENTS.index("right_hand")] == pytest.approx(-0.04)
     assert row[sm.CONTACT_COLUMNS.index("handover_right")] == 1.0
+
+
+def test_the_story_is_done_without_counting_the_fallback():
+    """Campaign seed 5 episode 166: PICK given up, the FALLBACK home, then PICK and PLACE
+    succeed: the story PICK > PLACE is done. A FALLBACK between the story's phases does not
+    break it; a PLACE that failed after the PICK leaves it undone."""
+    from attn_drake.sims.outcome import story_done
+
+    def ph(*tasks):
+        return [{"task": t.rstrip("!"), "success": not t.endswith("!")} for t in tasks]
+
+    assert story_done(ph("PICK!", "FALLBACK", "PICK", "PLACE"), ["PICK", "PLACE"])
+    assert story_done(ph("PICK", "FALLBACK", "PLACE"), ["PICK", "PLACE"])
+    assert not story_done(ph("PICK", "PLACE!", "FALLBACK"), ["PICK", "PLACE"])
+    assert not story_done(ph("PLACE", "PICK"), ["PICK", "PLACE"])
