@@ -382,7 +382,7 @@ def hung(
         return False
     if tau is not None:
         steps = np.diff(np.nan_to_num(np.asarray(tau, dtype=float)[last]))
-        if float(np.sum(np.abs(steps[steps > -1e-9]))) >= progress_tau_s:
+        if float(np.sum(steps[steps > 0.0])) >= progress_tau_s:
             return False
     return True
 

@@ -24,6 +24,7 @@ from attn_drake.costmaps.exact import visibility_cost
 from attn_drake.costmaps.maps import CostmapParams, load_costmaps
 from attn_drake.costmaps.reach import HumanReachParams
 from attn_drake.geometry import (
+    arm_unseen_distance,
     capsule_distance,
     human_capsules,
     human_terms,
@@ -576,6 +577,11 @@ def test_a_human_known_nowhere_counts_in_the_space_a_limited_view_does_not_see(m
     assert not unseen.tracked and unseen.hands == () and unseen.lost_s is None
     assert unseen.c_dist_rp == pytest.approx(0.70711 - 0.025, abs=1e-5)
     assert unseen.c_dist_hr == pytest.approx(0.70711 - 0.08, abs=1e-5)
+    # the arm moved: the distances are of the new chain, not the memo's of the last one
+    q2 = np.array([0.0, 0.8, 0.0, 0.0, 0.0, 0.0, 0.0])
+    moved = assess(scene, 0.02, q2, [_human(tracked=False)], {}, {}, None, None).human("alice")
+    chain2 = lwr_chain_points(q2, np.eye(3), BASE)
+    assert moved.c_dist_hr == arm_unseen_distance(chain2, view) != unseen.c_dist_hr
     plain = assess(_scene(maps), 0.01, q, [_human(tracked=False)], {}, {}, None, None)
     assert plain.human("alice").c_dist_rp is None
     a = assess(scene, 0.01, q, [_human()], {}, {}, None, None)

@@ -201,13 +201,16 @@ def _derived():
 class Scene:
     """Everything `assess` needs that does not change: maps, frames, names, parameters.
 
-    `distances`: the arm x body distances, shared with the diagram's contact probes. The
-    fields after it are not arguments (`init=False`) and take no part in `repr` or `==`: values
+    `distances`: the arm x body distances, shared with the diagram's contact probes; `views`:
+    per human name, the limited `SensorView` of their tracker (the unseen space). The
+    fields after them are not arguments (`init=False`) and take no part in `repr` or `==`: values
     derived once in `__post_init__` from the arguments, in plain floats because they are read
     every cycle (`workspace`, `_R_WB`, `_p_WB`, `_target`, `_target_reach`), and `_memo`, per
     human name the last human-only part of the assessment and the last `HumanAssessment` with
-    the inputs they were computed from (`_same_posture`, robot chain, holders): a memo of pure
-    functions, so results never depend on call order.
+    the inputs they were computed from (`_same_posture`, robot chain, holders), and per
+    ("unseen", name) the unseen space's distances with the chain they are of (an arm held
+    still by an unseen person keeps its chain): a memo of pure functions, so results never
+    depend on call order.
     """
 
     costmaps: Costmaps
@@ -518,9 +521,20 @@ def unseen_distances(view, chain, p_WB) -> tuple[float, float]:
 
 
 def _unseen_of(scene: Scene, name: str, chain):
-    """`_fail_safe`'s `unseen` for human `name`: None for a tracker that sees everywhere."""
+    """`_fail_safe`'s `unseen` for human `name`, memoised on the chain (`Scene._memo`): None
+    for a tracker that sees everywhere."""
     view = scene.views.get(name)
-    return None if view is None else lambda: unseen_distances(view, chain, scene._p_WB)
+    if view is None:
+        return None
+
+    def unseen() -> tuple[float, float]:
+        key = ("unseen", name)
+        memo = scene._memo.get(key)
+        if memo is None or memo[0] != chain:
+            memo = scene._memo[key] = (chain, unseen_distances(view, chain, scene._p_WB))
+        return memo[1]
+
+    return unseen
 
 
 def _maker(cls):
