@@ -188,7 +188,9 @@ def safety(scenario: Scenario, signals: dict, phase_list: list[dict]) -> dict:
     started = phase_list[-1]["start_s"] if running is not None and phase_list else None
     grip = column(signals, "executive", "grip") if "executive" in signals else None
     tau = column(signals, "time_scaling", "tau") if "time_scaling" in signals else None
-    out["hung"] = sm.hung(t, arm_speed, running, started, grip=grip, tau=tau)
+    ex = scenario.attention.executive  # the run's own give-up rule
+    out["hung"] = sm.hung(t, arm_speed, running, started, ex.stall_timeout_s, grip, tau,
+                          ex.progress_tau_s)  # fmt: skip
     out["given_up"] = sm.given_up(phase_list)
     return out
 
