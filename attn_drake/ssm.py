@@ -36,9 +36,13 @@ a robot at rest is too close: v_h T_r + C + Z > d).
   link, which may be the nearest; a link turning about its own near end). This holds inside
   that S_p and just outside it alike (else a noisy separation crossing it would toggle the
   arm between the retreat speed and the near-zero clamp at the boundary). A lost person
-  (fail-safe distances only) keeps the full stop. The logged S_p is the (direction-blind)
-  one of the speed allowed, above the separation in a retreat: the safety metrics then count
-  any approach as a violation.
+  (fail-safe distances only) keeps the full stop, and so does a person with a hand moving
+  faster than `retreat_hand_speed` (or a hand perceived without its speed): a retreat of at
+  most `retreat_speed` cannot outrun a hand lunging at the arm, and moving only turns the
+  touch of an arm at rest into a contact with a moving one (campaign seed 5 episode 425: a
+  hand at 1.2-1.7 m/s, perceived 80 ms late, met an arm retreating at 2 cm/s). The logged
+  S_p is the (direction-blind) one of the speed allowed, above the separation in a retreat:
+  the safety metrics then count any approach as a violation.
 - Hand-over mode (ISO/TS 15066 treats a handover as a collaborative operation of its own,
   not SSM: the person must be within any S_p to take the object). While AVOID's handover
   exemption applies to the target person (`attn_drake.behaviors.avoid_distance`: the final
@@ -94,13 +98,15 @@ class SafetyConfig:
     hand_cap_radius: float = 0.15  # ... within this of it, m
     handover_speed: float = 0.25  # m/s, every arm point in a handover's final approach
     retreat_speed: float = 0.25  # m/s, every arm point retreating inside an S_p (0: never)
+    retreat_hand_speed: float = 0.25  # m/s, no retreat while a hand of the person is faster
 
     def validate(self) -> None:
         names = ("human_speed", "near_human_speed", "near_distance", "hand_cap_radius")
         for name in (*names, "handover_speed"):
             if not getattr(self, name) > 0.0:
                 raise ValueError(f"safety.{name} must be > 0, got {getattr(self, name)}")
-        for name in ("intrusion", "robot_uncertainty", "hand_speed_cap", "retreat_speed"):
+        nonnegative = ("intrusion", "robot_uncertainty", "hand_speed_cap", "retreat_speed")
+        for name in (*nonnegative, "retreat_hand_speed"):
             if not getattr(self, name) >= 0.0:
                 raise ValueError(f"safety.{name} must be >= 0, got {getattr(self, name)}")
         a = self.stop_accel
@@ -250,6 +256,7 @@ def _limit(h, d, v1, rate, v_h, t_r, margin, config: SafetyConfig, retreat) -> f
     alpha = max_alpha(d, v1, rate, v_h, t_r, margin)
     cap = 1.0 if v1 <= config.retreat_speed else config.retreat_speed / v1
     off = config.retreat_speed <= 0.0 or not h.tracked or retreat is None
+    off = off or not _hands_calm(h, config.retreat_hand_speed)
     if off or alpha >= RETREAT_BELOW * cap:
         return alpha
     t_s = 0.0 if math.isinf(rate) else cap / rate
@@ -257,6 +264,12 @@ def _limit(h, d, v1, rate, v_h, t_r, margin, config: SafetyConfig, retreat) -> f
     clear_of = protective_separation(v_h, t_r, t_s, v_r, 0.5 * v_r * t_s, 0.0, margin, 0.0)
     slack = min(1.0, RETREAT_SLACK + margin / max(d, 1e-3))
     return cap if retreat(h, clear_of, slack) else alpha
+
+
+def _hands_calm(h, speed: float) -> bool:
+    """Whether every perceived hand of `h` moves at most `speed` (m/s); a hand without a
+    position or a speed is not calm (unknown means dangerous)."""
+    return all(x.speed is not None and x.speed <= speed for x in h.hands)
 
 
 def _hand_cap(a: Assessment, h, tool_velocity, config: SafetyConfig) -> float:

@@ -215,6 +215,34 @@ def test_inside_the_rest_s_p_only_a_clear_retreat_moves_capped():
     assert monitor(a, 0.5, np.zeros(3), 10.0, off, P.avoid, {}, {}, _retreat(True)).limit == 0.0
 
 
+def test_no_retreat_while_a_hand_of_the_person_moves_faster_than_the_retreat_speed():
+    """bob at 0.04 m, inside the rest S_p 0.05 (as above), his path clear to retreat: with his
+    hands at 0.25 m/s (the default `retreat_hand_speed`, as fast as any retreating arm point)
+    the arm moves at the cap 0.5; one hand at 0.3 m/s, or one perceived without a speed, and
+    it stops: a hand lunging at the arm outruns the retreat (campaign episode 425)."""
+    c = SafetyConfig()
+
+    def bob(speed):
+        hands = (HandAssessment("left", position=(0.5, 0.2, 1.0), speed=0.1),
+                 HandAssessment("right", position=(0.5, -0.2, 1.0), speed=speed))  # fmt: skip
+        return Assessment(humans=(HumanAssessment(name="bob", tracked=True, c_dist_rp=1.0,
+                                                  c_dist_hr=0.04, hands=hands),))  # fmt: skip
+
+    assert (
+        monitor(bob(0.25), 0.5, np.zeros(3), 10.0, c, P.avoid, {}, {}, _retreat(True)).limit == 0.5
+    )
+    for speed in (0.3, None):
+        s = monitor(bob(speed), 0.5, np.zeros(3), 10.0, c, P.avoid, {}, {}, _retreat(True))
+        assert s.limit == 0.0 and s.s_p == pytest.approx(0.05)
+    slow = SafetyConfig(retreat_hand_speed=0.35)
+    assert (
+        monitor(bob(0.3), 0.5, np.zeros(3), 10.0, slow, P.avoid, {}, {}, _retreat(True)).limit
+        == 0.5
+    )
+    with pytest.raises(ValueError, match="retreat_hand_speed"):
+        SafetyConfig(retreat_hand_speed=-0.1).validate()
+
+
 def test_just_outside_the_rest_s_p_a_retreat_is_not_held_to_the_boundary_clamp():
     """bob at 0.051 m, just beyond the rest S_p 0.05: the clamp allows about 0.005 (S_p(a) =
     0.05 + 0.21 a + 0.025 a^2 = 0.051); a clear retreat still moves at 0.5, so noise that
