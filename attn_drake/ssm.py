@@ -21,6 +21,13 @@ readings and decisions:
   covers S_s = α v₁ T_s / 2.
 - C = `intrusion` (0: the tracker sees the hands themselves), Z_d = 3 σ of the tracker's
   position noise (per human), Z_r = `robot_uncertainty`.
+- Averaging (ours): the separation is the mean of a person's last N perceived ones (the
+  current and the N − 1 before it, consecutive cycles they were in the poster), so Z_d is
+  the mean's, 3 σ / √N, and T_r grows by the mean's lag, (N − 1) / 2 cycles. N per person
+  (`averaging_window`) minimises that margin, 3 σ / √N + v_h (N − 1) Δt / 2 at the near
+  speed: 4 for a 4.8 cm noise, 1 (no averaging) for 1 cm. Without it the cycles that noise
+  took 2-3 σ low each stopped the arm, which then crawled back at the comfort rate: an arm
+  whose clamp allowed α 0.25 on average ran at 0.01 (campaign seed 5 episode 122).
 S_p(α) ≤ d is a quadratic in α; `max_alpha` returns its largest root in [0, 1] (0 when even
 a robot at rest is too close: v_h T_r + C + Z > d).
 - Retreat (ours; ISO/TS 15066 is silent on a person who walked inside the S_p of an arm at
@@ -83,6 +90,10 @@ RETREAT_BELOW = 0.5
 STOP_ACCEL = [5.0, 5.0, 5.0, 5.0, 8.0, 5.0, 5.0]
 
 
+# the longest running mean of a person's separations (cycles)
+AVERAGE_LONGEST = 8
+
+
 @dataclass
 class SafetyConfig:
     """The separation monitor (`ssm: false` leaves it out: the ablation)."""
@@ -117,6 +128,21 @@ class SafetyConfig:
 def protective_separation(v_h, t_r, t_s, v_r, s_s, c, z_d, z_r) -> float:
     """ISO/TS 15066 S_p = v_h (T_r + T_s) + v_r T_r + S_s + C + Z_d + Z_r."""
     return v_h * (t_r + t_s) + v_r * t_r + s_s + c + z_d + z_r
+
+
+def averaging_window(z_d: float, v_h: float, period: float, longest=AVERAGE_LONGEST) -> int:
+    """The number N of cycles whose separations the monitor averages for a person (module
+    docstring): the N ≤ `longest` that minimises z_d / √N + v_h (N − 1) `period` / 2."""
+    return min(range(1, longest + 1), key=lambda n: z_d / math.sqrt(n) + v_h * period * (n - 1) / 2)
+
+
+def averaged(d: float, past, window: int, z_d: float, t_r: float, period: float):
+    """(separation, Z_d, T_r) of the mean of `d` and the last `window` − 1 of `past`
+    (earlier separations, oldest first; fewer while the person has not been in the poster
+    that long): the mean's 3 σ and its lag (module docstring)."""
+    recent = list(past)[len(past) - (window - 1) :] if window > 1 else []
+    n = 1 + len(recent)
+    return (d + sum(recent)) / n, z_d / math.sqrt(n), t_r + 0.5 * (n - 1) * period
 
 
 def stop_rate(q_prime, stop_accel) -> float:
@@ -222,10 +248,15 @@ def monitor(
     reaction_s: dict[str, float],
     z_d: dict[str, float],
     retreat=None,
+    past: dict | None = None,
+    windows: dict[str, int] | None = None,
+    period: float = 0.01,
 ) -> Separation:
     """The speed limit over every human of the poster (module docstring). retreat(h,
     clear_of, slack): `retreat_clear` of the arm's path ahead from human h's perceived body
-    (None if unknown), asked only where the clamp allows less than half the retreat cap."""
+    (None if unknown), asked only where the clamp allows less than half the retreat cap.
+    past, windows: per human, their earlier separations (oldest first) and averaging window
+    (`averaged`; none: the current separation alone), `period` s apart."""
     best = Separation()
     for h in a.humans:
         if h.c_dist_rp is None:
@@ -238,9 +269,12 @@ def monitor(
             if best.human is None or alpha < best.limit:
                 best = Separation(alpha, math.nan, d, h.name)
             continue
+        t_r, z = reaction_s.get(h.name, 0.02), z_d.get(h.name, 0.0)
+        window = (windows or {}).get(h.name, 1)
+        if window > 1:
+            d, z, t_r = averaged(d, (past or {}).get(h.name, ()), window, z, t_r, period)
         v_h = config.near_human_speed if d < config.near_distance else config.human_speed
-        t_r = reaction_s.get(h.name, 0.02)
-        margin = config.intrusion + z_d.get(h.name, 0.0) + config.robot_uncertainty
+        margin = config.intrusion + z + config.robot_uncertainty
         alpha = _limit(h, d, v1, rate, v_h, t_r, margin, config, retreat)
         if best.human is None or alpha < best.limit:
             t_s = 0.0 if math.isinf(rate) else alpha / rate

@@ -369,6 +369,7 @@ def _add_monitor(builder, scenario, assessment, arm_state, loop) -> None:
             RigidTransform(scenario.station.base_xyz),
             reaction,
             z_d,
+            dt,
         ),
     )
     builder.Connect(assessment, monitor.GetInputPort("assessment"))

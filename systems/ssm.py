@@ -6,8 +6,11 @@ it outputs the largest |α| the protective separation allows, as the time scalin
 ``alpha_limit`` (applied at the arm's deceleration limit, not the comfort bounds). AVOID's own
 protective stop (released, α = 0, not only because the robot is unseen) is passed on as a
 limit 0 too, so it also decelerates at the arm's limits. The outputs are computed from the
-inputs (no state, like the probes): every input is a state output, so there is no algebraic
-loop and no cycle of delay is added.
+inputs and the monitor's state, every person's last perceived separations for the running
+mean (`attn_drake.ssm.averaged`; no state when every window is 1): every input is a state
+output, so there is no algebraic loop and no cycle of delay is added. A periodic update
+stores each cycle's separations with their time; the outputs read only those stored before
+the current time, so they are the same before and after that cycle's update.
 
 .. pydrake_system::
 
@@ -45,13 +48,14 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from attn_drake import lwr
 from attn_drake.assessment import Assessment
-from attn_drake.behaviors import Avoid
+from attn_drake.behaviors import Avoid, avoid_distance
 from attn_drake.geometry import lwr_chain_points
 from attn_drake.params import AttentionParams
 from attn_drake.signals import SSM
 from attn_drake.ssm import (
     RETREAT_LOOKAHEAD_S,
     SafetyConfig,
+    averaging_window,
     monitor,
     point_speeds,
     retreat_clear,
@@ -67,7 +71,8 @@ class SeparationMonitor(LeafSystem):
         params: the attention parameters (AVOID's handover exemption and stop).
         robot_base_pose: X_WB of the LWR base.
         reaction_s, z_d: per human name, T_r (s) and Z_d (m) (from the tracker's latency and
-            noise).
+            noise), in the poster's order.
+        time_step: the control cycle (s).
     """
 
     def __init__(
@@ -77,6 +82,7 @@ class SeparationMonitor(LeafSystem):
         robot_base_pose: RigidTransform,
         reaction_s: dict[str, float],
         z_d: dict[str, float],
+        time_step: float = 0.01,
     ):
         super().__init__()
         config.validate()
@@ -85,6 +91,14 @@ class SeparationMonitor(LeafSystem):
         X = robot_base_pose.GetAsMatrix4()
         self._R, self._p = X[:3, :3].copy(), X[:3, 3].copy()
         self._reaction, self._z_d = dict(reaction_s), dict(z_d)
+        self._dt, self._names = time_step, list(reaction_s)
+        v_h = config.near_human_speed
+        self._windows = {n: averaging_window(z, v_h, time_step) for n, z in self._z_d.items()}
+        self._kept = max(self._windows.values(), default=1) - 1  # earlier separations read
+        if self._kept:  # [time of the newest, then per human kept + 1 separations, oldest first]
+            initial = np.full(1 + len(self._names) * (self._kept + 1), np.nan)
+            self._history = self.DeclareDiscreteState(initial)
+            self.DeclarePeriodicDiscreteUpdateEvent(time_step, 0.0, self._store)
         self._assessment = self.DeclareAbstractInputPort(
             "assessment", AbstractValue.Make(Assessment())
         )
@@ -129,6 +143,7 @@ class SeparationMonitor(LeafSystem):
             self._reaction,
             self._z_d,
             retreat,
+            *self._past(context),
         )
         limit = verdict.limit
         if self._avoid_status.HasValue(context):
@@ -139,6 +154,41 @@ class SeparationMonitor(LeafSystem):
         names = [h.name for h in a.humans]
         who = names.index(verdict.human) if verdict.human in names else math.nan
         output.SetFromVector(np.array([s_p, verdict.separation, limit, v1, who]))
+
+    def _separations(self, a: Assessment) -> np.ndarray:
+        """Every human's separation this cycle as the monitor reads it (NaN: not in the
+        poster), in the poster's order."""
+        out = np.full(len(self._names), np.nan)
+        for h in a.humans:
+            if h.c_dist_rp is not None and h.name in self._names:
+                d, _ = avoid_distance(a, h, self._params.avoid)
+                out[self._names.index(h.name)] = 0.0 if d is None else d
+        return out
+
+    def _store(self, context, state) -> None:
+        """Append this cycle's separations to every human's history (module docstring)."""
+        x = context.get_discrete_state(self._history).get_value()
+        rows = x[1:].reshape(len(self._names), self._kept + 1)
+        now = self._separations(self._assessment.Eval(context))
+        rows = np.concatenate([rows[:, 1:], now[:, None]], axis=1)
+        state.get_mutable_vector(self._history).SetFromVector(
+            np.concatenate([[context.get_time()], rows.ravel()])
+        )
+
+    def _past(self, context) -> tuple:
+        """(past, windows, period) for `monitor`: each human's last `kept` separations stored
+        before this cycle, the consecutive ones only (oldest first)."""
+        if not self._kept:
+            return None, None, self._dt
+        x = context.get_discrete_state(self._history).get_value()
+        rows = x[1:].reshape(len(self._names), self._kept + 1)
+        stored = x[0] >= context.get_time() - 1e-9  # this cycle's own update is stored
+        rows = rows[:, :-1] if stored else rows[:, 1:]
+        past = {}
+        for name, row in zip(self._names, rows):
+            gaps = np.nonzero(np.isnan(row))[0]
+            past[name] = row[gaps[-1] + 1 :].tolist() if len(gaps) else row.tolist()
+        return past, self._windows, self._dt
 
     def _path_ahead(self, context) -> list | None:
         """The arm chains `RETREAT_LOOKAHEAD_S` ahead on the trajectory being run, in each
