@@ -14,6 +14,8 @@ from attn_drake.geometry import lwr_chain_points, pair_terms
 from attn_drake.params import AttentionParams
 from attn_drake.ssm import (
     SafetyConfig,
+    averaged,
+    averaging_window,
     max_alpha,
     monitor,
     point_speeds,
@@ -241,6 +243,68 @@ def test_no_retreat_while_a_hand_of_the_person_moves_faster_than_the_retreat_spe
     )
     with pytest.raises(ValueError, match="retreat_hand_speed"):
         SafetyConfig(retreat_hand_speed=-0.1).validate()
+
+
+def test_the_averaging_window_minimises_the_margin_of_the_mean():
+    """z_d / sqrt(N) + v_h (N - 1) dt / 2 at 2.0 m/s and 10 ms. Z_d 0.144 m (sigma 4.8 cm):
+    N = 1..5 cost 0.144, 0.1118, 0.1031, 0.1020, 0.1044 -> 4. Z_d 0.06: 0.06, 0.0524,
+    0.0546 -> 2. Z_d 0.03: 0.03 against 0.0312 -> 1 (no averaging)."""
+    assert averaging_window(0.144, 2.0, 0.01) == 4
+    assert averaging_window(0.06, 2.0, 0.01) == 2
+    assert averaging_window(0.03, 2.0, 0.01) == 1
+    assert averaging_window(0.0, 2.0, 0.01) == 1
+    assert averaging_window(10.0, 2.0, 0.01) == 8  # never longer than AVERAGE_LONGEST
+
+
+def test_the_averaged_separation_has_the_mean_s_noise_and_lag():
+    """Now 0.30 m after 0.40, 0.36, 0.32, 0.34 (oldest first), window 4: the mean of the last
+    four, 0.33 m; Z_d 0.144 / 2 = 0.072 m; T_r 0.03 + 1.5 cycles = 0.045 s. With one earlier
+    separation only: their mean, Z_d / sqrt 2, half a cycle more."""
+    d, z, t_r = averaged(0.30, [0.40, 0.36, 0.32, 0.34], 4, 0.144, 0.03, 0.01)
+    assert (d, z, t_r) == pytest.approx((0.33, 0.072, 0.045))
+    d, z, t_r = averaged(0.30, [0.34], 4, 0.144, 0.03, 0.01)
+    assert (d, z, t_r) == pytest.approx((0.32, 0.144 / math.sqrt(2), 0.035))
+    assert averaged(0.30, [0.34], 1, 0.144, 0.03, 0.01) == (0.30, 0.144, 0.03)
+
+
+def test_the_monitor_clamps_on_the_averaged_separation():
+    """bob tracked with 4.8 cm noise (Z_d 0.144, window 4), T_r 0.03 s, v1 0.5 m/s, stop rate
+    10 /s, now at 0.30 m after 0.36, 0.32, 0.34: d 0.33, T_r 0.045, Z 0.072 + 0.01, so
+    0.025 a^2 + 0.2225 a - 0.158 = 0 -> a = 0.6610. Without the mean (window 1): d 0.30, Z
+    0.154, 0.025 a^2 + 0.215 a - 0.086 = 0 -> a = 0.3829."""
+    a = Assessment(humans=(walker(0.30),))
+    args = (a, 0.5, np.zeros(3), 10.0, SafetyConfig(), P.avoid, {"bob": 0.03}, {"bob": 0.144})
+    s = monitor(*args, None, {"bob": [0.36, 0.32, 0.34]}, {"bob": 4}, 0.01)
+    assert s.limit == pytest.approx(0.66102, abs=1e-4) and s.separation == pytest.approx(0.33)
+    assert monitor(*args).limit == pytest.approx(0.38295, abs=1e-4)
+
+
+def test_the_monitor_system_averages_the_separations_of_consecutive_cycles():
+    """The system keeps each person's separations: fed bob at 0.36, 0.32, 0.34 m on three
+    cycles, then 0.30 m, it logs 0.33 m (window 4, as above), before and after that cycle's
+    own update alike; a cycle he is not in the poster starts his mean again."""
+    system = SeparationMonitor(
+        SafetyConfig(), P, RigidTransform([0, 0, 0.75]), {"bob": 0.03}, {"bob": 0.144}, 0.01
+    )
+    context = system.CreateDefaultContext()
+    system.GetInputPort("arm_state").FixValue(context, np.zeros(14))
+    system.GetInputPort("path_velocity").FixValue(context, np.zeros(7))
+    port, out = system.GetInputPort("assessment"), system.GetOutputPort("ssm_numbers")
+
+    def cycle(k, humans):
+        context.SetTime(0.01 * k)
+        port.FixValue(context, AbstractValue.Make(Assessment(humans=humans)))
+        before = out.Eval(context)[1]
+        context.SetDiscreteState(system.EvalUniquePeriodicDiscreteUpdate(context))
+        assert out.Eval(context)[1] == pytest.approx(before, nan_ok=True)
+        return before
+
+    for k, d in enumerate((0.36, 0.32, 0.34)):
+        cycle(k, (walker(d),))
+    assert cycle(3, (walker(0.30),)) == pytest.approx(0.33)
+    assert math.isnan(cycle(4, ()))  # nobody in the poster
+    assert cycle(5, (walker(0.40),)) == pytest.approx(0.40)
+    assert cycle(6, (walker(0.30),)) == pytest.approx(0.35)
 
 
 def test_just_outside_the_rest_s_p_a_retreat_is_not_held_to_the_boundary_clamp():
