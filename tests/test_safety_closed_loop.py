@@ -158,6 +158,22 @@ def test_a_person_never_seen_reaching_from_behind_never_meets_a_moving_arm(tmp_p
     assert summary["success"] is False  # the arm could not work with her unseen behind it
 
 
+def test_a_hand_lunging_at_the_carried_box_meets_an_arm_at_rest(tmp_path):
+    """Campaign seed 5 episode 425 (run to 22 s): alice (1.51 m, from behind, tracked 80 ms
+    late with 1.4 cm noise) lunges at the box the arm carries to the basket at 1.2-1.7 m/s.
+    Inside her at-rest S_p the monitor used to grant a retreat (the arm's path led away from
+    her perceived body), so her hand met an arm moving at 2.1 cm/s: a contact with the arm
+    moving. Now no retreat is granted while a hand of hers moves faster than 0.25 m/s: the
+    arm is at rest (under 1 cm/s) when she touches it, and does not move in the contact."""
+    episode = draw_episode(5, 425, EPISODE_DURATION_S)
+    assert episode.cls == "intrusion_object"
+    text = scenario_yaml(episode).replace(f"duration: {EPISODE_DURATION_S}", "duration: 22.0")
+    summary, _ = _run(_load_text(text, tmp_path), tmp_path, "episode 425")
+    assert summary["sim_time_s"] == pytest.approx(22.0, abs=0.02)
+    assert summary["contacts_arm_at_rest"] >= 1  # her hand did reach the arm's box
+    assert summary["contacts_arm_moving"] == 0 and summary["contacts_arm_moved_in_contact"] == 0
+
+
 def test_a_limited_view_that_sees_the_person_leaves_the_arm_free(tmp_path):
     """`too_close` with carol's tracker cut to +-40 deg about +x from the base: she stands at
     (1.2, -0.2), 9.5 deg off its axis, always in view, so nobody is known nowhere and the
