@@ -86,7 +86,10 @@ Decisions (our readings):
   ends failed with the reason that held the arm for most of the stall's cycles ("blocked by
   <human>" when AVOID or the visibility clause stopped it, the human the last such stop
   named, "(lost)" or "(unseen)" added when only the fail-safe distances knew them; "held
-  by the separation monitor" when alpha > 0 but the time scaling's alpha_s was held at 0;
+  by the separation monitor" when alpha > 0 but the time scaling's alpha_s was held at 0,
+  or below the slowest that progresses (2 x progress_tau_s / stall_timeout_s, 0.05) while
+  the executive asked more (the monitor's clamp near a person, each noisy stop followed by
+  the comfort-rate ramp, campaign seed 5 episode 126: alpha 0.2, alpha_s 0.001-0.006);
   else "no progress": a noisy limit that lifts now and then no longer turns a monitor hold
   into "no progress"), and so does a task whose plans failed `max_plan_failures`
   times in a row ("no path"). The executive then runs the FALLBACK task: the arm goes home
@@ -362,7 +365,9 @@ class Executive:
         avoid = statuses.get(AVOID)
         stopped = avoid is not None and avoid.released and avoid.alpha <= 0.0
         who = avoid.target.human if stopped and avoid.target is not None else None
-        held = not who and state.alpha > 0.0 and abs(float(progress[2])) < 1e-3  # alpha_s 0
+        slow = 2.0 * self.ex.progress_tau_s / self.ex.stall_timeout_s  # the least that goes on
+        a_s = abs(float(progress[2]))
+        held = not who and state.alpha > 0.0 and (a_s < 1e-3 or a_s < slow < state.alpha)
         if who or held:  # a cycle the arm is held (no allocation on the others)
             blocked, monitor = state.stall
             stall = (blocked + 1, monitor) if who else (blocked, monitor + 1)

@@ -364,7 +364,8 @@ def test_an_arm_creeping_at_the_monitor_boundary_is_given_up_from_where_its_cree
         if d.state.task != PLACE:
             break
     record = d.state.phases[-1]
-    assert (record.task, record.reason) == (PLACE, "given up: no progress")
+    # alpha_s 0.004 under the executive's 0.8 on 80 % of the stall: the monitor's
+    assert (record.task, record.reason) == (PLACE, "given up: held by the separation monitor")
     assert record.end_s == pytest.approx(t0 + 20.0, abs=0.05)
     # steady motion: an advance of 0.5 s takes 0.5 / rate, and the next one must end within
     # 20 s of where the last one began, so a rate (alpha_s) of 0.05 is the least that goes
@@ -847,6 +848,27 @@ def test_a_stall_is_named_by_what_held_the_arm_most_of_the_time():
     assert k == last and reason == "given up: held by the separation monitor"
     k, reason = stall(lambda k: k % 4 != last % 4)  # held on 1 cycle of 4 only
     assert k == last and reason == "given up: no progress"
+
+
+def test_a_crawl_under_the_separation_monitor_names_it():
+    """alpha 0.4 from the executive, the time scaling's alpha_s 0.01 (each noisy stop of the
+    monitor followed by the comfort ramp, campaign episode 126): tau advances 0.2 s in 20 s,
+    under progress_tau_s, and alpha_s is under the 0.05 that progresses (2 x 0.5 / 20):
+    "held by the separation monitor". The same alpha_s with the executive itself asking
+    0.03 (AVOID slowing the arm), or alpha_s 0.05 under 0.4: "no progress"."""
+    a = scene(holding="tape_box", held_by="robot")
+
+    def stall(alpha, alpha_s):
+        d, tau, s = placing(), 1.0, statuses(st("place", 8, alpha, PLACE_T))
+        for _ in range(2100):
+            tau += 0.0001
+            d.step(s, a, d.ready(), (tau, 2.0, alpha_s, 0.0))
+            if d.state.task != PLACE:
+                return d.state.phases[-1].reason
+
+    assert stall(0.4, 0.01) == "given up: held by the separation monitor"
+    assert stall(0.03, 0.01) == "given up: no progress"
+    assert stall(0.4, 0.05) == "given up: no progress"
 
     # bob tracked, known only by a lost track's distances, or by the unseen space's
     entries = {
