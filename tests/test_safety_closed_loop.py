@@ -174,6 +174,21 @@ def test_a_hand_lunging_at_the_carried_box_meets_an_arm_at_rest(tmp_path):
     assert summary["contacts_arm_moving"] == 0 and summary["contacts_arm_moved_in_contact"] == 0
 
 
+def test_a_person_tracked_with_much_noise_beside_the_path_lets_the_place_finish(tmp_path):
+    """Campaign seed 5 episode 122: alice stands 0.48-0.5 m from the PLACE path after reaching
+    at the box, tracked 120 ms late with 4.8 cm noise per point. Each cycle's separation alone
+    dipped 2-3 sigma low on about one cycle in ten, each dip stopped the arm at its limits and
+    it crawled back at the comfort rate: alpha_s 0.01 where the clamp allowed 0.25 on average,
+    PLACE given up twice and the story unfinished at 90 s. With the separation averaged over
+    her last 4 cycles (Z_d 3 sigma / 2, 15 ms more reaction) the story completes (43 s)."""
+    episode = draw_episode(5, 122, EPISODE_DURATION_S)
+    assert episode.cls == "intrusion_object" and episode.params["humans"][0]["noise_m"] > 0.045
+    summary, _ = _run(_load_text(scenario_yaml(episode), tmp_path), tmp_path, "episode 122")
+    assert summary["success"] is True
+    assert [p["task"] for p in summary["phases"]] == ["PICK", "PLACE"]
+    assert summary["contacts_arm_moving"] == 0 and summary["ssm_violations"] == 0
+
+
 def test_a_limited_view_that_sees_the_person_leaves_the_arm_free(tmp_path):
     """`too_close` with carol's tracker cut to +-40 deg about +x from the base: she stands at
     (1.2, -0.2), 9.5 deg off its axis, always in view, so nobody is known nowhere and the
