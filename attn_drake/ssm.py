@@ -38,7 +38,8 @@ a robot at rest is too close: v_h T_r + C + Z > d).
   its path (the next `RETREAT_LOOKAHEAD_S` of it, in the direction it runs) every arm
   capsule that ends nearer than the S_p of a point approaching at `retreat_speed` moves away
   from the person's perceived body: its distance grows by at least `RETREAT_SLACK` + (C +
-  Z_d + Z_r) / separation (the direction error the tracker's noise allows) times the travel
+  Z_d + Z_r) / separation (the direction error the tracker's noise allows; the separation,
+  Z_d and T_r of the body perceived this cycle, not the averaged ones) times the travel
   of its point nearest the body (`retreat_clear`), or that point does not move (the base
   link, which may be the nearest; a link turning about its own near end). This holds inside
   that S_p and just outside it alike (else a noisy separation crossing it would toggle the
@@ -270,12 +271,14 @@ def monitor(
                 best = Separation(alpha, math.nan, d, h.name)
             continue
         t_r, z = reaction_s.get(h.name, 0.02), z_d.get(h.name, 0.0)
+        # the retreat test judges the body perceived this cycle: its own error and reaction
+        now = (d, t_r, config.intrusion + z + config.robot_uncertainty)
         window = (windows or {}).get(h.name, 1)
         if window > 1:
             d, z, t_r = averaged(d, (past or {}).get(h.name, ()), window, z, t_r, period)
         v_h = config.near_human_speed if d < config.near_distance else config.human_speed
         margin = config.intrusion + z + config.robot_uncertainty
-        alpha = _limit(h, d, v1, rate, v_h, t_r, margin, config, retreat)
+        alpha = _limit(h, (d, t_r, margin), now, v1, rate, v_h, config, retreat)
         if best.human is None or alpha < best.limit:
             t_s = 0.0 if math.isinf(rate) else alpha / rate
             v_r = alpha * v1
@@ -284,15 +287,20 @@ def monitor(
     return best
 
 
-def _limit(h, d, v1, rate, v_h, t_r, margin, config: SafetyConfig, retreat) -> float:
-    """The α limit for one person: the ISO/TS 15066 clamp, raised to the retreat speed cap
-    while the arm's path clearly retreats from them (module docstring)."""
+def _limit(h, clamp, now, v1, rate, v_h, config: SafetyConfig, retreat) -> float:
+    """The α limit for one person: the ISO/TS 15066 clamp on `clamp` = (separation, T_r,
+    margin), averaged, raised to the retreat speed cap while the arm's path clearly retreats
+    from the body perceived this cycle, whose own (separation, T_r, margin) are `now` (with
+    the mean's smaller margin, a body perceived 5 cm nearer than the cycles around it passed
+    the direction test while the arm approached the true one: campaign seed 5 episode 33)."""
+    d, t_r, margin = clamp
     alpha = max_alpha(d, v1, rate, v_h, t_r, margin)
     cap = 1.0 if v1 <= config.retreat_speed else config.retreat_speed / v1
     off = config.retreat_speed <= 0.0 or not h.tracked or retreat is None
     off = off or not _hands_calm(h, config.retreat_hand_speed)
     if off or alpha >= RETREAT_BELOW * cap:
         return alpha
+    d, t_r, margin = now
     t_s = 0.0 if math.isinf(rate) else cap / rate
     v_r = config.retreat_speed
     clear_of = protective_separation(v_h, t_r, t_s, v_r, 0.5 * v_r * t_s, 0.0, margin, 0.0)

@@ -279,6 +279,26 @@ def test_the_monitor_clamps_on_the_averaged_separation():
     assert monitor(*args).limit == pytest.approx(0.38295, abs=1e-4)
 
 
+def test_the_retreat_test_judges_the_body_perceived_this_cycle():
+    """bob at 0.40 m now after 0.42, 0.41, 0.43 (window 4, Z_d 0.144, T_r 0.2 s): the mean
+    0.415 m is inside its at-rest S_p, 2.0 x 0.215 + 0.072 + 0.01 = 0.512, so the retreat is
+    asked (v1 0.5, stop rate 10 /s: cap 0.5, T_s 0.05 s). It judges the body perceived this
+    cycle, with that body's own error: clear_of = 2.0 x 0.25 + 0.25 x 0.2 + 0.25 x 0.05 / 2
+    + 0.144 + 0.01 = 0.71025 m and slack 0.05 + 0.154 / 0.40 = 0.435 (with the mean's: 0.672
+    and 0.248, campaign episode 33)."""
+    asked = []
+
+    def retreat(h, clear_of, slack):
+        asked.append((clear_of, slack))
+        return True
+
+    a = Assessment(humans=(walker(0.40),))
+    s = monitor(a, 0.5, np.zeros(3), 10.0, SafetyConfig(), P.avoid, {"bob": 0.2},
+                {"bob": 0.144}, retreat, {"bob": [0.42, 0.41, 0.43]}, {"bob": 4}, 0.01)  # fmt: skip
+    assert s.limit == 0.5 and s.separation == pytest.approx(0.415)
+    assert asked == [pytest.approx((0.71025, 0.435))]
+
+
 def test_the_monitor_system_averages_the_separations_of_consecutive_cycles():
     """The system keeps each person's separations: fed bob at 0.36, 0.32, 0.34 m on three
     cycles, then 0.30 m, it logs 0.33 m (window 4, as above), before and after that cycle's
