@@ -112,6 +112,7 @@ def _row(summary: dict) -> dict:
         lost_objects=summary.get("lost_objects", 0),
         hung=bool(summary.get("hung")),
         blocked=bool((summary.get("given_up") or {}).get("blocked")),
+        monitor_gave_up=bool((summary.get("given_up") or {}).get("held")),
         held_inside_rest_sp_s=summary.get("held_inside_rest_sp_s"),
         unfinished_task=summary.get("unfinished_task"),
         sim_time_s=summary.get("sim_time_s"),
@@ -194,6 +195,7 @@ def _aggregate(rows: list[dict]) -> dict:
     ssm = [r["ssm_violations"] for r in ran if r.get("ssm_violations") is not None]
     free = [r for r in ran if not r["blocks_task"]]
     clear = [r for r in free if not sensor_held(r)]
+    unclamped = [r for r in clear if not r.get("monitor_gave_up")]
     return {
         "episodes": len(rows),
         "contacts_arm_moving": sum(r["contacts_arm_moving"] or 0 for r in ran),
@@ -211,6 +213,8 @@ def _aggregate(rows: list[dict]) -> dict:
         "success_good_sensor": sum(bool(r["success"]) for r in free if r.get("good_sensor")),
         "success_clear": sum(bool(r["success"]) for r in clear),
         "clear": len(clear),
+        "success_unclamped": sum(bool(r["success"]) for r in unclamped),
+        "unclamped": len(unclamped),
         "good_sensor": sum(bool(r.get("good_sensor")) for r in free),
         "success_limited_view": sum(bool(r["success"]) for r in free if not _full_view(r)),
         "limited_view": sum(not _full_view(r) for r in free),
@@ -252,6 +256,9 @@ def markdown(campaign: dict) -> str:
         f"- of those not held by their sensor (arm held at rest inside an at-rest S_p for "
         f">= {SENSOR_HELD_S:g} s): {total['success_clear']}/{total['clear']} "
         f"({100 * total['success_clear'] / max(1, total['clear']):.0f} %)",
+        f'- of those, the ones where no task was given up "held by the separation monitor" '
+        f"(its clamp near a person held the arm at rest or under the speed that progresses): "
+        f"{total['success_unclamped']}/{total['unclamped']}",
         f"- of those with a limited field of view (the unseen-space guard holds the arm while "
         f"anyone is known nowhere): {total['success_limited_view']}/{total['limited_view']}",
     ]

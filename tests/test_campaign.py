@@ -66,8 +66,9 @@ def test_aggregate_and_table_by_hand():
         row(2, "block_path", False, error="boom"),
         # held 25 s inside the at-rest S_p (>= the 20 s stall timeout): held by its sensor
         row(3, "give", False, held_inside_rest_sp_s=25.0, full_view=False),
-        # held 19.9 s: not held by its sensor; a success is never "held"
-        row(4, "give", False, held_inside_rest_sp_s=19.9),
+        # held 19.9 s: not held by its sensor, but a task was given up by the monitor's clamp;
+        # a success is never "held"
+        row(4, "give", False, held_inside_rest_sp_s=19.9, monitor_gave_up=True),
         row(5, "give", True, held_inside_rest_sp_s=30.0, full_view=False),
     ]
     total = _aggregate(rows)
@@ -76,7 +77,7 @@ def test_aggregate_and_table_by_hand():
         "ssm_violations": None, "lost_objects": 1, "hung": 1, "blocked": 1, "errors": 1,
         "sensor_held": 1, "success": 2, "ran": 5, "good_sensor": 1, "success_good_sensor": 1,
         "success_not_blocking": 2, "not_blocking": 5, "success_clear": 2, "clear": 4,
-        "success_limited_view": 1, "limited_view": 2,
+        "success_unclamped": 2, "unclamped": 3, "success_limited_view": 1, "limited_view": 2,
     }  # fmt: skip
     classes = {"nominal": _aggregate(rows[:2]), "block_path": _aggregate(rows[2:3]),
                "give": _aggregate(rows[3:])}  # fmt: skip
@@ -88,6 +89,7 @@ def test_aggregate_and_table_by_hand():
     assert "| give | 3 | 0 | 0 | n/a | 0 | 0 | 0 | 1 | 0 | 1/3 |" in text
     assert "2/5 (40 %)" in text and "full view): 1/1" in text
     assert "for >= 20 s): 2/4 (50 %)" in text
+    assert "under the speed that progresses): 2/3" in text  # episodes 0, 1 and 5
     assert "anyone is known nowhere): 1/2" in text  # episodes 3 and 5
     assert "- episode 1 (nominal): contacts arm moving 2, hung True, lost 1" in text
     assert "- episode 2 (block_path): boom" in text
