@@ -22,7 +22,8 @@ readings and decisions:
 - C = `intrusion` (0: the tracker sees the hands themselves), Z_d = 3 σ of the tracker's
   position noise (per human), Z_r = `robot_uncertainty`.
 - Averaging (ours): the separation is the mean of a person's last N perceived ones (the
-  current and the N − 1 before it, consecutive cycles they were in the poster), so Z_d is
+  current and the N − 1 before it, consecutive cycles they were tracked and not in hand-over
+  mode; a lost or unseen person's fail-safe distances are used as they are), so Z_d is
   the mean's, 3 σ / √N, and T_r grows by the mean's lag, (N − 1) / 2 cycles. N per person
   (`averaging_window`) minimises that margin, 3 σ / √N + v_h (N − 1) Δt / 2 at the near
   speed: 4 for a 4.8 cm noise, 1 (no averaging) for 1 cm. Without it the cycles that noise
@@ -273,7 +274,7 @@ def monitor(
         t_r, z = reaction_s.get(h.name, 0.02), z_d.get(h.name, 0.0)
         # the retreat test judges the body perceived this cycle: its own error and reaction
         now = (d, t_r, config.intrusion + z + config.robot_uncertainty)
-        window = (windows or {}).get(h.name, 1)
+        window = (windows or {}).get(h.name, 1) if h.tracked else 1  # fail-safe: as they are
         if window > 1:
             d, z, t_r = averaged(d, (past or {}).get(h.name, ()), window, z, t_r, period)
         v_h = config.near_human_speed if d < config.near_distance else config.human_speed

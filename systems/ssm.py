@@ -48,7 +48,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from attn_drake import lwr
 from attn_drake.assessment import Assessment
-from attn_drake.behaviors import Avoid, avoid_distance
+from attn_drake.behaviors import Avoid, avoid_distance, in_final_approach
 from attn_drake.geometry import lwr_chain_points
 from attn_drake.params import AttentionParams
 from attn_drake.signals import SSM
@@ -156,12 +156,15 @@ class SeparationMonitor(LeafSystem):
         output.SetFromVector(np.array([s_p, verdict.separation, limit, v1, who]))
 
     def _separations(self, a: Assessment) -> np.ndarray:
-        """Every human's separation this cycle as the monitor reads it (NaN: not in the
-        poster), in the poster's order."""
+        """Every human's separation this cycle as the monitor averages it, in the poster's
+        order: NaN unless tracked and not in hand-over mode (a mean over a lost person's
+        fail-safe distances, or over a hand-over's exempt ones, would mix distances of
+        another kind into the first cycles after it)."""
         out = np.full(len(self._names), np.nan)
+        avoid = self._params.avoid
         for h in a.humans:
-            if h.c_dist_rp is not None and h.name in self._names:
-                d, _ = avoid_distance(a, h, self._params.avoid)
+            if h.tracked and h.name in self._names and not in_final_approach(a, h, avoid):
+                d, _ = avoid_distance(a, h, avoid)
                 out[self._names.index(h.name)] = 0.0 if d is None else d
         return out
 

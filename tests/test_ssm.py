@@ -302,7 +302,8 @@ def test_the_retreat_test_judges_the_body_perceived_this_cycle():
 def test_the_monitor_system_averages_the_separations_of_consecutive_cycles():
     """The system keeps each person's separations: fed bob at 0.36, 0.32, 0.34 m on three
     cycles, then 0.30 m, it logs 0.33 m (window 4, as above), before and after that cycle's
-    own update alike; a cycle he is not in the poster starts his mean again."""
+    own update alike; a cycle he is not in the poster, lost (his fail-safe distance, used as
+    it is) or in hand-over mode (his exempt distance) starts his mean again."""
     system = SeparationMonitor(
         SafetyConfig(), P, RigidTransform([0, 0, 0.75]), {"bob": 0.03}, {"bob": 0.144}, 0.01
     )
@@ -325,6 +326,21 @@ def test_the_monitor_system_averages_the_separations_of_consecutive_cycles():
     assert math.isnan(cycle(4, ()))  # nobody in the poster
     assert cycle(5, (walker(0.40),)) == pytest.approx(0.40)
     assert cycle(6, (walker(0.30),)) == pytest.approx(0.35)
+    # lost: his fail-safe distance as it is, and it starts his mean again
+    lost = HumanAssessment(name="bob", tracked=False, c_dist_rp=1.0, c_dist_hr=0.20)
+    assert cycle(7, (lost,)) == pytest.approx(0.20)
+    assert cycle(8, (walker(0.30),)) == pytest.approx(0.30)
+    # in hand-over mode (his hand 5 cm from the tool in a GIVE's final approach) the monitor
+    # logs his exempt distance, 0.3 m, and it does not enter the mean after it
+    hand = HandAssessment("right", position=(0.0, 0.0, 1.0), c_dist_rt=0.05, approach_speed=0.0)
+    giving = HumanAssessment(name="bob", tracked=True, c_dist_rp=1.0, c_dist_hr=0.05,
+                             c_dist_hr_exempt=0.3, c_visib_hr=0.1, hands=(hand,))  # fmt: skip
+    context.SetTime(0.09)
+    port.FixValue(context, AbstractValue.Make(Assessment(humans=(giving,),
+                  handover=("bob", "right"), tool_position=(0.0, 0.0, 1.0))))  # fmt: skip
+    assert out.Eval(context)[1] == pytest.approx(0.3)
+    context.SetDiscreteState(system.EvalUniquePeriodicDiscreteUpdate(context))
+    assert cycle(10, (walker(0.05),)) == pytest.approx(0.05)
 
 
 def test_just_outside_the_rest_s_p_a_retreat_is_not_held_to_the_boundary_clamp():
