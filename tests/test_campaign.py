@@ -128,6 +128,18 @@ def test_campaign_of_two_short_episodes_end_to_end(tmp_path):
     assert again["total"] == campaign["total"]
 
 
+def test_ten_episodes_of_the_campaign_meet_the_safety_targets(tmp_path):
+    """The issue's CI campaign: episodes 0-9 of seed 5 (the README's campaign), 30 s each, on
+    two jobs: no contact with the arm moving, no SSM violation, no lost object, no hang, no
+    error. (The same episodes run 90 s in the campaign; their first 30 s are these runs.)"""
+    assert main(["campaign", "--episodes", "10", "--duration", "30", "--seed", "5",
+                 "--jobs", "2", "--out", str(tmp_path)]) == 0  # fmt: skip
+    total = json.loads((tmp_path / "campaign.json").read_text())["total"]
+    assert (total["episodes"], total["errors"]) == (10, 0)
+    figures = ("contacts_arm_moving", "ssm_violations", "lost_objects", "hung")
+    assert {key: total[key] for key in figures} == dict.fromkeys(figures, 0)
+
+
 def test_a_failing_episode_is_recorded_not_lost(tmp_path):
     """An episode whose run raises (here: a negative duration the scenario rejects) is kept
     with its error; a campaign with bad arguments fails before any run."""
