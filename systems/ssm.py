@@ -171,26 +171,28 @@ class SeparationMonitor(LeafSystem):
     def _store(self, context, state) -> None:
         """Append this cycle's separations to every human's history (module docstring)."""
         x = context.get_discrete_state(self._history).get_value()
-        rows = x[1:].reshape(len(self._names), self._kept + 1)
-        now = self._separations(self._assessment.Eval(context))
-        rows = np.concatenate([rows[:, 1:], now[:, None]], axis=1)
-        state.get_mutable_vector(self._history).SetFromVector(
-            np.concatenate([[context.get_time()], rows.ravel()])
-        )
+        shape = (len(self._names), self._kept + 1)
+        new = np.empty_like(x)
+        new[0] = context.get_time()
+        rows = new[1:].reshape(shape)  # a view of `new`
+        rows[:, :-1] = x[1:].reshape(shape)[:, 1:]
+        rows[:, -1] = self._separations(self._assessment.Eval(context))
+        state.get_mutable_vector(self._history).SetFromVector(new)
 
     def _past(self, context) -> tuple:
         """(past, windows, period) for `monitor`: each human's last `kept` separations stored
         before this cycle, the consecutive ones only (oldest first)."""
         if not self._kept:
             return None, None, self._dt
-        x = context.get_discrete_state(self._history).get_value()
-        rows = x[1:].reshape(len(self._names), self._kept + 1)
+        x = context.get_discrete_state(self._history).get_value().tolist()
         stored = x[0] >= context.get_time() - 1e-9  # this cycle's own update is stored
-        rows = rows[:, :-1] if stored else rows[:, 1:]
-        past = {}
-        for name, row in zip(self._names, rows):
-            gaps = np.nonzero(np.isnan(row))[0]
-            past[name] = row[gaps[-1] + 1 :].tolist() if len(gaps) else row.tolist()
+        k, past = self._kept + 1, {}
+        for i, name in enumerate(self._names):
+            row = x[1 + i * k : k + i * k] if stored else x[2 + i * k : 1 + k + i * k]
+            j = len(row)
+            while j > 0 and row[j - 1] == row[j - 1]:  # back to the last NaN (NaN != NaN)
+                j -= 1
+            past[name] = row[j:]
         return past, self._windows, self._dt
 
     def _path_ahead(self, context) -> list | None:
