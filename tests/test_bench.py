@@ -69,3 +69,21 @@ def test_bench_loop_writes_every_key(tmp_path):
     )
     assert figures["attention.activation_rate_fixed1"] == 1.0
     assert figures["attention.activation_rate"] < 1.0
+
+
+def test_the_ssm_bench_compares_a_stateless_monitor_with_an_averaging_one():
+    """No noise: window 1 and no state (the monitor before the averaging); 4.8 cm: window 4
+    and the history. Both run and log a finite separation, 0.4 m (the fixed input)."""
+    from attn_drake.sims.bench import ssm
+
+    for noise, window, groups in ((0.0, 1, 0), (0.048, 4, 1)):
+        sim = ssm.simulator(noise)
+        diagram = sim.get_system()
+        monitor = next(s for s in diagram.GetSystems() if type(s).__name__ == "SeparationMonitor")
+        assert monitor._windows == {"bob": window}
+        assert monitor.num_discrete_state_groups() == groups
+        sim.AdvanceTo(0.05)
+        log = next(s for s in diagram.GetSystems() if type(s).__name__ == "VectorLogSink")
+        data = log.FindLog(sim.get_context()).data()
+        assert data[1, -1] == pytest.approx(0.4)
+    assert ssm.us_per_cycle(0.048, cycles=5, repeat=1) > 0.0
