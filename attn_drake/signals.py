@@ -18,7 +18,8 @@ PROGRESS = ("tau", "duration", "alpha_s", "done")  # time_scaling
 HUMAN = ("c_dist_rp", "c_dist_hr", "c_visib_hr", "hand_tool_m", "hand_speed")  # human.<name>
 ARM_MOTION = ("tool_speed", "arm_speed")  # the tool's and the fastest arm point's, m/s
 # the separation monitor (log.ssm); human: the index, in the scenario's humans, of the one
-# whose S_p and separation these are (NaN: none)
+# whose S_p and separation (the running mean the clamp used, `attn_drake.ssm.averaged`) these
+# are (NaN: none)
 SSM = ("s_p", "separation", "limit", "v1", "human")
 LAYOUTS = {
     "executive": TASK,

@@ -33,8 +33,9 @@ the current time, so they are the same before and after that cycle's update.
 it still decelerates one way), forward when neither is known.
 
 ``ssm_numbers`` (`attn_drake.signals.SSM`, logged as ``log.ssm``): S_p, separation (of the
-deciding human), the limit, v₁ (the largest arm-point speed at α = 1) and the deciding
-human's index in the poster (the scenario's order), NaN where no human decides.
+deciding human, the running mean the clamp used), the limit, v₁ (the largest arm-point speed
+at α = 1) and the deciding human's index in the poster (the scenario's order), NaN where no
+human decides.
 """
 
 from __future__ import annotations
