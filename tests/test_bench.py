@@ -86,4 +86,4 @@ def test_the_ssm_bench_compares_a_stateless_monitor_with_an_averaging_one():
         log = next(s for s in diagram.GetSystems() if type(s).__name__ == "VectorLogSink")
         data = log.FindLog(sim.get_context()).data()
         assert data[1, -1] == pytest.approx(0.4)
-    assert ssm.us_per_cycle(0.048, cycles=5, repeat=1) > 0.0
+    assert all(us > 0.0 for us in ssm.us_per_cycle((0.0, 0.048), cycles=5, repeat=1))

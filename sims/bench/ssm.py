@@ -13,6 +13,7 @@ cycle (best of `--repeat`), and the noisy tracker's over the noiseless one's.
 from __future__ import annotations
 
 import argparse
+import functools
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -23,7 +24,7 @@ from pydrake.systems.primitives import ConstantValueSource, ConstantVectorSource
 
 from attn_drake.assessment import Assessment, HandAssessment, HumanAssessment
 from attn_drake.params import AttentionParams
-from attn_drake.sims.bench.timing import best_of
+from attn_drake.sims.bench.timing import measure
 from attn_drake.ssm import SafetyConfig
 from attn_drake.systems.ssm import SeparationMonitor
 
@@ -67,17 +68,18 @@ def simulator(noise_m: float) -> Simulator:
     return Simulator(builder.Build())
 
 
-def us_per_cycle(noise_m: float, cycles: int, repeat: int) -> float:
-    """Process CPU µs per cycle, best of `repeat` runs of `cycles` cycles each."""
-    sims = []
-
-    def run() -> None:
-        sim = simulator(noise_m)
-        sim.Initialize()
-        sims.append(sim)
-        sim.AdvanceTo(cycles * DT)
-
-    return 1e6 * best_of(run, repeat).cpu_s / cycles
+def us_per_cycle(noise_ms: tuple[float, ...], cycles: int, repeat: int) -> list[float]:
+    """Process CPU µs per cycle for each tracker noise of `noise_ms`: runs of `cycles` cycles
+    interleaved `repeat` times (other jobs share these cores), each on a simulator built and
+    initialised beforehand (only the stepping is timed); the best run of each."""
+    best = [float("inf")] * len(noise_ms)
+    for _ in range(max(1, repeat)):
+        for i, noise in enumerate(noise_ms):
+            sim = simulator(noise)
+            sim.Initialize()
+            cpu = measure(functools.partial(sim.AdvanceTo, cycles * DT)).cpu_s
+            best[i] = min(best[i], 1e6 * cpu / cycles)
+    return best
 
 
 def main(argv=None) -> None:
@@ -85,8 +87,7 @@ def main(argv=None) -> None:
     parser.add_argument("--cycles", type=int, default=2000)
     parser.add_argument("--repeat", type=int, default=5)
     args = parser.parse_args(argv)
-    plain = us_per_cycle(0.0, args.cycles, args.repeat)
-    mean = us_per_cycle(0.048, args.cycles, args.repeat)
+    plain, mean = us_per_cycle((0.0, 0.048), args.cycles, args.repeat)
     print(f"separation monitor, no noise (window 1): {plain:.1f} µs per cycle")
     print(f"separation monitor, 4.8 cm noise (window 4): {mean:.1f} µs per cycle")
     print(f"ratio averaging / none: {mean / plain:.3f}")
