@@ -72,6 +72,7 @@ import numpy as np
 from attn_drake import lwr
 from attn_drake.assessment import Assessment
 from attn_drake.behaviors import avoid_distance, in_final_approach
+from attn_drake.clock import DT
 from attn_drake.geometry import lwr_chain_points, stacked_robot_terms, terms_matrix
 from attn_drake.params import AvoidParams
 
@@ -252,7 +253,7 @@ def monitor(
     retreat=None,
     past: dict | None = None,
     windows: dict[str, int] | None = None,
-    period: float = 0.01,
+    period: float = DT,
 ) -> Separation:
     """The speed limit over every human of the poster (module docstring). retreat(h,
     clear_of, slack): `retreat_clear` of the arm's path ahead from human h's perceived body

@@ -50,6 +50,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from attn_drake import lwr
 from attn_drake.assessment import Assessment
 from attn_drake.behaviors import Avoid, avoid_distance, in_final_approach
+from attn_drake.clock import DT
 from attn_drake.geometry import lwr_chain_points
 from attn_drake.params import AttentionParams
 from attn_drake.signals import SSM
@@ -83,7 +84,7 @@ class SeparationMonitor(LeafSystem):
         robot_base_pose: RigidTransform,
         reaction_s: dict[str, float],
         z_d: dict[str, float],
-        time_step: float = 0.01,
+        time_step: float = DT,
     ):
         super().__init__()
         config.validate()
