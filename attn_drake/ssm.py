@@ -31,10 +31,9 @@ readings and decisions:
   whose clamp allowed α 0.25 on average ran at 0.01 (campaign seed 5 episode 122).
 S_p(α) ≤ d is a quadratic in α; `max_alpha` returns its largest root in [0, 1] (0 when even
 a robot at rest is too close: v_h T_r + C + Z > d).
-- Retreat (ours; ISO/TS 15066 is silent on a person who walked inside the S_p of an arm at
-  rest): no motion toward them is safe, but motion away from them lowers the risk against
-  standing still, and the issue's SSM violation is a cycle with the arm moving *toward* the
-  person. So where the clamp allows less than half (`RETREAT_BELOW`) of the retreat speed
+- Retreat (ours): the clamp is direction-blind (v₁ above), but ISO's v_r is the robot's
+  speed toward the person, and the issue's SSM violation is a cycle with the arm moving
+  *toward* them. So where the clamp allows less than half (`RETREAT_BELOW`) of the retreat speed
   cap (every point at most `retreat_speed`), the arm may still move at that cap when along
   its path (the next `RETREAT_LOOKAHEAD_S` of it, in the direction it runs) every arm
   capsule that ends nearer than the S_p of a point approaching at `retreat_speed` moves away
@@ -49,7 +48,13 @@ a robot at rest is too close: v_h T_r + C + Z > d).
   faster than `retreat_hand_speed` (or a hand perceived without its speed): a retreat of at
   most `retreat_speed` cannot outrun a hand lunging at the arm, and moving only turns the
   touch of an arm at rest into a contact with a moving one (campaign seed 5 episode 425: a
-  hand at 1.2-1.7 m/s, perceived 80 ms late, met an arm retreating at 2 cm/s). The logged
+  hand at 1.2-1.7 m/s, perceived 80 ms late, met an arm retreating at 2 cm/s). That hand
+  rule sees a lunge only T_r after it starts, so no retreat either inside the at-rest S_p of
+  the body perceived this cycle, v_h T_r + C + Z_d + Z_r (the S_p of a point not approaching,
+  without its stop): there a lunge starting now meets the arm before the monitor can see it
+  (campaign seed 5 episode 525: alice 0.30 m from an arm retreating at 1 cm/s, perceived
+  300 ms late, swept her forearm into it 0.23 s into a reach). Outside it a lunge is seen
+  before it arrives, with the retreat's stop, T_s = cap / ᾱ, still to run. The logged
   S_p is the (direction-blind) one of the speed allowed, above the separation in a retreat:
   the safety metrics then count any approach as a violation.
 - Hand-over mode (ISO/TS 15066 treats a handover as a collaborative operation of its own,
@@ -292,7 +297,8 @@ def monitor(
 def _limit(h, clamp, now, v1, rate, v_h, config: SafetyConfig, retreat) -> float:
     """The α limit for one person: the ISO/TS 15066 clamp on `clamp` = (separation, T_r,
     margin), averaged, raised to the retreat speed cap while the arm's path clearly retreats
-    from the body perceived this cycle, whose own (separation, T_r, margin) are `now` (with
+    from the body perceived this cycle, outside that body's at-rest S_p, whose own
+    (separation, T_r, margin) are `now` (with
     the mean's smaller margin, a body perceived 5 cm nearer than the cycles around it passed
     the direction test while the arm approached the true one: campaign seed 5 episode 33)."""
     d, t_r, margin = clamp
@@ -303,6 +309,9 @@ def _limit(h, clamp, now, v1, rate, v_h, config: SafetyConfig, retreat) -> float
     if off or alpha >= RETREAT_BELOW * cap:
         return alpha
     d, t_r, margin = now
+    v_now = config.near_human_speed if d < config.near_distance else v_h
+    if d < v_now * t_r + margin:  # a lunge starting now arrives unseen (docstring)
+        return alpha
     t_s = 0.0 if math.isinf(rate) else cap / rate
     v_r = config.retreat_speed
     clear_of = protective_separation(v_h, t_r, t_s, v_r, 0.5 * v_r * t_s, 0.0, margin, 0.0)

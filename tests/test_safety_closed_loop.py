@@ -174,6 +174,23 @@ def test_a_hand_lunging_at_the_carried_box_meets_an_arm_at_rest(tmp_path):
     assert summary["contacts_arm_moving"] == 0 and summary["contacts_arm_moved_in_contact"] == 0
 
 
+def test_a_reach_faster_than_the_tracker_sees_meets_an_arm_at_rest(tmp_path):
+    """Campaign seed 5 episode 525 (run to 18 s): alice (1.80 m, from behind, tracked 300 ms
+    late with 1.35 cm noise) stands 0.30 m from the arm during PICK and reaches at the box
+    at 15.9 s; her forearm sweeps into the arm 0.23 s later, before the tracker shows the
+    reach. The monitor used to grant a retreat (the path leads away from her), so the arm
+    was moving at 1.1 cm/s when she touched it. Inside her at-rest S_p (2.0 x 0.32 + 0.05
+    = 0.69 m) no retreat is granted now: the arm is at rest and does not move in the
+    contact."""
+    episode = draw_episode(5, 525, EPISODE_DURATION_S)
+    assert episode.cls == "intrusion_object"
+    assert episode.params["humans"][0]["latency_cycles"] == 30
+    text = scenario_yaml(episode).replace(f"duration: {EPISODE_DURATION_S}", "duration: 18.0")
+    summary, _ = _run(_load_text(text, tmp_path), tmp_path, "episode 525")
+    assert summary["contacts_arm_at_rest"] >= 1  # her forearm and hand did reach the arm
+    assert summary["contacts_arm_moving"] == 0 and summary["contacts_arm_moved_in_contact"] == 0
+
+
 def test_a_person_tracked_with_much_noise_beside_the_path_lets_the_place_finish(tmp_path):
     """Campaign seed 5 episode 122: alice stands 0.48-0.5 m from the PLACE path after reaching
     at the box, tracked 120 ms late with 4.8 cm noise per point. Each cycle's separation alone

@@ -193,20 +193,21 @@ def _retreat(clear):
     return lambda h, clear_of, slack: clear
 
 
-def test_inside_the_rest_s_p_only_a_clear_retreat_moves_capped():
-    """bob at 0.04 m, T_r 0.02 s: S_p at rest 2.0 x 0.02 + 0.01 = 0.05 > 0.04, no motion
-    toward him is safe. v1 = 0.5 m/s, stop rate 10 /s: a path that retreats moves at
-    0.25 / 0.5 = 0.5, logged with the S_p of that speed, 2.0 x (0.02 + 0.05) + 0.25 x 0.02
-    + 0.25 x 0.05 / 2 + 0.01 = 0.16125 (above the separation); one that does not, an
-    unknown one, or bob lost: a stop at the rest S_p."""
-    c, a = SafetyConfig(), Assessment(humans=(walker(0.04),))
+def test_outside_the_rest_s_p_only_a_clear_retreat_moves_capped():
+    """bob at 0.06 m, T_r 0.02 s: just outside the S_p of an arm at rest, 2.0 x 0.02 + 0.01
+    = 0.05; v1 = 0.5 m/s, stop rate 10 /s: the clamp allows 0.04736 (0.05 + 0.21 a + 0.025 a^2
+    = 0.06). A path that retreats moves at 0.25 / 0.5 = 0.5, logged with the S_p of that speed,
+    2.0 x (0.02 + 0.05) + 0.25 x 0.02 + 0.25 x 0.05 / 2 + 0.01 = 0.16125 (above the
+    separation); one that does not, an unknown one, or bob lost: the clamp, or a stop."""
+    c, a = SafetyConfig(), Assessment(humans=(walker(0.06),))
     s = monitor(a, 0.5, np.zeros(3), 10.0, c, P.avoid, {}, {}, _retreat(True))
     assert s.limit == pytest.approx(0.5) and s.s_p == pytest.approx(0.16125)
-    assert s.separation == 0.04
+    assert s.separation == 0.06
     for clear in (False, None):
         s = monitor(a, 0.5, np.zeros(3), 10.0, c, P.avoid, {}, {}, _retreat(clear))
-        assert s.limit == 0.0 and s.s_p == pytest.approx(0.05)
-    assert monitor(a, 0.5, np.zeros(3), 10.0, c, P.avoid, {}, {}).limit == 0.0  # no test given
+        assert s.limit == pytest.approx(0.04736, abs=1e-5) and s.s_p == pytest.approx(0.06)
+    no_test = monitor(a, 0.5, np.zeros(3), 10.0, c, P.avoid, {}, {})
+    assert no_test.limit == pytest.approx(0.04736, abs=1e-5)
     # at the start of a path (v1 = 0) alpha is not capped: the time scaling ramps it up
     assert monitor(a, 0.0, np.zeros(3), 10.0, c, P.avoid, {}, {}, _retreat(True)).limit == 1.0
     lost = HumanAssessment(name="bob", tracked=False, c_dist_rp=1.0, c_dist_hr=0.04)
@@ -214,28 +215,54 @@ def test_inside_the_rest_s_p_only_a_clear_retreat_moves_capped():
                 _retreat(True))  # fmt: skip
     assert s.limit == 0.0
     off = SafetyConfig(retreat_speed=0.0)
-    assert monitor(a, 0.5, np.zeros(3), 10.0, off, P.avoid, {}, {}, _retreat(True)).limit == 0.0
+    s = monitor(a, 0.5, np.zeros(3), 10.0, off, P.avoid, {}, {}, _retreat(True))
+    assert s.limit == pytest.approx(0.04736, abs=1e-5)
+
+
+def test_inside_the_rest_s_p_even_a_clear_retreat_stops():
+    """bob at 0.04 m, inside the at-rest S_p 0.05 (T_r 0.02 s): a hand lunging at 2.0 m/s
+    from him now covers 0.04 m in 0.02 s, before the monitor sees it, so the arm stops on a
+    clear retreat too (campaign seed 5 episode 525: 0.30 m from a person tracked 300 ms late,
+    at-rest S_p 0.65 m; she swept her forearm into the retreating arm). The test judges the
+    body perceived this cycle: 0.06 m now, with a mean of 0.045 over the window, moves."""
+    c = SafetyConfig()
+    s = monitor(Assessment(humans=(walker(0.04),)), 0.5, np.zeros(3), 10.0, c, P.avoid, {}, {},
+                _retreat(True))  # fmt: skip
+    assert s.limit == 0.0 and s.s_p == pytest.approx(0.05)
+    s = monitor(Assessment(humans=(walker(0.06),)), 0.5, np.zeros(3), 10.0, c, P.avoid, {},
+                {}, _retreat(True), {"bob": [0.03]}, {"bob": 2}, 0.01)  # fmt: skip
+    assert s.limit == 0.5 and s.separation == pytest.approx(0.045)
+    # 300 ms late, T_r 0.32 s: the at-rest S_p is 2.0 x 0.32 + 0.01 = 0.65 m below 0.5 m (a
+    # stop at 0.30 and 0.45 m) and 1.6 x 0.32 + 0.01 = 0.522 m beyond (ISO 13855's speeds): at
+    # 0.55 m the clamp allows 0.08691 (0.522 + 0.32 a + 0.025 a^2 = 0.55), a clear retreat 0.5
+    late = {"bob": 0.32}
+    for d, clear, limit in ((0.30, True, 0.0), (0.45, True, 0.0), (0.55, False, 0.08691),
+                            (0.55, True, 0.5)):  # fmt: skip
+        s = monitor(Assessment(humans=(walker(d),)), 0.5, np.zeros(3), 10.0, c, P.avoid, late,
+                    {}, _retreat(clear))  # fmt: skip
+        assert s.limit == pytest.approx(limit, abs=1e-5)
 
 
 def test_no_retreat_while_a_hand_of_the_person_moves_faster_than_the_retreat_speed():
-    """bob at 0.04 m, inside the rest S_p 0.05 (as above), his path clear to retreat: with his
-    hands at 0.25 m/s (the default `retreat_hand_speed`, as fast as any retreating arm point)
-    the arm moves at the cap 0.5; one hand at 0.3 m/s, or one perceived without a speed, and
-    it stops: a hand lunging at the arm outruns the retreat (campaign episode 425)."""
+    """bob at 0.06 m, just outside the rest S_p 0.05 (as above), his path clear to retreat:
+    with his hands at 0.25 m/s (the default `retreat_hand_speed`, as fast as any retreating
+    arm point) the arm moves at the cap 0.5; one hand at 0.3 m/s, or one perceived without a
+    speed, and it keeps the clamp's 0.04736: a hand lunging at the arm outruns the retreat
+    (campaign episode 425)."""
     c = SafetyConfig()
 
     def bob(speed):
         hands = (HandAssessment("left", position=(0.5, 0.2, 1.0), speed=0.1),
                  HandAssessment("right", position=(0.5, -0.2, 1.0), speed=speed))  # fmt: skip
         return Assessment(humans=(HumanAssessment(name="bob", tracked=True, c_dist_rp=1.0,
-                                                  c_dist_hr=0.04, hands=hands),))  # fmt: skip
+                                                  c_dist_hr=0.06, hands=hands),))  # fmt: skip
 
     assert (
         monitor(bob(0.25), 0.5, np.zeros(3), 10.0, c, P.avoid, {}, {}, _retreat(True)).limit == 0.5
     )
     for speed in (0.3, None):
         s = monitor(bob(speed), 0.5, np.zeros(3), 10.0, c, P.avoid, {}, {}, _retreat(True))
-        assert s.limit == 0.0 and s.s_p == pytest.approx(0.05)
+        assert s.limit == pytest.approx(0.04736, abs=1e-5) and s.s_p == pytest.approx(0.06)
     slow = SafetyConfig(retreat_hand_speed=0.35)
     assert (
         monitor(bob(0.3), 0.5, np.zeros(3), 10.0, slow, P.avoid, {}, {}, _retreat(True)).limit
@@ -280,23 +307,30 @@ def test_the_monitor_clamps_on_the_averaged_separation():
 
 
 def test_the_retreat_test_judges_the_body_perceived_this_cycle():
-    """bob at 0.40 m now after 0.42, 0.41, 0.43 (window 4, Z_d 0.144, T_r 0.2 s): the mean
-    0.415 m is inside its at-rest S_p, 2.0 x 0.215 + 0.072 + 0.01 = 0.512, so the retreat is
-    asked (v1 0.5, stop rate 10 /s: cap 0.5, T_s 0.05 s). It judges the body perceived this
-    cycle, with that body's own error: clear_of = 2.0 x 0.25 + 0.25 x 0.2 + 0.25 x 0.05 / 2
-    + 0.144 + 0.01 = 0.71025 m and slack 0.05 + 0.154 / 0.40 = 0.435 (with the mean's: 0.672
-    and 0.248, campaign episode 33)."""
+    """bob at 0.26 m now after 0.27, 0.26, 0.27 (window 4, Z_d 0.144, T_r 0.05 s): the mean
+    0.265 m is inside the S_p of half the retreat's cap, 0.212 + 0.2325 a + 0.025 a^2 at
+    a = 0.25: 0.2717 (at-rest 2.0 x 0.065 + 0.072 + 0.01 = 0.212), so the retreat is asked
+    (v1 0.5, stop rate 10 /s: cap 0.5, T_s 0.05 s). It judges the body perceived this cycle,
+    with that body's own error: outside its at-rest S_p, 2.0 x 0.05 + 0.154 = 0.254 m;
+    clear_of = 2.0 x 0.1 + 0.25 x 0.05 + 0.25 x 0.05 / 2 + 0.154 = 0.37275 m and slack
+    0.05 + 0.154 / 0.26 = 0.64231 (with the mean's: 0.3345 and 0.35943, campaign episode
+    33). At 0.25 m now, inside 0.254, it is not asked: a stop at the mean's clamp."""
     asked = []
 
     def retreat(h, clear_of, slack):
         asked.append((clear_of, slack))
         return True
 
-    a = Assessment(humans=(walker(0.40),))
-    s = monitor(a, 0.5, np.zeros(3), 10.0, SafetyConfig(), P.avoid, {"bob": 0.2},
-                {"bob": 0.144}, retreat, {"bob": [0.42, 0.41, 0.43]}, {"bob": 4}, 0.01)  # fmt: skip
-    assert s.limit == 0.5 and s.separation == pytest.approx(0.415)
-    assert asked == [pytest.approx((0.71025, 0.435))]
+    def cycle(now):
+        return monitor(Assessment(humans=(walker(now),)), 0.5, np.zeros(3), 10.0,
+                       SafetyConfig(), P.avoid, {"bob": 0.05}, {"bob": 0.144}, retreat,
+                       {"bob": [0.27, 0.26, 0.27]}, {"bob": 4}, 0.01)  # fmt: skip
+
+    s = cycle(0.26)
+    assert s.limit == 0.5 and s.separation == pytest.approx(0.265)
+    assert asked == [pytest.approx((0.37275, 0.642308))]
+    s = cycle(0.25)  # mean 0.2625: 0.025 a^2 + 0.2325 a - 0.0505 = 0 -> a = 0.2124
+    assert s.limit == pytest.approx(0.21236, abs=1e-4) and len(asked) == 1
 
 
 def test_the_monitor_system_averages_the_separations_of_consecutive_cycles():
@@ -363,14 +397,14 @@ def test_just_outside_the_rest_s_p_a_retreat_is_not_held_to_the_boundary_clamp()
 
 
 def test_the_retreat_clear_of_distance_is_the_s_p_of_a_point_at_retreat_speed():
-    """bob at 0.04 m, T_r 0.02 s, v1 0.5, stop rate 10 /s: alpha 0.5, T_s 0.05 s; a point
+    """bob at 0.06 m, T_r 0.02 s, v1 0.5, stop rate 10 /s: alpha 0.5, T_s 0.05 s; a point
     approaching at 0.25 m/s needs 2.0 x 0.07 + 0.25 x 0.02 + 0.25 x 0.05 / 2 + 0.01
     = 0.16125 m."""
     asked = []
-    monitor(Assessment(humans=(walker(0.04),)), 0.5, np.zeros(3), 10.0, SafetyConfig(),
+    monitor(Assessment(humans=(walker(0.06),)), 0.5, np.zeros(3), 10.0, SafetyConfig(),
             P.avoid, {}, {}, lambda h, *args: asked.append(args))  # fmt: skip
-    # slack: 0.05 + (C + Z_d + Z_r) / d = 0.05 + 0.01 / 0.04 = 0.3
-    assert asked == [(pytest.approx(0.16125), pytest.approx(0.3))]
+    # slack: 0.05 + (C + Z_d + Z_r) / d = 0.05 + 0.01 / 0.06
+    assert asked == [(pytest.approx(0.16125), pytest.approx(0.05 + 0.01 / 0.06))]
 
 
 def test_retreat_clear_of_the_arm_leaning_away_from_a_person_behind_it():
