@@ -337,6 +337,26 @@ def test_receive_grasps_the_object_in_the_hand(planner):
         planner.scene.set_object_pose("tape_box", object_pose(StationConfig().objects[0]))
 
 
+def test_receive_of_an_object_offered_out_of_reach_fails_naming_it(planner):
+    # campaign seed 5 episode 133: the bottle held at (0.87, 0.41, 1.03), 0.96 m from the
+    # shoulder (0, 0, 1.06) beyond the tool's 0.80 m reach: a failure that says so
+    h = MODEL.state("alice", [1.35, 0.35, MODEL.standing_pelvis_height], yaw=np.pi,
+                    hand_targets={"right": np.array([0.87, 0.41, 0.95])})  # fmt: skip
+    planner.scene.hold(None)
+    planner.scene.set_object_pose("tape_box", RigidTransform([0.87, 0.41, 1.03]))
+    try:
+        goal = Goal(GOAL_HANDOVER, object="tape_box", human="alice", hand="right")
+        r = planner.plan(PlanRequest(42, RECEIVE, "reach", goal, None), Q0, {"alice": h},
+                         held_by={"tape_box": "alice/right"})  # fmt: skip
+        assert r.status == FAILED
+        assert r.reason == (
+            "the tape_box in alice's right hand is out of reach (0.96 m from the shoulder, "
+            "reach 0.80 m)"
+        )
+    finally:
+        planner.scene.set_object_pose("tape_box", object_pose(StationConfig().objects[0]))
+
+
 def test_lift_of_an_object_pressed_into_the_table(planner):
     # the tape box rests on the table (centre 0.80, box bottom 0.75, its support spheres
     # 1 mm lower); grasped where it rests (the Planner measures the grasp from the plant), its

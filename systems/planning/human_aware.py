@@ -293,6 +293,18 @@ class HumanAwarePlanner:
             q_now, np.asarray(q_goal), tail, self.cost_function(humans.values(), target_hand), info
         )
 
+    def _no_grasp_reason(self, obj: str, h: HumanState, side: str, reach: float) -> str:
+        """Why the object in a hand has no grasp: beyond the tool's reach from the shoulder
+        (the person offers it where the robot cannot take it), else no feasible grasp."""
+        p = self.scene.object_pose(obj).translation()
+        far = float(np.linalg.norm(p - self.goals.shoulder))
+        if far > reach:
+            return (
+                f"the {obj} in {h.name}'s {side} hand is out of reach "
+                f"({far:.2f} m from the shoulder, reach {reach:.2f} m)"
+            )
+        return "no grasp of the object in the hand"
+
     def _handover(self, request, target_hand, q_now, held_by):
         """(goal q, approach tail, info) of a handover goal (module docstring)."""
         (h, side), obj, scene = target_hand, request.goal.object, self.scene
@@ -301,7 +313,7 @@ class HumanAwarePlanner:
         if request.holding is None and self.in_hand(obj, h, side, held_by):
             choice = self.goals.choose_grasp(obj, q_now, hand=hand)
             if choice is None:
-                raise PlanFailure("no grasp of the object in the hand")
+                raise PlanFailure(self._no_grasp_reason(obj, h, side, reach))
             self.grasps[obj] = choice.X_tool_object
             offset = float(np.linalg.norm(choice.X_tool_object.translation()))
             info = (("grasp", choice.name), ("grasp_offset_m", offset))
