@@ -41,20 +41,20 @@ a robot at rest is too close: v_h T_r + C + Z > d).
   Z_d + Z_r) / separation (the direction error the tracker's noise allows; the separation,
   Z_d and T_r of the body perceived this cycle, not the averaged ones) times the travel
   of its point nearest the body (`retreat_clear`), or that point does not move (the base
-  link, which may be the nearest; a link turning about its own near end). This holds inside
-  that S_p and just outside it alike (else a noisy separation crossing it would toggle the
-  arm between the retreat speed and the near-zero clamp at the boundary). A lost person
+  link, which may be the nearest; a link turning about its own near end). A lost person
   (fail-safe distances only) keeps the full stop, and so does a person with a hand moving
   faster than `retreat_hand_speed` (or a hand perceived without its speed): a retreat of at
   most `retreat_speed` cannot outrun a hand lunging at the arm, and moving only turns the
   touch of an arm at rest into a contact with a moving one (campaign seed 5 episode 425: a
   hand at 1.2-1.7 m/s, perceived 80 ms late, met an arm retreating at 2 cm/s). That hand
-  rule sees a lunge only T_r after it starts, so no retreat either inside the at-rest S_p of
-  the body perceived this cycle, v_h T_r + C + Z_d + Z_r (the S_p of a point not approaching,
-  without its stop): there a lunge starting now meets the arm before the monitor can see it
+  rule sees a lunge only T_r after it starts, so the retreat never raises a clamp of 0: no
+  retreat inside the at-rest S_p, v_h T_r + C + Z_d + Z_r of the averaged separation (the
+  S_p of a point not approaching, without its stop; the clamp's own estimate of where the
+  person is): there a lunge starting now meets the arm before the monitor can see it
   (campaign seed 5 episode 525: alice 0.30 m from an arm retreating at 1 cm/s, perceived
   300 ms late, swept her forearm into it 0.23 s into a reach). Outside it a lunge is seen
-  before it arrives, with the retreat's stop, T_s = cap / ᾱ, still to run. The logged
+  before it arrives, with the retreat's stop, T_s = cap / ᾱ, still to run; and a retreat
+  just outside it is not held to the near-zero clamp there. The logged
   S_p is the (direction-blind) one of the speed allowed, above the separation in a retreat:
   the safety metrics then count any approach as a violation.
 - Hand-over mode (ISO/TS 15066 treats a handover as a collaborative operation of its own,
@@ -297,8 +297,8 @@ def monitor(
 def _limit(h, clamp, now, v1, rate, v_h, config: SafetyConfig, retreat) -> float:
     """The α limit for one person: the ISO/TS 15066 clamp on `clamp` = (separation, T_r,
     margin), averaged, raised to the retreat speed cap while the arm's path clearly retreats
-    from the body perceived this cycle, outside that body's at-rest S_p, whose own
-    (separation, T_r, margin) are `now` (with
+    from the body perceived this cycle where the clamp is above 0 (outside the at-rest S_p),
+    that body's own (separation, T_r, margin) being `now` (with
     the mean's smaller margin, a body perceived 5 cm nearer than the cycles around it passed
     the direction test while the arm approached the true one: campaign seed 5 episode 33)."""
     d, t_r, margin = clamp
@@ -306,12 +306,10 @@ def _limit(h, clamp, now, v1, rate, v_h, config: SafetyConfig, retreat) -> float
     cap = 1.0 if v1 <= config.retreat_speed else config.retreat_speed / v1
     off = config.retreat_speed <= 0.0 or not h.tracked or retreat is None
     off = off or not _hands_calm(h, config.retreat_hand_speed)
-    if off or alpha >= RETREAT_BELOW * cap:
+    # alpha 0: inside the (averaged) at-rest S_p, where a lunge starting now arrives unseen
+    if off or alpha <= 0.0 or alpha >= RETREAT_BELOW * cap:
         return alpha
     d, t_r, margin = now
-    v_now = config.near_human_speed if d < config.near_distance else v_h
-    if d < v_now * t_r + margin:  # a lunge starting now arrives unseen (docstring)
-        return alpha
     t_s = 0.0 if math.isinf(rate) else cap / rate
     v_r = config.retreat_speed
     clear_of = protective_separation(v_h, t_r, t_s, v_r, 0.5 * v_r * t_s, 0.0, margin, 0.0)

@@ -223,15 +223,18 @@ def test_inside_the_rest_s_p_even_a_clear_retreat_stops():
     """bob at 0.04 m, inside the at-rest S_p 0.05 (T_r 0.02 s): a hand lunging at 2.0 m/s
     from him now covers 0.04 m in 0.02 s, before the monitor sees it, so the arm stops on a
     clear retreat too (campaign seed 5 episode 525: 0.30 m from a person tracked 300 ms late,
-    at-rest S_p 0.65 m; she swept her forearm into the retreating arm). The test judges the
-    body perceived this cycle: 0.06 m now, with a mean of 0.045 over the window, moves."""
+    at-rest S_p 0.69 m; she swept her forearm into the retreating arm). The at-rest S_p is
+    the clamp's, of the averaged separation (window 2: T_r 0.025 s, so 0.06 m): a mean of
+    0.045 m stops the arm although this cycle's body is at 0.06 m; a mean of 0.065 m lets the
+    retreat move it although this cycle's body is at 0.04 m."""
     c = SafetyConfig()
     s = monitor(Assessment(humans=(walker(0.04),)), 0.5, np.zeros(3), 10.0, c, P.avoid, {}, {},
                 _retreat(True))  # fmt: skip
     assert s.limit == 0.0 and s.s_p == pytest.approx(0.05)
-    s = monitor(Assessment(humans=(walker(0.06),)), 0.5, np.zeros(3), 10.0, c, P.avoid, {},
-                {}, _retreat(True), {"bob": [0.03]}, {"bob": 2}, 0.01)  # fmt: skip
-    assert s.limit == 0.5 and s.separation == pytest.approx(0.045)
+    for now, past, limit in ((0.06, 0.03, 0.0), (0.04, 0.09, 0.5)):
+        s = monitor(Assessment(humans=(walker(now),)), 0.5, np.zeros(3), 10.0, c, P.avoid,
+                    {}, {}, _retreat(True), {"bob": [past]}, {"bob": 2}, 0.01)  # fmt: skip
+        assert s.limit == limit and s.separation == pytest.approx((now + past) / 2)
     # 300 ms late, T_r 0.32 s: the at-rest S_p is 2.0 x 0.32 + 0.01 = 0.65 m below 0.5 m (a
     # stop at 0.30 and 0.45 m) and 1.6 x 0.32 + 0.01 = 0.522 m beyond (ISO 13855's speeds): at
     # 0.55 m the clamp allows 0.08691 (0.522 + 0.32 a + 0.025 a^2 = 0.55), a clear retreat 0.5
@@ -314,23 +317,25 @@ def test_the_retreat_test_judges_the_body_perceived_this_cycle():
     with that body's own error: outside its at-rest S_p, 2.0 x 0.05 + 0.154 = 0.254 m;
     clear_of = 2.0 x 0.1 + 0.25 x 0.05 + 0.25 x 0.05 / 2 + 0.154 = 0.37275 m and slack
     0.05 + 0.154 / 0.26 = 0.64231 (with the mean's: 0.3345 and 0.35943, campaign episode
-    33). At 0.25 m now, inside 0.254, it is not asked: a stop at the mean's clamp."""
+    33). Whether it is asked is the mean's: at 0.25 m now (inside its own 0.254) with the
+    mean 0.2625 m it is; after 0.19, 0.19, 0.19 (mean 0.2075, inside 0.212) it is not."""
     asked = []
 
     def retreat(h, clear_of, slack):
         asked.append((clear_of, slack))
         return True
 
-    def cycle(now):
+    def cycle(now, past=(0.27, 0.26, 0.27)):
         return monitor(Assessment(humans=(walker(now),)), 0.5, np.zeros(3), 10.0,
                        SafetyConfig(), P.avoid, {"bob": 0.05}, {"bob": 0.144}, retreat,
-                       {"bob": [0.27, 0.26, 0.27]}, {"bob": 4}, 0.01)  # fmt: skip
+                       {"bob": list(past)}, {"bob": 4}, 0.01)  # fmt: skip
 
     s = cycle(0.26)
     assert s.limit == 0.5 and s.separation == pytest.approx(0.265)
     assert asked == [pytest.approx((0.37275, 0.642308))]
-    s = cycle(0.25)  # mean 0.2625: 0.025 a^2 + 0.2325 a - 0.0505 = 0 -> a = 0.2124
-    assert s.limit == pytest.approx(0.21236, abs=1e-4) and len(asked) == 1
+    assert cycle(0.25).limit == 0.5 and len(asked) == 2
+    s = cycle(0.26, (0.19, 0.19, 0.19))
+    assert s.limit == 0.0 and len(asked) == 2
 
 
 def test_the_monitor_system_averages_the_separations_of_consecutive_cycles():
