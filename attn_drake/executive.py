@@ -99,6 +99,10 @@ Decisions (our readings):
   its goal action (PICK's lift, PLACE's retreat, GIVE's and RECEIVE's retract), ends
   successful when its success check passes, "done (the retreat given up: <reason>)":
   the box is in the basket whether or not the arm got away from it; the fallback runs.
+  Likewise a plan of that last step that fails, "done (the lift not planned: <reason>)":
+  the goal is met and the next task plans from where the arm is (campaign seed 5 episodes
+  20 and 23, ideal trackers: a hand over the grasped box left the lift no IK; the box was
+  then placed, yet the story read as failed).
 - Online replanning (issue 13): a motion's plan FAILED with a "replan: " reason (the
   planner saw a person move into the rest of the path, `attn_drake.planning.replan`) asks
   for the same sub-step again, a new request planned from the arm's current state; it is
@@ -613,6 +617,11 @@ class Executive:
             kept = dict(stall=state.stall, stall_blocker=state.stall_blocker)
             return replace(again, progress_s=state.progress_s, **kept)  # the stall timer runs on
         if plan.status == FAILED:
+            if state.task != FALLBACK and not state.failure and state.step == STEPS[state.task][-1]:
+                ok, done = self._final_check(state, a)  # only the move away is not planned
+                if ok:
+                    reason = f"{done} (the {state.step} not planned: {plan.reason})"
+                    return self._end(state, a, t, True, reason)
             failures = state.plan_failures + 1
             if failures >= self.ex.max_plan_failures or state.task == FALLBACK:
                 why = f"no path ({failures} plans failed in a row: {plan.reason})"

@@ -801,6 +801,37 @@ def test_plans_failing_in_a_row_are_given_up():
     assert d.state.task == FALLBACK
 
 
+def test_a_move_away_after_the_goal_that_cannot_be_planned_ends_the_task_successful():
+    """PICK holds the box (grasp closed) and its lift fails to plan ("no IK for goal": a hand
+    over the box, campaign seed 5 episode 23): the goal is met, so PICK ends successful,
+    "done (the lift not planned: no IK for goal)", with no retry wait and no plan failure
+    counted. The same failure of the approach, before the grasp, is a planning failure."""
+    d = Driver()
+    s = statuses(st("pick", 5, 0.5, BOX))
+    while d.state.task != PICK:
+        d.step(s, scene())
+    d.finish_motion(s, scene())
+    held = scene(holding="tape_box", held_by="robot")
+    for _ in range(500):
+        if d.state.step == "lift":
+            break
+        d.step(s, held)
+    assert d.state.task == PICK and d.state.step == "lift"
+    t = round(d.cycle * 0.01, 6)
+    d.step(s, held, PlanResult(d.state.request.request_id, FAILED, reason="no IK for goal"))
+    record = d.state.phases[-1]
+    assert (record.task, record.success) == (PICK, True)
+    assert record.reason == "done (the lift not planned: no IK for goal)"
+    assert d.state.plan_failures == 0 and d.state.idle_until_s <= t + 0.02
+
+    d = Driver()
+    while d.state.task != PICK:
+        d.step(s, scene())
+    d.step(s, scene(), PlanResult(d.state.request.request_id, FAILED, reason="no IK for goal"))
+    record = d.state.phases[-1]
+    assert (record.success, record.reason) == (False, "planning failed: no IK for goal")
+
+
 def test_phase_log_lists_the_running_task_as_unfinished():
     from attn_drake.executive import phase_log
 
