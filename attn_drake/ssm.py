@@ -9,7 +9,14 @@ separation distance of ISO/TS 15066 (5.5.4.2.3)
 
 must stay below the current separation d (the minimal robot–human capsule distance). Our
 readings and decisions:
-- v_h: ISO 13855's 1.6 m/s, 2.0 m/s when the separation is below 0.5 m (the arm's speed).
+- v_h: ISO 13855's 1.6 m/s, 2.0 m/s when the separation is below 0.5 m (the arm's speed),
+  or the fastest perceived hand of the person when faster (ISO/TS 15066: v_h is the
+  monitored speed where it is monitored; ISO 13855's values stand in where it is not): a
+  hand reaching at the elbow at 3.2 m/s, seen without latency, crosses a 2.0 m/s S_p in
+  24 ms (campaign seed 5 episode 116, ideal tracker). A hand perceived without a speed
+  leaves ISO's value. (In that episode the arm still met the hand at 1.5 cm/s: it comes to
+  rest 30-50 ms after its path stops, through its PD controller, and T_s does not hold
+  that settle yet: docs/safety.md.)
 - v_r = α v₁, v₁ the largest speed of any point of the arm chain (joints, flange, tool) at
   path speed α = 1 (from the path derivative q'(τ)): conservative, it does not ask whether the
   point moves toward the person.
@@ -284,6 +291,7 @@ def monitor(
         if window > 1:
             d, z, t_r = averaged(d, (past or {}).get(h.name, ()), window, z, t_r, period)
         v_h = config.near_human_speed if d < config.near_distance else config.human_speed
+        v_h = max(v_h, _fastest_hand(h))  # monitored, when faster than ISO 13855's (docstring)
         margin = config.intrusion + z + config.robot_uncertainty
         alpha = _limit(h, (d, t_r, margin), now, v1, rate, v_h, config, retreat)
         if best.human is None or alpha < best.limit:
@@ -315,6 +323,11 @@ def _limit(h, clamp, now, v1, rate, v_h, config: SafetyConfig, retreat) -> float
     clear_of = protective_separation(v_h, t_r, t_s, v_r, 0.5 * v_r * t_s, 0.0, margin, 0.0)
     slack = min(1.0, RETREAT_SLACK + margin / max(d, 1e-3))
     return cap if retreat(h, clear_of, slack) else alpha
+
+
+def _fastest_hand(h) -> float:
+    """The largest perceived hand speed of `h` (m/s), 0 when none has a speed."""
+    return max((x.speed for x in h.hands if x.speed is not None), default=0.0)
 
 
 def _hands_calm(h, speed: float) -> bool:

@@ -275,6 +275,27 @@ def test_no_retreat_while_a_hand_of_the_person_moves_faster_than_the_retreat_spe
         SafetyConfig(retreat_hand_speed=-0.1).validate()
 
 
+def test_a_hand_faster_than_iso_s_speed_raises_the_human_speed():
+    """bob at 0.30 m, T_r 0.02 s, v1 0.5 m/s, stop rate 10 /s. With ISO's 2.0 m/s the clamp
+    allows 1 (0.025 a^2 + 0.21 a - 0.25 = 0 at a = 1.057); a hand of his perceived at
+    3.0 m/s makes v_h 3.0: 0.025 a^2 + 0.31 a - 0.23 = 0, a = 0.70217 (a hand reaching at
+    3.2 m/s, campaign seed 5 episode 116 with an ideal tracker); at 1.5 m/s, or without a
+    perceived speed, ISO's value stands."""
+
+    def bob(speed):
+        hand = HandAssessment("left", position=(0.5, 0.2, 1.0), speed=speed)
+        return Assessment(humans=(HumanAssessment(name="bob", tracked=True, c_dist_rp=1.0,
+                                                  c_dist_hr=0.30, hands=(hand,)),))  # fmt: skip
+
+    c = SafetyConfig()
+    assert monitor(bob(None), 0.5, np.zeros(3), 10.0, c, P.avoid, {}, {}).limit == 1.0
+    assert monitor(bob(1.5), 0.5, np.zeros(3), 10.0, c, P.avoid, {}, {}).limit == 1.0
+    s = monitor(bob(3.0), 0.5, np.zeros(3), 10.0, c, P.avoid, {}, {})
+    assert s.limit == pytest.approx(0.70217, abs=1e-5)
+    # its S_p: 3.0 x (0.02 + 0.070217) + 0.351 x 0.02 + 0.351 x 0.070217 / 2 + 0.01 = 0.30
+    assert s.s_p == pytest.approx(0.30, abs=1e-6)
+
+
 def test_the_averaging_window_minimises_the_margin_of_the_mean():
     """z_d / sqrt(N) + v_h (N - 1) dt / 2 at 2.0 m/s and 10 ms. Z_d 0.144 m (sigma 4.8 cm):
     N = 1..5 cost 0.144, 0.1118, 0.1031, 0.1020, 0.1044 -> 4. Z_d 0.06: 0.06, 0.0524,
