@@ -391,9 +391,7 @@ class Executive:
         stalled with its goal met), then run the fallback (unless it was the fallback
         itself); no task starts for `give_up_retry_s`."""
         fallback = state.task == FALLBACK
-        ok, done = False, ""
-        if not fallback and not state.failure and state.step == STEPS[state.task][-1]:
-            ok, done = self._final_check(state, a)  # the move away after the goal action
+        ok, done = self._goal_met_moving_away(state, a)
         if ok:
             state = self._end(state, a, t, True, f"{done} (the {state.step} given up: {reason})")
         else:
@@ -544,6 +542,12 @@ class Executive:
         ok, reason = self._final_check(state, a)
         return self._end(state, a, t, ok, reason)
 
+    def _goal_met_moving_away(self, state, a) -> tuple[bool, str]:
+        """`_final_check` in a task's last step, the move away after its goal action (not
+        the fallback's, nor a failed handover's retract); (False, "") elsewhere."""
+        last = state.task != FALLBACK and state.step == STEPS[state.task][-1]
+        return self._final_check(state, a) if last and not state.failure else (False, "")
+
     def _final_check(self, state, a) -> tuple[bool, str]:
         obj = state.target.object
         if state.task in (PICK, RECEIVE) and a.holding != obj:
@@ -617,11 +621,10 @@ class Executive:
             kept = dict(stall=state.stall, stall_blocker=state.stall_blocker)
             return replace(again, progress_s=state.progress_s, **kept)  # the stall timer runs on
         if plan.status == FAILED:
-            if state.task != FALLBACK and not state.failure and state.step == STEPS[state.task][-1]:
-                ok, done = self._final_check(state, a)  # only the move away is not planned
-                if ok:
-                    reason = f"{done} (the {state.step} not planned: {plan.reason})"
-                    return self._end(state, a, t, True, reason)
+            ok, done = self._goal_met_moving_away(state, a)
+            if ok:  # only the move away after the goal action is not planned
+                reason = f"{done} (the {state.step} not planned: {plan.reason})"
+                return self._end(state, a, t, True, reason)
             failures = state.plan_failures + 1
             if failures >= self.ex.max_plan_failures or state.task == FALLBACK:
                 why = f"no path ({failures} plans failed in a row: {plan.reason})"
