@@ -48,6 +48,7 @@ from attn_drake.geometry import (
 )
 from attn_drake.human import INTENT_OFFER, INTENT_TAKE, HumanState
 from attn_drake.signals import SSM
+from attn_drake.ssm import MOVING_SPEED
 from attn_drake.tasks import FALLBACK, TASKS
 
 SEGMENTS = HUMAN_CAPSULES + HUMAN_SPHERES  # the order of systems/human_geometry.py's shapes
@@ -57,7 +58,6 @@ PART_SEGMENTS = {p: [i for i, s in enumerate(SEGMENTS) if s.split("_", 1)[-1] ==
 # The per-human probe row (`contact_row`): segment distances, handover hands, gripper distance,
 # the arm's approach speed toward the human.
 CONTACT_COLUMNS = (*SEGMENTS, "handover_left", "handover_right", "gripper_distance", "approach")
-MOVING_SPEED = 0.01  # m/s: an arm point faster than this is moving
 # m: a monitor that clamps alpha holds the separation at S_p (equal to rounding): a violation
 # is a separation below S_p by more than this.
 SSM_TOLERANCE = 0.001

@@ -14,9 +14,7 @@ readings and decisions:
   monitored speed where it is monitored; ISO 13855's values stand in where it is not): a
   hand reaching at the elbow at 3.2 m/s, seen without latency, crosses a 2.0 m/s S_p in
   24 ms (campaign seed 5 episode 116, ideal tracker). A hand perceived without a speed
-  leaves ISO's value. (In that episode the arm still met the hand at 1.5 cm/s: it comes to
-  rest 30-50 ms after its path stops, through its PD controller, and T_s does not hold
-  that settle yet: docs/safety.md.)
+  leaves ISO's value.
 - v_r = α v₁, v₁ the largest speed of any point of the arm chain (joints, flange, tool) at
   path speed α = 1 (from the path derivative q'(τ)): conservative, it does not ask whether the
   point moves toward the person.
@@ -24,8 +22,13 @@ readings and decisions:
   perception chain plus the tracker's latency (`reaction_s`, per human).
 - Stopping: a protective stop brings the path speed from α to 0 at the arm's deceleration
   limit along the path, rate ᾱ = min_j a_j / |q'_j| (`stop_rate`, a_j = the protective
-  `stop_accel`, not the comfort bounds of the time scaling), so T_s = α / ᾱ and the point
-  covers S_s = α v₁ T_s / 2.
+  `stop_accel`, not the comfort bounds of the time scaling), in α / ᾱ; the arm follows its
+  path through the station's PD controller, so it is at rest (no point faster than
+  `MOVING_SPEED`) only T_settle after its path (`settle_time`: its speed falls by at least
+  `settle_ratio` per cycle, measured on the station, `tests/test_station.py`). So
+  T_s = α / ᾱ + T_settle(α v₁) and the point covers S_s = α v₁ (α / (2 ᾱ) + T_settle), at
+  most (campaign seed 5 episode 116, ideal tracker: a hand at 3.2 m/s met an arm whose path
+  had stopped 40 ms before, still at 1.5 cm/s).
 - C = `intrusion` (0: the tracker sees the hands themselves), Z_d = 3 σ of the tracker's
   position noise (per human), Z_r = `robot_uncertainty`.
 - Averaging (ours): the separation is the mean of a person's last N perceived ones (the
@@ -36,8 +39,9 @@ readings and decisions:
   speed: 4 for a 4.8 cm noise, 1 (no averaging) for 1 cm. Without it the cycles that noise
   took 2-3 σ low each stopped the arm, which then crawled back at the comfort rate: an arm
   whose clamp allowed α 0.25 on average ran at 0.01 (campaign seed 5 episode 122).
-S_p(α) ≤ d is a quadratic in α; `max_alpha` returns its largest root in [0, 1] (0 when even
-a robot at rest is too close: v_h T_r + C + Z > d).
+S_p(α) ≤ d grows with α; `max_alpha` returns the largest α in [0, 1] that meets it (a
+quadratic's root while α v₁ ≤ `MOVING_SPEED`, safeguarded Newton steps above; 0 when even a
+robot at rest is too close: v_h T_r + C + Z > d).
 - Retreat (ours): the clamp is direction-blind (v₁ above), but ISO's v_r is the robot's
   speed toward the person, and the issue's SSM violation is a cycle with the arm moving
   *toward* them. So where the clamp allows less than half (`RETREAT_BELOW`) of the retreat speed
@@ -103,6 +107,12 @@ RETREAT_BELOW = 0.5
 # Protective-stop deceleration per joint (rad/s²), ours: the LWR-IV datasheet gives none;
 # about 5x the comfort bound the paper's group planned with (lwr.PLAN_ACCELERATION).
 STOP_ACCEL = [5.0, 5.0, 5.0, 5.0, 8.0, 5.0, 5.0]
+# m/s: an arm point faster than this is moving (the safety metrics' contact classes, the
+# stop's end in T_s)
+MOVING_SPEED = 0.01
+# the arm's speed falls by at least this factor per 10 ms cycle after its path stops (the
+# station's PD, `StationConfig.arm_kd`: measured 0.25-0.46 from 0.07-1 m/s, tests/test_station.py)
+SETTLE_RATIO = 0.5
 
 
 # the longest running mean of a person's separations (cycles)
@@ -125,6 +135,7 @@ class SafetyConfig:
     handover_speed: float = 0.25  # m/s, every arm point in a handover's final approach
     retreat_speed: float = 0.25  # m/s, every arm point retreating inside an S_p (0: never)
     retreat_hand_speed: float = 0.25  # m/s, no retreat while a hand of the person is faster
+    settle_ratio: float = SETTLE_RATIO  # the arm's speed decay per cycle after a stop (0: none)
 
     def validate(self) -> None:
         names = ("human_speed", "near_human_speed", "near_distance", "hand_cap_radius")
@@ -135,6 +146,8 @@ class SafetyConfig:
         for name in (*nonnegative, "retreat_hand_speed"):
             if not getattr(self, name) >= 0.0:
                 raise ValueError(f"safety.{name} must be >= 0, got {getattr(self, name)}")
+        if not 0.0 <= self.settle_ratio < 1.0:
+            raise ValueError(f"safety.settle_ratio must be in [0, 1), got {self.settle_ratio}")
         a = self.stop_accel
         if len(a) != lwr.NUM_JOINTS or not all(x > 0.0 for x in a):
             raise ValueError(f"safety.stop_accel needs {lwr.NUM_JOINTS} positive values: {a}")
@@ -167,16 +180,71 @@ def stop_rate(q_prime, stop_accel) -> float:
     return min(rates) if rates else math.inf
 
 
-def max_alpha(d: float, v1: float, rate: float, v_h: float, t_r: float, margin: float) -> float:
-    """Largest α in [0, 1] with S_p(α) ≤ d (module docstring), margin = C + Z_d + Z_r."""
+def settle_time(v_r: float, ratio: float, period: float = DT) -> float:
+    """T_settle (s): how long after its path stops an arm that moved at `v_r` still moves
+    faster than `MOVING_SPEED`, its speed falling by `ratio` per `period` (module
+    docstring); 0 at or below that speed or without a settle (`ratio` 0)."""
+    if ratio <= 0.0 or v_r <= MOVING_SPEED:
+        return 0.0
+    return period * math.log(v_r / MOVING_SPEED) / -math.log(ratio)
+
+
+def stop_terms(alpha: float, v_r: float, rate: float, ratio: float) -> tuple[float, float]:
+    """(T_s, S_s) of a protective stop from path speed `alpha`, the point at `v_r` (module
+    docstring)."""
+    brake = 0.0 if math.isinf(rate) else alpha / rate
+    settle = settle_time(v_r, ratio)
+    return brake + settle, v_r * (0.5 * brake + settle)
+
+
+def max_alpha(
+    d: float, v1: float, rate: float, v_h: float, t_r: float, margin: float, ratio: float = 0.0
+) -> float:
+    """Largest α in [0, 1] with S_p(α) ≤ d (module docstring), margin = C + Z_d + Z_r,
+    `ratio` the arm's settle (`settle_time`; 0: the arm stops with its path)."""
     c0 = v_h * t_r + margin - d
     if c0 > 0.0:
         return 0.0
     inv = 0.0 if math.isinf(rate) else 1.0 / rate
     a2, b = 0.5 * v1 * inv, v_h * inv + v1 * t_r
     if a2 <= 1e-15:
-        return 1.0 if b <= 1e-15 else min(1.0, -c0 / b)
-    return min(1.0, (-b + math.sqrt(b * b - 4.0 * a2 * c0)) / (2.0 * a2))
+        alpha = 1.0 if b <= 1e-15 else min(1.0, -c0 / b)
+    else:
+        alpha = min(1.0, (-b + math.sqrt(b * b - 4.0 * a2 * c0)) / (2.0 * a2))
+    if ratio <= 0.0 or alpha * v1 <= MOVING_SPEED:
+        return alpha
+    return _settled_alpha(MOVING_SPEED / v1, alpha, (d, v1, rate, v_h, t_r, margin), ratio)
+
+
+def _settled_alpha(lo: float, hi: float, problem, ratio: float) -> float:
+    """The root of S_p(α) = d in [lo, hi] with the settle (S_p(lo) ≤ d, no settle there);
+    `hi` itself when S_p(hi) ≤ d. Newton steps kept inside the bracket (bisection else)."""
+    d, v1, rate, v_h, t_r, margin = problem
+    k = DT / -math.log(ratio)  # T_settle = k ln(α v₁ / MOVING_SPEED)
+    inv = 0.0 if math.isinf(rate) else 1.0 / rate
+
+    def excess(a: float) -> tuple[float, float]:  # S_p(a) - d and its derivative
+        settle = k * math.log(a * v1 / MOVING_SPEED)
+        t_s = a * inv + settle
+        value = v_h * (t_r + t_s) + a * v1 * (t_r + 0.5 * a * inv + settle) + margin - d
+        slope = v_h * (inv + k / a) + v1 * (t_r + a * inv + settle + k)
+        return value, slope
+
+    f, slope = excess(hi)
+    if f <= 0.0:
+        return hi
+    a = hi
+    for _ in range(60):
+        step = a - f / slope
+        a = step if lo < step < hi else 0.5 * (lo + hi)
+        f, slope = excess(a)
+        if f > 0.0:
+            hi = a
+        else:
+            lo = a
+        if hi - lo < 1e-12 or abs(f) < 1e-12:
+            break
+    return lo if f > 0.0 else a
 
 
 def point_speeds(q, q_prime, R_WB, p_WB, eps: float = 1e-4, chain=None) -> tuple[float, np.ndarray]:
@@ -295,9 +363,9 @@ def monitor(
         margin = config.intrusion + z + config.robot_uncertainty
         alpha = _limit(h, (d, t_r, margin), now, v1, rate, v_h, config, retreat)
         if best.human is None or alpha < best.limit:
-            t_s = 0.0 if math.isinf(rate) else alpha / rate
             v_r = alpha * v1
-            s_p = protective_separation(v_h, t_r, t_s, v_r, 0.5 * v_r * t_s, 0.0, margin, 0.0)
+            t_s, s_s = stop_terms(alpha, v_r, rate, config.settle_ratio)
+            s_p = protective_separation(v_h, t_r, t_s, v_r, s_s, 0.0, margin, 0.0)
             best = Separation(alpha, s_p, d, h.name)
     return best
 
@@ -310,7 +378,7 @@ def _limit(h, clamp, now, v1, rate, v_h, config: SafetyConfig, retreat) -> float
     the mean's smaller margin, a body perceived 5 cm nearer than the cycles around it passed
     the direction test while the arm approached the true one: campaign seed 5 episode 33)."""
     d, t_r, margin = clamp
-    alpha = max_alpha(d, v1, rate, v_h, t_r, margin)
+    alpha = max_alpha(d, v1, rate, v_h, t_r, margin, config.settle_ratio)
     cap = 1.0 if v1 <= config.retreat_speed else config.retreat_speed / v1
     off = config.retreat_speed <= 0.0 or not h.tracked or retreat is None
     off = off or not _hands_calm(h, config.retreat_hand_speed)
@@ -318,9 +386,9 @@ def _limit(h, clamp, now, v1, rate, v_h, config: SafetyConfig, retreat) -> float
     if off or alpha <= 0.0 or alpha >= RETREAT_BELOW * cap:
         return alpha
     d, t_r, margin = now
-    t_s = 0.0 if math.isinf(rate) else cap / rate
     v_r = config.retreat_speed
-    clear_of = protective_separation(v_h, t_r, t_s, v_r, 0.5 * v_r * t_s, 0.0, margin, 0.0)
+    t_s, s_s = stop_terms(cap, v_r, rate, config.settle_ratio)
+    clear_of = protective_separation(v_h, t_r, t_s, v_r, s_s, 0.0, margin, 0.0)
     slack = min(1.0, RETREAT_SLACK + margin / max(d, 1e-3))
     return cap if retreat(h, clear_of, slack) else alpha
 

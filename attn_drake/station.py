@@ -89,7 +89,10 @@ class StationConfig:
     arm_kp: list[float] = field(
         default_factory=lambda: [2000.0, 2000.0, 1000.0, 1000.0, 400.0, 300.0, 100.0]
     )
-    arm_kd: list[float] = field(default_factory=lambda: [100.0, 100.0, 50.0, 50.0, 20.0, 10.0, 4.0])
+    # overdamped shoulder and elbow: a stopped path stops the arm (ssm.SETTLE_RATIO)
+    arm_kd: list[float] = field(
+        default_factory=lambda: [1000.0, 1000.0, 500.0, 500.0, 20.0, 10.0, 4.0]
+    )
     gripper_kp: float = 50.0
     gripper_kd: float = 2.0
     gravity_compensation: bool = True

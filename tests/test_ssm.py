@@ -21,12 +21,20 @@ from attn_drake.ssm import (
     point_speeds,
     protective_separation,
     retreat_clear,
+    settle_time,
     stop_rate,
+    stop_terms,
 )
 from attn_drake.systems.ssm import SeparationMonitor
 from attn_drake.time_scaling import TimeScalingConfig, protect, smooth_alpha
 
 P = AttentionParams()
+
+
+def unsettled(**changes) -> SafetyConfig:
+    """The monitor for an arm that stops with its path (no settle): the hand-worked numbers
+    of the retreat, averaging and hand-speed tests leave the settle out (its own tests)."""
+    return SafetyConfig(settle_ratio=0.0, **changes)
 
 
 def test_max_alpha_solves_s_p_equal_to_the_separation():
@@ -42,6 +50,27 @@ def test_max_alpha_solves_s_p_equal_to_the_separation():
     assert max_alpha(0.05, 0.5, 10.0, 2.0, 0.03, 0.01) == 0.0
 
 
+def test_max_alpha_holds_the_arms_settle():
+    """As above with the arm's speed halving per 10 ms cycle after its path stops: a = 0.24258,
+    v_r = 0.12129 m/s, T_settle = 0.01 log2(0.12129 / 0.01) = 0.036004 s, T_s = 0.024258 +
+    0.036004 = 0.060262 s; S_p = 2.0 x (0.03 + 0.060262) + 0.12129 x 0.03 + 0.12129 x
+    (0.012129 + 0.036004) + 0.01 = 0.180524 + 0.003639 + 0.005838 + 0.01 = 0.2. Below
+    0.01 m/s no settle: at d = 0.074 the quadratic's root stands, (-0.215 + sqrt(0.215^2 + 4 x
+    0.025 x 0.004)) / 0.05 = 0.01856 (v_r 0.00928 m/s)."""
+    a = max_alpha(0.2, 0.5, 10.0, 2.0, 0.03, 0.01, 0.5)
+    assert a == pytest.approx(0.24258, abs=1e-5)
+    assert settle_time(a * 0.5, 0.5) == pytest.approx(0.036004, abs=1e-6)
+    t_s, s_s = stop_terms(a, a * 0.5, 10.0, 0.5)
+    assert t_s == pytest.approx(0.060262, abs=1e-6)
+    assert protective_separation(2.0, 0.03, t_s, a * 0.5, s_s, 0.0, 0.0, 0.01) == pytest.approx(0.2)
+    slow = max_alpha(0.074, 0.5, 10.0, 2.0, 0.03, 0.01, 0.5)
+    assert slow == pytest.approx(0.01856, abs=1e-5)
+    assert slow * 0.5 < 0.01 and settle_time(slow * 0.5, 0.5) == 0.0
+    assert settle_time(0.25, 0.0) == 0.0
+    with pytest.raises(ValueError, match="settle_ratio"):
+        SafetyConfig(settle_ratio=1.0).validate()
+
+
 def test_stop_rate_from_the_joint_limits():
     # q' = (0.5, -0.25, 0...) with a = 5 rad/s^2: min(5 / 0.5, 5 / 0.25) = 10 /s
     assert stop_rate([0.5, -0.25, 0, 0, 0, 0, 0], [5.0] * 7) == pytest.approx(10.0)
@@ -54,7 +83,8 @@ def walker(d_hr, name="bob"):
 
 def test_monitor_clamps_for_a_person_walking_at_the_arm():
     """A person walking at the arm: as the separation shrinks the allowed alpha falls (1.6 m/s
-    beyond 0.5 m, 2.0 within), down to a stop once v_h T_r + Z exceeds it."""
+    beyond 0.5 m, 2.0 within), down to a stop once v_h T_r + Z exceeds it; at 0.2 m the
+    allowed alpha holds the arm's settle (0.24258, `test_max_alpha_holds_the_arms_settle`)."""
     c = SafetyConfig()
     limits = []
     for d in (1.0, 0.5, 0.3, 0.2, 0.1, 0.06):
@@ -62,7 +92,7 @@ def test_monitor_clamps_for_a_person_walking_at_the_arm():
                     {"bob": 0.03}, {"bob": 0.0})  # fmt: skip
         limits.append(s.limit)
         assert s.human == "bob" and s.separation == d
-    assert limits[0] == 1.0 and limits[3] == pytest.approx(0.56725, abs=1e-4)
+    assert limits[0] == 1.0 and limits[3] == pytest.approx(0.24258, abs=1e-5)  # settle
     assert all(x >= y for x, y in zip(limits, limits[1:])) and limits[-1] == 0.0
     # a lost human (fail-safe distances) counts too
     # (default T_r 0.02 s: v_h T_r + Z = 0.05 > 0.04)
@@ -199,7 +229,7 @@ def test_outside_the_rest_s_p_only_a_clear_retreat_moves_capped():
     = 0.06). A path that retreats moves at 0.25 / 0.5 = 0.5, logged with the S_p of that speed,
     2.0 x (0.02 + 0.05) + 0.25 x 0.02 + 0.25 x 0.05 / 2 + 0.01 = 0.16125 (above the
     separation); one that does not, an unknown one, or bob lost: the clamp, or a stop."""
-    c, a = SafetyConfig(), Assessment(humans=(walker(0.06),))
+    c, a = unsettled(), Assessment(humans=(walker(0.06),))
     s = monitor(a, 0.5, np.zeros(3), 10.0, c, P.avoid, {}, {}, _retreat(True))
     assert s.limit == pytest.approx(0.5) and s.s_p == pytest.approx(0.16125)
     assert s.separation == 0.06
@@ -214,7 +244,7 @@ def test_outside_the_rest_s_p_only_a_clear_retreat_moves_capped():
     s = monitor(Assessment(humans=(lost,)), 0.5, np.zeros(3), 10.0, c, P.avoid, {}, {},
                 _retreat(True))  # fmt: skip
     assert s.limit == 0.0
-    off = SafetyConfig(retreat_speed=0.0)
+    off = unsettled(retreat_speed=0.0)
     s = monitor(a, 0.5, np.zeros(3), 10.0, off, P.avoid, {}, {}, _retreat(True))
     assert s.limit == pytest.approx(0.04736, abs=1e-5)
 
@@ -227,7 +257,7 @@ def test_inside_the_rest_s_p_even_a_clear_retreat_stops():
     the clamp's, of the averaged separation (window 2: T_r 0.025 s, so 0.06 m): a mean of
     0.045 m stops the arm although this cycle's body is at 0.06 m; a mean of 0.065 m lets the
     retreat move it although this cycle's body is at 0.04 m."""
-    c = SafetyConfig()
+    c = unsettled()
     s = monitor(Assessment(humans=(walker(0.04),)), 0.5, np.zeros(3), 10.0, c, P.avoid, {}, {},
                 _retreat(True))  # fmt: skip
     assert s.limit == 0.0 and s.s_p == pytest.approx(0.05)
@@ -252,7 +282,7 @@ def test_no_retreat_while_a_hand_of_the_person_moves_faster_than_the_retreat_spe
     arm point) the arm moves at the cap 0.5; one hand at 0.3 m/s, or one perceived without a
     speed, and it keeps the clamp's 0.04736: a hand lunging at the arm outruns the retreat
     (campaign episode 425)."""
-    c = SafetyConfig()
+    c = unsettled()
 
     def bob(speed):
         hands = (HandAssessment("left", position=(0.5, 0.2, 1.0), speed=0.1),
@@ -266,7 +296,7 @@ def test_no_retreat_while_a_hand_of_the_person_moves_faster_than_the_retreat_spe
     for speed in (0.3, None):
         s = monitor(bob(speed), 0.5, np.zeros(3), 10.0, c, P.avoid, {}, {}, _retreat(True))
         assert s.limit == pytest.approx(0.04736, abs=1e-5) and s.s_p == pytest.approx(0.06)
-    slow = SafetyConfig(retreat_hand_speed=0.35)
+    slow = unsettled(retreat_hand_speed=0.35)
     assert (
         monitor(bob(0.3), 0.5, np.zeros(3), 10.0, slow, P.avoid, {}, {}, _retreat(True)).limit
         == 0.5
@@ -287,7 +317,7 @@ def test_a_hand_faster_than_iso_s_speed_raises_the_human_speed():
         return Assessment(humans=(HumanAssessment(name="bob", tracked=True, c_dist_rp=1.0,
                                                   c_dist_hr=0.30, hands=(hand,)),))  # fmt: skip
 
-    c = SafetyConfig()
+    c = unsettled()
     assert monitor(bob(None), 0.5, np.zeros(3), 10.0, c, P.avoid, {}, {}).limit == 1.0
     assert monitor(bob(1.5), 0.5, np.zeros(3), 10.0, c, P.avoid, {}, {}).limit == 1.0
     s = monitor(bob(3.0), 0.5, np.zeros(3), 10.0, c, P.avoid, {}, {})
@@ -324,7 +354,7 @@ def test_the_monitor_clamps_on_the_averaged_separation():
     0.025 a^2 + 0.2225 a - 0.158 = 0 -> a = 0.6610. Without the mean (window 1): d 0.30, Z
     0.154, 0.025 a^2 + 0.215 a - 0.086 = 0 -> a = 0.3829."""
     a = Assessment(humans=(walker(0.30),))
-    args = (a, 0.5, np.zeros(3), 10.0, SafetyConfig(), P.avoid, {"bob": 0.03}, {"bob": 0.144})
+    args = (a, 0.5, np.zeros(3), 10.0, unsettled(), P.avoid, {"bob": 0.03}, {"bob": 0.144})
     s = monitor(*args, None, {"bob": [0.36, 0.32, 0.34]}, {"bob": 4}, 0.01)
     assert s.limit == pytest.approx(0.66102, abs=1e-4) and s.separation == pytest.approx(0.33)
     assert monitor(*args).limit == pytest.approx(0.38295, abs=1e-4)
@@ -348,7 +378,7 @@ def test_the_retreat_test_judges_the_body_perceived_this_cycle():
 
     def cycle(now, past=(0.27, 0.26, 0.27)):
         return monitor(Assessment(humans=(walker(now),)), 0.5, np.zeros(3), 10.0,
-                       SafetyConfig(), P.avoid, {"bob": 0.05}, {"bob": 0.144}, retreat,
+                       unsettled(), P.avoid, {"bob": 0.05}, {"bob": 0.144}, retreat,
                        {"bob": list(past)}, {"bob": 4}, 0.01)  # fmt: skip
 
     s = cycle(0.26)
@@ -408,7 +438,7 @@ def test_just_outside_the_rest_s_p_a_retreat_is_not_held_to_the_boundary_clamp()
     0.05 + 0.21 a + 0.025 a^2 = 0.051); a clear retreat still moves at 0.5, so noise that
     carries the separation across 0.05 does not toggle the arm between 0.5 and 0.005. Far
     enough that the clamp allows more than half the cap (0.2 m: 0.567), it is not asked."""
-    c, a = SafetyConfig(), Assessment(humans=(walker(0.051),))
+    c, a = unsettled(), Assessment(humans=(walker(0.051),))
     s = monitor(a, 0.5, np.zeros(3), 10.0, c, P.avoid, {}, {}, _retreat(False))
     assert s.limit == pytest.approx(0.001 / 0.21, rel=0.01)
     assert monitor(a, 0.5, np.zeros(3), 10.0, c, P.avoid, {}, {}, _retreat(True)).limit == 0.5
@@ -423,14 +453,19 @@ def test_just_outside_the_rest_s_p_a_retreat_is_not_held_to_the_boundary_clamp()
 
 
 def test_the_retreat_clear_of_distance_is_the_s_p_of_a_point_at_retreat_speed():
-    """bob at 0.06 m, T_r 0.02 s, v1 0.5, stop rate 10 /s: alpha 0.5, T_s 0.05 s; a point
-    approaching at 0.25 m/s needs 2.0 x 0.07 + 0.25 x 0.02 + 0.25 x 0.05 / 2 + 0.01
-    = 0.16125 m."""
+    """bob at 0.06 m, T_r 0.02 s, v1 0.5, stop rate 10 /s: alpha 0.5, its path stopped in
+    0.05 s and the arm settled 0.01 log2(0.25 / 0.01) = 0.046439 s later, T_s 0.096439 s; a
+    point approaching at 0.25 m/s needs 2.0 x 0.116439 + 0.25 x 0.02 + 0.25 x (0.025 +
+    0.046439) + 0.01 = 0.232877 + 0.005 + 0.017860 + 0.01 = 0.265737 m (0.16125 without the
+    settle)."""
     asked = []
     monitor(Assessment(humans=(walker(0.06),)), 0.5, np.zeros(3), 10.0, SafetyConfig(),
             P.avoid, {}, {}, lambda h, *args: asked.append(args))  # fmt: skip
     # slack: 0.05 + (C + Z_d + Z_r) / d = 0.05 + 0.01 / 0.06
-    assert asked == [(pytest.approx(0.16125), pytest.approx(0.05 + 0.01 / 0.06))]
+    assert asked == [(pytest.approx(0.265737, abs=1e-6), pytest.approx(0.05 + 0.01 / 0.06))]
+    monitor(Assessment(humans=(walker(0.06),)), 0.5, np.zeros(3), 10.0, unsettled(),
+            P.avoid, {}, {}, lambda h, *args: asked.append(args))  # fmt: skip
+    assert asked[1] == (pytest.approx(0.16125), pytest.approx(0.05 + 0.01 / 0.06))
 
 
 def test_retreat_clear_of_the_arm_leaning_away_from_a_person_behind_it():

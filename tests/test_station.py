@@ -1,15 +1,18 @@
 """The station holds a configuration still, objects rest on the table, the gripper command."""
 
+import math
+
 import numpy as np
 import pytest
 from pydrake.multibody.plant import DiscreteContactApproximation
 from pydrake.multibody.tree import BodyIndex
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import ConstantVectorSource
 
 from attn_drake.gripper import GripperConfig, step_opening
 from attn_drake.sim_config import MultibodyPlantConfig
+from attn_drake.ssm import MOVING_SPEED, SETTLE_RATIO, settle_time
 from attn_drake.station import ObjectConfig, ObstacleConfig, StationConfig
 from attn_drake.systems.collision import PlanningScene
 from attn_drake.systems.gripper import GripperCommand
@@ -176,3 +179,56 @@ def test_gripper_command_closes_in_half_a_second():
     np.testing.assert_allclose(desired, [0.025, 0.025, -0.1, -0.1], atol=1e-9)
     simulator.AdvanceTo(1.0)
     assert system.GetOutputPort("width").Eval(context)[0] == pytest.approx(0.0, abs=1e-12)
+
+
+class _RampThenStop(LeafSystem):
+    """The arm's desired state: q0 + q̇ t with velocity q̇ until `stop_s`, then at rest there
+    (a path stopped within one cycle, as the time scaling's protective stop of a slow path)."""
+
+    def __init__(self, q0, qdot, stop_s):
+        super().__init__()
+        self._q0, self._qdot, self._stop = np.asarray(q0), np.asarray(qdot), stop_s
+        self.DeclareVectorOutputPort("desired_state", 14, self._calc)
+
+    def _calc(self, context, output):
+        t = context.get_time()
+        moving = t < self._stop
+        q = self._q0 + self._qdot * min(t, self._stop)
+        output.SetFromVector(np.concatenate([q, self._qdot if moving else 0.0 * self._qdot]))
+
+
+@pytest.mark.parametrize("scale", [0.2, 1.0, 3.0])
+def test_a_stopped_path_stops_the_arm_within_the_monitors_settle(scale):
+    """The separation monitor's T_s holds the arm's settle after its path stops
+    (`attn_drake.ssm.settle_time`): from the tool's speed v0 at the stop, every cycle after
+    it the speed is at most v0 SETTLE_RATIO^k or MOVING_SPEED, and once below MOVING_SPEED it
+    stays there (no rebound of the PD). Tool speeds 0.07, 0.35 and 1.04 m/s."""
+    config = StationConfig(objects=[])
+    qdot = np.array([0.3, 0.2, 0.1, -0.3, 0.2, 0.3, 0.2]) * scale
+    builder = DiagramBuilder()
+    station = add_station(builder, config)
+    command = builder.AddSystem(_RampThenStop(config.initial_q, qdot, 1.0))
+    builder.Connect(command.get_output_port(), station.arm_desired_state_input())
+    gripper = builder.AddSystem(GripperCommand(initial_width=config.initial_gripper_width))
+    grip = builder.AddSystem(ConstantVectorSource([0.0]))
+    builder.Connect(grip.get_output_port(), gripper.GetInputPort("grip"))
+    builder.Connect(gripper.GetOutputPort("desired_state"), station.gripper_desired_state_input())
+    simulator = Simulator(builder.Build())
+    plant = station.plant
+    context = plant.GetMyContextFromRoot(simulator.get_mutable_context())
+    body = station.tool_frame.body()
+
+    def tool_speed(t):
+        simulator.AdvanceTo(t)
+        return float(
+            np.linalg.norm(plant.EvalBodySpatialVelocityInWorld(context, body).translational())
+        )
+
+    v0 = tool_speed(1.0)
+    assert v0 == pytest.approx(0.347 * scale, rel=0.05)
+    speeds = [tool_speed(1.0 + 0.01 * k) for k in range(1, 61)]
+    settled = math.ceil(settle_time(v0, SETTLE_RATIO) / 0.01 - 1e-9)
+    for k, v in enumerate(speeds, start=1):
+        assert v <= max(MOVING_SPEED, v0 * SETTLE_RATIO**k), (k, v)
+        if k >= settled:
+            assert v <= MOVING_SPEED, (k, v)
