@@ -135,7 +135,8 @@ class SafetyConfig:
     handover_speed: float = 0.25  # m/s, every arm point in a handover's final approach
     retreat_speed: float = 0.25  # m/s, every arm point retreating inside an S_p (0: never)
     retreat_hand_speed: float = 0.25  # m/s, no retreat while a hand of the person is faster
-    settle_ratio: float = SETTLE_RATIO  # the arm's speed decay per cycle after a stop (0: none)
+    # the arm's speed decay per cycle after a stop (0: none); the station's gains set it
+    settle_ratio: float = SETTLE_RATIO
 
     def validate(self) -> None:
         names = ("human_speed", "near_human_speed", "near_distance", "hand_cap_radius")

@@ -10,10 +10,11 @@ needs. Decisions (measured with `sims/bench_station.py` and `tests/test_station.
   plant's actuation input (Drake `InverseDynamics` in gravity-compensation mode, rows picked
   by the transposed actuation matrix). The PD then only fights dynamics, so moderate gains
   hold the tool still to well under 1 mm. The station owns the plant's actuation input.
-  Shoulder and elbow (J1-J4) are overdamped (`StationConfig.arm_kd`, ten times the critical
-  damping's order): when its path stops the arm's speed at least halves every cycle, with no
-  rebound, so the separation monitor's stopping time holds it (`attn_drake.ssm.settle_time`;
-  with half-critical gains the arm rang at 15-23 % of its speed for 0.15 s).
+  Shoulder and elbow (J1-J4) are overdamped (`StationConfig.arm_kd`: damping ratios 7-10 by
+  the mass matrix's diagonal at the initial configuration): when its path stops the arm's
+  speed at least halves every cycle, with no rebound, so the separation monitor's stopping
+  time holds it (`attn_drake.ssm.settle_time`; with a tenth of these gains the arm rang at
+  15-23 % of its speed for 0.15 s). Other gains need their own `safety.settle_ratio`.
 - Contact: SAP at the 10 ms step of the rest of the diagram; hydroelastic with point-contact
   fallback. Table top, basket and finger pads are rigid hydroelastic; arm links and objects
   use point contact, each object carried by small spheres standing 1 mm out of its corners
