@@ -221,15 +221,15 @@ def _settled_alpha(lo: float, hi: float, problem, ratio: float) -> float:
     """The root of S_p(α) = d in [lo, hi] with the settle (S_p(lo) ≤ d, no settle there);
     `hi` itself when S_p(hi) ≤ d. Newton steps kept inside the bracket (bisection else)."""
     d, v1, rate, v_h, t_r, margin = problem
-    k = DT / -math.log(ratio)  # T_settle = k ln(α v₁ / MOVING_SPEED)
+    k = DT / -math.log(ratio)  # T_settle = k ln(α v₁ / MOVING_SPEED), its slope k / α
     inv = 0.0 if math.isinf(rate) else 1.0 / rate
 
-    def excess(a: float) -> tuple[float, float]:  # S_p(a) - d and its derivative
-        settle = k * math.log(a * v1 / MOVING_SPEED)
-        t_s = a * inv + settle
-        value = v_h * (t_r + t_s) + a * v1 * (t_r + 0.5 * a * inv + settle) + margin - d
-        slope = v_h * (inv + k / a) + v1 * (t_r + a * inv + settle + k)
-        return value, slope
+    def excess(a: float) -> tuple[float, float]:  # S_p(a) - d (the monitor's) and its slope
+        v_r = a * v1
+        t_s, s_s = stop_terms(a, v_r, rate, ratio)
+        value = protective_separation(v_h, t_r, t_s, v_r, s_s, 0.0, margin, 0.0) - d
+        settle = t_s - a * inv
+        return value, v_h * (inv + k / a) + v1 * (t_r + a * inv + settle + k)
 
     f, slope = excess(hi)
     if f <= 0.0:
