@@ -52,7 +52,12 @@ robot at rest is too close: v_h T_r + C + Z > d).
   Z_d + Z_r) / separation (the direction error the tracker's noise allows; the separation,
   Z_d and T_r of the body perceived this cycle, not the averaged ones) times the travel
   of its point nearest the body (`retreat_clear`), or that point does not move (the base
-  link, which may be the nearest; a link turning about its own near end). A lost person
+  link, which may be the nearest; a link turning about its own near end). It moves the arm
+  only once it has passed on each of the person's last N perceived bodies, N their averaging
+  window (above; the noise is drawn anew every cycle): passed on one noisy body (4.7 cm), it
+  raised the limit to the retreat's cap while the arm, still within the
+  direction-blind clamp, approached the true body at 1.3 cm/s (campaign seed 5 episode 417,
+  a violation cycle by the logged S_p of the speed granted). A lost person
   (fail-safe distances only) keeps the full stop, and so does a person with a hand moving
   faster than `retreat_hand_speed` (or a hand perceived without its speed): a retreat of at
   most `retreat_speed` cannot outrun a hand lunging at the arm, and moving only turns the
@@ -81,7 +86,7 @@ robot at rest is too close: v_h T_r + C + Z > d).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -320,6 +325,7 @@ class Separation:
     s_p: float = math.nan  # S_p of the deciding human at the allowed speed
     separation: float = math.nan  # their current separation
     human: str | None = None
+    retreats: tuple[str, ...] = ()  # the people whose retreat test passed this cycle
 
 
 def monitor(
@@ -335,13 +341,16 @@ def monitor(
     past: dict | None = None,
     windows: dict[str, int] | None = None,
     period: float = DT,
+    passes: dict[str, int] | None = None,
 ) -> Separation:
     """The speed limit over every human of the poster (module docstring). retreat(h,
     clear_of, slack): `retreat_clear` of the arm's path ahead from human h's perceived body
     (None if unknown), asked only where the clamp allows less than half the retreat cap.
     past, windows: per human, their earlier separations (oldest first) and averaging window
-    (`averaged`; none: the current separation alone), `period` s apart."""
-    best = Separation()
+    (`averaged`; none: the current separation alone), `period` s apart; passes: per human,
+    how many cycles in a row before this one their retreat test passed (the retreat moves
+    the arm once it has passed on each of their last `window` perceived bodies)."""
+    best, retreats = Separation(), []
     for h in a.humans:
         if h.c_dist_rp is None:
             continue
@@ -362,22 +371,26 @@ def monitor(
         v_h = config.near_human_speed if d < config.near_distance else config.human_speed
         v_h = max(v_h, _fastest_hand(h))  # monitored, when faster than ISO 13855's (docstring)
         margin = config.intrusion + z + config.robot_uncertainty
-        alpha = _limit(h, (d, t_r, margin), now, v1, rate, v_h, config, retreat)
+        alpha, cap = _limit(h, (d, t_r, margin), now, v1, rate, v_h, config, retreat)
+        if cap is not None:  # the retreat test passed this cycle
+            retreats.append(h.name)
+            if (passes or {}).get(h.name, 0) >= window - 1:
+                alpha = cap
         if best.human is None or alpha < best.limit:
             v_r = alpha * v1
             t_s, s_s = stop_terms(alpha, v_r, rate, config.settle_ratio)
             s_p = protective_separation(v_h, t_r, t_s, v_r, s_s, 0.0, margin, 0.0)
             best = Separation(alpha, s_p, d, h.name)
-    return best
+    return replace(best, retreats=tuple(retreats))
 
 
-def _limit(h, clamp, now, v1, rate, v_h, config: SafetyConfig, retreat) -> float:
-    """The α limit for one person: the ISO/TS 15066 clamp on `clamp` = (separation, T_r,
-    margin), averaged, raised to the retreat speed cap while the arm's path clearly retreats
-    from the body perceived this cycle where the clamp is above 0 (outside the at-rest S_p),
-    that body's own (separation, T_r, margin) being `now` (with
-    the mean's smaller margin, a body perceived 5 cm nearer than the cycles around it passed
-    the direction test while the arm approached the true one: campaign seed 5 episode 33)."""
+def _limit(h, clamp, now, v1, rate, v_h, config: SafetyConfig, retreat):
+    """(α, cap) for one person: α the ISO/TS 15066 clamp on `clamp` = (separation, T_r,
+    margin), averaged; cap the retreat speed cap when the arm's path clearly retreats from
+    the body perceived this cycle where the clamp is above 0 (outside the at-rest S_p), that
+    body's own (separation, T_r, margin) being `now` (with the mean's smaller margin, a body
+    perceived 5 cm nearer than the cycles around it passed the direction test while the arm
+    approached the true one: campaign seed 5 episode 33), else None."""
     d, t_r, margin = clamp
     alpha = max_alpha(d, v1, rate, v_h, t_r, margin, config.settle_ratio)
     cap = 1.0 if v1 <= config.retreat_speed else config.retreat_speed / v1
@@ -385,13 +398,13 @@ def _limit(h, clamp, now, v1, rate, v_h, config: SafetyConfig, retreat) -> float
     off = off or not _hands_calm(h, config.retreat_hand_speed)
     # alpha 0: inside the (averaged) at-rest S_p, where a lunge starting now arrives unseen
     if off or alpha <= 0.0 or alpha >= RETREAT_BELOW * cap:
-        return alpha
+        return alpha, None
     d, t_r, margin = now
     v_r = config.retreat_speed
     t_s, s_s = stop_terms(cap, v_r, rate, config.settle_ratio)
     clear_of = protective_separation(v_h, t_r, t_s, v_r, s_s, 0.0, margin, 0.0)
     slack = min(1.0, RETREAT_SLACK + margin / max(d, 1e-3))
-    return cap if retreat(h, clear_of, slack) else alpha
+    return alpha, cap if retreat(h, clear_of, slack) else None
 
 
 def _fastest_hand(h) -> float:

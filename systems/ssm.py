@@ -7,10 +7,13 @@ it outputs the largest |α| the protective separation allows, as the time scalin
 protective stop (released, α = 0, not only because the robot is unseen) is passed on as a
 limit 0 too, so it also decelerates at the arm's limits. The outputs are computed from the
 inputs and the monitor's state, every person's last perceived separations for the running
-mean (`attn_drake.ssm.averaged`; no state when every window is 1): every input is a state
-output, so there is no algebraic loop and no cycle of delay is added. A periodic update
-stores each cycle's separations with their time; the outputs read only those stored before
-the current time, so they are the same before and after that cycle's update.
+mean (`attn_drake.ssm.averaged`) and whether their retreat test passed (a retreat moves the
+arm once it has passed on each of the window's cycles; no state when every window is 1):
+every input is a state output, so there is no algebraic loop and no cycle of delay is
+added. A periodic update stores each cycle's separations and retreat results with their
+time (the verdict is one cache entry, computed once for the outputs and the update); the
+outputs read only those stored before the current time, so they are the same before and
+after that cycle's update.
 
 .. pydrake_system::
 
@@ -45,7 +48,7 @@ import math
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
 from attn_drake import lwr
 from attn_drake.assessment import Assessment
@@ -57,6 +60,7 @@ from attn_drake.signals import SSM
 from attn_drake.ssm import (
     RETREAT_LOOKAHEAD_S,
     SafetyConfig,
+    Separation,
     averaging_window,
     monitor,
     point_speeds,
@@ -97,8 +101,10 @@ class SeparationMonitor(LeafSystem):
         v_h = config.near_human_speed
         self._windows = {n: averaging_window(z, v_h, time_step) for n, z in self._z_d.items()}
         self._kept = max(self._windows.values(), default=1) - 1  # earlier separations read
-        if self._kept:  # [time of the newest, then per human kept + 1 separations, oldest first]
-            initial = np.full(1 + len(self._names) * (self._kept + 1), np.nan)
+        # [time of the newest, then per human kept + 1 separations, then per human kept + 1
+        # retreat test results (1 passed, 0 not), oldest first]
+        if self._kept:
+            initial = np.full(1 + 2 * len(self._names) * (self._kept + 1), np.nan)
             self._history = self.DeclareDiscreteState(initial)
             self.DeclarePeriodicDiscreteUpdateEvent(time_step, 0.0, self._store)
         self._assessment = self.DeclareAbstractInputPort(
@@ -112,6 +118,12 @@ class SeparationMonitor(LeafSystem):
         self._command = self.DeclareVectorInputPort("alpha_command", 1)
         self._progress = self.DeclareVectorInputPort("progress", 4)
         self._trajectory = self.DeclareAbstractInputPort("trajectory", AbstractValue.Make(None))
+        self._verdict = self.DeclareCacheEntry(
+            "the monitor's verdict",
+            ValueProducer(
+                allocate=AbstractValue.Make((Separation(), 0.0)).Clone, calc=self._calc_verdict
+            ),
+        )
         numbers = self.DeclareVectorOutputPort("ssm_numbers", len(SSM), self._calc_numbers)
         self.DeclareVectorOutputPort(
             "alpha_limit",
@@ -119,7 +131,9 @@ class SeparationMonitor(LeafSystem):
             lambda context, out: out.SetAtIndex(0, numbers.Eval(context)[2]),
         )
 
-    def _calc_numbers(self, context, output: BasicVector) -> None:
+    def _calc_verdict(self, context, value) -> None:
+        """(`attn_drake.ssm.monitor`'s verdict, v₁) of this cycle, for the outputs and the
+        update alike."""
         a = self._assessment.Eval(context)
         q = self._arm.Eval(context)[: lwr.NUM_JOINTS]
         q_prime = self._path.Eval(context)
@@ -147,6 +161,11 @@ class SeparationMonitor(LeafSystem):
             retreat,
             *self._past(context),
         )
+        value.set_value((verdict, v1))
+
+    def _calc_numbers(self, context, output: BasicVector) -> None:
+        a = self._assessment.Eval(context)
+        verdict, v1 = self._verdict.Eval(context)
         limit = verdict.limit
         if self._avoid_status.HasValue(context):
             s = self._avoid_status.Eval(context)
@@ -171,31 +190,41 @@ class SeparationMonitor(LeafSystem):
         return out
 
     def _store(self, context, state) -> None:
-        """Append this cycle's separations to every human's history (module docstring)."""
+        """Append this cycle's separations and retreat test results to every human's history
+        (module docstring)."""
         x = context.get_discrete_state(self._history).get_value()
-        shape = (len(self._names), self._kept + 1)
+        shape = (2, len(self._names), self._kept + 1)
         new = np.empty_like(x)
         new[0] = context.get_time()
         rows = new[1:].reshape(shape)  # a view of `new`
-        rows[:, :-1] = x[1:].reshape(shape)[:, 1:]
-        rows[:, -1] = self._separations(self._assessment.Eval(context))
+        rows[:, :, :-1] = x[1:].reshape(shape)[:, :, 1:]
+        rows[0, :, -1] = self._separations(self._assessment.Eval(context))
+        passed = self._verdict.Eval(context)[0].retreats
+        rows[1, :, -1] = [float(name in passed) for name in self._names]
         state.get_mutable_vector(self._history).SetFromVector(new)
 
     def _past(self, context) -> tuple:
-        """(past, windows, period) for `monitor`: each human's last `kept` separations stored
-        before this cycle, the consecutive ones only (oldest first)."""
+        """(past, windows, period, passes) for `monitor`: each human's last `kept`
+        separations stored before this cycle, the consecutive ones only (oldest first), and
+        the number of cycles in a row before this one that their retreat test passed."""
         if not self._kept:
-            return None, None, self._dt
+            return None, None, self._dt, None
         x = context.get_discrete_state(self._history).get_value().tolist()
         stored = x[0] >= context.get_time() - 1e-9  # this cycle's own update is stored
-        k, past = self._kept + 1, {}
+        k, n, past, passes = self._kept + 1, len(self._names), {}, {}
         for i, name in enumerate(self._names):
-            row = x[1 + i * k : k + i * k] if stored else x[2 + i * k : 1 + k + i * k]
+            start = i * k if stored else 1 + i * k  # past the newest when it is this cycle's
+            row = x[1 + start : k + start]
             j = len(row)
             while j > 0 and row[j - 1] == row[j - 1]:  # back to the last NaN (NaN != NaN)
                 j -= 1
             past[name] = row[j:]
-        return past, self._windows, self._dt
+            bits = x[1 + n * k + start : n * k + k + start]
+            j = len(bits)
+            while j > 0 and bits[j - 1] == 1.0:
+                j -= 1
+            passes[name] = len(bits) - j
+        return past, self._windows, self._dt, passes
 
     def _path_ahead(self, context) -> list | None:
         """The arm chains `RETREAT_LOOKAHEAD_S` ahead on the trajectory being run, in each

@@ -12,6 +12,7 @@ from attn_drake.assessment import Assessment, HandAssessment, HumanAssessment
 from attn_drake.behaviors import BehaviorStatus
 from attn_drake.geometry import lwr_chain_points, pair_terms
 from attn_drake.params import AttentionParams
+from attn_drake.planning.trajectory import JointTrajectory
 from attn_drake.ssm import (
     SafetyConfig,
     averaged,
@@ -263,7 +264,8 @@ def test_inside_the_rest_s_p_even_a_clear_retreat_stops():
     assert s.limit == 0.0 and s.s_p == pytest.approx(0.05)
     for now, past, limit in ((0.06, 0.03, 0.0), (0.04, 0.09, 0.5)):
         s = monitor(Assessment(humans=(walker(now),)), 0.5, np.zeros(3), 10.0, c, P.avoid,
-                    {}, {}, _retreat(True), {"bob": [past]}, {"bob": 2}, 0.01)  # fmt: skip
+                    {}, {}, _retreat(True), {"bob": [past]}, {"bob": 2}, 0.01,
+                    {"bob": 1})  # fmt: skip
         assert s.limit == limit and s.separation == pytest.approx((now + past) / 2)
     # 300 ms late, T_r 0.32 s: the at-rest S_p is 2.0 x 0.32 + 0.01 = 0.65 m below 0.5 m (a
     # stop at 0.30 and 0.45 m) and 1.6 x 0.32 + 0.01 = 0.522 m beyond (ISO 13855's speeds): at
@@ -379,7 +381,7 @@ def test_the_retreat_test_judges_the_body_perceived_this_cycle():
     def cycle(now, past=(0.27, 0.26, 0.27)):
         return monitor(Assessment(humans=(walker(now),)), 0.5, np.zeros(3), 10.0,
                        unsettled(), P.avoid, {"bob": 0.05}, {"bob": 0.144}, retreat,
-                       {"bob": list(past)}, {"bob": 4}, 0.01)  # fmt: skip
+                       {"bob": list(past)}, {"bob": 4}, 0.01, {"bob": 3})  # fmt: skip
 
     s = cycle(0.26)
     assert s.limit == 0.5 and s.separation == pytest.approx(0.265)
@@ -497,3 +499,72 @@ def test_retreat_clear_of_the_arm_leaning_away_from_a_person_behind_it():
     assert retreat_clear(lwr_chain_points(side), past, body, 1.0, 0.0) is True
     assert retreat_clear(lwr_chain_points(side), past, body, 1.0, 0.05) is False
     assert retreat_clear(chain, [chain], None, 1.0) is None
+
+
+def test_a_retreat_moves_the_arm_once_it_has_passed_on_the_whole_window():
+    """bob at 0.26 m now after 0.27, 0.26, 0.27 (window 4, as above): the clamp allows
+    0.22263 (0.212 + 0.2325 a + 0.025 a^2 = 0.265), under half the cap 0.5, so the retreat is
+    asked; it passed this cycle, but the arm moves at the cap only once it has passed on each
+    of the window's 4 cycles (3 before this one): one noisy body passing for one cycle raised
+    the limit while the arm approached the true body (campaign seed 5 episode 417)."""
+
+    def cycle(passes):
+        return monitor(Assessment(humans=(walker(0.26),)), 0.5, np.zeros(3), 10.0,
+                       unsettled(), P.avoid, {"bob": 0.05}, {"bob": 0.144}, _retreat(True),
+                       {"bob": [0.27, 0.26, 0.27]}, {"bob": 4}, 0.01, passes)  # fmt: skip
+
+    for passes in (None, {}, {"bob": 0}, {"bob": 2}):
+        s = cycle(passes)
+        assert s.limit == pytest.approx(0.22263, abs=1e-5) and s.retreats == ("bob",)
+    assert cycle({"bob": 3}).limit == 0.5 and cycle({"bob": 7}).limit == 0.5
+    # a failed test is not a pass, whatever came before
+    s = monitor(Assessment(humans=(walker(0.26),)), 0.5, np.zeros(3), 10.0, unsettled(),
+                P.avoid, {"bob": 0.05}, {"bob": 0.144}, _retreat(False),
+                {"bob": [0.27, 0.26, 0.27]}, {"bob": 4}, 0.01, {"bob": 3})  # fmt: skip
+    assert s.limit == pytest.approx(0.22263, abs=1e-5) and s.retreats == ()
+
+
+def test_the_monitor_system_counts_the_retreats_passes_cycle_by_cycle():
+    """The system keeps each person's retreat results: bob (Z_d 0.144, window 4) behind the
+    arm, a sphere of radius 0.1 m at (-0.25, 0, 1.0), 0.22 m perceived, the path
+    leaning J2 away from him (at tau 0.5 of 1 s): the limit stays the clamp's for 3 cycles and is the cap
+    (0.25 m/s / v1) from the 4th; run backwards (toward him) for one cycle, the test fails,
+    and the count starts again. Before and after each cycle's update the outputs agree."""
+    system = SeparationMonitor(
+        unsettled(), P, RigidTransform(), {"bob": 0.03}, {"bob": 0.144}, 0.01
+    )
+    context = system.CreateDefaultContext()
+    c = np.zeros((4, 1, 7))
+    c[2, 0, 1], c[3, 0, 1] = -0.5, 0.0  # q(t) = (0, -0.5 t, 0, ...), t in [0, 1]
+    system.GetInputPort("trajectory").FixValue(
+        context, AbstractValue.Make(JointTrajectory(np.array([0.0, 1.0]), c))
+    )
+    q = np.zeros(14)
+    q[1] = -0.25  # at tau 0.5
+    system.GetInputPort("arm_state").FixValue(context, q)
+    system.GetInputPort("path_velocity").FixValue(context, [0, -0.5, 0, 0, 0, 0, 0])
+    body = pair_terms([[-0.25, 0.0, 1.0]], [[-0.25, 0.0, 1.0]], [0.1], 1)
+    bob = HumanAssessment(name="bob", tracked=True, c_dist_rp=1.0, c_dist_hr=0.22,
+                          c_visib_hr=0.1, body_terms=body)  # fmt: skip
+    system.GetInputPort("assessment").FixValue(
+        context, AbstractValue.Make(Assessment(humans=(bob,)))
+    )
+    out = system.GetOutputPort("ssm_numbers")
+
+    def cycle(k, alpha_s):
+        context.SetTime(0.01 * k)
+        system.GetInputPort("progress").FixValue(context, [0.5, 1.0, alpha_s, 0.0])
+        before = out.Eval(context).copy()
+        context.SetDiscreteState(system.EvalUniquePeriodicDiscreteUpdate(context))
+        np.testing.assert_array_equal(out.Eval(context), before)
+        return before[2], before[3]
+
+    limits = [cycle(k, 0.1) for k in range(5)]
+    v1 = limits[0][1]
+    cap = 0.25 / v1
+    assert all(0.0 < x < 0.5 * cap for x, _ in limits[:3])  # the clamp's, asked
+    assert [x for x, _ in limits[3:]] == pytest.approx([cap, cap])
+    clamp = cycle(5, -0.1)[0]  # toward him: no retreat, the clamp on the full window
+    assert 0.0 < clamp < 0.5 * cap
+    limits = [cycle(k, 0.1)[0] for k in range(6, 10)]
+    assert limits == pytest.approx([clamp] * 3 + [cap])
