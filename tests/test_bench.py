@@ -71,6 +71,33 @@ def test_bench_loop_writes_every_key(tmp_path):
     assert figures["attention.activation_rate"] < 1.0
 
 
+@pytest.mark.slow
+def test_bench_loop_charges_the_cpu_to_each_system_class():
+    """`--per-system`: every Python system class of the diagram's cycle has its exclusive CPU
+    per cycle, and they add up with what ran outside them to the run's CPU (one run of 0.2 s
+    of too_close: both a person and the arm). The separation monitor runs every cycle (its
+    update and outputs), each of the seven behaviours at least once per cycle; a class patched only
+    while the diagram was built is left unpatched."""
+    from attn_drake.sims.bench import loop
+    from attn_drake.sims.scenario import load_scenario
+    from attn_drake.systems.ssm import SeparationMonitor
+
+    before = vars(SeparationMonitor)["_calc_numbers"]
+    _, scenario = load_scenario("too_close")
+    out = loop.per_system(scenario, 0.1, 0.2)
+    assert vars(SeparationMonitor)["_calc_numbers"] is before
+    names = {k.split(".")[1] for k in out if k.endswith(".calls_per_cycle")}
+    assert {"SeparationMonitor", "SpatialReasoning", "AttentionalBehavior", "Executive",
+            "ContactProbe", "TimeScaling"} <= names  # fmt: skip
+    assert out["system.AttentionalBehavior.calls_per_cycle"] >= 7.0
+    assert out["system.SeparationMonitor.calls_per_cycle"] >= 2.0
+    parts = sum(v for k, v in out.items() if k.endswith(".us_per_cycle") and "total" not in k)
+    assert parts == pytest.approx(out["system.total.us_per_cycle"])
+    assert all(
+        v >= 0.0 for k, v in out.items() if k.endswith(".us_per_cycle") and "outside" not in k
+    )
+
+
 def test_the_ssm_bench_compares_a_stateless_monitor_with_an_averaging_one():
     """No noise: window 1 and no state (the monitor before the averaging); 4.8 cm: window 4
     and the history. Both run and log a finite separation, 0.4 m (the fixed input)."""

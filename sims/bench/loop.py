@@ -23,6 +23,13 @@ systems' Python callbacks, update and output methods, outermost call only) is me
 ``attention.us_per_cycle_fixed1``; their ratio is ``ratio.attention_cpu_attentional_over_fixed1``.
 Drake's own per-system cost outside the callbacks (event dispatch, state copies) is not in it.
 ``--json FILE`` writes every figure under flat dotted keys (`KEYS` at least).
+
+``--per-system`` adds one more headless run (not timed for the ratios: the wrappers cost
+CPU of their own) that charges the process CPU of every Python callback of the project's
+systems (`attn_drake.systems`) to its class, exclusive of the callbacks it reaches through
+Eval (the spatial reasoning an executive's Eval runs is the spatial reasoning's):
+``system.<Class>.us_per_cycle`` and ``.calls_per_cycle``, and ``system.outside.us_per_cycle``,
+what the run spent outside them (the plant, SceneGraph, Drake's dispatch and copies).
 """
 
 from __future__ import annotations
@@ -99,6 +106,94 @@ class _AttentionClock:
                 self._depth -= 1
 
         return timed
+
+
+class _SystemClock:
+    """Process CPU per system class inside its Python methods, exclusive of nested ones
+    (module docstring). The classes are patched while a diagram is built: its systems declare
+    their (timed) bound methods as callbacks and keep them after the patch is undone."""
+
+    def __init__(self):
+        self.cpu_s: dict[str, float] = {}
+        self.calls: dict[str, int] = {}
+        self._stack: list[list] = []  # [class name, CPU of the nested calls]
+        self._patched = []
+
+    def __enter__(self) -> _SystemClock:
+        for cls in _project_systems():
+            for name, fn in list(vars(cls).items()):
+                if inspect.isfunction(fn) and name.startswith("_") and not name.startswith("__"):
+                    self._patched.append((cls, name, fn))
+                    setattr(cls, name, self._wrap(cls.__name__, fn))
+        return self
+
+    def __exit__(self, *exc) -> None:
+        for cls, name, fn in reversed(self._patched):
+            setattr(cls, name, fn)
+        self._patched.clear()
+
+    def reset(self) -> None:
+        self.cpu_s.clear()
+        self.calls.clear()
+
+    def _wrap(self, key: str, fn):
+        @functools.wraps(fn)
+        def timed(*args, **kwargs):
+            frame = [key, 0.0]
+            self._stack.append(frame)
+            start = time.process_time()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                spent = time.process_time() - start
+                self._stack.pop()
+                self.cpu_s[key] = self.cpu_s.get(key, 0.0) + spent - frame[1]
+                self.calls[key] = self.calls.get(key, 0) + 1
+                if self._stack:
+                    self._stack[-1][1] += spent
+
+        return timed
+
+
+def _project_systems() -> list[type]:
+    """Every LeafSystem class defined in the `attn_drake.systems` package."""
+    import importlib
+    import pkgutil
+
+    from pydrake.systems.framework import LeafSystem
+
+    import attn_drake.systems as package
+
+    found = []
+    for info in pkgutil.walk_packages(package.__path__, package.__name__ + "."):
+        module = importlib.import_module(info.name)
+        for obj in vars(module).values():
+            if (
+                inspect.isclass(obj)
+                and issubclass(obj, LeafSystem)
+                and obj.__module__ == module.__name__
+            ):
+                found.append(obj)
+    return found
+
+
+def per_system(scenario, start: float, duration: float) -> dict[str, float]:
+    """``system.*`` of the module docstring: one headless run of the window."""
+    with _SystemClock() as clock:  # the systems keep the timed callbacks they declared
+        diagram = build_diagram(scenario)
+    simulator = make_simulator(diagram, scenario, realtime=0.0)
+    simulator.Initialize()
+    simulator.AdvanceTo(start)
+    clock.reset()
+    timed = measure(lambda: simulator.AdvanceTo(start + duration))
+    cycles = duration / scenario.time_step
+    out = {}
+    for key, cpu in sorted(clock.cpu_s.items(), key=lambda item: -item[1]):
+        out[f"system.{key}.us_per_cycle"] = 1e6 * cpu / cycles
+        out[f"system.{key}.calls_per_cycle"] = clock.calls[key] / cycles
+    out["system.outside.us_per_cycle"] = 1e6 * (timed.cpu_s - sum(clock.cpu_s.values())) / cycles
+    out["system.total.us_per_cycle"] = 1e6 * timed.cpu_s / cycles
+    return out
 
 
 def _fixed1(scenario):
@@ -265,6 +360,18 @@ def report(out: dict) -> str:
             met = "met" if out[f"target.{key}"] else "NOT met"
             target = f"  ({'>=' if kind == 'min' else '<='} {bound:g}: {met})"
         lines.append(f"    {key:44s} {out[key]:8.3f}{target}")
+    if "system.total.us_per_cycle" in out:
+        lines.append(
+            f"  CPU per cycle by system (one more run, exclusive of nested callbacks; "
+            f"total {out['system.total.us_per_cycle']:.0f} us):"
+        )
+        for key, value in out.items():
+            if key.startswith("system.") and key.endswith(".us_per_cycle"):
+                name = key.removeprefix("system.").removesuffix(".us_per_cycle")
+                if name != "total":
+                    calls = out.get(f"system.{name}.calls_per_cycle")
+                    per = f"  ({calls:.1f} calls)" if calls is not None else ""
+                    lines.append(f"    {name:28s} {value:8.1f} us{per}")
     return "\n".join(lines)
 
 
@@ -278,10 +385,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repeat", type=int, default=2, help="interleaved runs per figure")
     parser.add_argument("--json", type=Path, help="write the figures (flat dotted keys)")
     parser.add_argument(
+        "--per-system", action="store_true", help="one more run: CPU per system class"
+    )
+    parser.add_argument(
         "--set", dest="overrides", action="append", default=[], metavar="PATH=VALUE"
     )
     args = parser.parse_args(argv)
     out = bench_loop(args.scenario, args.start, args.duration, args.repeat, args.overrides)
+    if args.per_system:
+        _, scenario = load_scenario(args.scenario, args.overrides)
+        out.update(per_system(scenario, args.start, args.duration))
     print(report(out))
     if args.json is not None:
         args.json.parent.mkdir(parents=True, exist_ok=True)
