@@ -72,19 +72,20 @@ TARGETS = (
 ATTENTION_SYSTEMS = (AttentionalBehavior, Executive, SpatialReasoning)
 
 
-class _AttentionClock:
-    """Process CPU time inside the attentional systems' Python methods (outermost call only:
-    an executive's Eval that runs a spatial-reasoning output is counted once)."""
+class _Patched:
+    """While entered, every private method (`_name`, not dunder) of `classes` is replaced by
+    `self._wrap(class name, method)`: the systems built meanwhile declare those timed bound
+    methods as their callbacks and keep them after the classes are restored."""
 
-    def __init__(self):
-        self.cpu_s, self._depth, self._patched = 0.0, 0, []
+    classes: tuple[type, ...] = ()
 
-    def __enter__(self) -> _AttentionClock:
-        for cls in ATTENTION_SYSTEMS:
+    def __enter__(self):
+        self._patched = []
+        for cls in self.classes:
             for name, fn in list(vars(cls).items()):
                 if inspect.isfunction(fn) and name.startswith("_") and not name.startswith("__"):
                     self._patched.append((cls, name, fn))
-                    setattr(cls, name, self._wrap(fn))
+                    setattr(cls, name, self._wrap(cls.__name__, fn))
         return self
 
     def __exit__(self, *exc) -> None:
@@ -92,7 +93,17 @@ class _AttentionClock:
             setattr(cls, name, fn)
         self._patched.clear()
 
-    def _wrap(self, fn):
+
+class _AttentionClock(_Patched):
+    """Process CPU time inside the attentional systems' Python methods (outermost call only:
+    an executive's Eval that runs a spatial-reasoning output is counted once)."""
+
+    classes = ATTENTION_SYSTEMS
+
+    def __init__(self):
+        self.cpu_s, self._depth = 0.0, 0
+
+    def _wrap(self, key: str, fn):
         @functools.wraps(fn)
         def timed(*args, **kwargs):
             if self._depth:
@@ -108,29 +119,15 @@ class _AttentionClock:
         return timed
 
 
-class _SystemClock:
+class _SystemClock(_Patched):
     """Process CPU per system class inside its Python methods, exclusive of nested ones
-    (module docstring). The classes are patched while a diagram is built: its systems declare
-    their (timed) bound methods as callbacks and keep them after the patch is undone."""
+    (module docstring), over every system class of `attn_drake.systems`."""
 
     def __init__(self):
+        self.classes = tuple(_project_systems())
         self.cpu_s: dict[str, float] = {}
         self.calls: dict[str, int] = {}
         self._stack: list[list] = []  # [class name, CPU of the nested calls]
-        self._patched = []
-
-    def __enter__(self) -> _SystemClock:
-        for cls in _project_systems():
-            for name, fn in list(vars(cls).items()):
-                if inspect.isfunction(fn) and name.startswith("_") and not name.startswith("__"):
-                    self._patched.append((cls, name, fn))
-                    setattr(cls, name, self._wrap(cls.__name__, fn))
-        return self
-
-    def __exit__(self, *exc) -> None:
-        for cls, name, fn in reversed(self._patched):
-            setattr(cls, name, fn)
-        self._patched.clear()
 
     def reset(self) -> None:
         self.cpu_s.clear()
@@ -179,7 +176,7 @@ def _project_systems() -> list[type]:
 
 def per_system(scenario, start: float, duration: float) -> dict[str, float]:
     """``system.*`` of the module docstring: one headless run of the window."""
-    with _SystemClock() as clock:  # the systems keep the timed callbacks they declared
+    with _SystemClock() as clock:
         diagram = build_diagram(scenario)
     simulator = make_simulator(diagram, scenario, realtime=0.0)
     simulator.Initialize()
