@@ -1,7 +1,11 @@
 """Eq. (20) time scaling: on time at α = 1, twice as long at 0.5, stops, runs back, bounded jerk."""
 
+import math
+
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from attn_drake import lwr
 from attn_drake.planning.timing import time_parametrize
@@ -412,3 +416,32 @@ def test_no_rise_after_a_dip_while_the_comfort_tracker_slows_down():
     assert all(x <= 0.15 + 1e-12 for x, _ in trace)
     assert all(x == pytest.approx(0.15) for x, y in trace if y > 0.15)
     assert all(x == y for x, y in trace if y < 0.15) and trace[-1] == (0.0, 0.0)
+
+
+@given(
+    st.lists(
+        st.tuples(
+            st.floats(0.0, 1.0),  # the monitor's limit
+            st.floats(-1.0, 1.0),  # the executive's alpha
+            st.sampled_from([0.5, 3.0, 10.0, math.inf]),  # the stop rate (1/s)
+        ),
+        min_size=1,
+        max_size=80,
+    )
+)
+def test_the_protected_tracker_never_exceeds_the_limit_but_by_a_protective_stop(cycles):
+    """Any sequence of limits, commands and stop rates, from rest: |alpha_s| stays within
+    this cycle's limit unless it falls toward it at the stop rate (above it only while
+    braking, never rising there); alpha_s moves at most by the larger of the stop rate's and
+    the comfort rate's step; the comfort state stays within the window's largest limit."""
+    config = TimeScalingConfig()
+    a, c, r, limits = 0.0, 0.0, 0.0, [0.0] * 9
+    for limit, alpha, stop in cycles:
+        limits = [*limits, limit][-10:]
+        before = a
+        _, a, c, r = advance_protected(0.0, a, c, r, alpha, limits, stop, DT, 5.0, config)
+        if abs(a) > limit + 1e-12:
+            assert abs(a) == pytest.approx(abs(before) - stop * DT) and abs(a) < abs(before)
+        step = max(stop * DT, config.max_rate * DT)
+        assert abs(a - before) <= step + 1e-9
+        assert abs(c) <= max(limits) + 1e-12
