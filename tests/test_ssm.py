@@ -526,9 +526,9 @@ def test_a_retreat_moves_the_arm_once_it_has_passed_on_the_whole_window():
 
 def test_the_monitor_system_counts_the_retreats_passes_cycle_by_cycle():
     """The system keeps each person's retreat results: bob (Z_d 0.144, window 4) behind the
-    arm, a sphere of radius 0.1 m at (-0.25, 0, 1.0), 0.22 m perceived, the path
-    leaning J2 away from him (at tau 0.5 of 1 s): the limit stays the clamp's for 3 cycles and is the cap
-    (0.25 m/s / v1) from the 4th; run backwards (toward him) for one cycle, the test fails,
+    arm, a sphere of radius 0.1 m at (-0.25, 0, 1.0), 0.22 m perceived, the path leaning J2
+    away from him (at tau 0.5 of 1 s): the limit stays the clamp's for 3 cycles and is the
+    cap (0.25 m/s / v1) from the 4th; run backwards (toward him) for one cycle, the test fails,
     and the count starts again. Before and after each cycle's update the outputs agree."""
     system = SeparationMonitor(
         unsettled(), P, RigidTransform(), {"bob": 0.03}, {"bob": 0.144}, 0.01
