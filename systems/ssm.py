@@ -10,10 +10,11 @@ inputs and the monitor's state, every person's last perceived separations for th
 mean (`attn_drake.ssm.averaged`) and whether their retreat test passed (a retreat moves the
 arm once it has passed on each of the window's cycles; no state when every window is 1):
 every input is a state output, so there is no algebraic loop and no cycle of delay is
-added. A periodic update stores each cycle's separations and retreat results with their
-time (the verdict is one cache entry, computed once for the outputs and the update); the
-outputs read only those stored before the current time, so they are the same before and
-after that cycle's update.
+added. A periodic unrestricted update stores each cycle's separations and retreat results:
+it runs on the same context as the time scaling's update, before the spatial reasoning's new
+assessment is applied, so the stored entry is the perception this cycle's limit was computed
+from (the verdict is one cache entry, computed once for the limit and the update), and the
+next cycle's outputs read it as the newest earlier one.
 
 .. pydrake_system::
 
@@ -100,13 +101,13 @@ class SeparationMonitor(LeafSystem):
         self._dt, self._names = time_step, list(reaction_s)
         v_h = config.near_human_speed
         self._windows = {n: averaging_window(z, v_h, time_step) for n, z in self._z_d.items()}
-        self._kept = max(self._windows.values(), default=1) - 1  # earlier separations read
-        # [time of the newest, then per human kept + 1 separations, then per human kept + 1
-        # retreat test results (1 passed, 0 not), oldest first]
+        self._kept = max(self._windows.values(), default=1) - 1  # earlier cycles read
+        # [per human kept separations, then per human kept retreat test results (1 passed,
+        # 0 not), oldest first]
         if self._kept:
-            initial = np.full(1 + 2 * len(self._names) * (self._kept + 1), np.nan)
+            initial = np.full(2 * len(self._names) * self._kept, np.nan)
             self._history = self.DeclareDiscreteState(initial)
-            self.DeclarePeriodicDiscreteUpdateEvent(time_step, 0.0, self._store)
+            self.DeclarePeriodicUnrestrictedUpdateEvent(time_step, 0.0, self._store)
         self._assessment = self.DeclareAbstractInputPort(
             "assessment", AbstractValue.Make(Assessment())
         )
@@ -123,6 +124,7 @@ class SeparationMonitor(LeafSystem):
             ValueProducer(
                 allocate=AbstractValue.Make((Separation(), 0.0)).Clone, calc=self._calc_verdict
             ),
+            prerequisites_of_calc={self.all_input_ports_ticket(), self.xd_ticket()},  # no time
         )
         numbers = self.DeclareVectorOutputPort("ssm_numbers", len(SSM), self._calc_numbers)
         self.DeclareVectorOutputPort(
@@ -193,37 +195,32 @@ class SeparationMonitor(LeafSystem):
         """Append this cycle's separations and retreat test results to every human's history
         (module docstring)."""
         x = context.get_discrete_state(self._history).get_value()
-        shape = (2, len(self._names), self._kept + 1)
-        new = np.empty_like(x)
-        new[0] = context.get_time()
-        rows = new[1:].reshape(shape)  # a view of `new`
-        rows[:, :, :-1] = x[1:].reshape(shape)[:, :, 1:]
+        shape = (2, len(self._names), self._kept)
+        rows = x.reshape(shape).copy()
+        rows[:, :, :-1] = rows[:, :, 1:]
         rows[0, :, -1] = self._separations(self._assessment.Eval(context))
         passed = self._verdict.Eval(context)[0].retreats
         rows[1, :, -1] = [float(name in passed) for name in self._names]
-        state.get_mutable_vector(self._history).SetFromVector(new)
+        state.get_mutable_discrete_state(self._history).SetFromVector(rows.ravel())
 
     def _past(self, context) -> tuple:
         """(past, windows, period, passes) for `monitor`: each human's last `kept`
-        separations stored before this cycle, the consecutive ones only (oldest first), and
-        the number of cycles in a row before this one that their retreat test passed."""
+        separations stored, the consecutive ones only (oldest first), and the number of
+        cycles in a row before this one that their retreat test passed."""
         if not self._kept:
             return None, None, self._dt, None
-        x = context.get_discrete_state(self._history).get_value().tolist()
-        stored = x[0] >= context.get_time() - 1e-9  # this cycle's own update is stored
-        k, n, past, passes = self._kept + 1, len(self._names), {}, {}
-        for i, name in enumerate(self._names):
-            start = i * k if stored else 1 + i * k  # past the newest when it is this cycle's
-            row = x[1 + start : k + start]
+        x = context.get_discrete_state(self._history).get_value()
+        seps, bits = x.reshape(2, len(self._names), self._kept).tolist()
+        past, passes = {}, {}
+        for name, row, passed in zip(self._names, seps, bits, strict=True):
             j = len(row)
             while j > 0 and row[j - 1] == row[j - 1]:  # back to the last NaN (NaN != NaN)
                 j -= 1
             past[name] = row[j:]
-            bits = x[1 + n * k + start : n * k + k + start]
-            j = len(bits)
-            while j > 0 and bits[j - 1] == 1.0:
+            j = len(passed)
+            while j > 0 and passed[j - 1] == 1.0:
                 j -= 1
-            passes[name] = len(bits) - j
+            passes[name] = len(passed) - j
         return past, self._windows, self._dt, passes
 
     def _path_ahead(self, context) -> list | None:

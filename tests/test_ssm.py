@@ -391,48 +391,118 @@ def test_the_retreat_test_judges_the_body_perceived_this_cycle():
     assert s.limit == 0.0 and len(asked) == 2
 
 
+def _cycles(system):
+    """(context, step): step() runs the system's update of the context's cycle, as the
+    simulator does, and moves to the next cycle (10 ms)."""
+    from pydrake.systems.analysis import Simulator
+
+    simulator = Simulator(system)
+    context = simulator.get_mutable_context()
+
+    def step():
+        simulator.AdvanceTo(round(context.get_time() / 0.01 + 1) * 0.01)
+
+    return context, step
+
+
 def test_the_monitor_system_averages_the_separations_of_consecutive_cycles():
     """The system keeps each person's separations: fed bob at 0.36, 0.32, 0.34 m on three
-    cycles, then 0.30 m, it logs 0.33 m (window 4, as above), before and after that cycle's
-    own update alike; a cycle he is not in the poster, lost (his fail-safe distance, used as
-    it is) or in hand-over mode (his exempt distance) starts his mean again."""
+    cycles, then 0.30 m, it logs 0.33 m (window 4, as above); a cycle he is not in the
+    poster, lost (his fail-safe distance, used as it is) or in hand-over mode (his exempt
+    distance) starts his mean again."""
     system = SeparationMonitor(
         SafetyConfig(), P, RigidTransform([0, 0, 0.75]), {"bob": 0.03}, {"bob": 0.144}, 0.01
     )
-    context = system.CreateDefaultContext()
+    context, step = _cycles(system)
     system.GetInputPort("arm_state").FixValue(context, np.zeros(14))
     system.GetInputPort("path_velocity").FixValue(context, np.zeros(7))
     port, out = system.GetInputPort("assessment"), system.GetOutputPort("ssm_numbers")
 
-    def cycle(k, humans):
-        context.SetTime(0.01 * k)
-        port.FixValue(context, AbstractValue.Make(Assessment(humans=humans)))
+    def cycle(humans, **fields):
+        port.FixValue(context, AbstractValue.Make(Assessment(humans=humans, **fields)))
         before = out.Eval(context)[1]
-        context.SetDiscreteState(system.EvalUniquePeriodicDiscreteUpdate(context))
-        assert out.Eval(context)[1] == pytest.approx(before, nan_ok=True)
+        step()
         return before
 
-    for k, d in enumerate((0.36, 0.32, 0.34)):
-        cycle(k, (walker(d),))
-    assert cycle(3, (walker(0.30),)) == pytest.approx(0.33)
-    assert math.isnan(cycle(4, ()))  # nobody in the poster
-    assert cycle(5, (walker(0.40),)) == pytest.approx(0.40)
-    assert cycle(6, (walker(0.30),)) == pytest.approx(0.35)
+    for d in (0.36, 0.32, 0.34):
+        cycle((walker(d),))
+    assert cycle((walker(0.30),)) == pytest.approx(0.33)
+    assert math.isnan(cycle(()))  # nobody in the poster
+    assert cycle((walker(0.40),)) == pytest.approx(0.40)
+    assert cycle((walker(0.30),)) == pytest.approx(0.35)
     # lost: his fail-safe distance as it is, and it starts his mean again
     lost = HumanAssessment(name="bob", tracked=False, c_dist_rp=1.0, c_dist_hr=0.20)
-    assert cycle(7, (lost,)) == pytest.approx(0.20)
-    assert cycle(8, (walker(0.30),)) == pytest.approx(0.30)
+    assert cycle((lost,)) == pytest.approx(0.20)
+    assert cycle((walker(0.30),)) == pytest.approx(0.30)
     # in hand-over mode (his hand 5 cm from the tool in a GIVE's final approach) the monitor
     # logs his exempt distance, 0.3 m, and it does not enter the mean after it
     hand = HandAssessment("right", position=(0.0, 0.0, 1.0), c_dist_rt=0.05, approach_speed=0.0)
     giving = HumanAssessment(name="bob", tracked=True, c_dist_rp=1.0, c_dist_hr=0.05,
                              c_dist_hr_exempt=0.3, c_visib_hr=0.1, hands=(hand,))  # fmt: skip
-    context.SetTime(0.09)
-    port.FixValue(context, AbstractValue.Make(Assessment(humans=(giving,),
-                  handover=("bob", "right"), tool_position=(0.0, 0.0, 1.0))))  # fmt: skip
-    assert out.Eval(context)[1] == pytest.approx(0.3)
-    context.SetDiscreteState(system.EvalUniquePeriodicDiscreteUpdate(context))
-    assert cycle(10, (walker(0.05),)) == pytest.approx(0.05)
+    assert cycle((giving,), handover=("bob", "right"), tool_position=(0.0, 0.0, 1.0)) == (
+        pytest.approx(0.3)
+    )
+    assert cycle((walker(0.05),)) == pytest.approx(0.05)
+
+
+def test_in_the_diagram_the_mean_counts_each_perception_once():
+    """Wired as in the station, the spatial reasoning's assessment a state its unrestricted
+    update advances: the limit the time scaling reads (in its own update, on the same
+    context) averages the last 4 distinct perceptions. Fed 0.36, 0.32, 0.34, 0.30, 0.38 m on
+    consecutive cycles, it reads 0.33 then (0.32 + 0.34 + 0.30 + 0.38) / 4 = 0.335 m; a
+    history stored after the new assessment (the eleventh session's) read 0.315, 0.35."""
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder, LeafSystem
+
+    distances = (0.36, 0.32, 0.34, 0.30, 0.38)
+
+    class Poster(LeafSystem):
+        def __init__(self):
+            super().__init__()
+            k = self.DeclareDiscreteState(1)
+            self.DeclarePeriodicUnrestrictedUpdateEvent(0.01, 0.0, self._advance)
+            self.DeclareAbstractOutputPort(
+                "assessment",
+                lambda: AbstractValue.Make(Assessment()),
+                lambda c, out: out.set_value(
+                    Assessment(humans=(walker(distances[int(c.get_discrete_state(k)[0])]),))
+                ),
+                prerequisites_of_calc={self.xd_ticket()},
+            )
+
+        def _advance(self, context, state):
+            x = context.get_discrete_state().get_value()[0]
+            state.get_mutable_discrete_state(0).SetFromVector([min(x + 1, 4)])
+
+    class Reader(LeafSystem):  # reads the numbers in its update, as the time scaling does
+        def __init__(self):
+            super().__init__()
+            self.DeclareVectorInputPort("numbers", 5)
+            self.seen = []
+            self.DeclarePeriodicUnrestrictedUpdateEvent(0.01, 0.0, self._read)
+
+        def _read(self, context, state):
+            self.seen.append(float(self.get_input_port().Eval(context)[1]))
+
+    builder = DiagramBuilder()
+    poster, reader = builder.AddSystem(Poster()), builder.AddSystem(Reader())
+    system = builder.AddSystem(
+        SeparationMonitor(
+            SafetyConfig(), P, RigidTransform([0, 0, 0.75]), {"bob": 0.03}, {"bob": 0.144}
+        )
+    )
+    builder.Connect(poster.get_output_port(), system.GetInputPort("assessment"))
+    builder.Connect(system.GetOutputPort("ssm_numbers"), reader.get_input_port())
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    system.GetInputPort("arm_state").FixValue(
+        system.GetMyMutableContextFromRoot(context), np.zeros(14)
+    )
+    system.GetInputPort("path_velocity").FixValue(
+        system.GetMyMutableContextFromRoot(context), np.zeros(7)
+    )
+    Simulator(diagram, context).AdvanceTo(0.045)  # the updates at 0, ..., 0.04
+    assert reader.seen[3:] == pytest.approx([0.33, 0.335])
 
 
 def test_just_outside_the_rest_s_p_a_retreat_is_not_held_to_the_boundary_clamp():
@@ -529,11 +599,11 @@ def test_the_monitor_system_counts_the_retreats_passes_cycle_by_cycle():
     arm, a sphere of radius 0.1 m at (-0.25, 0, 1.0), 0.22 m perceived, the path leaning J2
     away from him (at tau 0.5 of 1 s): the limit stays the clamp's for 3 cycles and is the
     cap (0.25 m/s / v1) from the 4th; run backwards (toward him) for one cycle, the test fails,
-    and the count starts again. Before and after each cycle's update the outputs agree."""
+    and the count starts again."""
     system = SeparationMonitor(
         unsettled(), P, RigidTransform(), {"bob": 0.03}, {"bob": 0.144}, 0.01
     )
-    context = system.CreateDefaultContext()
+    context, step = _cycles(system)
     c = np.zeros((4, 1, 7))
     c[2, 0, 1], c[3, 0, 1] = -0.5, 0.0  # q(t) = (0, -0.5 t, 0, ...), t in [0, 1]
     system.GetInputPort("trajectory").FixValue(
@@ -551,20 +621,18 @@ def test_the_monitor_system_counts_the_retreats_passes_cycle_by_cycle():
     )
     out = system.GetOutputPort("ssm_numbers")
 
-    def cycle(k, alpha_s):
-        context.SetTime(0.01 * k)
+    def cycle(alpha_s):
         system.GetInputPort("progress").FixValue(context, [0.5, 1.0, alpha_s, 0.0])
         before = out.Eval(context).copy()
-        context.SetDiscreteState(system.EvalUniquePeriodicDiscreteUpdate(context))
-        np.testing.assert_array_equal(out.Eval(context), before)
+        step()
         return before[2], before[3]
 
-    limits = [cycle(k, 0.1) for k in range(5)]
+    limits = [cycle(0.1) for _ in range(5)]
     v1 = limits[0][1]
     cap = 0.25 / v1
     assert all(0.0 < x < 0.5 * cap for x, _ in limits[:3])  # the clamp's, asked
     assert [x for x, _ in limits[3:]] == pytest.approx([cap, cap])
-    clamp = cycle(5, -0.1)[0]  # toward him: no retreat, the clamp on the full window
+    clamp = cycle(-0.1)[0]  # toward him: no retreat, the clamp on the full window
     assert 0.0 < clamp < 0.5 * cap
-    limits = [cycle(k, 0.1)[0] for k in range(6, 10)]
+    limits = [cycle(0.1)[0] for _ in range(4)]
     assert limits == pytest.approx([clamp] * 3 + [cap])
