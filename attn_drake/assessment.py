@@ -64,8 +64,13 @@ class HumanAssessment(Immutable):
     c_visib_hr: float | None = None
     space: str | None = None
     hands: tuple[HandAssessment, ...] = ()
-    # c_dist_hr without the hand of the executing handover (None: not its target human)
+    # of the target human of the executing handover (None: not its target; module
+    # `attn_drake.costmaps.assess`): c_dist_hr without the exempt pair (that hand's envelope
+    # and the arm's wrist and gripper), the envelope's distance to the whole arm and its speed
+    # toward it (m/s, positive: approaching; None without the hand's velocity)
     c_dist_hr_exempt: float | None = None
+    c_dist_hand_arm: float | None = None
+    hand_arm_approach: float | None = None
     lost_s: float | None = None  # untracked: time since last seen (fail-safe distances)
     good_cycles: int = 0  # consecutive good perception cycles (trusted once enough)
     seen: tuple[float, float, float] | None = None  # last good sighting: (t, c_dist_rp, c_dist_hr)

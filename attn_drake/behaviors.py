@@ -38,11 +38,13 @@ Readings of the paper (decisions):
   there and stops the arm before its protective separation is crossed. Without the closing
   test a hand held out near the table froze every task (16 cm from the arm at home in
   `pick_give`). A stop for an unseen robot or a near pelvis ends as soon as its cause does.
-- The narrow handover exemption (DESIGN.md, safety model): the only body part AVOID's distance
-  stop does not see is the target hand of the handover task now executing (`Assessment.handover`),
-  and only in its final approach (that hand within `avoid.handover_radius` of the tool): sigma[2]
-  is then `c_dist_hr_exempt` (the body without that hand's sphere and the last of its forearm).
-  The forearm, the other hand, head and torso keep the contact stop (`avoid.contact_distance`),
+- The narrow handover exemption (DESIGN.md, safety model): the only pair AVOID's distance stop
+  does not see is the target hand of the handover task now executing (`Assessment.handover`)
+  against the arm's wrist and gripper, and only in its final approach (that hand within
+  `avoid.handover_radius` of the tool): sigma[2] is then `c_dist_hr_exempt` (the rest of the
+  body to the whole arm, and that hand's sphere and the last of its forearm to the arm before
+  the wrist). The rest of the forearm, the other hand, head and torso, and the hand against
+  the arm's upper links keep the contact stop (`avoid.contact_distance`),
   but not the closing stop: in the final approach the arm closes on the person by design, the
   separation monitor caps every arm point at the hand-over speed, and with tracker noise the
   closing test (a difference of noisy distances) stopped the arm on every other activation, a
@@ -50,7 +52,11 @@ Readings of the paper (decisions):
   toward the tool faster than `avoid.grab_speed` stops the arm (sigma[3], sigma[4] flags the final
   approach), and within `avoid.yield_radius` (0.15 m) of it faster than `avoid.yield_speed` (0.15
   m/s): the arm holds still while the hand comes to it, as a person's final reach for the object
-  takes the handover over (with a good tracker the arm is then at rest when they touch). Any other
+  takes the handover over (with a good tracker the arm is then at rest when they touch). So does
+  that hand moving faster than `avoid.yield_speed` at any part of the arm within
+  `avoid.yield_radius` of it (`c_dist_hand_arm`, `hand_arm_approach`): a hand that turns from the
+  gripper to the forearm (campaign seed 5 episode 445, a lunge at 0.5-1.2 m/s onto the forearm
+  7 cm from the gripper, its approach to the tool below `grab_speed`). Any other
   held-out hand is an obstacle like the rest of the body. (The tool's speed toward the exempt hand
   is capped by the separation monitor, `attn_drake.ssm`.)
 - Fail-safe perception: AVOID senses every human in the poster with a known pelvis distance,
@@ -230,16 +236,21 @@ def in_final_approach(a: Assessment, h: HumanAssessment, p) -> bool:
 
 def avoid_distance(a: Assessment, h: HumanAssessment, p) -> tuple[float | None, bool]:
     """(sigma[2], grabbing) of human `h` for AVOID (and the separation monitor): the body
-    distance, without the target hand of the executing handover in its final approach (that
-    hand within `p.handover_radius` of the tool), and whether that hand moves at the tool
-    faster than `p.grab_speed` (`p.yield_speed` within `p.yield_radius`: module docstring).
+    distance, without the exempt pair (the target hand's envelope and the arm's wrist and
+    gripper) of the executing handover in its final approach (that hand within
+    `p.handover_radius` of the tool), and whether that hand moves at the tool faster than
+    `p.grab_speed` (`p.yield_speed` within `p.yield_radius`), or at any part of the arm
+    faster than `p.yield_speed` within `p.yield_radius` of it (module docstring).
     `p`: `AvoidParams`."""
     if not in_final_approach(a, h, p):
         return h.c_dist_hr, False
     hand = h.hand(a.handover[1])
     approach = hand.approach_speed
     limit = p.yield_speed if hand.c_dist_rt <= p.yield_radius else p.grab_speed
-    return h.c_dist_hr_exempt, approach is not None and approach > limit
+    grab = approach is not None and approach > limit
+    near = h.c_dist_hand_arm is not None and h.c_dist_hand_arm <= p.yield_radius
+    onto_arm = near and h.hand_arm_approach is not None and h.hand_arm_approach > p.yield_speed
+    return h.c_dist_hr_exempt, grab or onto_arm
 
 
 class Avoid(_Behavior):

@@ -25,6 +25,7 @@ from attn_drake.human import SIDES, HumanState
 from attn_drake.sensor_view import unseen_distance
 
 __all__ = [
+    "ARM_BEFORE_WRIST",
     "Capsules",
     "PairTerms",
     "capsule_distance",
@@ -44,6 +45,7 @@ __all__ = [
 
 ROBOT_LINK_RADIUS = 0.07
 GRIPPER_RADIUS = 0.05
+ARM_BEFORE_WRIST = 3  # the first 3 `robot_capsules` (base-J2, J2-J4, J4-J6): not the wrist, gripper
 # The human's shapes (systems/human.py's HumanGeometry draws them, in this order).
 HUMAN_CAPSULES = (
     "trunk",

@@ -78,9 +78,10 @@ robot at rest is too close: v_h T_r + C + Z > d).
   exemption applies to the target person (`attn_drake.behaviors.avoid_distance`: the final
   approach, the target hand's envelope left out), S_p is not applied to that person;
   instead every arm point is capped at `handover_speed` and the tool's speed toward the hand
-  at `hand_speed_cap` within `hand_cap_radius` of it. AVOID keeps its stops for the rest of
-  their body (closing within 0.2 m, contact) and for a hand grabbing at the tool, and every
-  other person keeps the full S_p. The logged S_p of that person is NaN (not enforced).
+  at `hand_speed_cap` within `hand_cap_radius` of it. AVOID keeps its contact stop for the
+  rest of their body and for that hand against the arm before the wrist, and its stops for
+  that hand grabbing at the tool or moving at any part of the arm near it; every other
+  person keeps the full S_p. The logged S_p of that person is NaN (not enforced).
 """
 
 from __future__ import annotations

@@ -168,6 +168,24 @@ def test_avoid_exempts_only_the_handover_hand_in_final_approach():
     assert not make_behavior("avoid", P).blind_only(s.sigma)
 
 
+def test_avoid_yields_to_the_handover_hand_moving_at_any_part_of_the_arm():
+    """The exempt hand 0.3 m from the tool, not approaching it, but 0.1 m from the arm
+    (`c_dist_hand_arm`, within yield_radius 0.15 m) and moving at it at 0.2 m/s (> the yield
+    speed 0.15 m/s): the arm holds still (campaign seed 5 episode 445, a hand that turned from
+    the gripper to the forearm). At 0.1 m/s, 0.2 m away, or its approach unknown: no stop."""
+    a = Assessment(handover=("bob", "right"))
+
+    def avoid(distance, approach):
+        h = replace(handover_human(), c_dist_hand_arm=distance, hand_arm_approach=approach)
+        return first("avoid", replace(a, humans=(h,)))
+
+    s = avoid(0.1, 0.2)
+    assert s.sigma[3] == 1.0 and s.alpha == 0.0
+    for distance, approach in ((0.1, 0.1), (0.2, 0.2), (0.1, None)):
+        s = avoid(distance, approach)
+        assert s.sigma[3] == 0.0 and s.alpha == pytest.approx(0.4)
+
+
 def test_avoid_picks_the_human_in_the_stop_band():
     # bob is in a handover (exempt, 0.35 m); alice's body is 0.18 m from the arm, her pelvis
     # farther (2.5 m): AVOID targets her and stops

@@ -540,29 +540,52 @@ def test_nan_human_counts_as_lost_and_far_lost_human_is_forgotten(maps):
     assert kept.c_dist_rp == pytest.approx(1.5 - 0.02)
 
 
-def test_handover_exempt_distance_leaves_out_only_that_hand(maps):
-    """The right hand (0.40, 0, 1.3) is the body part nearest the vertical arm; without its
-    envelope (handover with alice's right hand) the next nearest part decides."""
+def test_handover_exempt_distance_leaves_out_only_the_hand_and_the_gripper(maps):
+    """The exempt pair is the handover hand's envelope and the arm's wrist and gripper. The
+    right hand (0.40, 0, 1.3), nearest the vertical arm, is beside its upper arm (J2-J4), not
+    the gripper: the exempt distance is the whole body's, 0.40 - 0.07 - 0.025 x 1.75, and so
+    is the hand's distance to the arm; moving at (0.3, 0.4, 0) m/s it recedes from the axis
+    by hypot(0.403, 0.004) - 0.40 in 10 ms (0.302 m/s). A hand 0.12 m beside the tool point
+    (2.028 m high, q = 0) moving at it at 0.3 m/s: 0.12 - 0.05 - 0.04375 = 0.02625 m from
+    the gripper (the body's and the hand's distance, approaching at 0.3 m/s), and the exempt
+    distance is the hand's to J4-J6, whose end J6 is 0.178 m below the tool:
+    sqrt(0.12^2 + 0.178^2) - 0.07 - 0.04375."""
     scene, q = _scene(maps), np.zeros(7)
     h = _human()
     a = assess(scene, 0.01, q, [h], {}, {}, None, None, handover=("alice", "right"))
     entry = a.human("alice")
-    # the envelope: the hand sphere and the last 0.10 m of the forearm (elbow (1.2, 0.1, 1.3)
-    # to wrist (0.95, 0, 1.3), 0.269 m long: cut at 0.169 m from the elbow)
-    e, w = h.elbows["right"], h.wrists["right"]
-    cut = e + (w - e) * (np.linalg.norm(w - e) - 0.10) / np.linalg.norm(w - e)
-    rest = dataclasses.replace(
-        h, hands={"left": h.hands["left"]}, wrists={**h.wrists, "right": cut}
-    )
-    expected = capsule_distance(
-        robot_capsules(np.asarray(lwr_chain_points(q, np.eye(3), BASE))), human_capsules(rest)
-    )
-    assert entry.c_dist_hr == pytest.approx(0.40 - 0.07 - 0.025 * 1.75)
-    assert entry.c_dist_hr_exempt == pytest.approx(max(0.0, expected))
-    assert entry.c_dist_hr_exempt > entry.c_dist_hr
+    d = 0.40 - 0.07 - 0.025 * 1.75
+    assert entry.c_dist_hr == pytest.approx(d)
+    assert entry.c_dist_hr_exempt == pytest.approx(d)
+    assert entry.c_dist_hand_arm == pytest.approx(d)
+    assert entry.hand_arm_approach == pytest.approx(-(math.hypot(0.403, 0.004) - 0.40) / 0.01)
     assert a.handover == ("alice", "right")
     other = assess(scene, 0.01, q, [h], {}, {}, None, None, handover=("bob", "right"))
     assert other.human("alice").c_dist_hr_exempt is None
+    assert other.human("alice").c_dist_hand_arm is None
+
+    at_tool = _human(
+        elbows={**h.elbows, "right": np.array([0.45, 0.0, 2.028])},
+        wrists={**h.wrists, "right": np.array([0.20, 0.0, 2.028])},
+        hands={**h.hands, "right": np.array([0.12, 0.0, 2.028])},
+        hand_velocities={"left": np.zeros(3), "right": np.array([-0.3, 0.0, 0.0])},
+    )
+    scene = _scene(maps)
+    entry = assess(scene, 0.01, q, [at_tool], {}, {}, None, None, handover=("alice", "right"))
+    entry = entry.human("alice")
+    assert entry.c_dist_hr == pytest.approx(0.02625)
+    assert entry.c_dist_hand_arm == pytest.approx(0.02625)
+    assert entry.hand_arm_approach == pytest.approx(0.3)
+    to_forearm = math.hypot(0.12, 0.178) - 0.07 - 0.04375
+    assert entry.c_dist_hr_exempt == pytest.approx(to_forearm)  # 0.1009
+    # the rest of the body (without the envelope) is farther from the whole arm
+    e, w = at_tool.elbows["right"], at_tool.wrists["right"]
+    cut = e + (w - e) * (np.linalg.norm(w - e) - 0.10) / np.linalg.norm(w - e)
+    rest = dataclasses.replace(
+        at_tool, hands={"left": at_tool.hands["left"]}, wrists={**at_tool.wrists, "right": cut}
+    )
+    chain = np.asarray(lwr_chain_points(q, np.eye(3), BASE))
+    assert capsule_distance(robot_capsules(chain), human_capsules(rest)) > to_forearm
 
 
 def test_a_human_known_nowhere_counts_in_the_space_a_limited_view_does_not_see(maps):

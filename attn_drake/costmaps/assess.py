@@ -17,10 +17,15 @@ Readings and decisions:
   GIVE just brought an offer to give it back (RECEIVE).
 - The handover exemption's input (DESIGN.md, safety model): for the target human of the
   handover task now executing (`handover` = (human, hand), the executive's, one cycle late),
-  `c_dist_hr_exempt` is the body distance without that hand's envelope (`without_hand`: the
-  hand sphere and the last `handover_envelope` of the forearm, where the fingers and the held
-  object meet the gripper); AVOID decides when it applies. A hand's `approach_speed` is its
-  speed toward the tool (positive: approaching).
+  the exempt pair is that hand's envelope (the hand sphere and the last `handover_envelope`
+  of the forearm, where the fingers and the held object meet the gripper) and the arm's
+  wrist and gripper. `c_dist_hr_exempt` is the body distance without that pair: the rest of
+  the body (`without_hand`) to the whole arm, and the envelope to the arm before the wrist
+  (base to J6). `c_dist_hand_arm` is the envelope's distance to the whole arm and
+  `hand_arm_approach` its speed toward it (the hand's velocity applied to the envelope, the
+  distance's derivative over `APPROACH_DT`), for AVOID's yield at any link; AVOID decides
+  when the exemption applies. A hand's `approach_speed` is its speed toward the tool
+  (positive: approaching).
 - Fail-safe perception (`_fail_safe`): unknown means dangerous. A human once seen and then
   lost (dropout, NaN/inf, out of view) stays in the poster untracked (`tracked` False, no
   hands, visibility unknown), at the last seen pelvis and body distances shrunk by
@@ -71,12 +76,16 @@ from attn_drake.assessment import (
 )
 from attn_drake.costmaps.maps import Costmaps
 from attn_drake.geometry import (
+    ARM_BEFORE_WRIST,
+    HUMAN_RADIUS_FRACTIONS,
     PairTerms,
     arm_unseen_distance,
     human_terms,
     lwr_chain_points,
+    pair_terms,
     robot_terms,
     terms_distance,
+    terms_matrix,
 )
 from attn_drake.holding import ROBOT
 from attn_drake.human import SIDES, HumanState
@@ -403,6 +412,27 @@ def assess_human(
     return value
 
 
+APPROACH_DT = 0.01  # s: the envelope's speed toward the arm over this much of its motion
+
+
+def hand_envelope_terms(h: HumanState, side: str, envelope: float, shift=None):
+    """The second-set `PairTerms` of the `side` hand's envelope (the hand sphere and the last
+    `envelope` metres of its forearm: what `without_hand` leaves out), moved by `shift` (m);
+    None if neither is known or an end is not finite."""
+    segs = []
+    hand, wrist = h.hands.get(side), h.wrists.get(side)
+    if hand is not None:
+        segs.append((HUMAN_RADIUS_FRACTIONS["hand"] * h.height, hand, hand))
+    cut = without_hand(h, side, envelope).wrists.get(side)
+    if wrist is not None and h.elbows.get(side) is not None:
+        segs.append((HUMAN_RADIUS_FRACTIONS["forearm"] * h.height, cut, wrist))
+    if not segs:
+        return None
+    d = np.zeros(3) if shift is None else np.asarray(shift, float)
+    r, a, b = zip(*segs)
+    return pair_terms(np.add(a, d), np.add(b, d), r, 1)
+
+
 def without_hand(h: HumanState, side: str, envelope: float) -> HumanState:
     """`h` without its `side` hand's envelope: the hand sphere and the last `envelope` metres
     of the forearm before the wrist (the fingers and wrist region a handover meets)."""
@@ -465,23 +495,44 @@ def _entry(scene, h, body: _Body, chain, holding, exempt, was) -> HumanAssessmen
                 approach_speed=approach,
             )
         )
-    exempt_distance = None
-    if exempt is not None:
-        terms = human_terms(without_hand(h, exempt, scene.params.handover_envelope))
-        arm = scene.distances.arm_terms(chain)
-        if terms is not None and arm is not None:
-            exempt_distance = max(0.0, terms_distance(arm, terms))
+    exempt = _exempt_pair(scene, h, chain, exempt, body.hands) if exempt is not None else None
     return _human(
         name=h.name,
         tracked=True,
         c_dist_rp=body.c_dist_rp,
         c_dist_hr=c_dist_hr,
-        c_dist_hr_exempt=exempt_distance,
+        c_dist_hr_exempt=exempt[0] if exempt else None,
+        c_dist_hand_arm=exempt[1] if exempt else None,
+        hand_arm_approach=exempt[2] if exempt else None,
         body_terms=body.terms,
         c_visib_hr=_visibility(tool, body.gaze),
         space=space_of(body.c_dist_rp),
         hands=tuple(hands),
     )
+
+
+def _exempt_pair(scene, h: HumanState, chain, side: str, perceived) -> tuple | None:
+    """(c_dist_hr_exempt, c_dist_hand_arm, hand_arm_approach) of `h`, the target of a
+    handover with its `side` hand (module docstring); None where the arm or the body is not
+    finite, the approach None without the hand's velocity."""
+    arm = scene.distances.arm_terms(chain)
+    rest = human_terms(without_hand(h, side, scene.params.handover_envelope))
+    if arm is None or rest is None:
+        return None
+    distance = terms_distance(arm, rest)
+    envelope = hand_envelope_terms(h, side, scene.params.handover_envelope)
+    if envelope is None:
+        return max(0.0, distance), None, None
+    m = terms_matrix(arm, envelope)
+    distance = min(distance, float(m[:ARM_BEFORE_WRIST].min()))
+    to_arm, approach = float(m.min()), None
+    velocity = next((x[3] for x in perceived if x[0] == side and len(x) > 2), None)
+    if velocity is not None:
+        shift = np.multiply(velocity, APPROACH_DT)
+        moved = hand_envelope_terms(h, side, scene.params.handover_envelope, shift)
+        if moved is not None:
+            approach = (to_arm - terms_distance(arm, moved)) / APPROACH_DT
+    return max(0.0, distance), max(0.0, to_arm), approach
 
 
 def _fail_safe(
