@@ -34,11 +34,19 @@ sequence). The trade-off, stopping time against slowing every motion (k on the s
 
 `jerk_limit: None` runs plans unchanged (α = 1 then reproduces the plan's own timing).
 
-Protective stop (ours; DESIGN.md, safety model). A separation monitor may cap |α_s| by a
-limit (`protect`): above it, |α_s| falls toward the limit at the path deceleration the arm's
-joint limits allow (ᾱ = min_j a_j / |q'_j|, `attn_drake.ssm.stop_rate`), not at the comfort
-rate r, and the comfort tracker restarts from there (rate 0). Comfort smoothing never delays
-a protective stop.
+Protective stop and resume (ours; DESIGN.md, safety model). A separation monitor may cap
+|α_s| by a limit (`advance_protected`). The comfort tracker above runs on its own state α_c,
+toward α held within the largest limit of the last `RESUME_WINDOW` cycles (and α_c itself
+within it); α_s follows clip(α_c, ±limit) at the path rate the arm's joint limits allow,
+ᾱ = min_j a_j / |q'_j| (`attn_drake.ssm.stop_rate`): above the limit |α_s| falls at ᾱ, not
+at the comfort rate r (comfort smoothing never delays a protective stop), and after a dip of
+the limit it rises back at ᾱ to α_c, unless α_c is slowing down. Without a binding limit
+α_s = α_c, the tracker alone. Why: the monitor's clamp near a person flickers (1–2 cycles at
+0 between 2–6 cycles at 0.1–0.3, from the tracker's noise); restarting the comfort tracker
+from rest after each dip (rate 0, a = 2/s²) ran the arm at 0.003–0.05 where the limit allowed
+0.11–0.29, and the executive gave the task up "held by the separation monitor". A hold
+longer than the window brings α_c down to the limit, so the arm resumes from a real stop at
+the comfort bounds.
 
 Stopping. From α_s = 1 at rest rate, α = 0 is reached after 1/r + r/a when r² ≤ a (the rate
 profile is a trapezoid), else after 2/√a; α_s falls symmetrically, so τ advances by half that
@@ -53,6 +61,10 @@ import numpy as np
 from attn_drake import lwr
 from attn_drake.immutable import Immutable
 from attn_drake.planning.trajectory import JointTrajectory
+
+# cycles of monitor limits whose largest holds the comfort tracker (a dip of the limit shorter
+# than this is resumed at the arm's limits; module docstring)
+RESUME_WINDOW = 10
 
 
 @dataclass
@@ -122,14 +134,40 @@ def advance(
     return _clip(tau + alpha_s * dt, 0.0, duration), alpha_s, rate
 
 
-def protect(alpha_s: float, rate: float, limit: float, stop_rate: float, dt: float):
-    """(α_s, α̇_s) with |α_s| brought toward `limit` at `stop_rate` (1/s) when above it."""
-    limit = max(0.0, limit)
-    if abs(alpha_s) <= limit:
-        return alpha_s, rate
-    magnitude = abs(alpha_s) - stop_rate * dt
-    magnitude = limit if magnitude <= limit + 1e-12 else magnitude  # no float residue
-    return math.copysign(magnitude, alpha_s), 0.0
+def advance_protected(
+    tau: float,
+    alpha_s: float,
+    comfort: float,
+    rate: float,
+    alpha: float,
+    limits,
+    stop_rate: float,
+    dt: float,
+    duration: float,
+    config: TimeScalingConfig,
+) -> tuple[float, float, float, float]:
+    """Eq. (20) under a monitor's limit (module docstring): the new (τ, α_s, α_c, α̇_c) from
+    the comfort state (α_c, α̇_c), the command α and `limits`, this cycle's limit last after
+    the window's earlier ones; `stop_rate` ᾱ (1/s, may be inf)."""
+    limit = max(0.0, limits[-1])
+    ceiling = max(0.0, *limits)
+    free = alpha_s == comfort  # no limit bound α_s last cycle
+    comfort, rate = smooth_alpha(comfort, rate, _clip(alpha, -ceiling, ceiling), dt, config)
+    if abs(comfort) > ceiling:  # the window's limits fell: down with them, at ᾱ below
+        comfort, rate, free = math.copysign(ceiling, comfort), 0.0, False
+    if free and abs(comfort) <= limit:
+        alpha_s = comfort  # the tracker alone
+    else:
+        target = _clip(comfort, -limit, limit)
+        gap = target - alpha_s
+        rising = abs(target) > abs(alpha_s) and alpha_s * gap >= 0.0
+        if rising and comfort * rate < 0.0:
+            pass  # α_c slows down: no rise toward it
+        elif abs(gap) <= stop_rate * dt + 1e-12:
+            alpha_s = target
+        else:
+            alpha_s += math.copysign(stop_rate * dt, gap)
+    return _clip(tau + alpha_s * dt, 0.0, duration), alpha_s, comfort, rate
 
 
 def step(

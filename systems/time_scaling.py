@@ -22,10 +22,17 @@ from pydrake.systems.framework import LeafSystem
 
 from attn_drake.ssm import stop_rate
 from attn_drake.tasks import PLANNING, READY, PlanResult
-from attn_drake.time_scaling import TimeScalingConfig, advance, executable, protect
+from attn_drake.time_scaling import (
+    RESUME_WINDOW,
+    TimeScalingConfig,
+    advance,
+    advance_protected,
+    executable,
+)
 
-# Discrete state group `tracker`: α̇_s, id of the last plan started, whether a hold q is set.
-RATE, REQUEST_ID, HELD = 0, 1, 2
+# Discrete state group `tracker`: α̇_c, id of the last plan started, whether a hold q is set,
+# α_c (the comfort tracker's α, `advance_protected`; α_s without a monitor).
+RATE, REQUEST_ID, HELD, COMFORT = 0, 1, 2, 3
 
 
 class TimeScaling(LeafSystem):
@@ -50,10 +57,11 @@ class TimeScaling(LeafSystem):
         (2n): q(τ), q'(τ)·α_s. ``progress`` (4): τ, duration, α_s, done (1 when τ ≥ duration) of
     the trajectory being run (the plan slowed down by `jerk_stretch`). ``alpha_limit`` (1,
     optional, the separation monitor's): |α_s| is brought within it at the protective
-    deceleration `stop_accel` (rad/s² per joint), before the comfort smoothing
-    (`attn_drake.time_scaling.protect`). ``path_velocity`` (n): q'(τ), the path derivative at
-    α = 1 (zero without a trajectory), and ``trajectory`` (abstract: that trajectory, None
-    before the first plan), for the monitor.
+    deceleration `stop_accel` (rad/s² per joint), and back up to the comfort tracker's α_c
+    at the same rate after a dip (`attn_drake.time_scaling.advance_protected`; the last
+    `RESUME_WINDOW` limits in the state group ``limits``). ``path_velocity`` (n): q'(τ), the
+    path derivative at α = 1 (zero without a trajectory), and ``trajectory`` (abstract: that
+    trajectory, None before the first plan), for the monitor.
     """
 
     def __init__(
@@ -86,7 +94,8 @@ class TimeScaling(LeafSystem):
         self._desired = self.DeclareDiscreteState(desired)
         self._progress = self.DeclareDiscreteState(np.array([0.0, 0.0, initial_alpha_s, 1.0]))
         held = 0.0 if initial_q is None else 1.0
-        self._tracker = self.DeclareDiscreteState(np.array([0.0, -1.0, held]))
+        self._tracker = self.DeclareDiscreteState(np.array([0.0, -1.0, held, initial_alpha_s]))
+        self._limits = self.DeclareDiscreteState(np.zeros(RESUME_WINDOW - 1))  # oldest first
         self._path_velocity = self.DeclareDiscreteState(np.zeros(num_joints))
         self._trajectory = self.DeclareAbstractState(AbstractValue.Make(None))
         self.DeclarePeriodicUnrestrictedUpdateEvent(dt, 0.0, self._update)
@@ -99,7 +108,7 @@ class TimeScaling(LeafSystem):
         discrete = context.get_discrete_state()
         tau, duration, alpha_s, _ = discrete.value(self._progress).tolist()
         tracker = discrete.value(self._tracker).tolist()
-        rate, request_id, held = tracker
+        rate, request_id, held, comfort = tracker
         trajectory = context.get_abstract_state(self._trajectory).get_value()
         if not held and self._arm_state.HasValue(context):
             hold = np.zeros(2 * self._n)
@@ -122,14 +131,19 @@ class TimeScaling(LeafSystem):
         if self._stop_accel is not None and self._limit.HasValue(context):
             q_prime = context.get_discrete_state(self._path_velocity).value()
             rate_max = stop_rate(q_prime, self._stop_accel)
-            limit = float(self._limit.Eval(context)[0])
-            protected, rate = protect(alpha_s, rate, limit, rate_max, self._dt)
-            alpha = max(-limit, min(limit, alpha))
+            earlier = discrete.value(self._limits).tolist()
+            limits = [*earlier, float(self._limit.Eval(context)[0])]
+            new_tau, new_alpha_s, comfort, rate = advance_protected(
+                tau, alpha_s, comfort, rate, alpha, limits, rate_max, self._dt, duration,
+                self._config,
+            )  # fmt: skip
+            if limits[1:] != earlier:
+                state.get_mutable_discrete_state(self._limits).set_value(limits[1:])
         else:
-            protected = alpha_s
-        new_tau, new_alpha_s, rate = advance(
-            tau, protected, rate, alpha, self._dt, duration, self._config
-        )
+            new_tau, new_alpha_s, rate = advance(
+                tau, alpha_s, rate, alpha, self._dt, duration, self._config
+            )
+            comfort = new_alpha_s
         # compared with the stored state (a protective stop changes α_s without moving τ)
         if started or new_tau != tau or new_alpha_s != alpha_s:  # else nothing moves or changes
             tau, alpha_s = new_tau, new_alpha_s
@@ -142,5 +156,7 @@ class TimeScaling(LeafSystem):
             state.get_mutable_discrete_state(self._progress).set_value(
                 [tau, duration, alpha_s, done]
             )
-        if [rate, request_id, held] != tracker:
-            state.get_mutable_discrete_state(self._tracker).set_value([rate, request_id, held])
+        if [rate, request_id, held, comfort] != tracker:
+            state.get_mutable_discrete_state(self._tracker).set_value(
+                [rate, request_id, held, comfort]
+            )

@@ -27,7 +27,7 @@ from attn_drake.ssm import (
     stop_terms,
 )
 from attn_drake.systems.ssm import SeparationMonitor
-from attn_drake.time_scaling import TimeScalingConfig, protect, smooth_alpha
+from attn_drake.time_scaling import TimeScalingConfig, advance, advance_protected, smooth_alpha
 
 P = AttentionParams()
 
@@ -120,18 +120,25 @@ def test_monitor_caps_the_tool_speed_toward_the_exempt_hand():
 def test_protective_stop_is_faster_than_the_comfort_stop():
     # stop rate 10 /s: |alpha_s| 1 -> 0 in 10 cycles of 10 ms; the comfort tracker (r = 1,
     # a = 2) needs 1.5 s
-    alpha_s, rate, steps = 1.0, 0.0, 0
+    config = TimeScalingConfig()
+    alpha_s, comfort, rate, steps = 1.0, 1.0, 0.0, 0
     while alpha_s > 0.0:
-        alpha_s, rate = protect(alpha_s, rate, 0.0, 10.0, 0.01)
+        _, alpha_s, comfort, rate = advance_protected(
+            0.0, alpha_s, comfort, rate, 1.0, [1.0] * 9 + [0.0], 10.0, 0.01, 5.0, config
+        )
         steps += 1
     assert steps == 10
-    config, alpha_s, rate, comfort = TimeScalingConfig(), 1.0, 0.0, 0
+    alpha_s, rate, steps = 1.0, 0.0, 0
     while alpha_s > 0.0:
         alpha_s, rate = smooth_alpha(alpha_s, rate, 0.0, 0.01, config)
-        comfort += 1
-    assert comfort >= 140
-    assert protect(-0.8, 0.0, 0.5, 10.0, 0.01) == (pytest.approx(-0.7), 0.0)  # backwards too
-    assert protect(0.3, 0.2, 0.5, 10.0, 0.01) == (0.3, 0.2)  # within the limit: untouched
+        steps += 1
+    assert steps >= 140
+    # backwards too; within the limit the tracker alone
+    step = advance_protected(0.0, -0.8, -0.8, 0.0, -1.0, [0.5], 10.0, 0.01, 5.0, config)
+    assert step[1] == pytest.approx(-0.7)
+    step = advance_protected(1.0, 0.3, 0.3, 0.2, 0.3, [0.5], 10.0, 0.01, 5.0, config)
+    assert (step[0], step[1], step[3]) == advance(1.0, 0.3, 0.2, 0.3, 0.01, 5.0, config)
+    assert step[2] == step[1]
 
 
 def _monitor_system():

@@ -1,7 +1,11 @@
 """Eq. (20) time scaling: on time at α = 1, twice as long at 0.5, stops, runs back, bounded jerk."""
 
+import math
+
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from attn_drake import lwr
 from attn_drake.planning.timing import time_parametrize
@@ -9,6 +13,8 @@ from attn_drake.planning.trajectory import JointTrajectory
 from attn_drake.time_scaling import (
     ScalingState,
     TimeScalingConfig,
+    advance,
+    advance_protected,
     executable,
     jerk_bound,
     jerk_stretch,
@@ -333,3 +339,109 @@ def test_system_starts_at_rest_by_default():
     sim.AdvanceTo(0.5)
     progress = _outputs(system, ctx)[1]
     assert 0.0 < progress[2] < 0.5 and progress[0] < 0.25
+
+
+def _protected(alpha_s, comfort, rate, alpha, limits, stop_rate=10.0):
+    """One `advance_protected` cycle at 10 ms on a 5 s path, τ left out."""
+    return advance_protected(
+        1.0, alpha_s, comfort, rate, alpha, limits, stop_rate, 0.01, 5.0, TimeScalingConfig()
+    )[1:]
+
+
+def test_without_a_binding_limit_the_protected_tracker_is_the_tracker_alone():
+    """A ramp from rest toward alpha 1 under a limit of 1 (and of 0.6, above alpha_s for the
+    first cycles): the same alpha_s and rate as `advance`, cycle by cycle, and alpha_c =
+    alpha_s; also with the arm's stop rate below the comfort rate (0.5 /s)."""
+    config = TimeScalingConfig()
+    for ceiling, stop_rate in ((1.0, 10.0), (1.0, 0.5), (0.6, 10.0)):
+        a, c, r = 0.0, 0.0, 0.0
+        plain_a, plain_r = 0.0, 0.0
+        for _ in range(30):
+            a, c, r = _protected(a, c, r, 1.0, [ceiling] * 10, stop_rate)
+            _, plain_a, plain_r = advance(1.0, plain_a, plain_r, ceiling, 0.01, 5.0, config)
+            assert (a, r) == (plain_a, plain_r) and c == a
+
+
+def test_a_dip_of_the_limit_is_resumed_at_the_arms_rate():
+    """alpha_s = alpha_c = 0.25 under a limit of 0.25 that drops to 0 one cycle in four (the
+    clamp's flicker near a noisy person), stop rate 10 /s: each dip takes 0.1 off alpha_s
+    (0.15) and the next cycle restores 0.25, so the arm runs at 0.225 on average; the comfort
+    tracker, held within the window's largest limit 0.25, stays there. (Restarting the comfort
+    tracker from rest after each dip, rate 0 and a = 2 /s^2, gained 0.0002-0.0012 per cycle
+    and lost 0.1 per dip: alpha_s fell to 0 within the first 10 dips.)"""
+    a, c, r = 0.25, 0.25, 0.0
+    pattern = [0.25, 0.25, 0.25, 0.0] * 10
+    seen = []
+    for k, limit in enumerate(pattern):
+        window = ([0.25] * 9 + pattern[: k + 1])[-10:]
+        assert window[-1] == limit
+        a, c, r = _protected(a, c, r, 1.0, window)
+        seen.append(a)
+        assert c == 0.25
+    assert seen == pytest.approx([0.25, 0.25, 0.25, 0.15] * 10)
+
+
+def test_a_hold_longer_than_the_window_resumes_at_the_comfort_bounds():
+    """A limit of 0 for 20 cycles from alpha_s = alpha_c = 0.25: alpha_s is 0 after 3 cycles
+    (0.15, 0.05, 0); alpha_c stays 0.25 while the window still holds a 0.25 (9 cycles), then
+    is clipped to 0 with its rate. When the limit lifts the comfort tracker starts from rest:
+    rate a dt = 0.02 /s, alpha_s 0.0002, then 0.0006."""
+    a, c, r = 0.25, 0.25, 0.0
+    limits = [0.25] * 9
+    for k in range(20):
+        limits = [*limits, 0.0][-10:]
+        a, c, r = _protected(a, c, r, 1.0, limits)
+        if k < 3:
+            assert a == pytest.approx([0.15, 0.05, 0.0][k])
+        assert c == (0.25 if k < 9 else 0.0)
+    assert (a, r) == (0.0, 0.0)
+    for expected in (0.0002, 0.0006):
+        limits = [*limits, 0.25][-10:]
+        a, c, r = _protected(a, c, r, 1.0, limits)
+        assert a == pytest.approx(expected) and c == a
+
+
+def test_no_rise_after_a_dip_while_the_comfort_tracker_slows_down():
+    """The executive stops the arm (alpha 0) while the comfort tracker runs at 0.25, rate
+    -0.5 /s; a one-cycle dip takes alpha_s to 0.15. Afterwards alpha_s does not rise back to
+    alpha_c (which is braking toward 0): it holds 0.15 until alpha_c falls below it, then is
+    alpha_c again, down to 0."""
+    a, c, r = 0.25, 0.25, -0.5
+    a, c, r = _protected(a, c, r, 0.0, [1.0] * 9 + [0.0])
+    assert a == pytest.approx(0.15) and c > 0.2
+    trace = []
+    for _ in range(200):
+        a, c, r = _protected(a, c, r, 0.0, [1.0] * 10)
+        trace.append((a, c))
+    assert all(x <= 0.15 + 1e-12 for x, _ in trace)
+    assert all(x == pytest.approx(0.15) for x, y in trace if y > 0.15)
+    assert all(x == y for x, y in trace if y < 0.15) and trace[-1] == (0.0, 0.0)
+
+
+@given(
+    st.lists(
+        st.tuples(
+            st.floats(0.0, 1.0),  # the monitor's limit
+            st.floats(-1.0, 1.0),  # the executive's alpha
+            st.sampled_from([0.5, 3.0, 10.0, math.inf]),  # the stop rate (1/s)
+        ),
+        min_size=1,
+        max_size=80,
+    )
+)
+def test_the_protected_tracker_never_exceeds_the_limit_but_by_a_protective_stop(cycles):
+    """Any sequence of limits, commands and stop rates, from rest: |alpha_s| stays within
+    this cycle's limit unless it falls toward it at the stop rate (above it only while
+    braking, never rising there); alpha_s moves at most by the larger of the stop rate's and
+    the comfort rate's step; the comfort state stays within the window's largest limit."""
+    config = TimeScalingConfig()
+    a, c, r, limits = 0.0, 0.0, 0.0, [0.0] * 9
+    for limit, alpha, stop in cycles:
+        limits = [*limits, limit][-10:]
+        before = a
+        _, a, c, r = advance_protected(0.0, a, c, r, alpha, limits, stop, DT, 5.0, config)
+        if abs(a) > limit + 1e-12:
+            assert abs(a) == pytest.approx(abs(before) - stop * DT) and abs(a) < abs(before)
+        step = max(stop * DT, config.max_rate * DT)
+        assert abs(a - before) <= step + 1e-9
+        assert abs(c) <= max(limits) + 1e-12
