@@ -1,7 +1,10 @@
 """Campaigns of seeded random episodes: the safety table by episode class (issue 10).
 
-    attn-drake campaign --episodes N [--seed S] [--jobs J] [--out DIR] [--duration D]
+    attn-drake campaign --episodes N [--first K] [--seed S] [--jobs J] [--out DIR]
+        [--duration D]
 
+Episodes K (default 0) to N - 1 run: `--first` splits one campaign over sessions or machines
+(each part's table covers its own episodes; the episodes are the same whoever runs them).
 Episode k is `attn_drake.episodes.draw_episode(S, k, D)`; its scenario goes to
 DIR/episode_<k>/scenario.yaml (rerun one with `attn-drake simulate FILE`), the drawn
 parameters to episode.json, and it runs headless through `simulate` into the same folder,
@@ -131,13 +134,14 @@ def run_campaign(
     log=print,
     scheduler: str | None = None,
     tracker: str = "drawn",
+    first: int = 0,
 ) -> dict:
-    """`episodes` episodes (module docstring), their trackers as drawn or ideal
-    (`attn_drake.episodes.draw_episode`); writes and returns the aggregate."""
-    if episodes < 1 or jobs < 1 or not duration > 0.0:
+    """Episodes `first` to `episodes` - 1 (module docstring), their trackers as drawn or
+    ideal (`attn_drake.episodes.draw_episode`); writes and returns the aggregate."""
+    if episodes < 1 or jobs < 1 or not duration > 0.0 or not 0 <= first < episodes:
         raise ScenarioError(
-            f"campaign: --episodes and --jobs must be >= 1 and --duration > 0, "
-            f"got {episodes}, {jobs}, {duration}"
+            f"campaign: --episodes and --jobs must be >= 1, --duration > 0 and --first in "
+            f"[0, --episodes), got {episodes}, {jobs}, {duration}, {first}"
         )
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -159,13 +163,14 @@ def run_campaign(
     extra = () if tracker == "drawn" else (tracker,)  # the drawn trackers' fingerprints kept
     work = [
         Trial(f"episode_{k}", run_episode, (seed, k, duration, str(out_dir), *extra), staged=False)
-        for k in range(episodes)
+        for k in range(first, episodes)
     ]  # run_episode keeps its own folder and resume; a failed episode runs again (redo)
     run_trials(work, out_dir, jobs=jobs, scheduler=scheduler, progress=False, on_result=done,
                redo=lambda row: bool(row.get("error")))  # fmt: skip
-    ordered = [rows[k] for k in range(episodes)]
+    ordered = [rows[k] for k in range(first, episodes)]
     campaign = {
         "seed": seed,
+        "first": first,
         "episodes": episodes,
         "duration_s": duration,
         "tracker": tracker,
@@ -236,8 +241,10 @@ def _cell(key: str, row: dict) -> str:
 def markdown(campaign: dict) -> str:
     """The campaign table by episode class, with the total and the failing episodes."""
     total = campaign["total"]
+    first, n = campaign.get("first", 0), campaign["episodes"]
+    which = f"episodes {first}-{n - 1} of {n}" if first else f"{n} episodes"
     lines = [
-        f"# Campaign: {campaign['episodes']} episodes, seed {campaign['seed']}, "
+        f"# Campaign: {which}, seed {campaign['seed']}, "
         f"{campaign['duration_s']} s each"
         + (", ideal trackers (no noise, no latency)" if campaign.get("tracker") == "ideal" else ""),
         "",

@@ -160,6 +160,12 @@ def make_parser() -> argparse.ArgumentParser:
 
     camp = sub.add_parser("campaign", help="seeded random episodes, the safety table by class")
     camp.add_argument("--episodes", type=int, default=10, help="episodes (default 10)")
+    camp.add_argument(
+        "--first",
+        type=int,
+        default=0,
+        help="first episode to run (default 0): split a campaign over sessions or machines",
+    )
     camp.add_argument("--seed", type=int, default=0, help="campaign seed (default 0)")
     camp.add_argument("--jobs", type=int, default=1, help="episodes in parallel processes")
     camp.add_argument("--scheduler", metavar="ADDR", help="run on an existing Dask cluster")
@@ -372,7 +378,7 @@ def _dispatch(args) -> int:
         _output_folder("--out", args.out)
         run_campaign(
             args.episodes, args.seed, args.jobs, args.out, args.duration,
-            scheduler=args.scheduler, tracker=args.tracker,
+            scheduler=args.scheduler, tracker=args.tracker, first=args.first,
         )  # fmt: skip
         print((args.out / "campaign.md").read_text(), end="")
         return 0

@@ -126,6 +126,13 @@ def test_campaign_of_two_short_episodes_end_to_end(tmp_path):
     again = run_campaign(2, seed=1, out_dir=tmp_path, duration=8.0, log=lambda *a, **k: None)
     assert (tmp_path / "episode_0" / "summary.json").stat().st_mtime_ns == stamp
     assert again["total"] == campaign["total"]
+    # --first 2 of 3: episode 2 alone, its own table; the others untouched
+    part = run_campaign(3, seed=1, out_dir=tmp_path, duration=8.0, log=lambda *a, **k: None,
+                        first=2)  # fmt: skip
+    assert [r["episode"] for r in part["runs"]] == [2] and part["total"]["episodes"] == 1
+    assert part["runs"][0]["class"] == draw_episode(1, 2, 8.0).cls
+    assert (tmp_path / "episode_0" / "summary.json").stat().st_mtime_ns == stamp
+    assert "# Campaign: episodes 2-2 of 3, seed 1" in (tmp_path / "campaign.md").read_text()
 
 
 def test_ten_episodes_of_the_campaign_meet_the_safety_targets(tmp_path):
@@ -150,6 +157,8 @@ def test_a_failing_episode_is_recorded_not_lost(tmp_path):
     assert _aggregate([row])["errors"] == 1
     with pytest.raises(ScenarioError, match="--episodes"):
         run_campaign(0, out_dir=tmp_path)
+    with pytest.raises(ScenarioError, match="--first"):
+        run_campaign(3, out_dir=tmp_path, first=3)
 
 
 def test_good_sensor_from_the_protective_separation_at_rest():
