@@ -50,18 +50,42 @@ GOOD_SENSOR_SP_M = 0.2  # S_p of an arm at rest up to this: a person at the tabl
 SENSOR_HELD_S = ExecutiveParams().stall_timeout_s
 
 
-def good_sensor(params: dict) -> bool:
-    """Whether every human's tracker lets the arm work next to a person at the table: the
-    separation monitor's S_p at rest, v_h (T_r) + 3 sigma + Z_r with the defaults of
-    `attn_drake.ssm.SafetyConfig` and T_r = (2 + latency) cycles, at most `GOOD_SENSOR_SP_M`,
-    and no limited field of view (a person out of view near the arm is lost: a stop)."""
-    safety = SafetyConfig()
+def rest_sp_m(params: dict) -> float:
+    """The largest S_p of an arm at rest over the episode's trackers: v_h T_r + 3 sigma + Z_r
+    with the defaults of `attn_drake.ssm.SafetyConfig` and T_r = (2 + latency) cycles (0 with
+    nobody): how near the table a person may stand before the monitor holds the arm."""
+    safety, worst = SafetyConfig(), 0.0
     for h in params.get("humans", []):
         t_r = 0.01 * (2 + h.get("latency_cycles", 0))
         s_p = safety.human_speed * t_r + 3.0 * h.get("noise_m", 0.0) + safety.robot_uncertainty
-        if s_p > GOOD_SENSOR_SP_M or h.get("field_of_view"):
-            return False
-    return True
+        worst = max(worst, s_p)
+    return worst
+
+
+def good_sensor(params: dict) -> bool:
+    """Whether every human's tracker lets the arm work next to a person at the table: its S_p
+    at rest (`rest_sp_m`) at most `GOOD_SENSOR_SP_M` and no limited field of view (a person out
+    of view near the arm is lost: a stop)."""
+    limited = any(h.get("field_of_view") for h in params.get("humans", []))
+    return not limited and rest_sp_m(params) <= GOOD_SENSOR_SP_M
+
+
+# Bins of `rest_sp_m` for the success-by-sensor line (upper edges, m; the last is open).
+SP_BINS = (0.2, 0.4, 0.6)
+
+
+def sp_bin(row: dict) -> str | None:
+    """The row's `SP_BINS` label ("<= 0.2 m", "0.2-0.4 m", ..., "> 0.6 m"); None for a row without
+    `rest_sp_m` (before the field) or with a limited field of view (counted on its own)."""
+    sp = row.get("rest_sp_m")
+    if sp is None or not _full_view(row):
+        return None
+    lo = 0.0
+    for hi in SP_BINS:
+        if sp <= hi:
+            return f"<= {hi:g} m" if lo == 0.0 else f"{lo:g}-{hi:g} m"
+        lo = hi
+    return f"> {lo:g} m"
 
 
 def sensor_held(row: dict) -> bool:
@@ -89,6 +113,7 @@ def run_episode(seed: int, k: int, duration: float, out_dir: Path, tracker="draw
         "class": episode.cls,
         "blocks_task": episode.blocks_task,
         "good_sensor": good_sensor(episode.params),
+        "rest_sp_m": round(rest_sp_m(episode.params), 4),
         "full_view": not any(h.get("field_of_view") for h in episode.params.get("humans", [])),
     }
     (folder / "episode.json").write_text(json.dumps({**meta, **episode.params}, indent=2) + "\n")
@@ -223,7 +248,19 @@ def _aggregate(rows: list[dict]) -> dict:
         "good_sensor": sum(bool(r.get("good_sensor")) for r in free),
         "success_limited_view": sum(bool(r["success"]) for r in free if not _full_view(r)),
         "limited_view": sum(not _full_view(r) for r in free),
+        "by_sensor": _by_sensor(free),
     }
+
+
+def _by_sensor(rows: list[dict]) -> dict[str, list[int]]:
+    """Per `sp_bin` label in order (full view), then "limited view": [successes, episodes]."""
+    out: dict[str, list[int]] = {}
+    labels = [sp_bin({"rest_sp_m": hi}) for hi in SP_BINS] + [sp_bin({"rest_sp_m": 1e9})]
+    for label in [*labels, "limited view"]:
+        picked = [r for r in rows if (sp_bin(r) if _full_view(r) else "limited view") == label]
+        if picked:
+            out[label] = [sum(bool(r["success"]) for r in picked), len(picked)]
+    return out
 
 
 def _full_view(row: dict) -> bool:
@@ -269,6 +306,12 @@ def markdown(campaign: dict) -> str:
         f"- of those with a limited field of view (the unseen-space guard holds the arm while "
         f"anyone is known nowhere): {total['success_limited_view']}/{total['limited_view']}",
     ]
+    if total.get("by_sensor"):
+        cells = ", ".join(f"{k}: {a}/{b}" for k, (a, b) in total["by_sensor"].items())
+        lines.append(
+            "- task success (human not blocking) by the tracker's S_p at rest (1.6 m/s x "
+            f"(2 + latency) cycles + 3 sigma + Z_r, the worst of the episode's): {cells}"
+        )
     bad = [
         r
         for r in campaign["runs"]

@@ -61,14 +61,14 @@ def test_aggregate_and_table_by_hand():
                 "ssm_violations": None, "lost_objects": lost, "hung": hung, **extra}  # fmt: skip
 
     rows = [
-        row(0, "nominal", True, rest=1, good_sensor=True),
-        row(1, "nominal", False, moving=2, lost=1, hung=True, blocked=True),
+        row(0, "nominal", True, rest=1, good_sensor=True, rest_sp_m=0.2),
+        row(1, "nominal", False, moving=2, lost=1, hung=True, blocked=True, rest_sp_m=0.45),
         row(2, "block_path", False, error="boom"),
         # held 25 s inside the at-rest S_p (>= the 20 s stall timeout): held by its sensor
         row(3, "give", False, held_inside_rest_sp_s=25.0, full_view=False),
         # held 19.9 s: not held by its sensor, but a task was given up by the monitor's clamp;
         # a success is never "held"
-        row(4, "give", False, held_inside_rest_sp_s=19.9, monitor_gave_up=True),
+        row(4, "give", False, held_inside_rest_sp_s=19.9, monitor_gave_up=True, rest_sp_m=0.61),
         row(5, "give", True, held_inside_rest_sp_s=30.0, full_view=False),
     ]
     total = _aggregate(rows)
@@ -78,6 +78,9 @@ def test_aggregate_and_table_by_hand():
         "sensor_held": 1, "success": 2, "ran": 5, "good_sensor": 1, "success_good_sensor": 1,
         "success_not_blocking": 2, "not_blocking": 5, "success_clear": 2, "clear": 4,
         "success_unclamped": 2, "unclamped": 3, "success_limited_view": 1, "limited_view": 2,
+        # not blocking, by S_p at rest: 0 (0.2 m, an upper edge is in its bin), 1, 4; 3 and 5
+        "by_sensor": {"<= 0.2 m": [1, 1], "0.4-0.6 m": [0, 1], "> 0.6 m": [0, 1],
+                      "limited view": [1, 2]},
     }  # fmt: skip
     classes = {"nominal": _aggregate(rows[:2]), "block_path": _aggregate(rows[2:3]),
                "give": _aggregate(rows[3:])}  # fmt: skip
@@ -91,6 +94,7 @@ def test_aggregate_and_table_by_hand():
     assert "for >= 20 s): 2/4 (50 %)" in text
     assert "under the speed that progresses): 2/3" in text  # episodes 0, 1 and 5
     assert "anyone is known nowhere): 1/2" in text  # episodes 3 and 5
+    assert "the worst of the episode's): <= 0.2 m: 1/1, 0.4-0.6 m: 0/1, > 0.6 m: 0/1, " in text
     assert "- episode 1 (nominal): contacts arm moving 2, hung True, lost 1" in text
     assert "- episode 2 (block_path): boom" in text
 
@@ -162,7 +166,14 @@ def test_a_failing_episode_is_recorded_not_lost(tmp_path):
 
 
 def test_good_sensor_from_the_protective_separation_at_rest():
-    from attn_drake.sims.campaign import good_sensor
+    from attn_drake.sims.campaign import good_sensor, rest_sp_m
+
+    # 1.6 m/s x (2 + 10) cycles x 0.01 s + 3 x 0.02 m + 0.01 m = 0.262 m; the worst of two
+    two = {
+        "humans": [{"latency_cycles": 5, "noise_m": 0.02}, {"latency_cycles": 10, "noise_m": 0.02}]
+    }
+    assert rest_sp_m(two) == pytest.approx(0.262)
+    assert rest_sp_m({"humans": []}) == 0.0
 
     # S_p at rest = 1.6 (0.02 + 0.01 latency) + 3 noise + 0.01: 5 cycles, 2 cm: 0.182 m
     assert good_sensor({"humans": [{"latency_cycles": 5, "noise_m": 0.02}]})
