@@ -308,11 +308,13 @@ def draw_episode(
     return Episode(k, int(seed), cls, cls in BLOCKING, {"humans": params}, scenario)
 
 
-def scenario_yaml(episode: Episode) -> str:
-    """The episode's scenario as YAML text, with a header saying how to rerun it."""
+def scenario_yaml(episode: Episode, overrides: tuple[str, ...] = ()) -> str:
+    """The episode's scenario as YAML text, with a header saying how to rerun it (with the
+    campaign's `--set` overrides, which the campaign applies when it loads the file)."""
+    sets = "".join(f" --set {o}" for o in overrides)
     header = [
         f"# attn-drake campaign: seed {episode.seed}, episode {episode.index}, class {episode.cls}",
-        "# rerun: attn-drake simulate <this file>",
+        f"# rerun: attn-drake simulate <this file>{sets}",
         f"# drawn: {json.dumps(episode.params)}",
     ]
     return "\n".join(header) + "\n" + _block(episode.scenario, 0)

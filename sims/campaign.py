@@ -1,7 +1,7 @@
 """Campaigns of seeded random episodes: the safety table by episode class (issue 10).
 
     attn-drake campaign --episodes N [--first K] [--seed S] [--jobs J] [--out DIR]
-        [--duration D]
+        [--duration D] [--tracker drawn|ideal] [--set PATH=VALUE ...]
 
 Episodes K (default 0) to N - 1 run: `--first` splits one campaign over sessions or machines
 (each part's table covers its own episodes; the episodes are the same whoever runs them).
@@ -9,6 +9,8 @@ Episode k is `attn_drake.episodes.draw_episode(S, k, D)`; its scenario goes to
 DIR/episode_<k>/scenario.yaml (rerun one with `attn-drake simulate FILE`), the drawn
 parameters to episode.json, and it runs headless through `simulate` into the same folder,
 without Meshcat and plots (no replay.html, no PNGs; rerun the scenario to watch it).
+`--set` applies scenario overrides to every episode, for ablations (`--set planner.replan=true`):
+the scenario file's rerun line carries them, and they are part of its resume fingerprint.
 `--jobs` runs episodes on the Dask runner (`sims/runner.py`). An episode that raises is
 recorded with its error (error.txt) and counted, never lost; a rerun skips episodes whose
 summary.json exists and whose scenario is the same (and retries failed ones). "given up:
@@ -97,14 +99,17 @@ def sensor_held(row: dict) -> bool:
     return not row.get("success") and held >= SENSOR_HELD_S
 
 
-def run_episode(seed: int, k: int, duration: float, out_dir: Path, tracker="drawn") -> dict:
-    """Episode k: written, simulated (unless its summary.json exists) and summarised."""
+def run_episode(
+    seed: int, k: int, duration: float, out_dir: Path, tracker="drawn", overrides=()
+) -> dict:
+    """Episode k: written, simulated (unless its summary.json exists) with the `--set`
+    overrides applied, and summarised."""
     episode = draw_episode(seed, k, duration, tracker)
     folder = Path(out_dir) / f"episode_{k}"
     folder.mkdir(parents=True, exist_ok=True)
-    path, text = folder / "scenario.yaml", scenario_yaml(episode)
+    path, text = folder / "scenario.yaml", scenario_yaml(episode, tuple(overrides))
     done = folder / "summary.json"
-    # resume only the very same episode: another seed, duration or episode format reruns
+    # resume only the very same episode: another seed, duration, override or format reruns
     same = path.is_file() and path.read_text() == text
     path.write_text(text)
     meta = {
@@ -115,6 +120,7 @@ def run_episode(seed: int, k: int, duration: float, out_dir: Path, tracker="draw
         "good_sensor": good_sensor(episode.params),
         "rest_sp_m": round(rest_sp_m(episode.params), 4),
         "full_view": not any(h.get("field_of_view") for h in episode.params.get("humans", [])),
+        "overrides": list(overrides),
     }
     (folder / "episode.json").write_text(json.dumps({**meta, **episode.params}, indent=2) + "\n")
     if not (same and done.is_file()):
@@ -123,7 +129,7 @@ def run_episode(seed: int, k: int, duration: float, out_dir: Path, tracker="draw
             from attn_drake.sims.run import simulate
             from attn_drake.sims.scenario import load_scenario
 
-            _, scenario = load_scenario(str(path))
+            _, scenario = load_scenario(str(path), list(overrides))
             name = f"campaign seed {seed} episode {k} ({episode.cls})"
             simulate(scenario, name, folder, live_meshcat=False, progress=False, media=False)
         except Exception as error:  # noqa: BLE001  (any failure is a result, kept)
@@ -160,9 +166,11 @@ def run_campaign(
     scheduler: str | None = None,
     tracker: str = "drawn",
     first: int = 0,
+    overrides: tuple[str, ...] = (),
 ) -> dict:
     """Episodes `first` to `episodes` - 1 (module docstring), their trackers as drawn or
-    ideal (`attn_drake.episodes.draw_episode`); writes and returns the aggregate."""
+    ideal (`attn_drake.episodes.draw_episode`), every scenario with the `--set` `overrides`
+    (checked on the first episode before any runs); writes and returns the aggregate."""
     if episodes < 1 or jobs < 1 or not duration > 0.0 or not 0 <= first < episodes:
         raise ScenarioError(
             f"campaign: --episodes and --jobs must be >= 1, --duration > 0 and --first in "
@@ -170,6 +178,9 @@ def run_campaign(
         )
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
+    overrides = tuple(overrides)
+    if overrides:
+        _check_overrides(draw_episode(seed, first, duration, tracker), overrides, out_dir)
     rows: dict[int, dict] = {}
 
     def finished(k: int, row: dict) -> None:
@@ -185,7 +196,8 @@ def run_campaign(
         finished(k, {"episode": k, "seed": seed, "class": e.cls, "blocks_task": e.blocks_task,
                      "error": result.error})  # fmt: skip
 
-    extra = () if tracker == "drawn" else (tracker,)  # the drawn trackers' fingerprints kept
+    # the fingerprints of drawn trackers without overrides kept (campaigns before the options)
+    extra = (tracker, overrides) if overrides else () if tracker == "drawn" else (tracker,)
     work = [
         Trial(f"episode_{k}", run_episode, (seed, k, duration, str(out_dir), *extra), staged=False)
         for k in range(first, episodes)
@@ -199,6 +211,7 @@ def run_campaign(
         "episodes": episodes,
         "duration_s": duration,
         "tracker": tracker,
+        "overrides": list(overrides),
         "classes": aggregate(ordered),
         "total": _aggregate(ordered),
         "runs": ordered,
@@ -206,6 +219,19 @@ def run_campaign(
     (out_dir / "campaign.json").write_text(json.dumps(campaign, indent=2) + "\n")
     (out_dir / "campaign.md").write_text(markdown(campaign))
     return campaign
+
+
+def _check_overrides(episode, overrides: tuple[str, ...], out_dir: Path) -> None:
+    """Load `episode`'s scenario with `overrides`: a mistake is one ScenarioError now, not an
+    error in every episode."""
+    from attn_drake.sims.scenario import load_scenario
+
+    path = out_dir / ".overrides_check.yaml"
+    path.write_text(scenario_yaml(episode, overrides))
+    try:
+        load_scenario(str(path), list(overrides))
+    finally:
+        path.unlink(missing_ok=True)
 
 
 def aggregate(rows: list[dict]) -> dict[str, dict]:
@@ -283,7 +309,8 @@ def markdown(campaign: dict) -> str:
     lines = [
         f"# Campaign: {which}, seed {campaign['seed']}, "
         f"{campaign['duration_s']} s each"
-        + (", ideal trackers (no noise, no latency)" if campaign.get("tracker") == "ideal" else ""),
+        + (", ideal trackers (no noise, no latency)" if campaign.get("tracker") == "ideal" else "")
+        + "".join(f", --set {o}" for o in campaign.get("overrides", ())),
         "",
         "| class | " + " | ".join(label for _, label in COLUMNS) + " |",
         "|---" * (len(COLUMNS) + 1) + "|",

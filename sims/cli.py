@@ -183,6 +183,14 @@ def make_parser() -> argparse.ArgumentParser:
         default=EPISODE_DURATION_S,
         help="simulated seconds per episode (default %(default)s)",
     )
+    camp.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="PATH=VALUE",
+        help="override a field of every episode's scenario, e.g. --set planner.replan=true",
+    )
 
     exp = sub.add_parser(
         "experiment", help="the paper's evaluation with simulated participants, the ablation"
@@ -379,6 +387,7 @@ def _dispatch(args) -> int:
         run_campaign(
             args.episodes, args.seed, args.jobs, args.out, args.duration,
             scheduler=args.scheduler, tracker=args.tracker, first=args.first,
+            overrides=tuple(args.overrides),
         )  # fmt: skip
         print((args.out / "campaign.md").read_text(), end="")
         return 0

@@ -180,3 +180,32 @@ def test_good_sensor_from_the_protective_separation_at_rest():
     # 10 cycles, 2 cm: 0.262 m > 0.2; a limited field of view: not good
     assert not good_sensor({"humans": [{"latency_cycles": 10, "noise_m": 0.02}]})
     assert not good_sensor({"humans": [{"latency_cycles": 0, "field_of_view": {"xyz": [0, 0, 1]}}]})
+
+
+def test_overrides_reach_every_episode_and_its_rerun_line(tmp_path, monkeypatch):
+    """`--set` goes into each episode's loaded scenario, its rerun line, its row and the
+    resume fingerprint; a bad override fails once, before any episode runs."""
+    seen = []
+
+    def fake_simulate(scenario, name, folder, **kwargs):  # records what would run
+        seen.append((name, scenario.planner.replan, scenario.duration))
+        (folder / "summary.json").write_text(json.dumps({"success": True}))
+
+    monkeypatch.setattr("attn_drake.sims.run.simulate", fake_simulate)
+    quiet = {"log": lambda *a, **k: None}
+    sets = ("planner.replan=true",)
+    campaign = run_campaign(2, seed=1, out_dir=tmp_path, duration=8.0, overrides=sets, **quiet)
+    assert [s[1:] for s in seen] == [(True, 8.0), (True, 8.0)]
+    assert campaign["overrides"] == ["planner.replan=true"]
+    assert all(r["overrides"] == ["planner.replan=true"] for r in campaign["runs"])
+    text = (tmp_path / "episode_0" / "scenario.yaml").read_text()
+    assert "# rerun: attn-drake simulate <this file> --set planner.replan=true\n" in text
+    assert "--set planner.replan=true" in (tmp_path / "campaign.md").read_text().splitlines()[0]
+    # resumed with the same overrides: nothing runs; without them: both run again
+    run_campaign(2, seed=1, out_dir=tmp_path, duration=8.0, overrides=sets, **quiet)
+    assert len(seen) == 2
+    run_campaign(2, seed=1, out_dir=tmp_path, duration=8.0, **quiet)
+    assert [s[1] for s in seen[2:]] == [False, False]
+    with pytest.raises(ScenarioError, match="planner.no_such_field"):
+        run_campaign(2, seed=1, out_dir=tmp_path, overrides=("planner.no_such_field=1",), **quiet)
+    assert len(seen) == 4 and not (tmp_path / ".overrides_check.yaml").exists()
