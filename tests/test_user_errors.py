@@ -402,14 +402,31 @@ def test_failed_build_replaces_an_earlier_run(tmp_path):
     assert "piano" in (out / "error.txt").read_text()
 
 
+def _ctrl_c_live() -> None:
+    """In the child: SIGINT at its default, as in a terminal (a background job, `nohup` or
+    `cmd &`, starts with it ignored, and the child would inherit that)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _start(args, **kwargs):
     return subprocess.Popen(
         [sys.executable, "-m", "attn_drake.sims.cli", *args],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        preexec_fn=_ctrl_c_live,
         **kwargs,
     )
+
+
+def _wait_for_pydrake(process, timeout_s: float = 60.0) -> None:
+    """Until the CLI is importing pydrake (its libraries are mapped): inside `_load_modules`,
+    whatever the machine's load (a fixed sleep could fall before the CLI's module runs)."""
+    deadline, maps = time.time() + timeout_s, Path(f"/proc/{process.pid}/maps")
+    while time.time() < deadline and process.poll() is None:
+        if "pydrake" in maps.read_text():
+            return
+        time.sleep(0.01)
 
 
 def _wait_for_run(out: Path, timeout_s: float = 60.0) -> None:
@@ -429,7 +446,7 @@ def test_ctrl_c_at_any_moment_writes_what_was_simulated(tmp_path, moment):
     args = ["simulate", "hold", "--duration", "60", "--no-meshcat", "--out", str(out)]
     process = _start(args)
     if moment == "loading":
-        time.sleep(0.5)
+        _wait_for_pydrake(process)
     else:
         _wait_for_run(out)
         time.sleep(0.0 if moment == "building" else 3.0)
