@@ -114,3 +114,28 @@ def test_the_ssm_bench_compares_a_stateless_monitor_with_an_averaging_one():
         data = log.FindLog(sim.get_context()).data()
         assert data[1, -1] == pytest.approx(0.4)
     assert all(us > 0.0 for us in ssm.us_per_cycle((0.0, 0.048), cycles=5, repeat=1))
+
+
+def test_framework_floor_adds_each_kind_by_hand():
+    from attn_drake.sims.bench.framework import floor_us
+
+    costs = {"unrestricted_0": 2.0, "unrestricted_1": 5.0, "unrestricted_3": 11.0,
+             "discrete": 3.0, "output": 4.0, "log_sink": 1.0}  # fmt: skip
+    counts = {"abstract_systems": 2, "abstract_states": 3, "discrete": 1, "output": 2,
+              "log_sinks": 5}  # fmt: skip
+    # 100 + 2 x 2 + 3 x (11 - 5) / 2 + 1 x 3 + 2 x 4 + 5 x 1 = 129 µs
+    assert floor_us(costs, counts, 100.0) == 129.0
+
+
+def test_framework_counts_every_system_of_the_diagram_once():
+    from attn_drake.diagrams.build import LOG_PREFIX, build_diagram
+    from attn_drake.sims.bench.framework import diagram_counts
+    from attn_drake.sims.scenario import load_scenario
+
+    _, scenario = load_scenario("pick_place")
+    systems = build_diagram(scenario).GetSystems()
+    counts = diagram_counts(scenario)
+    ours = [s for s in systems if type(s).__module__.startswith("attn_drake.")]
+    assert counts["log_sinks"] == sum(s.get_name().startswith(LOG_PREFIX) for s in systems)
+    assert counts["abstract_systems"] + counts["discrete"] + counts["output"] == len(ours)
+    assert counts["abstract_states"] == sum(s.num_abstract_states() for s in ours)
