@@ -605,6 +605,38 @@ def test_a_hand_moved_into_the_rest_of_the_path_asks_for_a_replan():
     assert system.GetOutputPort("plan").Eval(context).status == READY
 
 
+def test_a_handover_hand_that_shifts_under_the_grasp_is_not_a_blocker(planner):
+    # The give of test_give_brings_the_object_into_the_hand (alice's right hand at (0.95,
+    # 0.15, 1.1), the box's centre ending 5 cm before it). Her hand perceived 5 cm nearer
+    # the robot along u (1.6 sigma of episode 663's 3.2 cm tracker) overlaps the fingers by
+    # 1.1 mm at the path's end: that hand is the handover's target (exempt), so the path is
+    # not blocked (the old check, any exempt hand's clearance, asked for a replan at every
+    # check); her body keeps 0.26 m. Her left hand held half-way along the path is not
+    # exempt: a blocker.
+    humans = {"alice": _human(hand=[0.95, 0.15, 1.1])}
+    give = _give(planner, humans)
+    assert give.status == READY, give.reason
+    traj = give.trajectory
+    qs = traj.sample(np.linspace(0.0, traj.duration, 60))
+    goal = Goal(GOAL_HANDOVER, object="tape_box", human="alice", hand="right")
+    request = PlanRequest(21, GIVE, "reach", goal, "tape_box")
+    u = np.array([0.95, 0.15, 0.0]) / np.hypot(0.95, 0.15)
+    shifted = {"alice": _human(hand=np.array([0.95, 0.15, 1.1]) - 0.05 * u)}
+    planner.scene.set_humans(list(shifted.values()), planner.exempt_hands(request, qs[0], shifted))
+    assert planner.scene.hand_clearance(qs[-1:])[0] == pytest.approx(-0.0011, abs=5e-4)
+    free = planner.scene.human_free(qs)
+    assert free[0] and not free[-1]  # the old rule's "blocked"
+    assert planner.blocker(request, qs[0], shifted, qs[1:]) is None
+    mid = planner.scene.X_W_tool(qs[30]).translation()
+    both = MODEL.state(
+        "alice", [1.5, 0.05, MODEL.standing_pelvis_height], yaw=np.pi,
+        hand_targets={"right": np.array([0.95, 0.15, 1.1]), "left": mid},
+    )  # fmt: skip
+    start = planner.scene.X_W_tool(qs[0]).translation()  # 0.29 m away: beyond handover_zone
+    assert np.linalg.norm(mid - start) > planner.config.handover_zone
+    assert planner.blocker(request, qs[0], {"alice": both}, qs[1:]) == "alice"
+
+
 def test_the_executive_plans_the_step_again_on_a_replan():
     from attn_drake.assessment import Assessment, ObjectAssessment
     from attn_drake.behaviors import BehaviorStatus, Target

@@ -601,7 +601,11 @@ class HumanAwarePlanner:
     ) -> str | None:
         """The first still person (`replan_still_speed`) whom the configurations `qs` (the
         rest of the running trajectory) come within the human clearance of, while `q_now` is
-        clear of them, with the exemptions of a plan from `q_now`; else None."""
+        clear of them, with the exemptions of a plan from `q_now`; else None. An exempt hand
+        (a handover's target) is not a blocker: the path ends at it, so a hand perceived a
+        few cm nearer (tracker noise) met the grasp at the end and asked for replans in a loop
+        (campaign seed 5 episode 663: 7 replans in 0.4 s, then "out of reach"); where it is is
+        the handover's business (its re-target, AVOID's yield), not the path's."""
         tracked = [h for h in humans.values() if h.tracked]
         if not tracked:
             return None
@@ -611,8 +615,8 @@ class HumanAwarePlanner:
             if moving(h, self.config.replan_still_speed):
                 continue  # wait until the person has moved in (AVOID guards meanwhile)
             scene.set_humans([h], exempt)
-            free = scene.human_free(qs)
-            if free[0] and not np.all(free[1:]):
+            clear = scene.human_clearance(qs) >= scene.config.human_clearance
+            if clear[0] and not np.all(clear[1:]):
                 return h.name
         return None
 
