@@ -114,6 +114,7 @@ Decisions (our readings):
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 
@@ -203,7 +204,7 @@ class ExecutiveState(Immutable):
     spent_offer_s: float = 0.0  # when the spent hand was last seen offering
     grasp_offset_m: float = 0.0  # tool to object centre at the current plan's grasp
     progress_s: float = 0.0  # when the task last progressed (sub-step change, tau advance)
-    tau: float = 0.0  # the trajectory's tau at the last progress
+    tau: float = 0.0  # the trajectory's tau at the last progress (NaN: not running yet)
     tau_s: float = 0.0  # when it was there: the next advance's progress dates from then
     plan_failures: int = 0  # plans failed in a row
     stall: tuple[int, int] = (0, 0)  # cycles since progress: AVOID-stopped, monitor-held
@@ -360,7 +361,14 @@ class Executive:
     def _watch_progress(self, state, statuses, a, progress, t) -> ExecutiveState:
         """Give up a task that has not progressed for `stall_timeout_s` (module docstring)."""
         tau = float(progress[0])
-        moved = abs(tau - state.tau) > self.ex.progress_tau_s
+        if math.isnan(state.tau) and tau <= self.ex.progress_tau_s:
+            # the step's own trajectory runs (it starts at tau 0): its mark. Until then the
+            # time scaling may still report the last one's tau for a cycle or two (a replan at
+            # tau 1.2: 1.2, then 0), which read as two advances restarted the stall timer at
+            # every replan and re-target (campaign seed 5 episode 652 with planner.replan: a
+            # PLACE held 33 s, never given up)
+            state = replace(state, tau=0.0)
+        moved = abs(tau - state.tau) > self.ex.progress_tau_s  # never while unmarked (NaN)
         if state.step in MOTIONS and state.ready_s is not None and moved:  # dated at its start
             since = max(state.progress_s, state.tau_s)
             return replace(
@@ -445,7 +453,7 @@ class Executive:
                 state, candidate=ind.task, candidate_target=ind.target, candidate_count=count
             )
         if state.task == ind.task:  # re-target the first sub-step; the stall timer runs on
-            # (the new plan's tau starts at 0: its mark too, or tau 0 read as an advance)
+            # (the new plan's tau is marked once it runs: `_watch_progress`)
             kept = dict(progress_s=state.progress_s, stall=state.stall,
                         stall_blocker=state.stall_blocker)  # fmt: skip
             state = _set(state, target=ind.target, candidate="", candidate_count=0)
@@ -469,7 +477,7 @@ class Executive:
             progress_s=t,
             stall=(0, 0),
             stall_blocker="",
-            tau=0.0,
+            tau=math.nan,  # marked 0 once the step's trajectory runs (`_watch_progress`)
             tau_s=t,
             unreleased_s=None,
         )

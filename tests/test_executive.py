@@ -390,9 +390,15 @@ def test_an_arm_creeping_at_the_monitor_boundary_is_given_up_from_where_its_cree
     rid = d.state.request.request_id
     d.step(s, a, PlanResult(rid, FAILED, "replan: path blocked by fay"), (1.2, 2.0, 0.0, 0.0))
     marked = d.state.progress_s
-    for _ in range(30):
-        d.step(s, a, d.ready(), (0.0, 2.0, 0.0, 0.0))
+    # the new plan READY while the time scaling still reports the old one's tau 1.2 for two
+    # cycles (as in the diagram: campaign seed 5 episode 652), then its own from 0: neither
+    # the 1.2 nor the drop back to 0 is an advance
+    for tau in (1.2, 1.2, *([0.0] * 30)):
+        d.step(s, a, d.ready(), (tau, 2.0, 0.0, 0.0))
     assert d.state.progress_s == marked
+    for k in range(1, 61):  # the new trajectory advancing 0.6 s from 0: progress again
+        d.step(s, a, d.ready(), (0.01 * k, 2.0, 1.0, 0.0))
+    assert d.state.progress_s > marked
 
 
 def test_targets_flickering_between_two_hands_still_end_in_the_give_up():
