@@ -22,6 +22,7 @@ DIR/campaign.json and DIR/campaign.md.
 
 from __future__ import annotations
 
+import bisect
 import json
 import traceback
 from pathlib import Path
@@ -30,7 +31,7 @@ from attn_drake.episodes import CLASSES, EPISODE_DURATION_S, draw_episode, scena
 from attn_drake.params import ExecutiveParams
 from attn_drake.sims.runner import Trial, run_trials
 from attn_drake.sims.scenario import ScenarioError
-from attn_drake.ssm import SafetyConfig
+from attn_drake.ssm import SafetyConfig, protective_separation
 
 COLUMNS = (
     ("episodes", "episodes"),
@@ -54,40 +55,49 @@ SENSOR_HELD_S = ExecutiveParams().stall_timeout_s
 
 def rest_sp_m(params: dict) -> float:
     """The largest S_p of an arm at rest over the episode's trackers: v_h T_r + 3 sigma + Z_r
-    with the defaults of `attn_drake.ssm.SafetyConfig` and T_r = (2 + latency) cycles (0 with
-    nobody): how near the table a person may stand before the monitor holds the arm."""
+    (`attn_drake.ssm.protective_separation`, the defaults of `SafetyConfig`, T_r = (2 +
+    latency) cycles; 0 with nobody): how near the table a person may stand before the
+    monitor holds the arm."""
     safety, worst = SafetyConfig(), 0.0
     for h in params.get("humans", []):
         t_r = 0.01 * (2 + h.get("latency_cycles", 0))
-        s_p = safety.human_speed * t_r + 3.0 * h.get("noise_m", 0.0) + safety.robot_uncertainty
+        z_d = 3.0 * h.get("noise_m", 0.0)
+        s_p = protective_separation(safety.human_speed, t_r, 0.0, 0.0, 0.0, 0.0, z_d,
+                                    safety.robot_uncertainty)  # fmt: skip
         worst = max(worst, s_p)
     return worst
+
+
+def limited_view(params: dict) -> bool:
+    """Whether a tracker of the episode has a limited field of view."""
+    return any(h.get("field_of_view") for h in params.get("humans", []))
 
 
 def good_sensor(params: dict) -> bool:
     """Whether every human's tracker lets the arm work next to a person at the table: its S_p
     at rest (`rest_sp_m`) at most `GOOD_SENSOR_SP_M` and no limited field of view (a person out
     of view near the arm is lost: a stop)."""
-    limited = any(h.get("field_of_view") for h in params.get("humans", []))
-    return not limited and rest_sp_m(params) <= GOOD_SENSOR_SP_M
+    return not limited_view(params) and rest_sp_m(params) <= GOOD_SENSOR_SP_M
 
 
-# Bins of `rest_sp_m` for the success-by-sensor line (upper edges, m; the last is open).
+# Bins of `rest_sp_m` for the success-by-sensor line (upper edges, m; the last is open), and
+# their labels in order, the limited views last.
 SP_BINS = (0.2, 0.4, 0.6)
+SP_LABELS = (
+    f"<= {SP_BINS[0]:g} m",
+    *(f"{lo:g}-{hi:g} m" for lo, hi in zip(SP_BINS, SP_BINS[1:])),
+    f"> {SP_BINS[-1]:g} m",
+    "limited view",
+)
 
 
 def sp_bin(row: dict) -> str | None:
-    """The row's `SP_BINS` label ("<= 0.2 m", "0.2-0.4 m", ..., "> 0.6 m"); None for a row without
-    `rest_sp_m` (before the field) or with a limited field of view (counted on its own)."""
+    """The row's `SP_LABELS` label: "limited view", else its `rest_sp_m` bin (an upper edge
+    in its bin); None for a full-view row without `rest_sp_m` (before the field)."""
+    if not _full_view(row):
+        return SP_LABELS[-1]
     sp = row.get("rest_sp_m")
-    if sp is None or not _full_view(row):
-        return None
-    lo = 0.0
-    for hi in SP_BINS:
-        if sp <= hi:
-            return f"<= {hi:g} m" if lo == 0.0 else f"{lo:g}-{hi:g} m"
-        lo = hi
-    return f"> {lo:g} m"
+    return None if sp is None else SP_LABELS[bisect.bisect_left(SP_BINS, sp)]
 
 
 def sensor_held(row: dict) -> bool:
@@ -119,7 +129,7 @@ def run_episode(
         "blocks_task": episode.blocks_task,
         "good_sensor": good_sensor(episode.params),
         "rest_sp_m": round(rest_sp_m(episode.params), 4),
-        "full_view": not any(h.get("field_of_view") for h in episode.params.get("humans", [])),
+        "full_view": not limited_view(episode.params),
         "overrides": list(overrides),
     }
     (folder / "episode.json").write_text(json.dumps({**meta, **episode.params}, indent=2) + "\n")
@@ -279,11 +289,10 @@ def _aggregate(rows: list[dict]) -> dict:
 
 
 def _by_sensor(rows: list[dict]) -> dict[str, list[int]]:
-    """Per `sp_bin` label in order (full view), then "limited view": [successes, episodes]."""
+    """Per `SP_LABELS` label that has rows, in order: [successes, episodes]."""
     out: dict[str, list[int]] = {}
-    labels = [sp_bin({"rest_sp_m": hi}) for hi in SP_BINS] + [sp_bin({"rest_sp_m": 1e9})]
-    for label in [*labels, "limited view"]:
-        picked = [r for r in rows if (sp_bin(r) if _full_view(r) else "limited view") == label]
+    for label in SP_LABELS:
+        picked = [r for r in rows if sp_bin(r) == label]
         if picked:
             out[label] = [sum(bool(r["success"]) for r in picked), len(picked)]
     return out
