@@ -127,15 +127,17 @@ def test_framework_floor_adds_each_kind_by_hand():
     assert floor_us(costs, counts, 100.0) == 129.0
 
 
-def test_framework_counts_every_system_of_the_diagram_once():
-    from attn_drake.diagrams.build import LOG_PREFIX, build_diagram
+def test_framework_counts_the_pick_place_diagram_by_hand():
     from attn_drake.sims.bench.framework import diagram_counts
     from attn_drake.sims.scenario import load_scenario
 
+    # pick_place (nobody there): with abstract state the Holder, the spatial reasoning, the 7
+    # behaviours, the executive, the planner and the time scaling (one state each); discrete
+    # only the gripper command; stateless the tool position, the separation monitor (no
+    # person: no history), the arm-motion and object probes; log sinks ssm, arm_state,
+    # time_scaling, 7 behaviours, executive, arm_motion, objects
     _, scenario = load_scenario("pick_place")
-    systems = build_diagram(scenario).GetSystems()
-    counts = diagram_counts(scenario)
-    ours = [s for s in systems if type(s).__module__.startswith("attn_drake.")]
-    assert counts["log_sinks"] == sum(s.get_name().startswith(LOG_PREFIX) for s in systems)
-    assert counts["abstract_systems"] + counts["discrete"] + counts["output"] == len(ours)
-    assert counts["abstract_states"] == sum(s.num_abstract_states() for s in ours)
+    assert diagram_counts(scenario) == {
+        "abstract_systems": 12, "abstract_states": 12, "discrete": 1, "output": 4,
+        "log_sinks": 13,
+    }  # fmt: skip

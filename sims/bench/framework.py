@@ -11,7 +11,8 @@ per system per cycle, net of the same diagram without them, the best of `--repea
 Then the default scenario's diagram is counted by kind (the project's systems by their state,
 the log sinks), and the floor these costs put under one cycle, with the station alone's plant
 step, is printed beside the whole cycle the 0.4 target allows (station / 0.4): what is left
-of it for every Python callback's own work. Inputs read with Eval are not in the floor.
+of it for every Python callback's own work. Inputs read with Eval and the discrete groups
+of the systems with abstract state are not in the floor: it is a lower bound.
 Usage: `python -m attn_drake.sims.bench.framework [--seconds 10] [--repeat 3]`.
 """
 
